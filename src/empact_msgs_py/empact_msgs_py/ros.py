@@ -1,0 +1,122 @@
+"""Conversions between the typed messages and their common_interfaces carriers; QoS profiles.
+
+This is the only module of :mod:`empact_msgs_py` that imports ROS message packages.
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus as RosDiagnosticStatus
+from sensor_msgs.msg import JointState
+
+from empact_msgs_py.errors import MessageError
+from empact_msgs_py.topics import QosKind
+from empact_msgs_py.types import (
+    DiagnosticLevel,
+    Diagnostics,
+    DiagnosticStatus,
+    JointGroup,
+    SignalGroup,
+    _Base,
+)
+
+__all__ = ["carrier_type", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns", "to_msg"]
+
+T = TypeVar("T", bound=_Base)
+
+
+def stamp_from_ns(stamp_ns: int) -> Time:
+    """``builtin_interfaces/Time`` from integer nanoseconds."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_to_ns(stamp: Any) -> int:
+    """Integer nanoseconds from ``builtin_interfaces/Time``."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def carrier_type(message: type[_Base]) -> type:
+    """The ROS message class that carries ``message``."""
+    if issubclass(message, Diagnostics):
+        return DiagnosticArray
+    if issubclass(message, (JointGroup, SignalGroup)):
+        return JointState
+    raise TypeError(f"{message.__name__} has no carrier")
+
+
+def to_msg(obj: _Base) -> Any:
+    """The carrier message for ``obj``."""
+    if isinstance(obj, Diagnostics):
+        return _diagnostics_to_msg(obj)
+    if not isinstance(obj, (JointGroup, SignalGroup)):
+        raise TypeError(f"{type(obj).__name__} has no carrier")
+    names, position, velocity, effort = obj.to_arrays()
+    msg = JointState()
+    msg.header.stamp = stamp_from_ns(obj.stamp_ns)
+    msg.name = names
+    msg.position = position
+    msg.velocity = velocity
+    msg.effort = effort
+    return msg
+
+
+def from_msg(cls: type[T], msg: Any) -> T:
+    """Parse ``msg`` as ``cls``; :class:`MessageError` names message, field and value if malformed."""
+    if issubclass(cls, Diagnostics):
+        if not isinstance(msg, DiagnosticArray):
+            raise MessageError(cls.__name__, "<type>", type(msg).__name__, "expected diagnostic_msgs/DiagnosticArray")
+        return _diagnostics_from_msg(msg)  # type: ignore[return-value]
+    if not isinstance(msg, JointState):
+        raise MessageError(cls.__name__, "<type>", type(msg).__name__, "expected sensor_msgs/JointState")
+    if not issubclass(cls, (JointGroup, SignalGroup)):
+        raise TypeError(f"{cls.__name__} has no carrier")
+    return cls.from_arrays(  # type: ignore[return-value]
+        stamp_to_ns(msg.header.stamp), msg.name, msg.position, msg.velocity, msg.effort
+    )
+
+
+def _diagnostics_to_msg(obj: Diagnostics) -> DiagnosticArray:
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp_from_ns(obj.stamp_ns)
+    for st in obj.status:
+        ros = RosDiagnosticStatus()
+        ros.level = bytes([int(st.level)])
+        ros.name = st.name
+        ros.message = st.message
+        ros.hardware_id = st.hardware_id
+        ros.values = [KeyValue(key=k, value=v) for k, v in st.values.items()]
+        msg.status.append(ros)
+    return msg
+
+
+def _diagnostics_from_msg(msg: DiagnosticArray) -> Diagnostics:
+    status = []
+    for i, ros in enumerate(msg.status):
+        raw = ros.level
+        level_int = raw[0] if isinstance(raw, (bytes, bytearray)) else int(raw)
+        try:
+            level = DiagnosticLevel(level_int)
+        except ValueError:
+            raise MessageError("Diagnostics", f"status[{i}].level", level_int, "must be 0..3") from None
+        status.append(DiagnosticStatus(name=ros.name, level=level, message=ros.message,
+                                       hardware_id=ros.hardware_id,
+                                       values={kv.key: kv.value for kv in ros.values}))
+    return Diagnostics(stamp_ns=stamp_to_ns(msg.header.stamp), status=tuple(status))
+
+
+def qos_profile(kind: QosKind) -> Any:
+    """The rclpy QoS profile for a :class:`QosKind`."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    if kind is QosKind.STREAM:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    if kind is QosKind.LATCHED:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)

@@ -1,0 +1,491 @@
+"""Typed messages of the Empact CVT graph, in SI units, with no ROS import.
+
+Carrier convention (why ``sensor_msgs/JointState`` almost everywhere)
+---------------------------------------------------------------------
+Every physical signal of the graph is a *joint*: a named degree of freedom with a position, a
+velocity and an effort. ``sensor_msgs/JointState`` carries exactly that, stamped, with the names
+travelling next to the numbers, so a bag is readable and plottable by any rosbag2/MCAP tool
+(PlotJuggler shows ``/empact/measurement/primary_servo/position``) without this project's code.
+
+* **Joint groups** (measurement, ground truth, servo and motor commands, disturbances): one joint per
+  physical element, ``position`` / ``velocity`` / ``effort`` in SI (rad or m, rad/s or m/s, N·m or N).
+  The joint names and their order are fixed per message; a message whose names, lengths or values
+  differ is rejected by :meth:`JointGroup.from_arrays` with a :class:`MessageError`.
+* **Signal groups** (references, driver signals, TC command): named scalars that are not joints.
+  They travel in a ``JointState`` with the values in ``position`` and ``velocity`` / ``effort``
+  empty. One stamped message per sample keeps a reference set atomic (no half-updated set of
+  ``std_msgs/Float64`` topics) and lockstep-answerable (the stamp says which sample it answers).
+* **Diagnostics** use ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics``, as every ROS tool
+  expects.
+
+Stamps are integer nanoseconds of *simulation* time (``stamp_ns``); the plant's stamp is the clock.
+A command answers the measurement whose stamp it carries.
+
+The classes here are plain frozen dataclasses; :mod:`empact_msgs_py.ros` converts them to and from
+the ROS carriers (``to_msg()`` / ``from_msg()`` on each class call into it lazily), so the ROS-free
+cores can use them as their I/O types.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from enum import IntEnum
+from typing import Any, ClassVar, Self
+
+from empact_msgs_py.errors import MessageError
+
+__all__ = [
+    "DiagnosticLevel",
+    "DiagnosticStatus",
+    "Diagnostics",
+    "Disturbance",
+    "DriverSignals",
+    "GroundTruth",
+    "JointGroup",
+    "Measurement",
+    "MotorCommand",
+    "References",
+    "ServoCommand",
+    "ShiftMode",
+    "SignalGroup",
+    "TcCommand",
+]
+
+
+def _check_finite(message: str, name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise MessageError(message, name, value, "is not a number") from None
+    if not math.isfinite(number):
+        raise MessageError(message, name, value, "is not finite")
+    return number
+
+
+@dataclass(frozen=True, slots=True)
+class _Base:
+    """Common part of every message: the simulation-time stamp."""
+
+    stamp_ns: int
+
+    def __post_init__(self) -> None:
+        if isinstance(self.stamp_ns, bool) or not isinstance(self.stamp_ns, int) or self.stamp_ns < 0:
+            raise MessageError(type(self).__name__, "stamp_ns", self.stamp_ns, "must be an integer >= 0")
+        for f in fields(self):
+            if f.name == "stamp_ns" or f.type not in ("float", float):
+                continue
+            _check_finite(type(self).__name__, f.name, getattr(self, f.name))
+
+    @property
+    def stamp_s(self) -> float:
+        """Stamp in seconds of simulation time."""
+        return self.stamp_ns * 1e-9
+
+    def to_msg(self) -> Any:
+        """The ROS carrier message (see :mod:`empact_msgs_py.ros`)."""
+        from empact_msgs_py import ros
+
+        return ros.to_msg(self)
+
+    @classmethod
+    def from_msg(cls, msg: Any) -> Self:
+        """Parse a ROS carrier message; raise :class:`MessageError` if it is malformed."""
+        from empact_msgs_py import ros
+
+        return ros.from_msg(cls, msg)
+
+
+@dataclass(frozen=True, slots=True)
+class JointGroup(_Base):
+    """A message carried as ``sensor_msgs/JointState`` with a fixed list of joints.
+
+    ``JOINTS`` lists ``(joint name, position field, velocity field, effort field)``; a field name of
+    ``None`` means the joint carries no such value (the whole column is then empty in the carrier).
+    """
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = ()
+
+    @classmethod
+    def joint_names(cls) -> list[str]:
+        """Joint names in carrier order."""
+        return [j[0] for j in cls.JOINTS]
+
+    def to_arrays(self) -> tuple[list[str], list[float], list[float], list[float]]:
+        """``(names, position, velocity, effort)`` as the carrier holds them."""
+        names = [j[0] for j in self.JOINTS]
+        cols: list[list[float]] = []
+        for col in (1, 2, 3):
+            if self.JOINTS[0][col] is None:
+                cols.append([])
+            else:
+                cols.append([getattr(self, str(j[col])) for j in self.JOINTS])
+        return names, cols[0], cols[1], cols[2]
+
+    @classmethod
+    def from_arrays(
+        cls,
+        stamp_ns: int,
+        names: Sequence[str],
+        position: Sequence[float],
+        velocity: Sequence[float],
+        effort: Sequence[float],
+    ) -> Self:
+        """Build from carrier arrays, checking names, lengths and finiteness."""
+        message = cls.__name__
+        expected = [j[0] for j in cls.JOINTS]
+        got = list(names)
+        if got != expected:
+            raise MessageError(message, "name", got, f"expected joints {expected}")
+        values: dict[str, float] = {}
+        for col, column_name, data in ((1, "position", position), (2, "velocity", velocity),
+                                       (3, "effort", effort)):
+            has = cls.JOINTS[0][col] is not None
+            want = len(expected) if has else 0
+            if len(data) != want:
+                raise MessageError(message, column_name, list(data), f"expected {want} values, got {len(data)}")
+            if not has:
+                continue
+            for joint, value in zip(cls.JOINTS, data, strict=True):
+                attr = str(joint[col])
+                values[attr] = _check_finite(message, f"{joint[0]}.{column_name} ({attr})", value)
+        return cls(stamp_ns=stamp_ns, **values)
+
+
+@dataclass(frozen=True, slots=True)
+class SignalGroup(_Base):
+    """Named scalars carried in ``JointState.position`` (``velocity`` and ``effort`` empty).
+
+    The carrier's names are the dataclass field names (besides ``stamp_ns``), in declaration order.
+    """
+
+    @classmethod
+    def signal_names(cls) -> list[str]:
+        """Signal names in carrier order."""
+        return [f.name for f in fields(cls) if f.name != "stamp_ns"]
+
+    def to_arrays(self) -> tuple[list[str], list[float], list[float], list[float]]:
+        """``(names, values, [], [])`` as the carrier holds them."""
+        names = self.signal_names()
+        return names, [float(getattr(self, n)) for n in names], [], []
+
+    @classmethod
+    def from_arrays(
+        cls,
+        stamp_ns: int,
+        names: Sequence[str],
+        position: Sequence[float],
+        velocity: Sequence[float],
+        effort: Sequence[float],
+    ) -> Self:
+        """Build from carrier arrays, checking names, lengths and finiteness."""
+        message = cls.__name__
+        expected = cls.signal_names()
+        got = list(names)
+        if got != expected:
+            raise MessageError(message, "name", got, f"expected signals {expected}")
+        if len(position) != len(expected):
+            raise MessageError(message, "position", list(position),
+                               f"expected {len(expected)} values, got {len(position)}")
+        if len(velocity) or len(effort):
+            raise MessageError(message, "velocity/effort", [list(velocity), list(effort)],
+                               "must be empty for a signal group")
+        values: dict[str, Any] = {}
+        kinds = {f.name: f.type for f in fields(cls)}
+        for name, value in zip(expected, position, strict=True):
+            number = _check_finite(message, name, value)
+            kind = kinds[name]
+            if kind in ("bool", bool):
+                if number not in (0.0, 1.0):
+                    raise MessageError(message, name, value, "must be 0 or 1")
+                values[name] = bool(number)
+            elif kind in ("ShiftMode", ShiftMode):
+                if number not in [float(m) for m in ShiftMode]:
+                    raise MessageError(message, name, value, f"must be one of {[int(m) for m in ShiftMode]}")
+                values[name] = ShiftMode(int(number))
+            else:
+                values[name] = number
+        return cls(stamp_ns=stamp_ns, **values)
+
+
+# --------------------------------------------------------------------------------------------------
+# Joint groups
+
+
+@dataclass(frozen=True, slots=True)
+class Measurement(JointGroup):
+    """What the rig's sensors give the controllers, every 1 ms (§A.1–A.2, Figure A.1).
+
+    Servo angles from 2048-line encoders, shaft speeds from Hall pick-ups (24 / 35 teeth), torques
+    from the torque sensors and the amplifiers' current monitors; all quantized and noisy as the plant
+    simulates them.
+    """
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("primary_servo", "theta_mp", "omega_mp", "T_mp"),
+        ("secondary_servo", "theta_ms", "omega_ms", "T_ms"),
+        ("primary_shaft", "theta_p", "omega_p", "T_p"),
+        ("secondary_shaft", "theta_s", "omega_s", "T_d"),
+        ("drive_motor", "theta_d", "omega_d", "T_S1"),
+        ("load_motor", "theta_l", "omega_l", "T_S2"),
+    )
+
+    theta_mp: float
+    """Primary servo angle θ_mp [rad] (encoder, eq. 4.1)."""
+    omega_mp: float
+    """Primary servo speed ω_mp [rad/s]."""
+    T_mp: float
+    """Primary servo torque T_mp [N·m] as applied (current monitor × k_mp, eq. 2.3)."""
+    theta_ms: float
+    """Secondary servo angle θ_ms [rad] (encoder, eq. 4.1)."""
+    omega_ms: float
+    """Secondary servo speed ω_ms [rad/s]."""
+    T_ms: float
+    """Secondary servo torque T_ms [N·m] as applied (eq. 2.4)."""
+    theta_p: float
+    """Primary shaft angle θ_p [rad]."""
+    omega_p: float
+    """Primary shaft speed ω_p [rad/s] (Hall pick-up, 24 teeth)."""
+    T_p: float
+    """Input torque T_p [N·m] (torque sensor between drive motor and TC, eq. 2.6)."""
+    theta_s: float
+    """Secondary shaft angle θ_s [rad]."""
+    omega_s: float
+    """Secondary shaft speed ω_s [rad/s] (Hall pick-up, 35 teeth)."""
+    T_d: float
+    """Driveshaft torque T_d [N·m] (strain gauges, eq. 2.7)."""
+    theta_d: float
+    """Drive motor S1 (or engine) angle [rad]."""
+    omega_d: float
+    """Drive motor S1 (or engine) speed ω_d [rad/s]."""
+    T_S1: float
+    """Drive motor S1 (or engine) torque T_S1 [N·m] as delivered."""
+    theta_l: float
+    """Load motor S2 (or dyno roller) angle [rad]."""
+    omega_l: float
+    """Load motor S2 (or dyno roller) speed ω_l [rad/s]."""
+    T_S2: float
+    """Load torque T_S2 [N·m] (torque sensor at the load motor; brake torque on the dyno)."""
+
+
+@dataclass(frozen=True, slots=True)
+class GroundTruth(JointGroup):
+    """The simulator's true internal state, every 1 ms: what no rig sensor measures.
+
+    The two last joints are the variator's characteristic quantities, carried as pseudo-joints so
+    that ratio and slip are plottable straight from a bag: ``ratio`` is (r_g, ṙ_g, κ) and ``slip`` is
+    (ν, ν̇, μ).
+    """
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("primary_sheave", "x_p", "x_p_dot", "F_p"),
+        ("secondary_sheave", "x_s", "x_s_dot", "F_s"),
+        ("primary_pulley", "theta_p", "omega_p", "T_p_i"),
+        ("secondary_pulley", "theta_s", "omega_s", "T_s_i"),
+        ("primary_ring", "theta_arp", "omega_arp", "T_worm"),
+        ("secondary_ring", "theta_ars", "omega_ars", "T_chain"),
+        ("ratio", "r_g", "r_g_dot", "kappa"),
+        ("slip", "nu", "nu_dot", "mu"),
+    )
+
+    x_p: float
+    """Primary moveable sheave position x_p [m] (eq. 3.9)."""
+    x_p_dot: float
+    """Primary sheave speed ẋ_p [m/s]."""
+    F_p: float
+    """Primary clamping force F_p [N] (eq. 3.22)."""
+    x_s: float
+    """Secondary moveable sheave position x_s [m] (eq. 3.9)."""
+    x_s_dot: float
+    """Secondary sheave speed ẋ_s [m/s]."""
+    F_s: float
+    """Secondary clamping force F_s [N] (eq. 3.23)."""
+    theta_p: float
+    """Primary pulley angle θ_p [rad]."""
+    omega_p: float
+    """Primary pulley speed ω_p [rad/s]."""
+    T_p_i: float
+    """Belt torque on the primary pulley T_p,i [N·m] (eq. 3.25)."""
+    theta_s: float
+    """Secondary pulley angle θ_s [rad]."""
+    omega_s: float
+    """Secondary pulley speed ω_s [rad/s]."""
+    T_s_i: float
+    """Belt torque on the secondary pulley T_s,i [N·m] (eq. 3.24)."""
+    theta_arp: float
+    """Primary ratio-adjustment ring angle θ_arp [rad] (eq. 3.30)."""
+    omega_arp: float
+    """Primary ring speed [rad/s]."""
+    T_worm: float
+    """Torque in the worm torsion spring [N·m] (Figure 3.8)."""
+    theta_ars: float
+    """Secondary ring angle θ_ars [rad] (eq. 3.33)."""
+    omega_ars: float
+    """Secondary ring speed [rad/s]."""
+    T_chain: float
+    """Torque in the chain spring, at the secondary ring [N·m] (Figure 3.8)."""
+    r_g: float
+    """Geometric ratio r_g = R_p / R_s [-] (eq. 3.2)."""
+    r_g_dot: float
+    """Rate of ratio change ṙ_g [1/s]."""
+    kappa: float
+    """Thrust ratio F_p / F_s [-] (eq. B.1 in steady state)."""
+    nu: float
+    """Relative slip ν = 1 − r_s / r_g [-] (eq. 3.6)."""
+    nu_dot: float
+    """Slip rate ν̇ [1/s] (eq. B.6)."""
+    mu: float
+    """Traction coefficient μ(ν, r_g) in use [-] (eq. 3.24)."""
+
+
+@dataclass(frozen=True, slots=True)
+class ServoCommand(JointGroup):
+    """One controller's torque contribution to one servo; the plant sums them per servo.
+
+    Each concrete class names its servo; ``T`` is the torque [N·m]. Published in answer to the
+    measurement with the same stamp.
+    """
+
+    T: float
+    """Servo torque contribution [N·m]."""
+
+
+@dataclass(frozen=True, slots=True)
+class PrimaryServoCommand(ServoCommand):
+    """Torque on the primary servo M_p, T_mp [N·m] (from K1)."""
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("primary_servo", None, None, "T"),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class SecondaryServoCommand(ServoCommand):
+    """Torque on the secondary servo M_s, T_ms [N·m] (from K2 or K3)."""
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("secondary_servo", None, None, "T"),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class MotorCommand(JointGroup):
+    """Torque commands of the rig's electric motors (or the vehicle's engine and dyno brake)."""
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("drive_motor", None, None, "T_S1"),
+        ("load_motor", None, None, "T_S2"),
+    )
+
+    T_S1: float
+    """Drive motor S1 torque command [N·m] (the engine torque on the rig, §7.3)."""
+    T_S2: float
+    """Load motor S2 torque command [N·m]; positive brakes the driveline (sign of Figure 3.1)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Disturbance(JointGroup):
+    """Injected disturbances: load-torque pulses/steps and identification pulses p1, p2 (Figure 5.5)."""
+
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
+        ("primary_servo", None, None, "p1"),
+        ("secondary_servo", None, None, "p2"),
+        ("load_motor", None, None, "T_load"),
+    )
+
+    p1: float = 0.0
+    """Pulse added to the primary servo torque [N·m]."""
+    p2: float = 0.0
+    """Pulse added to the secondary servo torque [N·m]."""
+    T_load: float = 0.0
+    """Torque added to the load motor command [N·m]."""
+
+
+# --------------------------------------------------------------------------------------------------
+# Signal groups
+
+
+class ShiftMode(IntEnum):
+    """Which pulley-speed limit applies (§7.1): 4, 6 or 10 mm/s."""
+
+    NORMAL = 0
+    KICKDOWN = 1
+    EMERGENCY = 2
+
+
+@dataclass(frozen=True, slots=True)
+class References(SignalGroup):
+    """Strategy → controllers: the CVT component controller's references for one sample (§4.3, §7)."""
+
+    r_g_ref: float
+    """Geometric ratio reference r_g,ref [-]."""
+    x_p_dot_ref: float
+    """Primary sheave speed reference ẋ_p,ref [m/s] (rate-limited, 5 Hz Butterworth, §7.1)."""
+    theta_mp_ref: float
+    """Primary servo angle reference θ_mp,ref [rad] (static reconstruction eq. 3.9 + 4.2)."""
+    nu_ref: float
+    """Slip reference ν_ref [-] (§7.2)."""
+    T_p_est: float
+    """Estimated variator input torque T_p [N·m] (engine map and TC state, §4.3)."""
+    T_ice: float
+    """Engine (drive motor) torque T_ICE [N·m] used by the switching rules (§7)."""
+    tc_locked: bool
+    """Torque-converter lock-up clutch closed."""
+    shift_mode: ShiftMode
+    """Active pulley-speed limit."""
+
+
+@dataclass(frozen=True, slots=True)
+class DriverSignals(SignalGroup):
+    """Driver → strategy: the driver's inputs and what it sees, for one sample (§7.3)."""
+
+    v_ref: float
+    """Cycle speed v_FTP [m/s]."""
+    v: float
+    """Vehicle speed v [m/s] as the driver sees it."""
+    throttle: float
+    """Throttle (accelerator) position [-], 0…1 (back-computed from the torque map on the rig)."""
+    T_e_demand: float
+    """Engine torque demand [N·m]."""
+    T_brake: float
+    """Brake torque demand at the wheels [N·m]."""
+
+
+@dataclass(frozen=True, slots=True)
+class TcCommand(SignalGroup):
+    """Strategy → plant: torque-converter lock-up clutch command."""
+
+    lock: bool
+    """Lock-up clutch closed."""
+
+
+# --------------------------------------------------------------------------------------------------
+# Diagnostics
+
+
+class DiagnosticLevel(IntEnum):
+    """``diagnostic_msgs/DiagnosticStatus`` levels."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
+@dataclass(frozen=True, slots=True)
+class DiagnosticStatus:
+    """One component's health: who, how well, why, and named values (modes, gains, counters)."""
+
+    name: str
+    level: DiagnosticLevel
+    message: str
+    hardware_id: str = ""
+    values: Mapping[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostics(_Base):
+    """``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics``."""
+
+    status: tuple[DiagnosticStatus, ...] = ()

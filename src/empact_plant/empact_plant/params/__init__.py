@@ -1,0 +1,207 @@
+"""Plant parameter sets, loaded from the YAML files beside this module.
+
+Each leaf of a YAML file is ``{value: <number>, unit: <text>, source: <provenance>}`` and the
+provenance must start with ``thesis`` (stated in the thesis; cite where), ``derived`` (computed from
+stated figures; say which) or ``assumed`` (not stated; say why the value is plausible). The loader
+refuses a leaf without one, an unknown key, or a missing key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from empact_plant.errors import ParameterError
+from empact_plant.geometry import GeometryParams
+
+__all__ = [
+    "PARAMETER_SETS",
+    "ActuationParams",
+    "PlantParams",
+    "ServoParams",
+    "load_params",
+    "provenance",
+]
+
+PARAMETER_SETS = ("rig-p2", "rig-p1", "audi-a3")
+"""The shipped parameter sets; ``rig-p2`` is the default (the FTP72 prototype of chapter 7)."""
+
+_PROVENANCE_KINDS = ("thesis", "derived", "assumed")
+
+
+@dataclass(frozen=True, slots=True)
+class ServoParams:
+    """One servo motor and its amplifier (Table A.1, eq. 2.3–2.4)."""
+
+    k: float
+    """Torque constant k [N·m/A]."""
+    R: float
+    """Terminal resistance R [Ω]."""
+    J: float
+    """Rotor inertia J [kg·m²]."""
+    T_max: float
+    """Peak torque T_max [N·m]."""
+    T_cont: float
+    """Continuous torque [N·m]."""
+    amp_loss: float
+    """Amplifier loss [W] (25 W, §2.2.1)."""
+
+    def __post_init__(self) -> None:
+        for name in ("k", "R", "J", "T_max", "T_cont"):
+            if not getattr(self, name) > 0.0:
+                raise ParameterError(f"servo.{name}", getattr(self, name), "must be > 0")
+
+
+@dataclass(frozen=True, slots=True)
+class ActuationParams:
+    """Empact actuation kinematics (§3.3.1, eq. 3.29–3.38, 4.1–4.2)."""
+
+    z: float
+    """Annulus / sun radius ratio of the four equal epicyclic sets z [-]."""
+    s: float
+    """Screw spindle lead per radian s [m/rad]."""
+    r_w: float
+    """Worm reduction, primary servo → primary ring r_w [-]."""
+    r_c: float
+    """Chain reduction, secondary servo side r_c [-]."""
+    r_r: float
+    """Planetary reduction, secondary servo side r_r [-]."""
+
+    def __post_init__(self) -> None:
+        for name in ("z", "s", "r_w", "r_c", "r_r"):
+            if not getattr(self, name) > 0.0:
+                raise ParameterError(f"actuation.{name}", getattr(self, name), "must be > 0")
+        if self.z <= 1.0:
+            raise ParameterError("actuation.z", self.z, "must be > 1 (annulus larger than sun)")
+
+    @property
+    def r_p(self) -> float:
+        """Primary servo → primary sheave reduction r_p = r_w / (s z) [1/m] (eq. B.2)."""
+        return self.r_w / (self.s * self.z)
+
+    @property
+    def r_s(self) -> float:
+        """Secondary servo → secondary sheave reduction r_s = r_r r_c / (s z) [1/m] (eq. B.2)."""
+        return self.r_r * self.r_c / (self.s * self.z)
+
+
+@dataclass(frozen=True, slots=True)
+class PlantParams:
+    """A whole parameter set. Sections are added as the plant model grows."""
+
+    name: str
+    geometry: GeometryParams
+    actuation: ActuationParams
+    servo_p: ServoParams
+    servo_s: ServoParams
+
+
+def _section_type(cls: type, name: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    return hints[name]
+
+
+def _build(cls: type, data: Any, path: str, sources: dict[str, str]) -> Any:
+    if not isinstance(data, dict):
+        raise ParameterError(path, data, "must be a mapping")
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise ParameterError(f"{path}.{unknown[0]}", data[unknown[0]], f"unknown key; known: {names}")
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        key = f"{path}.{f.name}" if path else f.name
+        if f.name not in data:
+            if f.default is not dataclasses.MISSING:
+                continue
+            raise ParameterError(key, None, "missing")
+        kind = _section_type(cls, f.name)
+        raw = data[f.name]
+        if dataclasses.is_dataclass(kind):
+            kwargs[f.name] = _build(typing.cast(type, kind), raw, key, sources)
+        elif kind is str:
+            kwargs[f.name] = raw
+        else:
+            kwargs[f.name] = _leaf(raw, key, kind, sources)
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # pragma: no cover - a dataclass/YAML mismatch is a bug in the file
+        raise ParameterError(path, data, str(exc)) from None
+
+
+def _leaf(raw: Any, key: str, kind: Any, sources: dict[str, str]) -> Any:
+    if not isinstance(raw, dict) or "value" not in raw or "source" not in raw:
+        raise ParameterError(key, raw, "must be {value: ..., unit: ..., source: ...}")
+    source = str(raw["source"]).strip()
+    if not source.startswith(_PROVENANCE_KINDS):
+        raise ParameterError(key, source, f"provenance must start with one of {_PROVENANCE_KINDS}")
+    sources[key] = source
+    value = raw["value"]
+    origin = typing.get_origin(kind)
+    if origin in (tuple, list):
+        if not isinstance(value, list):
+            raise ParameterError(key, value, "must be a list")
+        out = tuple(_number(v, key) for v in value)
+        return out
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(key, value, "must be true or false")
+        return value
+    if isinstance(kind, types.UnionType):  # pragma: no cover - not used yet
+        return value
+    return _number(value, key)
+
+
+def _number(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(key, value, "must be a number")
+    number = float(value)
+    if not math.isfinite(number):
+        raise ParameterError(key, value, "must be finite")
+    return number
+
+
+def _read(name: str | Path) -> tuple[str, Any]:
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        if not path.is_file():
+            raise ParameterError("config", str(name), "no such parameter file")
+        text = path.read_text()
+        label = path.stem
+    else:
+        if str(name) not in PARAMETER_SETS:
+            raise ParameterError("config", str(name), f"unknown parameter set; known: {list(PARAMETER_SETS)}")
+        text = resources.files(__package__).joinpath(f"{name}.yaml").read_text()
+        label = str(name)
+    try:
+        return label, yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError("config", str(name), f"is not valid YAML: {exc}") from None
+
+
+def load_params(name: str | Path = "rig-p2") -> PlantParams:
+    """Load a shipped parameter set by name (``rig-p2``, ``rig-p1``, ``audi-a3``) or a YAML file."""
+    label, data = _read(name)
+    if not isinstance(data, dict):
+        raise ParameterError("config", str(name), "must be a YAML mapping of sections")
+    data = dict(data)
+    data.setdefault("name", label)
+    return typing.cast(PlantParams, _build(PlantParams, data, "", {}))
+
+
+def provenance(name: str | Path = "rig-p2") -> dict[str, str]:
+    """Every parameter's dotted key and its provenance line."""
+    label, data = _read(name)
+    data = dict(data)
+    data.setdefault("name", label)
+    sources: dict[str, str] = {}
+    _build(PlantParams, data, "", sources)
+    return sources

@@ -1,0 +1,32 @@
+# Empact prototype P2 on the TU/e test rig (thesis §3.1, §A.1–A.2): the FTP72 set of chapter 7.
+# Every leaf: value, unit, source (thesis / derived / assumed — with where or why).
+
+geometry:
+  beta: {value: 0.19198621771937624, unit: rad, source: "assumed: 11 deg half wedge angle, the standard VDT pushbelt pulley (the CK2 variator is kept, §2)"}
+  a: {value: 0.155, unit: m, source: "assumed: CK2 centre distance for 2-litre engines (Jatco CK2 [1]); gives 0.5->2.0 in 6.5 s at 2 mm/s against ~7 s in §3.5"}
+  L0: {value: 0.632, unit: m, source: "assumed: VDT 24/9 pushbelt length for the CK2; R_0 = 51 mm, R_min = 28 mm at LOW 0.4"}
+  r_g_min: {value: 0.4, unit: "-", source: "thesis: LOW = 0.4 (Figure 3.6)"}
+  r_g_max: {value: 2.26, unit: "-", source: "thesis: OD = 2.26 (Figure 3.6)"}
+
+actuation:
+  z: {value: 2.0, unit: "-", source: "assumed: annulus/sun ratio of the four equal epicyclic sets; only the products s*z/r_w and r_r*r_c/(s*z) are observable"}
+  s: {value: 4.7746482927568605e-4, unit: m/rad, source: "assumed: 3 mm/rev spindle lead (3e-3 / 2 pi)"}
+  r_w: {value: 19.098593171027442, unit: "-", source: "derived: s*z/r_w = 5e-5 m/rad so that 1 rad of theta_mp = 0.05 mm of sheave travel (§6.4.1)"}
+  r_c: {value: 2.0, unit: "-", source: "assumed: chain reduction; only r_r*r_c is observable"}
+  r_r: {value: 23.873241463784303, unit: "-", source: "derived: r_r*r_c/(s*z) = 5e4 1/m so that T_ms = 0.2 N m gives F_s = 10 kN friction-free (§3.5)"}
+
+servo_p:
+  k: {value: 0.16931, unit: N m/A, source: "derived: from the stated voltage constant 17.73 V/krpm (k = K_e*60/(2 pi 1000)); Table A.1's 3.757 N m/A equals its continuous torque and contradicts K_e"}
+  R: {value: 0.65, unit: ohm, source: "thesis: Table A.1, P2 primary"}
+  J: {value: 7.1e-5, unit: kg m^2, source: "thesis: Table A.1, P2 primary"}
+  T_max: {value: 13.2, unit: N m, source: "thesis: Table A.1, P2 primary"}
+  T_cont: {value: 3.757, unit: N m, source: "thesis: Table A.1, P2 primary"}
+  amp_loss: {value: 25.0, unit: W, source: "thesis: amplifier dissipation 25 W (§2.2.1)"}
+
+servo_s:
+  k: {value: 0.114, unit: N m/A, source: "thesis: Table A.1, P2 secondary (consistent with 8.85 V/krpm = 0.0845 N m/A within the usual torque/voltage constant spread)"}
+  R: {value: 0.659, unit: ohm, source: "thesis: Table A.1, P2 secondary"}
+  J: {value: 3.68e-5, unit: kg m^2, source: "thesis: Table A.1, P2 secondary"}
+  T_max: {value: 0.829, unit: N m, source: "thesis: Table A.1, P2 secondary"}
+  T_cont: {value: 0.515, unit: N m, source: "thesis: Table A.1, P2 secondary"}
+  amp_loss: {value: 25.0, unit: W, source: "thesis: amplifier dissipation 25 W (§2.2.1)"}
