@@ -266,7 +266,8 @@ class Measurement(JointGroup):
     omega_l: float
     """Load motor S2 (or dyno roller) speed ω_l [rad/s]."""
     T_S2: float
-    """Load torque T_S2 [N·m] (torque sensor at the load motor; brake torque on the dyno)."""
+    """Load motor torque T_S2 [N·m] on the driveline (torque sensor at the load motor; the dyno brake in
+    the vehicle), positive in the sense of forward rotation: a braking load is negative (§6.4)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -381,7 +382,8 @@ class MotorCommand(JointGroup):
     T_S1: float
     """Drive motor S1 torque command [N·m] (the engine torque on the rig, §7.3)."""
     T_S2: float
-    """Load motor S2 torque command [N·m]; positive brakes the driveline (sign of Figure 3.1)."""
+    """Load motor S2 torque command [N·m], exerted on the driveline, positive in the sense of forward
+    rotation: a braking load is negative (the convention of §6.3–6.4, "T_S2 = −50 N·m")."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -399,7 +401,8 @@ class Disturbance(JointGroup):
     p2: float = 0.0
     """Pulse added to the secondary servo torque [N·m]."""
     T_load: float = 0.0
-    """Torque added to the load motor command [N·m]."""
+    """Torque added to the load motor command [N·m] (same sign as ``MotorCommand.T_S2``: −50 N·m is
+    the extra braking load pulse of §6.4.1)."""
 
 
 # --------------------------------------------------------------------------------------------------
