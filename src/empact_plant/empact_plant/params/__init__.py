@@ -149,8 +149,7 @@ def _leaf(raw: Any, key: str, kind: Any, sources: dict[str, str]) -> Any:
     if origin in (tuple, list):
         if not isinstance(value, list):
             raise ParameterError(key, value, "must be a list")
-        out = tuple(_number(v, key) for v in value)
-        return out
+        return tuple(_number(v, key) for v in value)
     if kind is bool:
         if not isinstance(value, bool):
             raise ParameterError(key, value, "must be true or false")

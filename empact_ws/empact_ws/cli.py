@@ -1,0 +1,89 @@
+"""The ``empact`` command: one entry point for every tool of the workspace.
+
+Each package contributes its subcommands through a ``register(subparsers)`` function; a package
+whose module is not there (or not importable) contributes nothing, so ``--help`` lists only what works.
+Errors of the project's packages become one line on stderr and exit code 2; anything else is a bug and
+keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+__all__ = ["build_parser", "main"]
+
+# (module, human name) of every package that may contribute subcommands, in --help order.
+_CONTRIBUTORS = (
+    "empact_ws.run_cli",
+    "empact_ws.batch",
+    "empact_ws.analysis",
+    "empact_ws.replay",
+    "empact_plant.cli",
+    "empact_control.cli",
+    "empact_control.ident.cli",
+    "empact_strategy.cli",
+)
+
+
+def _project_errors() -> tuple[type[BaseException], ...]:
+    errors: list[type[BaseException]] = []
+    for module, name in (
+        ("empact_msgs_py.errors", "ContractError"),
+        ("empact_plant.errors", "PlantError"),
+        ("empact_control.errors", "ControlError"),
+        ("empact_control.ident.errors", "IdentError"),
+        ("empact_strategy.errors", "StrategyError"),
+        ("empact_ws.errors", "EmpactError"),
+    ):
+        try:
+            errors.append(getattr(importlib.import_module(module), name))
+        except (ImportError, AttributeError):
+            continue
+    return tuple(errors)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser, with every available contributor registered."""
+    parser = argparse.ArgumentParser(
+        prog="empact",
+        description="Empact CVT control stack: simulate the rig, run experiments and drive cycles, "
+        "analyse bags, identify and design controllers.",
+        epilog="Run 'empact <command> --help' for a command's options.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="<command>")
+    for module in _CONTRIBUTORS:
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name and module.startswith(exc.name):
+                continue  # that part of the workspace is not built yet
+            raise
+        register = getattr(mod, "register", None)
+        if register is not None:
+            register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``empact`` with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func = getattr(args, "func", None)
+    if func is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(func(args) or 0)
+    except KeyboardInterrupt:
+        print("empact: interrupted", file=sys.stderr)
+        return 130
+    except _project_errors() as exc:
+        print(f"empact {args.command}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""Malformed carriers raise a MessageError that names the message, the field and the value."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+import empact_msgs_py as m
+from empact_msgs_py.types import ShiftMode
+
+
+def _measurement() -> m.Measurement:
+    fields = [a for j in m.Measurement.JOINTS for a in j[1:] if a is not None]
+    return m.Measurement(stamp_ns=10, **{f: 0.5 * i for i, f in enumerate(fields)})
+
+
+def _refs() -> m.References:
+    return m.References(stamp_ns=3, r_g_ref=1.0, x_p_dot_ref=0.0, theta_mp_ref=2.0, nu_ref=0.01,
+                        T_p_est=40.0, T_ice=40.0, tc_locked=True, shift_mode=ShiftMode.NORMAL)
+
+
+def test_wrong_joint_names() -> None:
+    msg = _measurement().to_msg()
+    msg.name = ["primary_servo", "secondary_servo", "primary_shaft", "secondary_shaft", "drive_motor", "oops"]
+    with pytest.raises(m.MessageError, match=r"Measurement\.name .*oops.*expected joints"):
+        m.Measurement.from_msg(msg)
+
+
+def test_reordered_joint_names_are_rejected_not_silently_mapped() -> None:
+    msg = _measurement().to_msg()
+    msg.name = list(reversed(msg.name))
+    with pytest.raises(m.MessageError, match="expected joints"):
+        m.Measurement.from_msg(msg)
+
+
+@pytest.mark.parametrize("column", ["position", "velocity", "effort"])
+def test_wrong_lengths(column: str) -> None:
+    msg = _measurement().to_msg()
+    setattr(msg, column, list(getattr(msg, column))[:-1])
+    with pytest.raises(m.MessageError, match=rf"Measurement\.{column} .*expected 6 values, got 5"):
+        m.Measurement.from_msg(msg)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_values(bad: float) -> None:
+    msg = _measurement().to_msg()
+    msg.velocity[3] = bad
+    with pytest.raises(m.MessageError) as info:
+        m.Measurement.from_msg(msg)
+    assert info.value.field == "secondary_shaft.velocity (omega_s)"
+    assert "not finite" in str(info.value)
+
+
+def test_command_with_spurious_position_column() -> None:
+    msg = m.PrimaryServoCommand(stamp_ns=1, T=0.3).to_msg()
+    msg.position = [1.0]
+    with pytest.raises(m.MessageError, match=r"PrimaryServoCommand\.position .*expected 0 values"):
+        m.PrimaryServoCommand.from_msg(msg)
+
+
+def test_signal_group_rejects_non_binary_flag_and_unknown_mode() -> None:
+    msg = _refs().to_msg()
+    i = list(msg.name).index("tc_locked")
+    msg.position[i] = 0.5
+    with pytest.raises(m.MessageError, match=r"References\.tc_locked = 0\.5: must be 0 or 1"):
+        m.References.from_msg(msg)
+    msg = _refs().to_msg()
+    msg.position[list(msg.name).index("shift_mode")] = 7.0
+    with pytest.raises(m.MessageError, match="shift_mode"):
+        m.References.from_msg(msg)
+
+
+def test_signal_group_rejects_filled_velocity() -> None:
+    msg = _refs().to_msg()
+    msg.velocity = [0.0] * len(msg.name)
+    with pytest.raises(m.MessageError, match="must be empty"):
+        m.References.from_msg(msg)
+
+
+def test_wrong_carrier_type() -> None:
+    with pytest.raises(m.MessageError, match="expected sensor_msgs/JointState"):
+        m.Measurement.from_msg(Float64(data=1.0))
+
+
+def test_typed_constructor_refuses_non_finite_and_bad_stamp() -> None:
+    with pytest.raises(m.MessageError, match=r"MotorCommand\.T_S1"):
+        m.MotorCommand(stamp_ns=0, T_S1=math.nan, T_S2=0.0)
+    with pytest.raises(m.MessageError, match="stamp_ns"):
+        m.MotorCommand(stamp_ns=-1, T_S1=0.0, T_S2=0.0)
+
+
+def test_unknown_topic_lists_the_known_ones() -> None:
+    with pytest.raises(m.UnknownTopicError, match="/empact/measurement"):
+        m.spec_for_topic("/empact/nope")
+
+
+def test_empty_joint_state_is_rejected() -> None:
+    with pytest.raises(m.MessageError, match="expected joints"):
+        m.Measurement.from_msg(JointState())
