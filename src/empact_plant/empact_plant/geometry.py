@@ -55,7 +55,7 @@ class GeometryParams:
             raise ParameterError("geometry.beta", self.beta, "must lie in (0, π/4) rad")
         if self.a <= 0.0:
             raise ParameterError("geometry.a", self.a, "must be > 0 m")
-        if self.L0 <= 2.0 * self.a:
+        if 2.0 * self.a >= self.L0:
             raise ParameterError("geometry.L0", self.L0, f"must exceed 2a = {2 * self.a} m")
         if not 0.0 < self.r_g_min < 1.0 < self.r_g_max:
             raise ParameterError("geometry.r_g_min/r_g_max", (self.r_g_min, self.r_g_max),
