@@ -1,0 +1,457 @@
+"""A lean single-threaded rclpy executor for the 1 kHz graph (SPEC §10, issue 8).
+
+Why: for the graph's per-tick message pattern rclpy's ``SingleThreadedExecutor`` spends most of a tick
+in its own bookkeeping — it rebuilds the wait set (one ``with handle`` per entity, a new
+``_rclpy.WaitSet``) on every iteration, wraps every callback in a ``Task`` around a coroutine, and
+executes one callback per wait. :class:`LeanExecutor` keeps the same public semantics and avoids that:
+
+* the entity lists, the held handles and the ``_rclpy.WaitSet`` are built once per *graph change*
+  (a node added or removed, an entity created or destroyed: anything that calls :meth:`wake`); each
+  iteration only re-arms the wait set (``rcl_wait`` clears the entries that were not ready, so every
+  entity is re-added — one C call each);
+* after a wait, every ready timer fires, every ready subscription is drained (up to
+  ``max_take_per_pass`` messages each) and every triggered guard condition's callback runs, all in one
+  pass and inline: a plain function callback is called directly, with no ``Task`` or coroutine;
+* coroutine callbacks, services, clients and other waitables (QoS event handlers) are rare and go
+  through the base class's ``Task`` machinery unchanged, so ``async`` callbacks and futures still work;
+* shutdown (of the executor or of the context) and ``destroy_node`` while spinning stop cleanly, and an
+  exception raised by a callback propagates out of ``spin_once``/``spin`` as with the stock executor.
+
+Differences from ``SingleThreadedExecutor``, all harmless for a single thread:
+
+* ``spin_once`` executes everything that is ready in one pass, not one callback;
+* callback groups are not consulted for the inline callbacks (one thread runs one callback at a time,
+  so every group's exclusion holds anyway); a suspended coroutine callback does not block the other
+  callbacks of its mutually exclusive group;
+* handles of the entities in the wait set stay "in use" between iterations, so an entity destroyed
+  while the executor holds it is freed at the next rebuild (triggered by the destroy itself), at
+  :meth:`LeanExecutor.shutdown`, or when the context shuts down.
+
+Use :func:`make_executor` to choose between ``"lean"`` (default for ``empact run``) and the stock
+``"single"`` for comparison.
+"""
+
+from __future__ import annotations
+
+import inspect
+import threading
+import time
+from collections.abc import Callable
+from contextlib import ExitStack, suppress
+from typing import TYPE_CHECKING, Any
+
+from rclpy.context import Context
+from rclpy.event_handler import EventHandler
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor, TimeoutObject
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+from rclpy.task import Future, Task
+from rclpy.utilities import timeout_sec_to_nsec
+from rclpy.waitable import NumberOfEntities
+
+from empact_ws.errors import ConfigError
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
+
+__all__ = ["EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+
+EXECUTOR_KINDS: tuple[str, ...] = ("lean", "single")
+"""Executor kinds :func:`make_executor` knows: ``lean`` (:class:`LeanExecutor`), ``single`` (rclpy's)."""
+
+
+def make_executor(kind: str, context: Context | None = None) -> Executor:
+    """An executor of ``kind`` (see :data:`EXECUTOR_KINDS`) on ``context`` (default: rclpy's global)."""
+    if kind == "lean":
+        return LeanExecutor(context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ConfigError(f"executor kind {kind!r} is unknown; choose one of {', '.join(EXECUTOR_KINDS)}")
+
+
+class _SubEntry:
+    """One subscription as the inline dispatch needs it."""
+
+    __slots__ = ("handle", "is_async", "msg_type", "raw", "sub", "with_info")
+
+    def __init__(self, sub: Subscription) -> None:
+        self.sub = sub
+        self.handle = sub.handle
+        self.msg_type = sub.msg_type
+        self.raw = sub.raw
+        self.with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
+        self.is_async = inspect.iscoroutinefunction(sub.callback)
+
+
+class _Plan:
+    """The wait set and the entity tables of one graph configuration, with their handles held."""
+
+    def __init__(self, executor: LeanExecutor) -> None:
+        self.stack = ExitStack()
+        try:
+            self._build(executor)
+        except BaseException:
+            self.stack.close()
+            raise
+
+    def _hold(self, handle: Any) -> bool:
+        try:
+            self.stack.enter_context(handle)
+        except InvalidHandle:
+            return False
+        return True
+
+    def _build(self, ex: LeanExecutor) -> None:
+        self.subs: dict[int, _SubEntry] = {}
+        self.timers: dict[int, Any] = {}
+        self.guards: dict[int, Any] = {}
+        self.services: dict[int, tuple[Any, Node]] = {}
+        self.clients: dict[int, tuple[Any, Node]] = {}
+        self.events: list[tuple[Any, Any, Node]] = []
+        self.waitables: list[tuple[Any, Node]] = []
+        sub_h: list[Any] = []
+        tmr_h: list[Any] = []
+        gc_h: list[Any] = []
+        srv_h: list[Any] = []
+        cli_h: list[Any] = []
+        extra = NumberOfEntities()
+        for node in ex.get_nodes():
+            for sub in node.subscriptions:
+                if self._hold(sub.handle):
+                    self.subs[sub.handle.pointer] = _SubEntry(sub)
+                    sub_h.append(sub.handle)
+            for tmr in node.timers:
+                if self._hold(tmr.handle):
+                    self.timers[tmr.handle.pointer] = tmr
+                    tmr_h.append(tmr.handle)
+            for gc in node.guards:
+                if self._hold(gc.handle):
+                    self.guards[gc.handle.pointer] = gc
+                    gc_h.append(gc.handle)
+            for srv in node.services:
+                if self._hold(srv.handle):
+                    self.services[srv.handle.pointer] = (srv, node)
+                    srv_h.append(srv.handle)
+            for cli in node.clients:
+                if self._hold(cli.handle):
+                    self.clients[cli.handle.pointer] = (cli, node)
+                    cli_h.append(cli.handle)
+            for wt in node.waitables:
+                event = getattr(wt, "_EventHandler__event", None) if type(wt) is EventHandler else None
+                if not self._hold(wt):
+                    continue
+                if event is not None:
+                    self.events.append((event, wt, node))
+                else:
+                    self.waitables.append((wt, node))
+                    extra += wt.get_num_entities()
+        # The executor's own guard (graph changes, new tasks, shutdown) and the SIGINT guard wake the
+        # wait but have no callback: None marks them.
+        for gc in (ex._guard, ex._sigint_gc):
+            if gc is not None and self._hold(gc.handle):
+                self.guards[gc.handle.pointer] = None
+                gc_h.append(gc.handle)
+        context_handle = ex.context.handle
+        if context_handle is None:
+            raise InvalidHandle("LeanExecutor: the context is already destroyed")
+        self.stack.enter_context(context_handle)
+        self.ws = _rclpy.WaitSet(
+            len(sub_h) + extra.num_subscriptions,
+            len(gc_h) + extra.num_guard_conditions,
+            len(tmr_h) + extra.num_timers,
+            len(cli_h) + extra.num_clients,
+            len(srv_h) + extra.num_services,
+            len(self.events) + extra.num_events,
+            ex.context.handle,
+        )
+        self.stack.callback(self.ws.destroy_when_not_in_use)
+        self.sub_handles = tuple(sub_h)
+        self.timer_handles = tuple(tmr_h)
+        self.guard_handles = tuple(gc_h)
+        self.service_handles = tuple(srv_h)
+        self.client_handles = tuple(cli_h)
+        self.event_handles = tuple(e[0] for e in self.events)
+
+    def arm(self) -> None:
+        """Re-add every entity: ``rcl_wait`` nulls the entries that were not ready."""
+        ws = self.ws
+        ws.clear_entities()
+        add = ws.add_subscription
+        for h in self.sub_handles:
+            add(h)
+        add = ws.add_guard_condition
+        for h in self.guard_handles:
+            add(h)
+        add = ws.add_timer
+        for h in self.timer_handles:
+            add(h)
+        add = ws.add_service
+        for h in self.service_handles:
+            add(h)
+        add = ws.add_client
+        for h in self.client_handles:
+            add(h)
+        add = ws.add_event  # events first, so event handler i has event index i
+        for h in self.event_handles:
+            add(h)
+        for wt, _node in self.waitables:
+            wt.add_to_wait_set(ws)
+
+    def close(self) -> None:
+        self.stack.close()
+
+
+class LeanExecutor(Executor):
+    """Single-threaded executor that builds its wait set once per graph change and dispatches inline.
+
+    Construct it like rclpy's executors: ``LeanExecutor(context=ctx)``. ``max_take_per_pass`` bounds the
+    messages taken from one subscription in one pass (the rest are taken in the next pass), so one
+    flooded topic cannot starve timers.
+    """
+
+    def __init__(self, *, context: Context | None = None, max_take_per_pass: int = 1000) -> None:
+        if max_take_per_pass < 1:
+            raise ConfigError(f"LeanExecutor max_take_per_pass must be >= 1, got {max_take_per_pass}")
+        self._plan: _Plan | None = None
+        self._dirty = True
+        self._spin_lock = threading.Lock()
+        self._spin_thread: int | None = None
+        self._max_take = int(max_take_per_pass)
+        super().__init__(context=context)
+
+    # -- graph changes -------------------------------------------------------------------------------
+
+    def wake(self) -> None:
+        """Wake the executor and rebuild its wait set (something was created, destroyed or shut down)."""
+        self._dirty = True
+        super().wake()
+
+    def add_node(self, node: Node) -> bool:
+        """Add ``node``; its entities join the wait set at the next iteration."""
+        self._dirty = True
+        return super().add_node(node)
+
+    def remove_node(self, node: Node) -> None:
+        """Remove ``node``; its entities leave the wait set at the next iteration."""
+        self._dirty = True
+        super().remove_node(node)
+
+    def _poke(self) -> None:
+        """Wake the wait without a rebuild (a future completed)."""
+        guard = self._guard
+        if guard is not None:
+            with suppress(InvalidHandle):
+                guard.trigger()
+
+    def _release(self) -> None:
+        plan, self._plan = self._plan, None
+        if plan is not None:
+            plan.close()
+
+    # -- spinning ------------------------------------------------------------------------------------
+
+    def spin(self) -> None:
+        """Execute callbacks until the executor or its context is shut down."""
+        while self._context.ok() and not self._is_shutdown:
+            self._spin_once_impl(-1, None)
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Wait up to ``timeout_sec`` (``None``/negative: forever, 0: not at all) and run all ready work."""
+        self._spin_once_impl(timeout_sec_to_nsec(timeout_sec), None)
+
+    def spin_once_until_future_complete(
+        self, future: Future, timeout_sec: float | TimeoutObject | None = None
+    ) -> None:
+        """As :meth:`spin_once`, returning early once ``future`` is done."""
+        future.add_done_callback(lambda _f: self._poke())
+        seconds = timeout_sec.timeout if isinstance(timeout_sec, TimeoutObject) else timeout_sec
+        self._spin_once_impl(timeout_sec_to_nsec(seconds), future.done)
+
+    def spin_until_future_complete(self, future: Future, timeout_sec: float | None = None) -> None:
+        """Execute callbacks until ``future`` is done, ``timeout_sec`` passed, or shutdown."""
+        future.add_done_callback(lambda _f: self._poke())
+        if timeout_sec is None or timeout_sec < 0:
+            while self._context.ok() and not self._is_shutdown and not future.done():
+                self._spin_once_impl(-1, future.done)
+            return
+        end = time.monotonic_ns() + int(timeout_sec * 1e9)
+        while self._context.ok() and not self._is_shutdown and not future.done():
+            left = end - time.monotonic_ns()
+            if left <= 0:
+                return
+            self._spin_once_impl(left, future.done)
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Stop spinning, release every held handle and destroy the executor's guard conditions.
+
+        Called from another thread while spinning, it waits up to ``timeout_sec`` (``None``: forever)
+        for the current pass to finish; called from a callback, the pass ends after that callback.
+        """
+        with self._shutdown_lock:
+            self._is_shutdown = True
+        self._poke()
+        if self._spin_thread == threading.get_ident():
+            return True  # inside a callback: the spinning frame releases on its way out
+        wait = -1 if timeout_sec is None or timeout_sec < 0 else timeout_sec
+        if not self._spin_lock.acquire(timeout=wait):
+            return False
+        try:
+            self._release()
+            return super().shutdown(timeout_sec=0)
+        finally:
+            self._spin_lock.release()
+
+    def __del__(self) -> None:
+        plan = getattr(self, "_plan", None)
+        if plan is not None:
+            plan.close()
+        if hasattr(self, "_sigint_gc"):
+            super().__del__()
+
+    def _spin_once_impl(self, timeout_ns: int, condition: Callable[[], bool] | None) -> None:
+        if not self._spin_lock.acquire(blocking=False):
+            raise RuntimeError("LeanExecutor: spin_once called from two threads at once")
+        self._spin_thread = threading.get_ident()
+        try:
+            if self._is_shutdown or not self._context.ok():
+                return
+            if self._tasks:
+                self._run_tasks()
+            if condition is not None and condition():
+                return
+            plan = self._plan
+            if plan is None or self._dirty:
+                self._release()
+                self._dirty = False  # before gathering: a change during the build re-dirties
+                plan = self._plan = _Plan(self)
+            plan.arm()
+            plan.ws.wait(timeout_ns)
+            if self._is_shutdown:
+                return
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            self._dispatch(plan)
+        finally:
+            if self._is_shutdown or not self._context.ok():
+                self._release()
+            self._spin_thread = None
+            self._spin_lock.release()
+
+    # -- dispatch ------------------------------------------------------------------------------------
+
+    def _dispatch(self, plan: _Plan) -> None:
+        """Run everything ``plan.ws`` reports ready; stop early if a callback changes the graph."""
+        ws = plan.ws
+        ready_guards = [plan.guards[p] for p in ws.get_ready_entities("guard_condition") if p in plan.guards]
+        pending = [gc for gc in ready_guards if gc is not None]
+        try:
+            if plan.timers:
+                for ptr in ws.get_ready_entities("timer"):
+                    tmr = plan.timers.get(ptr)
+                    if tmr is None:
+                        continue
+                    handle = tmr.handle
+                    if not handle.is_timer_ready():  # rcl reports cancelled timers ready
+                        continue
+                    handle.call_timer()
+                    cb = tmr.callback
+                    if cb is not None:
+                        self._call(cb, ())
+                    if self._dirty or self._is_shutdown:
+                        return
+            max_take = self._max_take
+            for ptr in ws.get_ready_entities("subscription"):
+                entry = plan.subs.get(ptr)
+                if entry is None:
+                    continue
+                take = entry.handle.take_message
+                msg_type, raw, with_info = entry.msg_type, entry.raw, entry.with_info
+                sub = entry.sub
+                for _ in range(max_take):
+                    got = take(msg_type, raw)
+                    if got is None:
+                        break
+                    if entry.is_async:
+                        self._call(sub.callback, got if with_info else (got[0],))
+                    elif with_info:
+                        sub.callback(got[0], got[1])
+                    else:
+                        sub.callback(got[0])
+                    if self._dirty or self._is_shutdown:
+                        return
+            while pending:
+                gc = pending.pop(0)
+                gc._executor_triggered = False
+                if gc.callback is not None:
+                    self._call(gc.callback, ())
+                if self._dirty or self._is_shutdown:
+                    return
+            self._dispatch_rare(plan)
+        finally:
+            for gc in pending:  # a guard trigger is consumed by the wait: give back the unhandled ones
+                with suppress(InvalidHandle):
+                    gc.trigger()
+
+    def _dispatch_rare(self, plan: _Plan) -> None:
+        """Services, clients and waitables, through the base class's Task handlers."""
+        ws = plan.ws
+        work: list[tuple[Any, Node, Callable[[Any], Any]]] = []
+        if plan.clients:
+            for ptr in ws.get_ready_entities("client"):
+                if ptr in plan.clients:
+                    cli, node = plan.clients[ptr]
+                    work.append((cli, node, self._take_client))
+        if plan.services:
+            for ptr in ws.get_ready_entities("service"):
+                if ptr in plan.services:
+                    srv, node = plan.services[ptr]
+                    work.append((srv, node, self._take_service))
+        for i, (_h, wt, node) in enumerate(plan.events):
+            if ws.is_ready("event", i):
+                wt._ready_to_take_data = True
+                work.append((wt, node, self._take_waitable))
+        for wt, node in plan.waitables:
+            if wt.is_ready(ws):
+                work.append((wt, node, self._take_waitable))
+        for entity, node, take in work:
+            if not entity.callback_group.can_execute(entity):
+                continue
+            self._run_task(self._make_handler(entity, node, take))
+            if self._dirty or self._is_shutdown:
+                return
+
+    def _call(self, callback: Callable[..., Any], args: tuple[Any, ...]) -> None:
+        """Call a plain callback inline; run a coroutine function as a Task (resumed by later passes)."""
+        if inspect.iscoroutinefunction(callback):
+            task = Task(callback, args, executor=self)
+            with self._tasks_lock:
+                self._tasks.append((task, None, None))
+            self._run_task(task)
+        else:
+            callback(*args)
+
+    def _run_task(self, task: Task) -> None:
+        task()
+        if task.done():
+            with self._tasks_lock:
+                self._tasks = [t for t in self._tasks if t[0] is not task]
+            exc = task.exception()
+            if exc is not None:
+                raise exc
+
+    def _run_tasks(self) -> None:
+        """Run or resume every pending task (``create_task``, suspended coroutine callbacks)."""
+        with self._tasks_lock:
+            tasks = [t[0] for t in self._tasks]
+        error: BaseException | None = None
+        for task in tasks:
+            if not task.executing() and not task.done():
+                task()
+                exc = task.exception() if task.done() else None
+                if exc is not None and error is None:
+                    error = exc
+        with self._tasks_lock:
+            self._tasks = [t for t in self._tasks if not t[0].done() and not t[0].cancelled()]
+        if error is not None:
+            raise error
