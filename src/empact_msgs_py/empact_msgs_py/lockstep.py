@@ -66,6 +66,11 @@ class AnswerBarrier:
         self.start(0)
 
     @property
+    def topics(self) -> frozenset[str]:
+        """Every topic the barrier waits for at some sample."""
+        return frozenset(self._streams)
+
+    @property
     def stamp_ns(self) -> int:
         """The sample being answered."""
         return self._stamp_ns

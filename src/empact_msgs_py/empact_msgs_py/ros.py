@@ -120,3 +120,66 @@ def qos_profile(kind: QosKind) -> Any:
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+# --------------------------------------------------------------------------------------------------
+# Node-side helpers: every node of the graph creates its endpoints from the topic table, so names,
+# carriers and QoS cannot drift apart.
+
+
+def create_publisher(node: Any, topic: str) -> Any:
+    """A publisher for a topic of :data:`empact_msgs_py.topics.TOPICS`."""
+    from empact_msgs_py.topics import spec_for_topic
+
+    spec = spec_for_topic(topic)
+    return node.create_publisher(carrier_type(spec.message), spec.name, qos_profile(spec.qos))
+
+
+def create_subscription(node: Any, topic: str, callback: Any, *, raw: bool = False) -> Any:
+    """A subscription to a topic of the graph (``raw=True``: the callback gets serialized bytes)."""
+    from empact_msgs_py.topics import spec_for_topic
+
+    spec = spec_for_topic(topic)
+    return node.create_subscription(carrier_type(spec.message), spec.name, callback, qos_profile(spec.qos),
+                                    raw=raw)
+
+
+def declare(node: Any, name: str, default: Any, description: str, *, read_only: bool = False,
+            floating_range: tuple[float, float] | None = None) -> Any:
+    """Declare a ROS parameter with a description (and range) and return its value."""
+    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if floating_range is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(floating_range[0]),
+                                                              to_value=float(floating_range[1]), step=0.0)]
+    return node.declare_parameter(name, default, descriptor).value
+
+
+def run_node(factory: Any, args: list[str] | None = None) -> None:
+    """``main()`` of a node executable, in the ros2/demos style.
+
+    ``factory(context)`` builds the node; it spins on the project's executor until Ctrl-C or shutdown.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(args=args, context=context)
+    node = None
+    try:
+        node = factory(context)
+        try:
+            from empact_ws.executor import LeanExecutor
+
+            executor: Any = LeanExecutor(context=context)
+        except ImportError:
+            executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -1,0 +1,161 @@
+"""The ``plant`` node: the simulated rig (or vehicle) on the graph's topics.
+
+Publishes ``/empact/measurement`` and ``/empact/ground_truth`` every 1 ms of sim time, takes the servo
+torque commands (one topic per controller, summed per servo), the motor commands, the TC command and
+disturbance injections, and reports health on ``/diagnostics``.
+
+Modes (parameter ``mode``):
+
+* ``lockstep`` — publish sample k, wait until every topic in ``answers`` due at k has answered with a
+  message stamped t_k, step, publish k+1. If an answer does not come within ``lockstep_timeout_s`` of
+  wall time the node raises :class:`~empact_msgs_py.lockstep.LockstepError` naming the silent topics.
+* ``free-run`` — step on a 1 kHz wall-clock timer with the latest commands (the real-time rig mode).
+
+Parameters: ``config`` (parameter set or YAML path), ``seed``, ``mode``, ``answers`` (``topic@rate_hz``
+strings), ``duration_s`` (0 = run until stopped), ``lockstep_timeout_s``, ``min_subscribers``
+(measurement subscribers to wait for before the first sample), ``initial.*`` (operating point).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from rclpy.context import Context
+from rclpy.node import Node
+
+from empact_msgs_py import ros
+from empact_msgs_py.lockstep import LockstepError
+from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
+from empact_plant.runner import INPUT_TOPICS, PlantRunner
+
+__all__ = ["PlantNode", "main", "parse_answers"]
+
+
+def parse_answers(items: list[str]) -> dict[str, float]:
+    """``["/empact/motor_command@100", ...]`` → ``{"/empact/motor_command": 100.0, ...}``."""
+    out: dict[str, float] = {}
+    for item in items:
+        if not item:
+            continue
+        topic, sep, rate = item.partition("@")
+        if not sep:
+            raise ValueError(f"answer {item!r} must be 'topic@rate_hz'")
+        try:
+            out[topic] = float(rate)
+        except ValueError:
+            raise ValueError(f"answer {item!r}: rate {rate!r} is not a number") from None
+    return out
+
+
+class PlantNode(Node):
+    """ROS wrapper of :class:`empact_plant.runner.PlantRunner` over the plant core."""
+
+    def __init__(self, context: Context | None = None, *, plant: Any = None, **overrides: Any) -> None:
+        super().__init__("plant", context=context,
+                         parameter_overrides=[_param(k, v) for k, v in overrides.items()])
+        from empact_plant.model import OperatingPoint, Plant, PlantCommand
+        from empact_plant.params import load_params
+
+        config = ros.declare(self, "config", "rig-p2", "plant parameter set name or YAML file", read_only=True)
+        seed = ros.declare(self, "seed", 0, "seed of the sensor-noise generator", read_only=True)
+        self.mode = ros.declare(self, "mode", "lockstep", "lockstep | free-run", read_only=True)
+        if self.mode not in ("lockstep", "free-run"):
+            raise ValueError(f"parameter mode = {self.mode!r}: must be 'lockstep' or 'free-run'")
+        answers = parse_answers(list(ros.declare(
+            self, "answers", [""], "topics the plant waits for in lockstep, as 'topic@rate_hz'", read_only=True)))
+        duration = float(ros.declare(self, "duration_s", 0.0, "sim time to run [s]; 0 = until stopped",
+                                     floating_range=(0.0, 1e6)))
+        self.timeout_s = float(ros.declare(self, "lockstep_timeout_s", 10.0,
+                                           "wall time an answer may take before the run fails [s]",
+                                           floating_range=(0.01, 3600.0)))
+        self.min_subscribers = int(ros.declare(self, "min_subscribers", 1,
+                                               "measurement subscribers to wait for before the first sample"))
+        initial = {k: ros.declare(self, f"initial.{k}", v, f"initial operating point: {k}", read_only=True)
+                   for k, v in (("r_g", 1.0), ("omega_p", 200.0), ("T_ms", 0.2), ("T_load", 0.0),
+                                ("tc_locked", True))}
+        self.params = load_params(config)
+        if plant is None:
+            plant = Plant(self.params, seed=int(seed))
+            plant.settle(OperatingPoint(**initial))
+        self.runner = PlantRunner(plant, PlantCommand, answers if self.mode == "lockstep" else {},
+                                  duration_s=duration or None, tc_lock_initial=bool(initial["tc_locked"]))
+        self.pub_meas = ros.create_publisher(self, "/empact/measurement")
+        self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
+        self.pub_diag = ros.create_publisher(self, "/diagnostics")
+        for topic, cls in INPUT_TOPICS.items():
+            ros.create_subscription(self, topic, self._make_callback(topic, cls))
+        self.started = False
+        self.finished = False
+        self.error: LockstepError | None = None
+        self._last_progress = time.monotonic()
+        self.create_timer(0.05, self._supervise)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.mode == "free-run":
+            self.create_timer(self.runner.plant.dt, self._free_run_tick)
+
+    def _make_callback(self, topic: str, cls: type) -> Any:
+        def callback(msg: Any) -> None:
+            typed = cls.from_msg(msg)  # type: ignore[attr-defined]
+            if self.runner.offer(topic, typed, lockstep=self.mode == "lockstep") and self.started:
+                self._step()
+
+        return callback
+
+    def _publish(self, meas: Any, truth: Any) -> None:
+        self.pub_meas.publish(meas.to_msg())
+        self.pub_truth.publish(truth.to_msg())
+        self._last_progress = time.monotonic()
+
+    def _step(self) -> None:
+        if self.runner.finished():
+            self.finished = True
+            return
+        self._publish(*self.runner.advance())
+
+    def _free_run_tick(self) -> None:
+        if self.started and not self.finished:
+            self._step()
+
+    def _supervise(self) -> None:
+        if not self.started:
+            if self.pub_meas.get_subscription_count() >= self.min_subscribers:
+                self.started = True
+                self._publish(*self.runner.first())
+            return
+        if self.mode == "lockstep" and not self.finished and not self.runner.barrier.ready():
+            waited = time.monotonic() - self._last_progress
+            if waited > self.timeout_s:
+                missing = self.runner.barrier.missing()
+                self.error = LockstepError(
+                    f"lockstep stalled at t = {self.runner.barrier.stamp_ns * 1e-9:.3f} s: no answer from "
+                    f"{', '.join(missing)} within {self.timeout_s:g} s")
+                self.get_logger().error(str(self.error))
+                self._publish_diagnostics()
+                raise self.error
+
+    def _publish_diagnostics(self) -> None:
+        counters = dict(getattr(self.runner.plant, "counters", {}) or {})
+        level = DiagnosticLevel.ERROR if self.error else (
+            DiagnosticLevel.WARN if any(counters.values()) else DiagnosticLevel.OK)
+        message = str(self.error) if self.error else ("commands rejected or saturated" if level else "ok")
+        values = {"mode": self.mode, "t_s": f"{self.runner.plant.t_ns * 1e-9:.3f}",
+                  "samples": str(self.runner.samples_published)}
+        values.update({k: str(v) for k, v in counters.items()})
+        status = DiagnosticStatus(name="plant", level=level, message=message, values=values)
+        self.pub_diag.publish(Diagnostics(stamp_ns=self.runner.plant.t_ns, status=(status,)).to_msg())
+
+
+def _param(name: str, value: Any) -> Any:
+    from rclpy.parameter import Parameter
+
+    return Parameter(name, value=value)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the plant node (``ros2 run empact_plant plant`` or ``python -m empact_plant.nodes.plant_node``)."""
+    ros.run_node(PlantNode, args)
+
+
+if __name__ == "__main__":
+    main()
