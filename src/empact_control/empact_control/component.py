@@ -1,0 +1,98 @@
+"""The CVT component controller (§4.3): estimator, K1, K2, K3 with feedforward, scheduling, switching
+and a measurement watchdog, closed in the sequential order K1 → K2 → K3.
+
+This is the ROS-free core the batch runner uses; the three ROS nodes each wrap one of
+:attr:`ComponentController.k1`, :attr:`k2`, :attr:`k3` with their own :class:`Watchdog`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from empact_control.config import ControllerConfig
+from empact_control.controllers import RatioController, SlipController, VelocityController
+from empact_control.estimator import Estimator
+from empact_control.feedforward import TractionCurve
+from empact_control.watchdog import Watchdog
+from empact_msgs_py.types import (
+    DiagnosticLevel,
+    DiagnosticStatus,
+    Measurement,
+    PrimaryServoCommand,
+    References,
+    SecondaryServoCommand,
+)
+from empact_plant.params import PlantParams
+
+__all__ = ["ComponentController"]
+
+
+class ComponentController:
+    """K1 (ratio), K2 (secondary-servo velocity), K3 (slip + clamping feedforward) for one plant.
+
+    ``update(meas, refs)`` answers the measurement stamped t_k with three commands stamped t_k.
+    """
+
+    def __init__(self, params: PlantParams, cfg: ControllerConfig | None = None, *,
+                 mu: TractionCurve | None = None) -> None:
+        self.params = params
+        self.cfg = cfg if cfg is not None else ControllerConfig()
+        self.estimator = Estimator(params)
+        self.k1 = RatioController(params, self.cfg)
+        self.k2 = VelocityController(params, self.cfg, self.estimator)
+        self.k3 = SlipController(params, self.cfg, mu=mu, estimator=self.estimator)
+        self.watchdog = Watchdog(period_ns=round(self.cfg.dt * 1e9), max_periods=self.cfg.watchdog_periods,
+                                 recover=self.cfg.watchdog_recover)
+
+    def reset(self) -> None:
+        """All controllers and the watchdog back to their initial state."""
+        self.k1.reset()
+        self.k2.reset()
+        self.k3.reset()
+        self.watchdog.reset()
+
+    def update(self, meas: Measurement, refs: References, now_ns: int | None = None
+               ) -> tuple[PrimaryServoCommand, SecondaryServoCommand, SecondaryServoCommand]:
+        """(K1 → T_mp, K2 → T_ms part, K3 → T_ms part incl. feedforward), stamped with the measurement's stamp."""
+        stamp = meas.stamp_ns
+        t = stamp * 1e-9
+        ok = self.watchdog.observe(stamp, now_ns)
+        if ok:
+            for k in (self.k1, self.k2, self.k3):
+                k.set_reference(refs)
+            u1 = self.k1.update(t, meas)
+            u2 = self.k2.update(t, meas)
+            u3 = self.k3.update(t, meas)
+        else:
+            u1, u2, u3 = self.k1.safe(t), self.k2.safe(t), self.k3.safe(t)
+        return (PrimaryServoCommand(stamp_ns=stamp, T=u1), SecondaryServoCommand(stamp_ns=stamp, T=u2),
+                SecondaryServoCommand(stamp_ns=stamp, T=u3))
+
+    def tick(self, now_ns: int) -> tuple[float, float, float] | None:
+        """Timer tick with no new measurement: the safe torques if the watchdog trips, else ``None``."""
+        if self.watchdog.check(now_ns):
+            return None
+        t = now_ns * 1e-9
+        return self.k1.safe(t), self.k2.safe(t), self.k3.safe(t)
+
+    def snapshot(self) -> dict[str, Any]:
+        """State of every part (for logs and /diagnostics)."""
+        return {"k1": self.k1.snapshot(), "k2": self.k2.snapshot(), "k3": self.k3.snapshot(),
+                "watchdog": {"tripped": self.watchdog.tripped, "reason": self.watchdog.reason,
+                             "trips": self.watchdog.trips}}
+
+    def diagnostics(self) -> list[DiagnosticStatus]:
+        """One /diagnostics status per controller: level, mode/reason and named values."""
+        out = []
+        wd = self.watchdog
+        for k in (self.k1, self.k2, self.k3):
+            snap = k.snapshot()
+            if wd.tripped:
+                level, msg = DiagnosticLevel.ERROR, f"safe state: {wd.reason}"
+            elif snap.get("saturated"):
+                level, msg = DiagnosticLevel.WARN, "output saturated"
+            else:
+                level, msg = DiagnosticLevel.OK, str(snap.get("mode", "on"))
+            values = {key: f"{v:.6g}" if isinstance(v, float) else str(v) for key, v in snap.items()}
+            out.append(DiagnosticStatus(name=k.name, level=level, message=msg, values=values))
+        return out

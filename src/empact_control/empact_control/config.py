@@ -1,0 +1,222 @@
+"""Tunables of the CVT component controller, one validated frozen dataclass (§4.3, §5.4.1, §6.1–6.3).
+
+Every default states its provenance (``thesis`` / ``derived`` / ``assumed``) in its docstring. The same
+flat keys are used in YAML files (``ControllerConfig.from_yaml``), in a scenario's ``controller:``
+mapping and as ROS parameters of the three controller nodes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from empact_control.errors import ConfigError
+
+__all__ = ["STRATEGIES", "ControllerConfig"]
+
+STRATEGIES = ("none", "off-tp20", "off-tp30", "integrator")
+"""The four K3 switching strategies of §6.3: no switching; K3 off for T_p < 20 N·m; off for T_p < 30 N·m;
+integrator switching (held when ẋ_p,ref < −2 mm/s or |T_ICE| < 20 N·m)."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Controller parameters (SI units)."""
+
+    dt: float = 1e-3
+    """Sample time T [s] (thesis §A.2: 1 kHz)."""
+    prewarp_hz: float = 10.0
+    """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
+
+    # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
+    k1_gain: float = 0.6
+    """K1 gain [N·m/rad]: high-frequency gain of the lead-lag (derived: tuned for ≈ 9 Hz bandwidth on the
+    rig-p2 linearization at r_g = 1, ν = 1 %; ``empact control loops`` reports the result)."""
+    k1_integrator_zero_hz: float = 2.0
+    """Zero of the lag part whose pole is at the origin [Hz] (assumed: a decade below crossover is the
+    usual choice, keeps the phase loss at 10 Hz at 11°; §5.4.1 gives no number)."""
+    k1_lead_zero_hz: float = 4.0
+    """Lead zero [Hz] (assumed: lead centred at 12 Hz so the phase loss is minimal at 10–15 Hz, §5.4.1)."""
+    k1_lead_pole_hz: float = 36.0
+    """Lead pole [Hz] (assumed: 3× above the 12 Hz lead centre, 53° phase lead)."""
+    k1_lowpass_hz: float = 30.0
+    """2nd-order Butterworth low-pass [Hz] (thesis §5.4.1)."""
+
+    # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
+    k2_gain: float = 0.002
+    """K2 gain [N·m/(rad/s)] (derived: tuned for ≈ 20 Hz bandwidth, §5.4.1, on the rig-p2 linearization)."""
+    k2_lag_zero_hz: float = 2.0
+    """Lag zero [Hz] (assumed: finite low-frequency boost, no integral action, §4.2)."""
+    k2_lag_pole_hz: float = 0.5
+    """Lag pole [Hz] (assumed: DC gain 4× the mid-band gain; finite, so θ_ms is not held stiff, §4.2)."""
+    k2_lead_zero_hz: float = 10.0
+    """Lead zero [Hz] (assumed: lead centred at the 20 Hz target bandwidth)."""
+    k2_lead_pole_hz: float = 40.0
+    """Lead pole [Hz] (assumed: lead centred at 20 Hz, 37° phase lead)."""
+
+    # K3 slip controller |ν̂| → T_ms (§6.1.1)
+    k3_gain: float = 0.4
+    """K3 integral gain at the nominal plant (r_g = 1, ν = 1 %) [N·m/s per unit slip] (derived: tuned for
+    ≈ 9 Hz slip-loop bandwidth on the rig-p2 linearization)."""
+    k3_zero_hz: float = 6.32
+    """Complex zero pair [Hz] (thesis §6.1.1)."""
+    k3_zero_zeta: float = 0.61
+    """Relative damping of the zero pair [-] (thesis §6.1.1)."""
+    k3_pole_hz: float = 175.0
+    """Lead pole [Hz] (thesis §6.1.1)."""
+    k3_lowpass_hz: float = 13.0
+    """2nd-order low-pass [Hz] (thesis §6.1.1)."""
+    k3_lowpass_zeta: float = 1.0
+    """Low-pass relative damping [-] (thesis §6.1.1)."""
+
+    # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
+    schedule_ratios: tuple[float, ...] = (0.5, 1.0, 2.0)
+    """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""
+    schedule_slip: tuple[float, ...] = (0.004, 0.008, 0.012, 0.018, 0.025)
+    """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
+    schedule_low: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
+    """g_K3 at LOW over ``schedule_slip`` [-] (derived from the linearization, see ``empact control loops``)."""
+    schedule_med: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
+    """g_K3 at MED over ``schedule_slip`` [-] (derived)."""
+    schedule_od: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
+    """g_K3 at OD over ``schedule_slip`` [-] (derived)."""
+
+    # Switching (§6.3, §7 intro)
+    strategy: str = "integrator"
+    """K3 switching strategy, one of :data:`STRATEGIES` (thesis §6.3; chapter 7 uses ``integrator``)."""
+    x_p_dot_hold: float = -2e-3
+    """K3 integrator held when ẋ_p,ref is below this [m/s] (thesis §7 intro: −2 mm/s)."""
+    T_ice_hold: float = 20.0
+    """K3 integrator held when |T_ICE| is below this [N·m] (thesis §7 intro: 20 N·m)."""
+    omega_s_off: float = 10.0
+    """K3 off below this secondary speed ω_s [rad/s] (thesis §7 intro: 10 rad/s ≈ 2 km/h)."""
+    omega_s_hysteresis: float = 1.0
+    """K3 back on above ω_s,off + this [rad/s] (assumed: avoids chattering at the threshold)."""
+    integrator_reset: bool = False
+    """Leak the K3 integrator to zero while held instead of freezing it (§4.2 asks that reset be possible)."""
+    fade_s: float = 0.05
+    """Bumpless transfer time [s]: K3's feedback part fades to zero over this when K3 switches off, and a
+    reset integrator leaks over it (assumed: 50 ms, short against the 0.1 s slip events of §4.2)."""
+
+    # Limits, feedforward, watchdog
+    T_ms_min: float = 0.0
+    """Lowest K3 output (clamping torque) [N·m] (thesis §6.3: the clamping forces saturate at 0 N)."""
+    T_ms_ff_min: float = 0.1
+    """Floor of the clamping feedforward [N·m] (thesis §7.2: minimal actuation torque T_ms = 0.1 N·m)."""
+    ff_safety: float = 1.0
+    """Factor on the feedforward clamping force [-] (1: the slip loop supplies the rest, §4.3)."""
+    watchdog_periods: int = 5
+    """Safe state when no fresh measurement for this many periods [-] (assumed: 5 ms, half the 10 Hz loops'
+    rise time)."""
+    watchdog_recover: int = 10
+    """Fresh samples in a row needed to leave the safe state [-] (assumed)."""
+    T_ms_safe: float = 0.4
+    """Clamping torque held in the safe state [N·m] (assumed: ≈ 20 kN, which transmits the rig's
+    peak torque at μ ≈ 0.09 in every ratio, cf. §2 and eq. 3.24)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            bad = isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            if f.type in ("float", float) and bad:
+                raise ConfigError(f.name, value, "must be a finite number")
+        positive = ("dt", "k1_gain", "k1_integrator_zero_hz", "k1_lead_zero_hz", "k1_lead_pole_hz",
+                    "k1_lowpass_hz", "k2_gain", "k2_lag_zero_hz", "k2_lag_pole_hz", "k2_lead_zero_hz",
+                    "k2_lead_pole_hz", "k3_gain", "k3_zero_hz", "k3_zero_zeta", "k3_pole_hz", "k3_lowpass_hz",
+                    "k3_lowpass_zeta", "fade_s", "ff_safety", "T_ms_safe")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(name, getattr(self, name), "must be > 0")
+        nyquist = 0.5 / self.dt
+        for name in ("prewarp_hz", "k1_lowpass_hz", "k1_lead_pole_hz", "k2_lead_pole_hz", "k3_pole_hz"):
+            if getattr(self, name) >= nyquist:
+                raise ConfigError(name, getattr(self, name), f"must be below the Nyquist frequency {nyquist} Hz")
+        if self.strategy not in STRATEGIES:
+            raise ConfigError("strategy", self.strategy, f"must be one of {list(STRATEGIES)}")
+        if self.T_ice_hold < 0 or self.omega_s_off < 0 or self.omega_s_hysteresis < 0:
+            raise ConfigError("T_ice_hold/omega_s_off/omega_s_hysteresis",
+                              (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
+        if self.T_ms_min < 0 or self.T_ms_ff_min < 0:
+            raise ConfigError("T_ms_min/T_ms_ff_min", (self.T_ms_min, self.T_ms_ff_min), "must be >= 0")
+        for name in ("watchdog_periods", "watchdog_recover"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(name, v, "must be an integer >= 1")
+        if not isinstance(self.integrator_reset, bool):
+            raise ConfigError("integrator_reset", self.integrator_reset, "must be true or false")
+        n = len(self.schedule_slip)
+        if n < 1 or any(b <= a for a, b in zip(self.schedule_slip, self.schedule_slip[1:], strict=False)):
+            raise ConfigError("schedule_slip", self.schedule_slip, "must be a strictly increasing list")
+        if len(self.schedule_ratios) != 3 or not (0 < self.schedule_ratios[0] < self.schedule_ratios[1]
+                                                    < self.schedule_ratios[2]):
+            raise ConfigError("schedule_ratios", self.schedule_ratios, "must be three increasing ratios > 0")
+        for name in ("schedule_low", "schedule_med", "schedule_od"):
+            row = getattr(self, name)
+            if len(row) != n or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in row):
+                raise ConfigError(name, row, f"must be {n} finite gains > 0 (one per schedule_slip entry)")
+
+    # ----------------------------------------------------------------------------------------------
+
+    @classmethod
+    def keys(cls) -> list[str]:
+        """The parameter names (YAML / ROS parameter keys)."""
+        return [f.name for f in fields(cls)]
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any] | None, base: ControllerConfig | None = None) -> ControllerConfig:
+        """A config from ``data`` (unknown keys rejected), over ``base`` (defaults if ``None``)."""
+        base = base if base is not None else cls()
+        if not data:
+            return base
+        if not isinstance(data, Mapping):
+            raise ConfigError("controller", data, "must be a mapping of parameter names to values")
+        known = cls.keys()
+        changes: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in known:
+                raise ConfigError(str(key), value, f"unknown controller parameter; known: {known}")
+            kind = next(f.type for f in fields(cls) if f.name == key)
+            if "tuple" in str(kind):
+                if not isinstance(value, (list, tuple)):
+                    raise ConfigError(key, value, "must be a list of numbers")
+                value = tuple(float(v) for v in value)
+            elif kind in ("float", float) and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            changes[key] = value
+        return dataclasses.replace(base, **changes)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> ControllerConfig:
+        """Load from a YAML file: a flat mapping, or a ROS params file ``{node: {ros__parameters: {...}}}``."""
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError("config", str(path), "no such controller parameter file")
+        try:
+            data = yaml.safe_load(p.read_text())
+        except yaml.YAMLError as exc:
+            raise ConfigError("config", str(path), f"is not valid YAML: {exc}") from None
+        if data is None:
+            return cls()
+        if not isinstance(data, dict):
+            raise ConfigError("config", str(path), "must be a YAML mapping")
+        merged: dict[str, Any] = {}
+        for key, value in data.items():
+            if isinstance(value, dict) and "ros__parameters" in value:
+                merged.update(value["ros__parameters"] or {})
+            else:
+                merged[key] = value
+        return cls.from_mapping(merged)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """Flat mapping of every parameter (tuples as lists), suitable for YAML / ROS parameters."""
+        out: dict[str, Any] = {}
+        for key in self.keys():
+            v = getattr(self, key)
+            out[key] = list(v) if isinstance(v, tuple) else v
+        return out

@@ -1,0 +1,268 @@
+"""The three discrete controllers of the CVT component controller (§4.3, §5.4.1, §6.1–6.3), at 1 kHz.
+
+Each is an object with ``reset()``, ``set_reference(refs)``, ``update(t, measurement) -> command``,
+``safe(t) -> command`` (watchdog safe state) and ``snapshot()``; they run identically in the ROS nodes,
+the batch runner and the tests. The continuous designs are in :mod:`empact_control.design`, discretized
+with Tustin + prewarping (:func:`empact_control.lti.discretize`).
+
+Bumpless transfer: every (re)activation starts from the controller's last output (the integrator state
+is initialized so that the first output equals it); switching K3 off fades its feedback part to zero
+over ``fade_s``; holding the integrator freezes its state, so the output stays continuous.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from empact_control.config import ControllerConfig
+from empact_control.design import k1_design, k2_design, k3_design
+from empact_control.estimator import Estimator
+from empact_control.feedforward import ClampingFeedforward, TractionCurve
+from empact_control.lti import DiscreteController, discretize
+from empact_control.scheduling import GainSchedule
+from empact_control.switching import SlipSwitch, SwitchState
+from empact_msgs_py.types import Measurement, References
+from empact_plant.params import PlantParams
+
+__all__ = ["RatioController", "SlipController", "VelocityController"]
+
+
+class _Base:
+    """Shared bits: the discrete loop, its limits and bumpless re-initialization."""
+
+    name = "controller"
+
+    def __init__(self, ctrl: DiscreteController, u_min: float, u_max: float) -> None:
+        self.ctrl = ctrl
+        self.u_min = u_min
+        self.u_max = u_max
+        self.u = 0.0
+        self.e = 0.0
+        self.in_safe = False
+        self.t = 0.0
+
+    def _bumpless(self, u_now: float, e: float, gain: float, offset: float = 0.0) -> None:
+        """Reset the state so that the next output for error ``e`` equals ``u_now``."""
+        r = self.ctrl.realization
+        self.ctrl.reset(0.0)
+        direct = gain * (r.D + r.k_i * r.T_w / 2.0) * e
+        self.ctrl.x_i = u_now - offset - direct if r.k_i else 0.0
+
+    def _common(self) -> dict[str, Any]:
+        return {"u": self.u, "e": self.e, "x_i": self.ctrl.x_i, "saturated": self.ctrl.saturated,
+                "safe": self.in_safe, "t": self.t}
+
+
+class RatioController(_Base):
+    """K1: primary servo angle θ_mp → primary servo torque T_mp (§5.4.1, §6.1.1).
+
+    Reads: References.theta_mp_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
+    Error e = θ_mp,ref − θ_mp [rad]; output saturated at ±T_max of the primary servo with
+    conditional-integration anti-windup.
+    """
+
+    name = "ratio_controller"
+
+    def __init__(self, params: PlantParams, cfg: ControllerConfig) -> None:
+        self.design = k1_design(cfg)
+        self.realization = discretize(self.design, cfg.dt, cfg.prewarp_hz)
+        limit = params.servo_p.T_max
+        super().__init__(DiscreteController(self.realization), -limit, limit)
+        self.theta_mp_ref = math.nan
+
+    def reset(self) -> None:
+        """Zero state, output and reference."""
+        self.ctrl.reset()
+        self.u = self.e = 0.0
+        self.in_safe = False
+        self.theta_mp_ref = math.nan
+
+    def set_reference(self, refs: References) -> None:
+        """Take θ_mp,ref [rad] from the references (a non-finite reference means "no command")."""
+        self.theta_mp_ref = float(refs.theta_mp_ref)
+
+    def update(self, t: float, meas: Measurement) -> float:
+        """T_mp [N·m] for the measurement answered at time ``t`` [s]."""
+        self.t = t
+        if not math.isfinite(self.theta_mp_ref):
+            return self.safe(t)
+        e = self.theta_mp_ref - meas.theta_mp
+        if self.in_safe:
+            self._bumpless(self.u, e, 1.0)
+            self.in_safe = False
+        self.e = e
+        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
+        return self.u
+
+    def safe(self, t: float) -> float:
+        """Safe state: primary torque zero."""
+        self.t = t
+        self.in_safe = True
+        self.u = 0.0
+        return 0.0
+
+    def snapshot(self) -> dict[str, Any]:
+        """Mode, reference and state for /diagnostics and logs."""
+        return {"theta_mp_ref": self.theta_mp_ref, **self._common()}
+
+
+class VelocityController(_Base):
+    """K2: secondary servo speed ω_ms → secondary servo torque T_ms (K2 part), §5.4.1.
+
+    Reads: References.theta_mp_ref, x_p_dot_ref (→ ω_ms,ref, eq. 3.28/4.2); Measurement.omega_ms.
+    Writes: SecondaryServoCommand.T [N·m]. Error e = ω_ms,ref − ω_ms [rad/s]. No integral action.
+    """
+
+    name = "velocity_controller"
+
+    def __init__(self, params: PlantParams, cfg: ControllerConfig, estimator: Estimator | None = None) -> None:
+        self.design = k2_design(cfg)
+        self.realization = discretize(self.design, cfg.dt, cfg.prewarp_hz)
+        limit = params.servo_s.T_max
+        super().__init__(DiscreteController(self.realization), -limit, limit)
+        self.estimator = estimator if estimator is not None else Estimator(params)
+        self.omega_ms_ref = 0.0
+
+    def reset(self) -> None:
+        """Zero state, output and reference."""
+        self.ctrl.reset()
+        self.u = self.e = 0.0
+        self.in_safe = False
+        self.omega_ms_ref = 0.0
+
+    def set_reference(self, refs: References) -> None:
+        """ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref [rad/s] from the ratio trajectory."""
+        if math.isfinite(refs.theta_mp_ref):
+            self.omega_ms_ref = self.estimator.omega_ms_ref(refs.theta_mp_ref, refs.x_p_dot_ref)
+        else:
+            self.omega_ms_ref = 0.0
+
+    def update(self, t: float, meas: Measurement) -> float:
+        """K2's T_ms contribution [N·m]."""
+        self.t = t
+        e = self.omega_ms_ref - meas.omega_ms
+        if self.in_safe:
+            self.ctrl.reset()
+            self.in_safe = False
+        self.e = e
+        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
+        return self.u
+
+    def safe(self, t: float) -> float:
+        """Safe state: no velocity feedback (the clamping is held by K3's safe torque)."""
+        self.t = t
+        self.in_safe = True
+        self.u = 0.0
+        return 0.0
+
+    def snapshot(self) -> dict[str, Any]:
+        """Reference and state for /diagnostics and logs."""
+        return {"omega_ms_ref": self.omega_ms_ref, **self._common()}
+
+
+class SlipController(_Base):
+    """K3: estimated slip |ν̂| → secondary servo torque T_ms, plus the clamping feedforward (§4.3, §6).
+
+    Reads: References.nu_ref, r_g_ref, x_p_dot_ref, T_p_est, T_ice; Measurement.theta_mp, theta_ms,
+    omega_p, omega_s (→ ν̂, §4.1). Writes: SecondaryServoCommand.T [N·m] = T_ms,ff + K3 feedback,
+    saturated at [T_ms,min, T_max]. Error e = |ν̂| − ν_ref [-] (more slip asks for more clamping).
+    Scheduled gain g_K3(ν_ref, r_g,ref) (§6.2); switching per :class:`SlipSwitch` (§6.3).
+    """
+
+    name = "slip_controller"
+
+    def __init__(self, params: PlantParams, cfg: ControllerConfig, *, mu: TractionCurve | None = None,
+                 estimator: Estimator | None = None) -> None:
+        self.cfg = cfg
+        self.design = k3_design(cfg)
+        self.realization = discretize(self.design, cfg.dt, cfg.prewarp_hz)
+        super().__init__(DiscreteController(self.realization), cfg.T_ms_min, params.servo_s.T_max)
+        self.estimator = estimator if estimator is not None else Estimator(params)
+        self.feedforward = ClampingFeedforward(params, cfg, mu)
+        self.schedule = GainSchedule(cfg)
+        self.switch = SlipSwitch(cfg)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero state; K3 starts off and switches on bumplessly from the feedforward."""
+        self.ctrl.reset()
+        self.switch.reset()
+        self.u = self.e = 0.0
+        self.in_safe = False
+        self.enabled = False
+        self.nu_ref = 0.0
+        self.r_g_ref = 1.0
+        self.x_p_dot_ref = 0.0
+        self.T_p_est = 0.0
+        self.T_ice = 0.0
+        self.ff = 0.0
+        self.gain = 1.0
+        self.nu_hat = 0.0
+        self.state = SwitchState(False, False, "off: not started")
+        self._fade_from = 0.0
+        self._fade_left = 0
+        self._leak = 0.0
+
+    def set_reference(self, refs: References) -> None:
+        """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
+        self.nu_ref = float(refs.nu_ref)
+        self.r_g_ref = float(refs.r_g_ref)
+        self.x_p_dot_ref = float(refs.x_p_dot_ref)
+        self.T_p_est = float(refs.T_p_est)
+        self.T_ice = float(refs.T_ice)
+
+    def update(self, t: float, meas: Measurement) -> float:
+        """T_ms [N·m] = feedforward + scheduled, switched K3 feedback."""
+        self.t = t
+        cfg = self.cfg
+        est = self.estimator.estimate(meas.theta_mp, meas.theta_ms, meas.omega_p, meas.omega_s)
+        self.nu_hat = est.nu
+        self.ff = self.feedforward(self.T_p_est, self.nu_ref, self.r_g_ref)
+        self.gain = self.schedule(self.nu_ref, self.r_g_ref)
+        e = abs(est.nu) - abs(self.nu_ref)
+        self.e = e
+        state = self.switch(x_p_dot_ref=self.x_p_dot_ref, T_ice=self.T_ice, T_p_est=self.T_p_est,
+                            omega_s=meas.omega_s)
+        k = self.gain
+        if self.in_safe:
+            self.in_safe = False
+            self.enabled = False  # re-enter below bumplessly from the safe torque
+        if state.enabled and not self.enabled:
+            self._bumpless(self.u, e, k, offset=self.ff)
+            self._fade_left = 0
+        if not state.enabled and self.enabled:
+            self._fade_from = self.u - self.ff
+            self._fade_left = max(1, round(cfg.fade_s / cfg.dt))
+        prev = self.state
+        if state.enabled and not state.integrate and (prev.integrate or not prev.enabled):
+            self._leak = abs(self.ctrl.x_i) * cfg.dt / cfg.fade_s
+        self.enabled = state.enabled
+        self.state = state
+        if state.enabled:
+            self.u = self.ctrl.step(e, gain=k, integrate=state.integrate, u_min=self.u_min, u_max=self.u_max,
+                                    offset=self.ff)
+            if not state.integrate and cfg.integrator_reset:
+                x = self.ctrl.x_i
+                self.ctrl.x_i = math.copysign(max(abs(x) - self._leak, 0.0), x)
+        else:
+            fb = 0.0
+            if self._fade_left > 0:
+                self._fade_left -= 1
+                fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
+            self.u = min(max(self.ff + fb, self.u_min), self.u_max)
+        return self.u
+
+    def safe(self, t: float) -> float:
+        """Safe state: hold the clamping at ``T_ms_safe``."""
+        self.t = t
+        self.in_safe = True
+        self.enabled = False
+        self.u = min(self.cfg.T_ms_safe, self.u_max)
+        return self.u
+
+    def snapshot(self) -> dict[str, Any]:
+        """Mode (on/off/integrator held and why), gain, feedforward and state."""
+        return {"enabled": self.enabled, "integrate": self.state.integrate, "mode": self.state.reason,
+                "g_K3": self.gain, "T_ms_ff": self.ff, "nu_hat": self.nu_hat, "nu_ref": self.nu_ref,
+                **self._common()}

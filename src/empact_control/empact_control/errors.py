@@ -1,0 +1,27 @@
+"""Errors of the control package :mod:`empact_control`.
+
+One base error, :class:`ControlError`; every message names the thing and the value.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["ConfigError", "ControlError", "DesignError"]
+
+
+class ControlError(Exception):
+    """Base error of :mod:`empact_control`."""
+
+
+class ConfigError(ControlError, ValueError):
+    """A controller parameter is missing, unknown or out of range (names the key and the value)."""
+
+    def __init__(self, name: str, value: Any, problem: str) -> None:
+        self.name = name
+        self.value = value
+        super().__init__(f"controller parameter {name} = {value!r}: {problem}")
+
+
+class DesignError(ControlError, RuntimeError):
+    """A controller design or loop analysis cannot be done (e.g. no plant model, unstable loop)."""

@@ -1,0 +1,101 @@
+"""Ratio and slip estimation from the rig's sensors, thesis §4.1 (eq. 4.1, 4.2, 3.9, 3.6).
+
+Reference configuration of the encoders: θ_mp = θ_ms = 0 at r_g = 1 with an unstretched belt, where
+x_p = x_s = 0 (the zero of :mod:`empact_plant.geometry`). With rigid torsional compliances and thrust
+bearings (eq. 4.1) the sheave positions follow from the servo angles (eq. 4.2):
+
+    x_p = θ_mp s z / r_w ;  x_s = (θ_ms / (r_r r_c) + θ_mp / r_w) s z
+
+so that θ_mp = r_p x_p and θ_ms = r_s (x_s − x_p), with r_p = r_w/(s z), r_s = r_r r_c/(s z) (eq. B.2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from empact_plant import geometry
+from empact_plant.params import PlantParams
+
+__all__ = ["Estimate", "Estimator"]
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    """One sample of the §4.1 estimates."""
+
+    x_p: float
+    """Primary sheave position x_p [m], eq. 4.2."""
+    x_s: float
+    """Secondary sheave position x_s [m], eq. 4.2."""
+    r_g: float
+    """Estimated geometric ratio r̂_g [-], eq. 3.9 + 3.2."""
+    nu: float
+    """Estimated slip ν̂ = 1 − ω_s / (ω_p r̂_g) [-] (NaN-free: 0 when ω_p ≈ 0)."""
+
+
+class Estimator:
+    """Static reconstruction of §4.1: servo angles → sheave positions → r̂_g → ν̂, and r_g,ref → θ_mp,ref.
+
+    Reads: Measurement.theta_mp, theta_ms, omega_p, omega_s. Writes: :class:`Estimate`.
+    """
+
+    omega_p_min: float = 1.0
+    """Below this |ω_p| [rad/s] slip is undefined (App. B.2) and ν̂ is reported as 0."""
+
+    def __init__(self, params: PlantParams) -> None:
+        self.params = params
+        act = params.actuation
+        self._kp = act.s * act.z / act.r_w
+        self._ks = act.s * act.z / (act.r_r * act.r_c)
+        self.r_p = act.r_p
+        self.r_s = act.r_s
+        # The static reconstruction r_g → x_p and x_p → f(x_p) = dx_s/dx_p are smooth and monotonic;
+        # they are tabulated once (Newton solutions of eq. 3.7 on a fine grid) and interpolated, which is
+        # accurate to < 1e-8 m and keeps one sample well below 10 µs.
+        g = params.geometry
+        self._r_grid = np.linspace(0.8 * g.r_g_min, 1.1 * g.r_g_max, 4001)
+        xp_grid, _ = geometry.positions_from_ratio(g, self._r_grid)
+        self._xp_grid = np.asarray(xp_grid, dtype=float)
+        self._f_grid = np.asarray(geometry.dxs_dxp(g, self._xp_grid), dtype=float)
+
+    def sheaves(self, theta_mp: float, theta_ms: float) -> tuple[float, float]:
+        """(x_p, x_s) [m] from (θ_mp, θ_ms) [rad], eq. 4.2."""
+        x_p = theta_mp * self._kp
+        return x_p, theta_ms * self._ks + x_p
+
+    def ratio(self, theta_mp: float, theta_ms: float) -> float:
+        """r̂_g [-] from the servo angles, eq. 4.2 + 3.9."""
+        x_p, x_s = self.sheaves(theta_mp, theta_ms)
+        return float(geometry.ratio(self.params.geometry, x_p, x_s))
+
+    def estimate(self, theta_mp: float, theta_ms: float, omega_p: float, omega_s: float) -> Estimate:
+        """x_p, x_s, r̂_g and ν̂ for one sample (eq. 4.2, 3.9, 3.6)."""
+        x_p, x_s = self.sheaves(theta_mp, theta_ms)
+        r_g = float(geometry.ratio(self.params.geometry, x_p, x_s))
+        if abs(omega_p) < self.omega_p_min or r_g <= 0.0:
+            nu = 0.0
+        else:
+            nu = 1.0 - omega_s / (omega_p * r_g)
+        return Estimate(x_p=x_p, x_s=x_s, r_g=r_g, nu=nu)
+
+    def theta_mp_ref(self, r_g_ref: float) -> float:
+        """θ_mp,ref [rad] from r_g,ref by the same static reconstruction (eq. 3.9 + 4.2, unstretched belt)."""
+        r = float(r_g_ref)
+        if not self._r_grid[0] <= r <= self._r_grid[-1]:
+            x_p, _ = geometry.positions_from_ratio(self.params.geometry, r)
+            return float(x_p) * self.r_p
+        return float(np.interp(r, self._r_grid, self._xp_grid)) * self.r_p
+
+    def omega_ms_ref(self, theta_mp_ref: float, x_p_dot_ref: float) -> float:
+        """ω_ms,ref [rad/s] that keeps the belt unstretched while shifting (eq. 3.28's f(x_p), eq. 4.2).
+
+        ẋ_s = f(x_p) ẋ_p along the unstretched-belt path, and θ_ms = r_s (x_s − x_p), so
+        ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref.
+        """
+        x_p = theta_mp_ref / self.r_p
+        f = float(np.interp(x_p, self._xp_grid, self._f_grid))
+        value = self.r_s * (f - 1.0) * x_p_dot_ref
+        return value if math.isfinite(value) else 0.0

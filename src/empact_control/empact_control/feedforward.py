@@ -1,0 +1,79 @@
+"""Clamping-force feedforward of the CVT component controller, thesis §4.3 (eq. 3.24–3.25, B.2).
+
+The belt torque needed at the primary is the estimated input torque T_p (engine map and TC state).
+With eq. 3.25, T_s,i = T_p / r_g, and eq. 3.24, T_s,i = 2 μ(ν, r_g) F_s R_s / cos β, the clamping force
+that transmits it at the slip reference is
+
+    F_s,req = |T_p| cos β / (2 μ(ν_ref, r_g) R_p)        (R_p = r_g R_s)
+
+and, friction-free through the secondary actuation reduction (eq. B.2, F_s = r_s T_ms),
+T_ms,ff = max(F_s,req / r_s, T_ms,ff,min).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from empact_control.config import ControllerConfig
+from empact_control.errors import ConfigError
+from empact_plant import geometry
+from empact_plant.params import PlantParams
+
+__all__ = ["ClampingFeedforward", "TractionCurve", "plant_traction"]
+
+TractionCurve = Callable[[float, float], float]
+"""μ(ν, r_g) [-]: the traction coefficient at slip ν [-] and ratio r_g [-]."""
+
+
+def plant_traction(params: PlantParams) -> TractionCurve:
+    """The plant's traction curve μ(ν, r_g) from :mod:`empact_plant.traction` (the variator model)."""
+    try:
+        from empact_plant import traction
+    except ImportError as exc:  # pragma: no cover - only before the variator model exists
+        raise ConfigError("traction", "empact_plant.traction", f"not available: {exc}") from None
+    tp = getattr(params, "traction", None)
+    if tp is None:
+        raise ConfigError("traction", params.name, "the parameter set has no traction section")
+
+    def mu(nu: float, r_g: float) -> float:
+        return float(traction.traction(tp, nu, r_g))
+
+    return mu
+
+
+class ClampingFeedforward:
+    """T_ms,ff [N·m] from (T_p,est, ν_ref, r_g,ref), eq. 3.24–3.25 and B.2.
+
+    Reads: References.T_p_est, nu_ref, r_g_ref. Writes: the feedforward part of the K3 command.
+    """
+
+    def __init__(self, params: PlantParams, cfg: ControllerConfig, mu: TractionCurve | None = None) -> None:
+        self.params = params
+        self.cfg = cfg
+        self.mu = mu if mu is not None else plant_traction(params)
+        self.r_s = params.actuation.r_s
+        self.cos_beta = math.cos(params.geometry.beta)
+        g = params.geometry
+        # R_p(r_g) along the unstretched-belt path (eq. 3.7, 3.9), tabulated once and interpolated.
+        self._r_grid = np.linspace(g.r_g_min, g.r_g_max, 2001)
+        x_p, x_s = geometry.positions_from_ratio(g, self._r_grid)
+        self._Rp_grid = np.asarray(geometry.radii(g, x_p, x_s)[0], dtype=float)
+
+    def clamping_force(self, T_p_est: float, nu_ref: float, r_g_ref: float) -> float:
+        """Required secondary clamping force F_s,req [N], eq. 3.24–3.25."""
+        g = self.params.geometry
+        r_g = min(max(float(r_g_ref), g.r_g_min), g.r_g_max)
+        R_p = float(np.interp(r_g, self._r_grid, self._Rp_grid))
+        mu = float(self.mu(max(abs(nu_ref), 1e-4), r_g))
+        if not mu > 0.0:
+            return 0.0
+        return abs(float(T_p_est)) * self.cos_beta / (2.0 * mu * R_p)
+
+    def __call__(self, T_p_est: float, nu_ref: float, r_g_ref: float) -> float:
+        """T_ms,ff [N·m] (≥ ``T_ms_ff_min``, ≤ the servo's peak torque)."""
+        F = self.cfg.ff_safety * self.clamping_force(T_p_est, nu_ref, r_g_ref)
+        T = max(F / self.r_s, self.cfg.T_ms_ff_min)
+        return min(T, self.params.servo_s.T_max)

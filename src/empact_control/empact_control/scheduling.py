@@ -1,0 +1,29 @@
+"""Gain scheduling of the slip controller, g_K3 = f(ν_ref, r_g,ref), thesis §6.2 (Figure 6.7a).
+
+A table of gains over slip for the LOW, MED and OD rows; between rows and grid points the gain is
+interpolated linearly (in slip, and in r_g between the rows, as the slip reference of §6.3/§7.2 is),
+and held constant beyond the table's edges.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from empact_control.config import ControllerConfig
+
+__all__ = ["GainSchedule"]
+
+
+class GainSchedule:
+    """g_K3(ν_ref, r_g,ref) [-] from the table in a :class:`ControllerConfig`."""
+
+    def __init__(self, cfg: ControllerConfig) -> None:
+        self.ratios = np.asarray(cfg.schedule_ratios, dtype=float)
+        self.slip = np.asarray(cfg.schedule_slip, dtype=float)
+        self.table = np.array([cfg.schedule_low, cfg.schedule_med, cfg.schedule_od], dtype=float)
+
+    def __call__(self, nu_ref: float, r_g_ref: float) -> float:
+        """The scheduled gain factor for |ν_ref| [-] and r_g,ref [-]."""
+        nu = abs(float(nu_ref))
+        rows = [float(np.interp(nu, self.slip, row)) for row in self.table]
+        return float(np.interp(float(r_g_ref), self.ratios, rows))

@@ -1,0 +1,75 @@
+"""Measurement watchdog: a stale or missing measurement puts a controller in its safe state (SPEC §5, §11).
+
+The controllers answer every measurement; the watchdog looks at the measurement's stamp against the
+controller's clock (``now_ns``: the time of the sample being answered, or of a timer tick when no
+measurement arrives). It trips when
+
+* a measurement is older than ``max_periods`` sample periods (stale), or
+* the gap since the previous fresh measurement exceeds ``max_periods`` periods (missing samples), or
+* no measurement has arrived for ``max_periods`` periods at a tick (:meth:`Watchdog.check`),
+
+and it clears after ``recover`` fresh measurements in a row.
+"""
+
+from __future__ import annotations
+
+__all__ = ["Watchdog"]
+
+
+class Watchdog:
+    """Stale/missing measurement detector with a reason string for /diagnostics."""
+
+    def __init__(self, *, period_ns: int, max_periods: int, recover: int) -> None:
+        self.period_ns = int(period_ns)
+        self.max_periods = int(max_periods)
+        self.recover = int(recover)
+        self.reset()
+
+    @property
+    def limit_ns(self) -> int:
+        """Largest accepted age / gap [ns]."""
+        return self.max_periods * self.period_ns
+
+    def reset(self) -> None:
+        """Forget all stamps; the watchdog is healthy until a stale sample or a timeout."""
+        self.last_stamp_ns: int | None = None
+        self.tripped = False
+        self.reason = "ok"
+        self.trips = 0
+        self._good = 0
+
+    def _trip(self, reason: str) -> None:
+        if not self.tripped:
+            self.trips += 1
+        self.tripped = True
+        self.reason = reason
+        self._good = 0
+
+    def observe(self, stamp_ns: int, now_ns: int | None = None) -> bool:
+        """Register a measurement stamped ``stamp_ns`` answered at ``now_ns``; ``True`` if healthy."""
+        now = stamp_ns if now_ns is None else now_ns
+        last = self.last_stamp_ns
+        fresh = last is None or stamp_ns > last
+        age = now - stamp_ns
+        if age > self.limit_ns:
+            self._trip(f"stale measurement: {age * 1e-6:.1f} ms old (limit {self.limit_ns * 1e-6:.1f} ms)")
+        elif fresh and last is not None and stamp_ns - last > self.limit_ns:
+            self._trip(f"missing measurements: gap of {(stamp_ns - last) * 1e-6:.1f} ms "
+                       f"(limit {self.limit_ns * 1e-6:.1f} ms)")
+        elif not fresh and last is not None and now - last > self.limit_ns:
+            self._trip(f"no fresh measurement for {(now - last) * 1e-6:.1f} ms")
+        elif self.tripped and fresh:
+            self._good += 1
+            if self._good >= self.recover:
+                self.tripped = False
+                self.reason = "ok"
+        if fresh:
+            self.last_stamp_ns = stamp_ns
+        return not self.tripped
+
+    def check(self, now_ns: int) -> bool:
+        """Timer tick without a measurement: trips if the last one is too old; ``True`` if healthy."""
+        if self.last_stamp_ns is not None and now_ns - self.last_stamp_ns > self.limit_ns:
+            self._trip(f"no measurement for {(now_ns - self.last_stamp_ns) * 1e-6:.1f} ms "
+                       f"(limit {self.limit_ns * 1e-6:.1f} ms)")
+        return not self.tripped
