@@ -172,6 +172,7 @@ class BagWriter:
         self._counts: dict[str, int] = {}
         self._bytes: dict[str, int] = {}
         self._chunks = 0
+        self._flushed = 0
         self._last_flush = 0.0
         self._open = False
         self._closed_stats: BagStats | None = None
@@ -245,7 +246,13 @@ class BagWriter:
             storage.close_chunk()
             self._chunks += 1
         storage.bio.flush()
+        self._flushed = sum(self._counts.values())
         self._last_flush = self._clock()
+
+    @property
+    def flushed_messages(self) -> int:
+        """Messages already in the file: a kill now would lose only the others (the pending chunk)."""
+        return self._flushed
 
     def stats(self) -> BagStats:
         """What has been written so far (or in total, after close)."""
