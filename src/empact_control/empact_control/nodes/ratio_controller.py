@@ -1,0 +1,29 @@
+"""The ``ratio_controller`` node: K1, primary servo angle θ_mp → T_mp (§5.4.1, §6.1.1)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rclpy.context import Context
+
+from empact_control.controllers import RatioController
+from empact_control.nodes.controller_node import ControllerNode
+from empact_msgs_py import ros
+from empact_msgs_py.types import PrimaryServoCommand
+
+__all__ = ["main", "make_node"]
+
+
+def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
+    """The K1 node on ``/empact/ratio_controller/command``."""
+    return ControllerNode("ratio_controller", "/empact/ratio_controller/command", PrimaryServoCommand,
+                          RatioController, context, **overrides)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    ros.run_node(make_node, args)
+
+
+if __name__ == "__main__":
+    main()
