@@ -1,0 +1,1 @@
+"""ROS layer of the workspace: recorder and source nodes."""

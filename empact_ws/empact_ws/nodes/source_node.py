@@ -1,0 +1,91 @@
+"""A node that runs a :class:`~empact_ws.protocols.Source` on the graph: a scenario script or a drive cycle.
+
+At every sample where the source is due (its ``rate_hz``), the node answers the measurement with the
+source's outputs, all stamped with the measurement's stamp: references, motor command, TC command and
+disturbance on every due sample (a value the source did not renew is held and re-stamped), driver
+signals whenever the source has produced any. Nothing bypasses the graph: the plant and the
+controllers get all of it over topics, so the same scenario drives a real rig whose driver publishes
+the plant's topics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from rclpy.context import Context
+from rclpy.node import Node
+
+from empact_msgs_py import ros
+from empact_msgs_py.lockstep import is_due, period_ns
+from empact_msgs_py.types import Disturbance, Measurement, MotorCommand, TcCommand, _Base
+from empact_ws.errors import ScenarioError
+from empact_ws.protocols import Source, SourceOutput
+
+__all__ = ["OUTPUT_TOPICS", "SourceNode", "SourceOutputs"]
+
+OUTPUT_TOPICS = {
+    "references": "/empact/references",
+    "motor": "/empact/motor_command",
+    "tc": "/empact/tc_command",
+    "disturbance": "/empact/disturbance",
+    "driver": "/empact/driver",
+}
+"""Where each field of :class:`SourceOutput` goes."""
+
+
+class SourceOutputs:
+    """Hold-and-restamp logic of a source's outputs (ROS-free; the batch runner can use it too)."""
+
+    REQUIRED = ("references", "motor", "tc", "disturbance")
+
+    def __init__(self, source: Source, *, tc_lock_initial: bool = True) -> None:
+        self.source = source
+        self.last: dict[str, _Base | None] = {
+            "references": None,
+            "motor": MotorCommand(stamp_ns=0, T_S1=0.0, T_S2=0.0),
+            "tc": TcCommand(stamp_ns=0, lock=tc_lock_initial),
+            "disturbance": Disturbance(stamp_ns=0),
+            "driver": None,
+        }
+
+    def answer(self, meas: Measurement) -> dict[str, _Base]:
+        """The messages to publish for this measurement, keyed by :data:`OUTPUT_TOPICS` field."""
+        out: SourceOutput = self.source.update(meas, None)
+        stamp = meas.stamp_ns
+        result: dict[str, _Base] = {}
+        for name in OUTPUT_TOPICS:
+            new = getattr(out, name)
+            value = new if new is not None else self.last[name]
+            if value is None:
+                if name in self.REQUIRED:
+                    raise ScenarioError(f"the source produced no {name} at t = {meas.stamp_s:.3f} s")
+                continue
+            if value.stamp_ns != stamp:
+                value = dataclasses.replace(value, stamp_ns=stamp)
+            self.last[name] = value
+            result[name] = value
+        return result
+
+
+class SourceNode(Node):
+    """Publishes a source's outputs in answer to the measurements at its rate."""
+
+    def __init__(self, name: str, source: Source, context: Context | None = None, *,
+                 tc_lock_initial: bool = True, control_period_ns: int = 1_000_000) -> None:
+        super().__init__(name, context=context)
+        self.outputs = SourceOutputs(source, tc_lock_initial=tc_lock_initial)
+        self.period_ns = period_ns(source.rate_hz, control_period_ns)
+        self.pubs = {name: ros.create_publisher(self, topic) for name, topic in OUTPUT_TOPICS.items()}
+        ros.create_subscription(self, "/empact/measurement", self._on_measurement)
+        self.answered = 0
+        self.finished = False
+
+    def _on_measurement(self, msg: Any) -> None:
+        meas = Measurement.from_msg(msg)
+        if not is_due(meas.stamp_ns, self.period_ns):
+            return
+        for name, value in self.outputs.answer(meas).items():
+            self.pubs[name].publish(value.to_msg())
+        self.answered += 1
+        self.finished = self.outputs.source.done(meas.stamp_ns)
