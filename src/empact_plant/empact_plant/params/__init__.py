@@ -19,8 +19,10 @@ from typing import Any
 
 import yaml
 
+from empact_plant.clamping import BeltParams
 from empact_plant.errors import ParameterError
 from empact_plant.geometry import GeometryParams
+from empact_plant.traction import TractionParams
 
 __all__ = [
     "PARAMETER_SETS",
@@ -102,6 +104,8 @@ class PlantParams:
     actuation: ActuationParams
     servo_p: ServoParams
     servo_s: ServoParams
+    belt: BeltParams
+    traction: TractionParams
 
 
 def _section_type(cls: type, name: str) -> Any:

@@ -30,3 +30,23 @@ servo_s:
   T_max: {value: 0.829, unit: N m, source: "thesis: Table A.1, P2 secondary"}
   T_cont: {value: 0.515, unit: N m, source: "thesis: Table A.1, P2 secondary"}
   amp_loss: {value: 25.0, unit: W, source: "thesis: amplifier dissipation 25 W (§2.2.1)"}
+
+belt:
+  EA: {value: 7.0e+6, unit: N, source: "assumed: VDT 24/9-type pushbelt, 2 packs x 9 maraging-steel bands of 0.185 mm x 10.5 mm (A = 35 mm^2), E = 200 GPa"}
+  mu1: {value: 0.08, unit: "-", source: "assumed: lubricated steel band-block (saddle) friction, the order used by Kobayashi [54] and Vroemen [111]"}
+  mu2: {value: 0.09, unit: "-", source: "assumed: lubricated block-sheave friction; of the order of the peak traction coefficient of Figure 3.6a"}
+  rho_b: {value: 0.28, unit: kg/m, source: "assumed: band mass per length, 35 mm^2 of steel at 7900 kg/m^3 (F_B = rho_b v^2)"}
+  rho_c: {value: 1.0, unit: kg/m, source: "assumed: block mass per length, ~1.8 g per 1.8 mm thick block of a 24 mm belt (F_C = rho_c v^2)"}
+  dR: {value: 1.0e-3, unit: m, source: "assumed: band saddle to rocking-edge distance Delta R of a 24 mm block (eq. 3.19)"}
+  b_s_close: {value: 2.0e+6, unit: N s/m, source: "thesis: Shafai damping for xdot_p > 0, §3.2.4 (eq. 3.26, Figure 3.7a)"}
+  b_s_open: {value: 1.5e+6, unit: N s/m, source: "thesis: Shafai damping for xdot_p < 0, §3.2.4 (eq. 3.26, Figure 3.7a)"}
+
+traction:
+  r_g_nodes: {value: [0.4, 1.1, 2.26], unit: "-", source: "thesis: LOW, MED and OD curves of Figure 3.6"}
+  mu_max: {value: [0.095, 0.088, 0.078], unit: "-", source: "assumed: peak traction near 0.09-0.1 as in belt-box measurements [11]; OD value derived so that F_s = 30 kN carries T_p = 260 N m in OD with min(F_p, F_s) (App. B.1)"}
+  nu_peak: {value: [0.026, 0.011, 0.010], unit: "-", source: "derived: together with traction.c_F, fitted so that the efficiency optimum is at nu = 1.8 % (r_g 0.5) and 0.8 % (r_g 1 and 2), the slip references of §6.3/§6.4.1"}
+  shape: {value: [1.5, 1.5, 1.5], unit: "-", source: "assumed: mild decrease after the peak (tail 0.71 mu_max), Figure 3.6a and the small negative c_br at nu = 4 % in Figure B.2"}
+  c_F: {value: 3.0e-4, unit: m, source: "assumed: bearing and band/block loss torque per newton of clamping force (3 N m per shaft at 10 kN), giving ~92-95 % variator efficiency at the optimum (Figure 2.8, 3.6b)"}
+  T_0: {value: 0.3, unit: N m, source: "assumed: load-independent seal and bearing drag per variator shaft"}
+  c_w: {value: 1.0e-3, unit: N m s/rad, source: "assumed: oil churning drag per variator shaft (0.15 N m at 150 rad/s)"}
+  v_reg: {value: 0.5, unit: m/s, source: "assumed: slip is referred to max(|v_p|, 0.5 m/s) so that it stays finite at standstill (App. B.2); 0.5 m/s is omega_p ~ 10-18 rad/s, far below the rig's operating speeds"}
