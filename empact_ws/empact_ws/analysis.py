@@ -1,0 +1,515 @@
+"""Efficiency analysis of a run from its RunLog alone: servo and actuation power, η, tracking, CK2 (§2.2, §7.3).
+
+Everything is computed from the recorded topics (the bag of a ROS run or the log of a batch run) and a
+few constants of the plant parameter set named in the bag (servo k and R, geometry, i_FDR, μ_max):
+
+* servo power, eq. 2.3–2.4: ``P_m = max(ω_m T_m, 0) + (T_m/k)² R + P_amp`` — negative mechanical power
+  is *not* credited (the servos cannot regenerate, §2.2.1), ``P_amp`` = 25 W per amplifier;
+* ``P_act = P_mp + P_ms`` (2.2), ``P_acc`` = 120 W (§2.2.1), ``P_in = T_p ω_p`` (2.6),
+  ``P_out = T_d ω_s i_FDR`` (2.7), ``η_Empact = P_out / (P_in + P_act + P_acc)`` (2.8);
+* the CK2 reference transmission on the same run (eq. 2.5, 2.9, see :class:`Ck2Params`): line pressure
+  from the clamping force each strategy needs, pump power ``ω_e p_line c_pump`` on the engine.
+
+The result is a flat JSON-able summary whose keys are documented in :data:`KEYS` and a
+:class:`Series` of time series for the report (:mod:`empact_ws.report`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from empact_ws.bag import RunLog
+from empact_ws.errors import BagError, ConfigError
+
+__all__ = [
+    "ETA_BINS_PCT",
+    "KEYS",
+    "AnalysisConfig",
+    "Ck2Params",
+    "Series",
+    "analyze",
+    "analyze_bag",
+    "format_summary",
+    "register",
+    "servo_power",
+    "with_ck2",
+]
+
+Array = npt.NDArray[np.float64]
+
+MEAS = "/empact/measurement"
+REFS = "/empact/references"
+TRUTH = "/empact/ground_truth"
+DRIVER = "/empact/driver"
+DIAG = "/diagnostics"
+
+ETA_BINS_PCT = (0.0, 50.0, 70.0, 80.0, 85.0, 90.0, 95.0, 100.0)
+"""Edges of the efficiency histogram [%] (share of driving time per bin)."""
+
+KEYS: dict[str, tuple[str, str]] = {
+    "config": ("plant parameter set the constants come from", "-"),
+    "duration_s": ("time span of the measurement topic", "s"),
+    "samples": ("messages per topic in the log", "count"),
+    "mean_P_mp_W": ("cycle mean of the primary servo power P_mp, eq. 2.3 + 25 W amplifier, no regeneration", "W"),
+    "mean_P_ms_W": ("cycle mean of the secondary servo power P_ms, eq. 2.4 + 25 W amplifier, no regeneration", "W"),
+    "max_P_mp_W": ("peak primary servo power", "W"),
+    "max_P_act_W": ("peak servo power P_mp + P_ms", "W"),
+    "mean_P_act_W": ("cycle mean of P_act,Empact = P_mp + P_ms, eq. 2.2", "W"),
+    "P_acc_W": ("accessory (electro-hydraulic pump) power P_acc, §2.2.1", "W"),
+    "mean_P_total_W": ("cycle mean of P_act + P_acc (servos and pump: the thesis' 155 W)", "W"),
+    "mean_P_in_W": ("cycle mean of P_in = T_p ω_p, eq. 2.6", "W"),
+    "mean_P_out_W": ("cycle mean of P_out = T_d ω_s i_FDR, eq. 2.7", "W"),
+    "i_FDR": ("final drive speed ratio used in eq. 2.7", "-"),
+    "eta_threshold_W": ("driving samples: P_in above this; η is computed over them", "W"),
+    "driving_fraction": ("share of samples with P_in above the threshold", "-"),
+    "eta_empact_pct": ("η_Empact, eq. 2.8, on the means over driving samples", "%"),
+    "eta_empact_median_pct": ("median of the η_Empact(t) time series over driving samples", "%"),
+    "eta_empact_p10_pct": ("10th percentile of η_Empact(t) over driving samples", "%"),
+    "eta_empact_p90_pct": ("90th percentile of η_Empact(t) over driving samples", "%"),
+    "eta_distribution": ("share of driving time per η_Empact bin, 'lo-hi' in %", "-"),
+    "ck2_conventional_P_W": ("CK2 conventional clamping: mean pump power ω_e p_line c_pump (= P_act,CK2 + P_acc)",
+                             "W"),
+    "ck2_conventional_P_act_W": ("CK2 conventional: mean P_act,CK2 = ω_e p_line c_pump − P_acc, eq. 2.5", "W"),
+    "ck2_conventional_p_line_bar": ("CK2 conventional: mean line pressure", "bar"),
+    "ck2_conventional_eta_pct": ("CK2 conventional: η_CK2 = P_out / (P_in + pump), eq. 2.9, driving samples", "%"),
+    "ck2_slip_P_W": ("CK2 slip-controlled clamping: mean pump power (= P_act,CK2 + P_acc)", "W"),
+    "ck2_slip_P_act_W": ("CK2 slip-controlled: mean P_act,CK2, eq. 2.5", "W"),
+    "ck2_slip_p_line_bar": ("CK2 slip-controlled: mean line pressure", "bar"),
+    "ck2_slip_eta_pct": ("CK2 slip-controlled: η_CK2, eq. 2.9, driving samples", "%"),
+    "max_abs_e_theta_mp_rad": ("max |θ_mp,ref − θ_mp| (references held between their samples)", "rad"),
+    "rms_e_theta_mp_rad": ("rms of θ_mp,ref − θ_mp", "rad"),
+    "nu_source": ("where ν̂ comes from: ground_truth (simulation) or measurement (estimate from θ_mp, ω_p, ω_s)",
+                  "-"),
+    "rms_e_nu": ("rms of ν_ref − ν̂ while ω_p > the slip speed threshold", "-"),
+    "max_abs_e_nu": ("max |ν_ref − ν̂| while ω_p > the slip speed threshold", "-"),
+    "max_engine_torque_Nm": ("peak drive-motor (engine) torque T_S1", "N·m"),
+    "mean_engine_speed_rad_s": ("mean drive-motor (engine) speed ω_e", "rad/s"),
+    "mode_fractions": ("share of time per controller mode, by diagnostics component (and TC lock / shift mode)",
+                       "-"),
+    "mode_changes": ("controller-mode timeline: [t_s, component, mode] at every change (first 200)", "-"),
+}
+"""Every key of the summary: description and unit."""
+
+
+@dataclass(frozen=True, slots=True)
+class Ck2Params:
+    """The hydraulic reference CVT (Jatco CK2) as the analysis models it (§1.3, §2.2.1–2.2.2, §7.3).
+
+    The line pressure is the secondary cylinder pressure (the CK2 feeds its secondary cylinder with line
+    pressure and its larger primary cylinder through the ratio valve — an assumption; the thesis only
+    names the pressure range): ``p_line = clip(F_s / A_s, p_min, p_max)``. The clamping force each
+    strategy applies, with ``F_req(T) = |T| cos β / (2 μ_max(r_g) R_p)`` the force that just carries T:
+
+    * slip-controlled: ``F_s = max(F_req(T_p), F_s_min)``;
+    * conventional: ``F_s = max(safety · F_req(T_p), F_req(|T_p| + T_margin), F_s_min)`` (a safety factor
+      with an absolute margin at low torque, §1.3).
+
+    Centrifugal pressure and the extra pressure that fast shifting needs are not modelled.
+    """
+
+    c_pump: float = 16e-6 / (2.0 * math.pi)
+    """Pump displacement per engine radian c_pump [m³/rad] (thesis §2.2.1: 16 cc/rev)."""
+    p_min: float = 6e5
+    """Lowest line pressure [Pa] (thesis §2.2.1: 6 bar)."""
+    p_max: float = 42e5
+    """Highest line pressure [Pa] (thesis §2.2.1: 42 bar)."""
+    A_s: float = 1.03e-2
+    """Secondary cylinder area A_s [m²]. Derived: §2.2.1 states P_act,CK2 > 250 W in stationary operation
+    at F_s ≈ 10 kN and ω_e = 150 rad/s (Fig. 2.6); with eq. 2.5 that is p_line ≥ (250 + 120) /
+    (150 · c_pump) = 9.7 bar, so A_s ≤ 10 kN / 9.7 bar = 103 cm² (a 115 mm piston; at 42 bar it gives
+    43 kN, plausible for a 2-litre CVT). With 6 bar alone the area would be 167 cm² (146 mm), which gives
+    only ~110 W at 150 rad/s and contradicts Fig. 2.6."""
+    F_s_min: float = 10e3
+    """Minimum secondary clamping force of the CK2 [N] (thesis §2.2.2: 10 kN)."""
+    safety: float = 1.3
+    """Conventional safety factor on the required clamping force [-] (thesis §1.3: 1.3–1.5)."""
+    T_margin: float = 40.0
+    """Absolute torque margin of conventional clamping [N·m] (assumed: middle of the 30–50 N·m of §1.3)."""
+
+    def __post_init__(self) -> None:
+        for name in ("c_pump", "p_min", "p_max", "A_s", "F_s_min", "T_margin"):
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(f"ck2.{name} = {getattr(self, name)!r}: must be > 0")
+        if self.p_max <= self.p_min:
+            raise ConfigError(f"ck2.p_max = {self.p_max!r}: must exceed p_min = {self.p_min!r}")
+        if self.safety < 1.0:
+            raise ConfigError(f"ck2.safety = {self.safety!r}: must be >= 1")
+
+
+@dataclass(frozen=True, slots=True)
+class AnalysisConfig:
+    """Constants of the analysis; :meth:`from_params` takes them from a plant parameter set."""
+
+    config: str = "unnamed"
+    k_mp: float = 0.16931
+    """Primary servo torque constant k_mp [N·m/A] (eq. 2.3)."""
+    R_mp: float = 0.65
+    """Primary servo terminal resistance R_mp [Ω] (eq. 2.3)."""
+    k_ms: float = 0.114
+    """Secondary servo torque constant k_ms [N·m/A] (eq. 2.4)."""
+    R_ms: float = 0.659
+    """Secondary servo terminal resistance R_ms [Ω] (eq. 2.4)."""
+    amp_loss_p: float = 25.0
+    """Primary amplifier dissipation [W] (§2.2.1)."""
+    amp_loss_s: float = 25.0
+    """Secondary amplifier dissipation [W] (§2.2.1)."""
+    P_acc: float = 120.0
+    """Accessory pump power P_acc [W] (thesis §2.2.1)."""
+    i_FDR: float = 1.0 / 5.5
+    """Final drive speed ratio ω_ds/ω_s [-] (eq. 2.7); default assumed (a 5.5:1 final drive), normally
+    taken from ``driveline.i_FDR`` of the parameter set."""
+    eta_threshold_W: float = 1000.0
+    """P_in above which a sample counts as driving for η [W] (assumed: below ~1 kW the ratio of small
+    powers is dominated by drag and sensor noise; §7.3 quotes η for traction phases)."""
+    slip_speed_threshold: float = 30.0
+    """ω_p above which slip tracking is scored [rad/s] (assumed: slip is ill-defined near standstill,
+    App. B.2; the slip controller is off there)."""
+    beta: float = math.radians(11.0)
+    """Half pulley wedge angle β [rad] (geometry)."""
+    R0: float = 0.051
+    """Running radius at r_g = 1 [m] (geometry)."""
+    x_p_per_theta_mp: float = 5e-5
+    """Primary sheave travel per servo radian s z / r_w [m/rad] (eq. 4.2)."""
+    mu_nodes: tuple[tuple[float, ...], tuple[float, ...]] = ((0.4, 1.1, 2.26), (0.095, 0.088, 0.078))
+    """(r_g nodes, μ_max) of the traction curves, interpolated linearly in r_g (Figure 3.6)."""
+    geometry: Any = None
+    """The plant's GeometryParams, for ν̂ from the measurement (None: ν̂ only from ground truth)."""
+    ck2: Ck2Params = field(default_factory=Ck2Params)
+
+    def __post_init__(self) -> None:
+        for name in ("k_mp", "R_mp", "k_ms", "R_ms", "i_FDR", "beta", "R0", "x_p_per_theta_mp"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"analysis.{name} = {value!r}: must be a finite number > 0")
+        for name in ("amp_loss_p", "amp_loss_s", "P_acc", "eta_threshold_W", "slip_speed_threshold"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError(f"analysis.{name} = {getattr(self, name)!r}: must be >= 0")
+
+    @classmethod
+    def from_params(cls, params: Any, **overrides: Any) -> AnalysisConfig:
+        """Constants from a :class:`empact_plant.params.PlantParams` (sections missing there keep defaults)."""
+        kw: dict[str, Any] = {"config": str(getattr(params, "name", "unnamed"))}
+        for side, k, r, amp in (("servo_p", "k_mp", "R_mp", "amp_loss_p"), ("servo_s", "k_ms", "R_ms", "amp_loss_s")):
+            servo = getattr(params, side, None)
+            if servo is not None:
+                kw[k], kw[r], kw[amp] = float(servo.k), float(servo.R), float(servo.amp_loss)
+        driveline = getattr(params, "driveline", None)
+        if driveline is not None and getattr(driveline, "i_FDR", None):
+            kw["i_FDR"] = float(driveline.i_FDR)
+        geometry = getattr(params, "geometry", None)
+        if geometry is not None:
+            kw["geometry"] = geometry
+            kw["beta"], kw["R0"] = float(geometry.beta), float(geometry.R0)
+        actuation = getattr(params, "actuation", None)
+        if actuation is not None:
+            kw["x_p_per_theta_mp"] = 1.0 / float(actuation.r_p)
+        traction = getattr(params, "traction", None)
+        if traction is not None:
+            kw["mu_nodes"] = (tuple(traction.r_g_nodes), tuple(traction.mu_max))
+        kw.update(overrides)
+        return cls(**kw)
+
+    @classmethod
+    def load(cls, name: str | Path, **overrides: Any) -> AnalysisConfig:
+        """:meth:`from_params` of ``empact_plant.params.load_params(name)``; ConfigError if it cannot be loaded."""
+        from empact_plant.errors import PlantError
+        from empact_plant.params import load_params
+
+        try:
+            params = load_params(name)
+        except PlantError as exc:
+            raise ConfigError(f"config {name}: {exc}") from None
+        return cls.from_params(params, **overrides)
+
+
+def servo_power(omega: Array, torque: Array, k: float, R: float, amp_loss: float) -> Array:
+    """Servo power P_m = max(ω T, 0) + (T/k)² R + P_amp [W], eq. 2.3–2.4 (no regeneration credited)."""
+    return np.maximum(omega * torque, 0.0) + (torque / k) ** 2 * R + amp_loss
+
+
+@dataclass(frozen=True, slots=True)
+class Series:
+    """Time series of a run on the measurement's time base (for the report)."""
+
+    t: Array
+    P_mp: Array
+    P_ms: Array
+    P_in: Array
+    P_out: Array
+    eta: Array
+    """η_Empact(t) [-], NaN where P_in ≤ the threshold."""
+    e_theta_mp: Array
+    r_g: Array
+    r_g_ref: Array
+    nu_hat: Array
+    nu_ref: Array
+    T_engine: Array
+    omega_engine: Array
+    t_driver: Array
+    v: Array
+    v_ref: Array
+    ck2_conventional_P: Array
+    ck2_slip_P: Array
+
+
+def _hold(t_src: npt.NDArray[np.int64], values: Array, t_dst: npt.NDArray[np.int64]) -> Array:
+    """Zero-order hold of (t_src, values) at t_dst; NaN before the first source sample."""
+    idx = np.searchsorted(t_src, t_dst, side="right") - 1
+    out = np.full(t_dst.shape, np.nan)
+    ok = idx >= 0
+    out[ok] = values[idx[ok]]
+    return out
+
+
+def _radius_p(cfg: AnalysisConfig, theta_mp: Array) -> Array:
+    """Primary running radius R_p = R_0 + x_p / (2 tan β) with x_p from θ_mp, eq. 4.2 and 3.9 [m]."""
+    return cfg.R0 + theta_mp * cfg.x_p_per_theta_mp / (2.0 * math.tan(cfg.beta))
+
+
+def _ck2(cfg: AnalysisConfig, T_p: Array, theta_mp: Array, r_g: Array, omega_e: Array,
+         conventional: bool) -> tuple[Array, Array]:
+    """CK2 line pressure [Pa] and pump power ω_e p_line c_pump [W] along the run."""
+    c = cfg.ck2
+    mu = np.interp(r_g, np.asarray(cfg.mu_nodes[0]), np.asarray(cfg.mu_nodes[1]))
+    R_p = np.maximum(_radius_p(cfg, theta_mp), 1e-3)
+    per_torque = math.cos(cfg.beta) / (2.0 * mu * R_p)  # F_req / |T| [N/(N·m)]
+    F = np.abs(T_p) * per_torque
+    if conventional:
+        F = np.maximum(c.safety * F, (np.abs(T_p) + c.T_margin) * per_torque)
+    F = np.maximum(F, c.F_s_min)
+    p_line = np.clip(F / c.A_s, c.p_min, c.p_max)
+    return p_line, np.abs(omega_e) * p_line * c.c_pump
+
+
+def _col(log: RunLog, topic: str, name: str, where: str) -> Array:
+    try:
+        return np.asarray(log[topic][name], dtype=np.float64)
+    except KeyError:
+        raise BagError(f"{where}: topic {topic} has no field {name!r}") from None
+
+
+def _mean(x: Array) -> float:
+    return float(np.mean(x)) if x.size else float("nan")
+
+
+def _pct(num: float, den: float) -> float:
+    return 100.0 * num / den if den > 0.0 else float("nan")
+
+
+def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "run log") -> tuple[dict[str, Any],
+                                                                                                   Series]:
+    """Summary (keys of :data:`KEYS`) and time series of a run; :class:`BagError` if a needed topic is missing."""
+    cfg = cfg or AnalysisConfig()
+    if MEAS not in log or len(log[MEAS].get("stamp_ns", ())) == 0:
+        raise BagError(f"{source}: needed topic {MEAS} is missing or empty")
+    m = log[MEAS]
+    t_ns = np.asarray(m["stamp_ns"], dtype=np.int64)
+    t = (t_ns - t_ns[0]) * 1e-9
+
+    def c(name: str) -> Array:
+        return _col(log, MEAS, name, source)
+
+    P_mp = servo_power(c("omega_mp"), c("T_mp"), cfg.k_mp, cfg.R_mp, cfg.amp_loss_p)
+    P_ms = servo_power(c("omega_ms"), c("T_ms"), cfg.k_ms, cfg.R_ms, cfg.amp_loss_s)
+    P_act = P_mp + P_ms
+    P_in = c("T_p") * c("omega_p")
+    P_out = c("T_d") * c("omega_s") * cfg.i_FDR
+    driving = P_in > cfg.eta_threshold_W
+    den = P_in + P_act + cfg.P_acc
+    eta = np.where(driving, P_out / np.where(driving, den, 1.0), np.nan)
+
+    theta_mp, omega_p, omega_s, omega_e = c("theta_mp"), c("omega_p"), c("omega_s"), c("omega_d")
+    nan = np.full(t.shape, np.nan)
+    if TRUTH in log and "r_g" in log[TRUTH]:
+        gt_t = np.asarray(log[TRUTH]["stamp_ns"], dtype=np.int64)
+        r_g = _hold(gt_t, _col(log, TRUTH, "r_g", source), t_ns)
+        nu_hat = _hold(gt_t, _col(log, TRUTH, "nu", source), t_ns)
+        nu_source = "ground_truth"
+    else:
+        r_g, nu_hat, nu_source = nan.copy(), nan.copy(), "none"
+        if cfg.geometry is not None:
+            from empact_plant.geometry import secondary_from_primary  # belt-length constraint, eq. 3.7–3.9
+
+            x_p = theta_mp * cfg.x_p_per_theta_mp
+            x_s = np.asarray(secondary_from_primary(cfg.geometry, x_p), dtype=float)
+            R_s = cfg.R0 - x_s / (2.0 * math.tan(cfg.beta))
+            r_g = _radius_p(cfg, theta_mp) / R_s
+            with np.errstate(divide="ignore", invalid="ignore"):
+                nu_hat = np.where(np.abs(omega_p) > 1.0, 1.0 - omega_s / (omega_p * r_g), np.nan)
+            nu_source = "measurement"
+    if REFS in log:
+        rt = np.asarray(log[REFS]["stamp_ns"], dtype=np.int64)
+        theta_ref = _hold(rt, _col(log, REFS, "theta_mp_ref", source), t_ns)
+        nu_ref = _hold(rt, _col(log, REFS, "nu_ref", source), t_ns)
+        r_g_ref = _hold(rt, _col(log, REFS, "r_g_ref", source), t_ns)
+    else:
+        theta_ref, nu_ref, r_g_ref = nan.copy(), nan.copy(), nan.copy()
+    e_theta = theta_ref - theta_mp
+    e_nu = nu_ref - nu_hat
+    slip_mask = (omega_p > cfg.slip_speed_threshold) & np.isfinite(e_nu)
+    moving = np.abs(omega_p) > 1.0
+    speed_ratio = np.where(moving, omega_s / np.where(moving, omega_p, 1.0), 1.0)  # r_s ≈ r_g, eq. 3.3
+    r_g_ck2 = np.where(np.isfinite(r_g), r_g, speed_ratio)
+    p_conv, P_conv = _ck2(cfg, c("T_p"), theta_mp, r_g_ck2, omega_e, conventional=True)
+    p_slip, P_slip = _ck2(cfg, c("T_p"), theta_mp, r_g_ck2, omega_e, conventional=False)
+
+    summary: dict[str, Any] = {
+        "config": cfg.config,
+        "duration_s": float(t[-1]),
+        "samples": {topic: len(cols.get("stamp_ns", ())) for topic, cols in sorted(log.items())},
+        "mean_P_mp_W": _mean(P_mp),
+        "mean_P_ms_W": _mean(P_ms),
+        "max_P_mp_W": float(np.max(P_mp)),
+        "max_P_act_W": float(np.max(P_act)),
+        "mean_P_act_W": _mean(P_act),
+        "P_acc_W": cfg.P_acc,
+        "mean_P_total_W": _mean(P_act) + cfg.P_acc,
+        "mean_P_in_W": _mean(P_in),
+        "mean_P_out_W": _mean(P_out),
+        "i_FDR": cfg.i_FDR,
+        "eta_threshold_W": cfg.eta_threshold_W,
+        "driving_fraction": float(np.mean(driving)),
+        "eta_empact_pct": _pct(_mean(P_out[driving]), _mean(den[driving])),
+        "ck2_conventional_P_W": _mean(P_conv),
+        "ck2_conventional_P_act_W": _mean(P_conv) - cfg.P_acc,
+        "ck2_conventional_p_line_bar": _mean(p_conv) / 1e5,
+        "ck2_conventional_eta_pct": _pct(_mean(P_out[driving]), _mean((P_in + P_conv)[driving])),
+        "ck2_slip_P_W": _mean(P_slip),
+        "ck2_slip_P_act_W": _mean(P_slip) - cfg.P_acc,
+        "ck2_slip_p_line_bar": _mean(p_slip) / 1e5,
+        "ck2_slip_eta_pct": _pct(_mean(P_out[driving]), _mean((P_in + P_slip)[driving])),
+        "max_abs_e_theta_mp_rad": float(np.nanmax(np.abs(e_theta))) if np.isfinite(e_theta).any() else float("nan"),
+        "rms_e_theta_mp_rad": float(np.sqrt(np.nanmean(e_theta**2))) if np.isfinite(e_theta).any() else float("nan"),
+        "nu_source": nu_source,
+        "rms_e_nu": float(np.sqrt(np.mean(e_nu[slip_mask] ** 2))) if slip_mask.any() else float("nan"),
+        "max_abs_e_nu": float(np.max(np.abs(e_nu[slip_mask]))) if slip_mask.any() else float("nan"),
+        "max_engine_torque_Nm": float(np.max(c("T_S1"))),
+        "mean_engine_speed_rad_s": _mean(omega_e),
+    }
+    etas = 100.0 * eta[driving]
+    for key, q in (("eta_empact_median_pct", 50), ("eta_empact_p10_pct", 10), ("eta_empact_p90_pct", 90)):
+        summary[key] = float(np.percentile(etas, q)) if etas.size else float("nan")
+    hist, _ = np.histogram(np.clip(etas, ETA_BINS_PCT[0], ETA_BINS_PCT[-1]), bins=np.asarray(ETA_BINS_PCT))
+    summary["eta_distribution"] = {f"{lo:g}-{hi:g}": (float(n) / etas.size if etas.size else 0.0)
+                                   for lo, hi, n in zip(ETA_BINS_PCT[:-1], ETA_BINS_PCT[1:], hist, strict=True)}
+    summary["mode_fractions"], summary["mode_changes"] = _modes(log, float(t_ns[0]), float(t_ns[-1]))
+
+    if DRIVER in log:
+        t_drv = (np.asarray(log[DRIVER]["stamp_ns"], dtype=np.int64) - t_ns[0]) * 1e-9
+        v, v_ref = _col(log, DRIVER, "v", source), _col(log, DRIVER, "v_ref", source)
+    else:
+        t_drv, v, v_ref = np.zeros(0), np.zeros(0), np.zeros(0)
+    series = Series(t=t, P_mp=P_mp, P_ms=P_ms, P_in=P_in, P_out=P_out, eta=eta, e_theta_mp=e_theta, r_g=r_g,
+                    r_g_ref=r_g_ref, nu_hat=nu_hat, nu_ref=nu_ref, T_engine=c("T_S1"), omega_engine=omega_e,
+                    t_driver=t_drv, v=v, v_ref=v_ref, ck2_conventional_P=P_conv, ck2_slip_P=P_slip)
+    return summary, series
+
+
+def _modes(log: RunLog, t0_ns: float, t1_ns: float) -> tuple[dict[str, dict[str, float]], list[list[Any]]]:
+    """Share of time per mode and the change list, from /diagnostics (values['mode'] or message) and References."""
+    tracks: dict[str, tuple[npt.NDArray[np.int64], list[str]]] = {}
+    if DIAG in log and len(log[DIAG]["stamp_ns"]):
+        d = log[DIAG]
+        per: dict[str, tuple[list[int], list[str]]] = {}
+        for stamp, name, message, values in zip(d["stamp_ns"], d["name"], d["message"], d["values"], strict=True):
+            mode = str(values.get("mode", message)) if isinstance(values, dict) else str(message)
+            ts, ms = per.setdefault(str(name), ([], []))
+            ts.append(int(stamp))
+            ms.append(mode)
+        tracks = {k: (np.asarray(v[0], dtype=np.int64), v[1]) for k, v in per.items()}
+    if REFS in log and len(log[REFS]["stamp_ns"]):
+        from empact_msgs_py.types import ShiftMode
+
+        rt = np.asarray(log[REFS]["stamp_ns"], dtype=np.int64)
+        tracks["tc_locked"] = (rt, ["locked" if v else "open" for v in log[REFS]["tc_locked"]])
+        tracks["shift_mode"] = (rt, [ShiftMode(int(v)).name.lower() for v in log[REFS]["shift_mode"]])
+    fractions: dict[str, dict[str, float]] = {}
+    changes: list[list[Any]] = []
+    span = max(t1_ns - t0_ns, 1.0)
+    for comp, (raw_t, raw_modes) in sorted(tracks.items()):
+        order = np.argsort(raw_t, kind="stable")
+        starts = raw_t[order]
+        modes = [raw_modes[i] for i in order]
+        ends = np.append(starts[1:], max(int(t1_ns), int(starts[-1])))
+        acc: dict[str, float] = {}
+        prev = None
+        for start, end, mode in zip(starts, ends, modes, strict=True):
+            acc[mode] = acc.get(mode, 0.0) + max(float(end) - max(float(start), t0_ns), 0.0) / span
+            if mode != prev:
+                changes.append([round((float(start) - t0_ns) * 1e-9, 6), comp, mode])
+                prev = mode
+        fractions[comp] = acc
+    changes.sort(key=lambda row: (row[0], row[1]))
+    return fractions, changes[:200]
+
+
+# --------------------------------------------------------------------------------------------------
+# CLI: empact analyze BAG [--json] [--report DIR] [--config C] [--recover]
+
+
+def register(subparsers: Any) -> None:
+    """Add ``analyze`` to the ``empact`` command (api.md §6)."""
+    p = subparsers.add_parser("analyze", help="efficiency, power and tracking figures of a recorded bag (§7.3)",
+                              description="Read a rosbag2/MCAP bag and print the chapter 7 figures: servo and "
+                              "actuation power, η_Empact, tracking errors, CK2 comparison.")
+    p.add_argument("bag", type=Path, help="bag directory (or its .mcap file)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.add_argument("--report", type=Path, metavar="DIR", help="write PNG panels and index.html into DIR")
+    p.add_argument("--config", help="plant parameter set (default: the one named in the bag, else rig-p2)")
+    p.add_argument("--recover", action="store_true", help="first rebuild a bag whose recorder was killed")
+    p.set_defaults(func=_cmd_analyze)
+
+
+def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any], Series, RunLog]:
+    """Read a bag and analyze it with the parameter set named in it (or ``config``)."""
+    from empact_ws.bag import bag_info, read_bag
+
+    info = bag_info(path)
+    name = config or info.custom_data.get("empact.config") or "rig-p2"
+    cfg = AnalysisConfig.load(name)
+    log = read_bag(path, require=[MEAS])
+    summary, series = analyze(log, cfg, source=f"bag {path}")
+    return summary, series, log
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from empact_ws.bag import recover
+
+    if args.recover and not (Path(args.bag) / "metadata.yaml").exists():
+        report = recover(args.bag)
+        print(f"recovered {report.total_messages} messages ({report.stopped_because})")
+    summary, series, log = analyze_bag(args.bag, config=args.config)
+    if args.report is not None:
+        from empact_ws.report import write_report
+
+        write_report(log, summary, args.report, series=series)
+    if args.json:
+        print(json.dumps(summary, indent=2, allow_nan=True))
+    else:
+        print(format_summary(summary))
+    return 0
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """Human-readable table of the scalar figures (key, value, unit, description)."""
+    lines = []
+    for key, (desc, unit) in KEYS.items():
+        value = summary.get(key)
+        if isinstance(value, float):
+            lines.append(f"{key:30s} {value:12.4g} {unit:6s} {desc}")
+        elif isinstance(value, str):
+            lines.append(f"{key:30s} {value:>12s} {unit:6s} {desc}")
+    return "\n".join(lines)
+
+
+def with_ck2(cfg: AnalysisConfig, **changes: Any) -> AnalysisConfig:
+    """``cfg`` with some :class:`Ck2Params` changed (e.g. ``with_ck2(cfg, A_s=0.0167)``)."""
+    return replace(cfg, ck2=replace(cfg.ck2, **changes))

@@ -1,0 +1,210 @@
+"""Efficiency analysis on synthetic RunLogs with hand-computed answers (eq. 2.2–2.9, §7.3)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from test_ws_bag_samples import MS
+
+from empact_msgs_py.types import Measurement
+from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, register, servo_power, with_ck2
+from empact_ws.bag import BagWriter, RunLog
+from empact_ws.errors import BagError, ConfigError
+
+N = 1000
+C_PUMP = 16e-6 / (2 * math.pi)  # 16 cc/rev
+
+
+def _cfg(**kw: Any) -> AnalysisConfig:
+    base: dict[str, Any] = {"k_mp": 0.2, "R_mp": 0.5, "k_ms": 0.1, "R_ms": 1.0, "i_FDR": 0.2, "R0": 0.05,
+                                "mu_nodes": ((0.4, 1.0, 2.26), (0.1, 0.1, 0.1)), "eta_threshold_W": 1000.0}
+    base.update(kw)
+    return AnalysisConfig(**base)
+
+
+def _log(n: int = N, **values: float | np.ndarray) -> RunLog:
+    names = [f.name for f in fields(Measurement) if f.name != "stamp_ns"]
+    cols: dict[str, np.ndarray] = {name: np.zeros(n) for name in names}
+    defaults = {"omega_mp": 10.0, "T_mp": 2.0, "omega_ms": -50.0, "T_ms": 0.2, "T_p": 150.0, "omega_p": 200.0,
+                "T_d": 750.0, "omega_s": 160.0, "omega_d": 200.0, "T_S1": 150.0}
+    for k, v in {**defaults, **values}.items():
+        cols[k] = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+    cols["stamp_ns"] = np.arange(n, dtype=np.int64) * MS
+    return {"/empact/measurement": cols}
+
+
+def test_constant_operating_point_gives_exact_powers() -> None:
+    s, series = analyze(_log(), _cfg())
+    # P_mp = 10*2 + (2/0.2)^2*0.5 + 25 = 20 + 50 + 25 = 95 W
+    assert s["mean_P_mp_W"] == pytest.approx(95.0, rel=1e-12)
+    # P_ms: mechanical -50*0.2 = -10 W is not credited; (0.2/0.1)^2*1 + 25 = 29 W
+    assert s["mean_P_ms_W"] == pytest.approx(29.0, rel=1e-12)
+    assert s["mean_P_act_W"] == pytest.approx(124.0)
+    assert s["mean_P_total_W"] == pytest.approx(244.0)
+    assert s["mean_P_in_W"] == pytest.approx(30_000.0)
+    assert s["mean_P_out_W"] == pytest.approx(750 * 160 * 0.2)  # 24 kW
+    assert s["eta_empact_pct"] == pytest.approx(100 * 24_000 / (30_000 + 124 + 120))
+    assert s["driving_fraction"] == 1.0
+    np.testing.assert_allclose(series.eta, 24_000 / 30_244)
+    assert s["eta_distribution"]["70-80"] == 1.0
+    assert sum(s["eta_distribution"].values()) == pytest.approx(1.0)
+    assert s["samples"] == {"/empact/measurement": N}
+    assert s["duration_s"] == pytest.approx((N - 1) * 1e-3)
+
+
+def test_ck2_pressures_and_pump_power_by_hand() -> None:
+    s, _ = analyze(_log(), _cfg())
+    per_torque = math.cos(math.radians(11)) / (2 * 0.1 * 0.05)  # F_req / T at R_p = R0 = 50 mm, μ = 0.1
+    F_slip = max(150 * per_torque, 10e3)                         # 14.73 kN
+    F_conv = max(1.3 * 150 * per_torque, 190 * per_torque, 10e3)  # 19.14 kN (safety factor wins)
+    for key, F in (("slip", F_slip), ("conventional", F_conv)):
+        p = F / 1.03e-2
+        P = 200 * p * C_PUMP
+        assert s[f"ck2_{key}_p_line_bar"] == pytest.approx(p / 1e5, rel=1e-12)
+        assert s[f"ck2_{key}_P_W"] == pytest.approx(P, rel=1e-12)
+        assert s[f"ck2_{key}_P_act_W"] == pytest.approx(P - 120.0, rel=1e-12)
+        assert s[f"ck2_{key}_eta_pct"] == pytest.approx(100 * 24_000 / (30_000 + P), rel=1e-12)
+    assert s["ck2_conventional_P_W"] > s["ck2_slip_P_W"]
+
+
+def test_ck2_low_torque_uses_margin_and_floors() -> None:
+    cfg = _cfg()
+    s, _ = analyze(_log(T_p=60.0), cfg)
+    per_torque = math.cos(math.radians(11)) / (2 * 0.1 * 0.05)
+    # slip-controlled: 60 N·m needs 5.9 kN < 10 kN minimum -> 10 kN
+    assert s["ck2_slip_p_line_bar"] == pytest.approx(10e3 / 1.03e-2 / 1e5)
+    # conventional: the 40 N·m margin (100 N·m -> 9.8 kN) beats 1.3 x 60; floor 10 kN still wins here
+    assert s["ck2_conventional_p_line_bar"] == pytest.approx(max(100 * per_torque, 10e3) / 1.03e-2 / 1e5)
+    s2, _ = analyze(_log(T_p=80.0), cfg)
+    assert s2["ck2_conventional_p_line_bar"] == pytest.approx(120 * per_torque / 1.03e-2 / 1e5)
+    # pressure clipped to 6..42 bar
+    s3, _ = analyze(_log(T_p=0.0), with_ck2(cfg, F_s_min=1.0))
+    assert s3["ck2_slip_p_line_bar"] == pytest.approx(6.0)
+    s4, _ = analyze(_log(T_p=2000.0), cfg)
+    assert s4["ck2_conventional_p_line_bar"] == pytest.approx(42.0)
+
+
+def test_negative_mechanical_power_is_not_credited() -> None:
+    omega = np.array([10.0, -10.0, 0.0])
+    torque = np.array([1.0, 1.0, -1.0])
+    np.testing.assert_allclose(servo_power(omega, torque, 0.5, 2.0, 25.0), [10 + 8 + 25, 8 + 25, 8 + 25])
+
+
+def test_efficiency_only_over_driving_samples() -> None:
+    T_p = np.where(np.arange(N) < N // 2, 150.0, 1.0)  # second half: P_in = 200 W < 1 kW
+    T_d = np.where(np.arange(N) < N // 2, 750.0, 0.0)
+    s, series = analyze(_log(T_p=T_p, T_d=T_d), _cfg())
+    assert s["driving_fraction"] == 0.5
+    assert s["eta_empact_pct"] == pytest.approx(100 * 24_000 / 30_244)
+    assert np.isnan(series.eta[N // 2:]).all()
+    assert s["eta_empact_median_pct"] == pytest.approx(100 * 24_000 / 30_244)
+
+
+def test_tracking_errors_hold_references_between_samples() -> None:
+    log = _log(theta_mp=0.5, omega_p=100.0)
+    k = np.arange(0, N, 10)
+    log["/empact/references"] = {
+        "stamp_ns": k * MS, "r_g_ref": np.ones(k.size), "x_p_dot_ref": np.zeros(k.size),
+        "theta_mp_ref": np.where(k < 500, 1.0, 2.0), "nu_ref": np.full(k.size, 0.02), "T_p_est": np.zeros(k.size),
+        "T_ice": np.zeros(k.size), "tc_locked": np.ones(k.size), "shift_mode": np.zeros(k.size)}
+    log["/empact/ground_truth"] = {"stamp_ns": np.arange(N) * MS, "r_g": np.ones(N), "nu": np.full(N, 0.015)}
+    s, series = analyze(log, _cfg())
+    assert s["max_abs_e_theta_mp_rad"] == pytest.approx(1.5)
+    assert s["rms_e_theta_mp_rad"] == pytest.approx(math.sqrt((0.5**2 + 1.5**2) / 2))
+    assert series.e_theta_mp[499] == pytest.approx(0.5)
+    assert series.e_theta_mp[500] == pytest.approx(1.5)
+    assert s["nu_source"] == "ground_truth"
+    assert s["rms_e_nu"] == pytest.approx(0.005)
+    assert s["max_abs_e_nu"] == pytest.approx(0.005)
+    assert s["mode_fractions"]["tc_locked"] == {"locked": pytest.approx(1.0, abs=1e-3)}
+
+
+def test_slip_estimate_from_measurement_when_no_ground_truth() -> None:
+    from empact_plant.params import load_params
+
+    cfg = AnalysisConfig.from_params(load_params("rig-p2"))
+    log = _log(theta_mp=0.0, omega_p=200.0, omega_s=0.98 * 200.0)
+    log["/empact/references"] = {
+        "stamp_ns": np.array([0]), "r_g_ref": np.ones(1), "x_p_dot_ref": np.zeros(1), "theta_mp_ref": np.zeros(1),
+        "nu_ref": np.full(1, 0.02), "T_p_est": np.zeros(1), "T_ice": np.zeros(1), "tc_locked": np.ones(1),
+        "shift_mode": np.zeros(1)}
+    s, series = analyze(log, cfg)
+    assert s["nu_source"] == "measurement"
+    # θ_mp = 0 -> x_p = 0 -> R_p = R_0; the belt then puts R_s within a fraction of a percent of R_0 (r_g ≈ 1)
+    assert series.r_g[0] == pytest.approx(1.0, abs=0.01)
+    assert s["rms_e_nu"] < 0.01
+
+
+def test_mode_timeline_from_diagnostics() -> None:
+    log = _log()
+    stamps = np.array([0, 250, 500, 750]) * MS
+    log["/diagnostics"] = {
+        "stamp_ns": stamps, "name": np.array(["slip_controller"] * 4, dtype=object),
+        "level": np.zeros(4), "message": np.array(["", "", "", ""], dtype=object),
+        "hardware_id": np.array([""] * 4, dtype=object),
+        "values": np.array([{"mode": "integrator-off"}, {"mode": "integrator-off"}, {"mode": "integrator-on"},
+                            {"mode": "integrator-on"}], dtype=object)}
+    s, _ = analyze(log, _cfg())
+    frac = s["mode_fractions"]["slip_controller"]
+    assert frac["integrator-off"] == pytest.approx(500 / 999)
+    assert frac["integrator-on"] == pytest.approx(499 / 999)
+    assert s["mode_changes"] == [[0.0, "slip_controller", "integrator-off"], [0.5, "slip_controller", "integrator-on"]]
+
+
+def test_missing_measurement_and_bad_config() -> None:
+    with pytest.raises(BagError, match=r"needed topic /empact/measurement is missing"):
+        analyze({}, _cfg())
+    with pytest.raises(ConfigError, match=r"analysis\.k_mp = 0\.0: must be a finite number > 0"):
+        _cfg(k_mp=0.0)
+    with pytest.raises(ConfigError, match=r"ck2\.safety = 0\.9"):
+        Ck2Params(safety=0.9)
+    with pytest.raises(ConfigError, match=r"config nope"):
+        AnalysisConfig.load("nope")
+
+
+def test_from_params_takes_servo_constants_and_i_fdr() -> None:
+    from empact_plant.params import load_params
+
+    params = load_params("rig-p2")
+    cfg = AnalysisConfig.from_params(params)
+    assert cfg.k_mp == params.servo_p.k
+    assert cfg.R_ms == params.servo_s.R
+    assert cfg.amp_loss_p == 25.0
+    assert cfg.x_p_per_theta_mp == pytest.approx(5e-5)
+    if hasattr(params, "driveline"):
+        assert cfg.i_FDR == params.driveline.i_FDR
+
+
+def test_every_summary_key_is_documented(tmp_path: Path) -> None:
+    s, _ = analyze(_log(), _cfg())
+    assert set(s) == set(KEYS)
+    json.dumps(s)
+
+
+def test_cli_analyze_prints_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with BagWriter(tmp_path / "bag", custom_data={"empact.config": "rig-p2"}) as bag:
+        bag.add_topic("/empact/measurement")
+        for k in range(200):
+            bag.write_message("/empact/measurement", Measurement(
+                stamp_ns=k * MS, theta_mp=0.0, omega_mp=10.0, T_mp=1.0, theta_ms=0.0, omega_ms=0.0, T_ms=0.2,
+                theta_p=0.0, omega_p=200.0, T_p=50.0, theta_s=0.0, omega_s=200.0, T_d=250.0, theta_d=0.0,
+                omega_d=200.0, T_S1=50.0, theta_l=0.0, omega_l=0.0, T_S2=-40.0))
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["analyze", str(tmp_path / "bag"), "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["config"] == "rig-p2"
+    k_mp, R_mp = 0.16931, 0.65  # rig-p2 primary servo (Table A.1 R, k derived from K_e)
+    assert out["mean_P_mp_W"] == pytest.approx(10.0 + (1.0 / k_mp) ** 2 * R_mp + 25.0)
+    assert out["samples"]["/empact/measurement"] == 200
+    args = parser.parse_args(["analyze", str(tmp_path / "missing")])
+    with pytest.raises(BagError, match="missing: no such file or directory"):
+        args.func(args)
