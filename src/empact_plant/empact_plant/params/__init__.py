@@ -22,13 +22,27 @@ import yaml
 from empact_plant.clamping import BeltParams
 from empact_plant.errors import ParameterError
 from empact_plant.geometry import GeometryParams
+from empact_plant.params.sections import (
+    ComplianceParams,
+    DrivelineParams,
+    FrictionParams,
+    InertiaParams,
+    SensorParams,
+    VehicleParams,
+)
 from empact_plant.traction import TractionParams
 
 __all__ = [
     "PARAMETER_SETS",
     "ActuationParams",
+    "ComplianceParams",
+    "DrivelineParams",
+    "FrictionParams",
+    "InertiaParams",
     "PlantParams",
+    "SensorParams",
     "ServoParams",
+    "VehicleParams",
     "load_params",
     "provenance",
 ]
@@ -106,11 +120,27 @@ class PlantParams:
     servo_s: ServoParams
     belt: BeltParams
     traction: TractionParams
+    inertia: InertiaParams
+    compliance: ComplianceParams
+    friction: FrictionParams
+    driveline: DrivelineParams
+    sensors: SensorParams
+    vehicle: VehicleParams | None = None
+    """Road load on the load-side coordinate (the Audi A3 on the chassis dyno); ``None`` on the rig."""
 
 
 def _section_type(cls: type, name: str) -> Any:
     hints = typing.get_type_hints(cls)
     return hints[name]
+
+
+def _optional_section(kind: Any) -> Any:
+    """``Section | None`` -> ``Section`` (an optional section is simply left out of the file)."""
+    if isinstance(kind, types.UnionType):
+        members = [k for k in typing.get_args(kind) if k is not type(None)]
+        if len(members) == 1 and dataclasses.is_dataclass(members[0]):
+            return members[0]
+    return kind
 
 
 def _build(cls: type, data: Any, path: str, sources: dict[str, str]) -> Any:
@@ -127,7 +157,7 @@ def _build(cls: type, data: Any, path: str, sources: dict[str, str]) -> Any:
             if f.default is not dataclasses.MISSING:
                 continue
             raise ParameterError(key, None, "missing")
-        kind = _section_type(cls, f.name)
+        kind = _optional_section(_section_type(cls, f.name))
         raw = data[f.name]
         if dataclasses.is_dataclass(kind):
             kwargs[f.name] = _build(typing.cast(type, kind), raw, key, sources)

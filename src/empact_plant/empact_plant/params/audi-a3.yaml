@@ -1,0 +1,131 @@
+# Empact prototype P2 in the Audi A3 2.0 FSI on the chassis dyno (thesis §7.4, §A.3). Same CVT as rig-p2;
+# the drive motor is the engine, the load side the wheels and the simulated 1360 kg vehicle.
+# Every leaf: value, unit, source (thesis / derived / assumed — with where or why).
+
+geometry:
+  beta: {value: 0.19198621771937624, unit: rad, source: "assumed: 11 deg half wedge angle, the standard VDT pushbelt pulley (the CK2 variator is kept, §2)"}
+  a: {value: 0.155, unit: m, source: "assumed: CK2 centre distance for 2-litre engines (Jatco CK2 [1]); gives 0.5->2.0 in 6.5 s at 2 mm/s against ~7 s in §3.5"}
+  L0: {value: 0.632, unit: m, source: "assumed: VDT 24/9 pushbelt length for the CK2; R_0 = 51 mm, R_min = 28 mm at LOW 0.4"}
+  r_g_min: {value: 0.4, unit: "-", source: "thesis: LOW = 0.4 (Figure 3.6)"}
+  r_g_max: {value: 2.26, unit: "-", source: "thesis: OD = 2.26 (Figure 3.6)"}
+
+actuation:
+  z: {value: 2.0, unit: "-", source: "assumed: annulus/sun ratio of the four equal epicyclic sets; only the products s*z/r_w and r_r*r_c/(s*z) are observable"}
+  s: {value: 4.7746482927568605e-4, unit: m/rad, source: "assumed: 3 mm/rev spindle lead (3e-3 / 2 pi)"}
+  r_w: {value: 19.098593171027442, unit: "-", source: "derived: s*z/r_w = 5e-5 m/rad so that 1 rad of theta_mp = 0.05 mm of sheave travel (§6.4.1)"}
+  r_c: {value: 2.0, unit: "-", source: "assumed: chain reduction; only r_r*r_c is observable"}
+  r_r: {value: 23.873241463784303, unit: "-", source: "derived: r_r*r_c/(s*z) = 5e4 1/m so that T_ms = 0.2 N m gives F_s = 10 kN friction-free (§3.5)"}
+
+servo_p:
+  k: {value: 0.16931, unit: N m/A, source: "derived: from the stated voltage constant 17.73 V/krpm (k = K_e*60/(2 pi 1000)); Table A.1's 3.757 N m/A equals its continuous torque and contradicts K_e"}
+  R: {value: 0.65, unit: ohm, source: "thesis: Table A.1, P2 primary"}
+  J: {value: 7.1e-5, unit: kg m^2, source: "thesis: Table A.1, P2 primary"}
+  T_max: {value: 13.2, unit: N m, source: "thesis: Table A.1, P2 primary"}
+  T_cont: {value: 3.757, unit: N m, source: "thesis: Table A.1, P2 primary"}
+  amp_loss: {value: 25.0, unit: W, source: "thesis: amplifier dissipation 25 W (§2.2.1)"}
+
+servo_s:
+  k: {value: 0.114, unit: N m/A, source: "thesis: Table A.1, P2 secondary (consistent with 8.85 V/krpm = 0.0845 N m/A within the usual torque/voltage constant spread)"}
+  R: {value: 0.659, unit: ohm, source: "thesis: Table A.1, P2 secondary"}
+  J: {value: 3.68e-5, unit: kg m^2, source: "thesis: Table A.1, P2 secondary"}
+  T_max: {value: 0.829, unit: N m, source: "thesis: Table A.1, P2 secondary"}
+  T_cont: {value: 0.515, unit: N m, source: "thesis: Table A.1, P2 secondary"}
+  amp_loss: {value: 25.0, unit: W, source: "thesis: amplifier dissipation 25 W (§2.2.1)"}
+
+belt:
+  EA: {value: 7.0e+6, unit: N, source: "assumed: VDT 24/9-type pushbelt, 2 packs x 9 maraging-steel bands of 0.185 mm x 10.5 mm (A = 35 mm^2), E = 200 GPa"}
+  mu1: {value: 0.08, unit: "-", source: "assumed: lubricated steel band-block (saddle) friction, the order used by Kobayashi [54] and Vroemen [111]"}
+  mu2: {value: 0.12, unit: "-", source: "assumed: lubricated block-sheave friction; chosen so that the clamping model carries the traction peak of traction.mu_max at every ratio before its active arcs saturate (gross slip), tests/plant/test_plant_variator.py"}
+  rho_b: {value: 0.28, unit: kg/m, source: "assumed: band mass per length, 35 mm^2 of steel at 7900 kg/m^3 (F_B = rho_b v^2)"}
+  rho_c: {value: 1.0, unit: kg/m, source: "assumed: block mass per length, ~1.8 g per 1.8 mm thick block of a 24 mm belt (F_C = rho_c v^2)"}
+  dR: {value: 1.0e-3, unit: m, source: "assumed: band saddle to rocking-edge distance Delta R of a 24 mm block (eq. 3.19)"}
+  b_s_close: {value: 2.0e+6, unit: N s/m, source: "thesis: Shafai damping for xdot_p > 0, §3.2.4 (eq. 3.26, Figure 3.7a)"}
+  b_s_open: {value: 1.5e+6, unit: N s/m, source: "thesis: Shafai damping for xdot_p < 0, §3.2.4 (eq. 3.26, Figure 3.7a)"}
+
+traction:
+  r_g_nodes: {value: [0.4, 1.1, 2.26], unit: "-", source: "thesis: LOW, MED and OD curves of Figure 3.6"}
+  mu_max: {value: [0.09, 0.085, 0.062], unit: "-", source: "assumed: LOW and MED peak traction 0.09 and 0.085 as in belt-box measurements [11]; OD derived: F_s = 30 kN transmits T_p = 260 N m at the OD peak, 260 cos(beta) / (2 * 30 kN * R_p(2.26) = 68.9 mm) = 0.062 (App. B.1)"}
+  nu_peak: {value: [0.033, 0.0063, 0.0102], unit: "-", source: "derived: with c_F and shape, fitted so that the efficiency at constant torque peaks at nu = 1.8 % (r_g 0.5) and 0.8 % (r_g 1 and 2), the slip references of §6.3/§6.4.1 (F_s 10 kN, omega_p 150 rad/s)"}
+  shape: {value: [1.6, 1.6, 1.6], unit: "-", source: "assumed: moderate decrease after the peak (tail sin(0.8 pi) = 0.59 mu_max), Figure 3.6a and the small negative c_br at nu = 4 % in Figure B.2"}
+  c_F: {value: 2.0e-4, unit: m, source: "assumed: bearing and band/block loss torque per newton of clamping force (2 N m per shaft at 10 kN), giving 89-93 % variator efficiency at the optimum (Figure 2.8, 3.6b)"}
+  T_0: {value: 0.3, unit: N m, source: "assumed: load-independent seal and bearing drag per variator shaft"}
+  c_w: {value: 1.0e-3, unit: N m s/rad, source: "assumed: oil churning drag per variator shaft (0.15 N m at 150 rad/s)"}
+  v_reg: {value: 0.5, unit: m/s, source: "assumed: slip is referred to max(|v_p|, 0.5 m/s) so that it stays finite at standstill (App. B.2); 0.5 m/s is omega_p ~ 10-18 rad/s, far below the rig's operating speeds"}
+
+# ---- dynamic plant sections (model.py / linear.py). Calibration of the stiffnesses: App. B.4, Table B.1
+# (linear.calibrate_stiffnesses reproduces them); the inertias are component estimates.
+inertia:
+  J_sun_p: {value: 1.5e-3, unit: kg m^2, source: "assumed: moveable sun + planetary spindle nut, steel, ~80 mm od (Figure 2.1 proportions)"}
+  J_pl_p: {value: 2.0e-4, unit: kg m^2, source: "assumed: three planets of one set, ~40 mm od"}
+  J_c_p: {value: 2.0e-3, unit: kg m^2, source: "assumed: common carrier with needle-bearing pins"}
+  J_ar_p: {value: 1.2e-2, unit: kg m^2, source: "assumed: adjustment ring gear + worm wheel + the meshing secondary left annulus (~200 mm pitch diameter)"}
+  J_worm: {value: 2.0e-5, unit: kg m^2, source: "assumed: worm shaft and coupling, added to the primary servo rotor"}
+  m_p: {value: 4.0, unit: kg, source: "assumed: moveable sheave + spindle bush of a 2-litre CVT pulley"}
+  J_sun_s: {value: 1.5e-3, unit: kg m^2, source: "assumed: as the primary moveable sun + nut (four equal epicyclic sets, §2.1)"}
+  J_pl_s: {value: 2.0e-4, unit: kg m^2, source: "assumed: as the primary planets (equal sets, §2.1)"}
+  J_c_s: {value: 2.0e-3, unit: kg m^2, source: "assumed: as the primary carrier (equal sets, §2.1)"}
+  J_ar_s: {value: 8.0e-3, unit: kg m^2, source: "assumed: secondary adjustment ring + chain wheel"}
+  J_red: {value: 1.0e-5, unit: kg m^2, source: "assumed: planetary reduction input stage + chain sprocket, at secondary servo speed"}
+  m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
+
+compliance:
+  k_w: {value: 4.213, unit: N m/rad, source: "derived: Table B.1 mode 2 (worm, 21.0 Hz) pins it; servo-side torsion of worm shaft + coupling (least squares over LOW/MED/OD with the other four stiffnesses)"}
+  k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
+  k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
+  k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
+  zeta: {value: 0.05, unit: "-", source: "assumed: 5 % structural damping at 50 Hz for steel gears/bearings (Rayleigh beta K of App. B.4)"}
+
+friction:
+  eta_worm: {value: 0.75, unit: "-", source: "derived: B.1 says |T_mp| = 2 N m holds a ratio at T_ms = 0.6 N m with kappa in 0.5..2; friction-free B.3 gives 1.5 N m with r_s/r_p = 2.5, so the worm must deliver it at efficiency 1.5/2 = 0.75 (a typical single-start steel/bronze worm)"}
+  T_worm_c: {value: 0.03, unit: N m, source: "assumed: load-independent worm bearing/seal drag at the servo side"}
+  eta_screw: {value: 0.95, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
+  f1_thrust: {value: 7.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.2 (eq. 3.44)"}
+  d_m_thrust: {value: 0.05, unit: m, source: "assumed: mean diameter of the thrust bearing between the suns"}
+  f0_thrust: {value: 1.5, unit: "-", source: "assumed: Palmgren f0 of an oil-lubricated axial ball bearing (eq. 3.45)"}
+  nu_oil: {value: 8.0, unit: mm^2/s, source: "assumed: ATF at ~80 degC"}
+  eta_chain: {value: 0.98, unit: "-", source: "assumed: roller chain + planetary reduction, load-dependent part"}
+  T_chain_c: {value: 0.3, unit: N m, source: "assumed: load-independent chain/reduction drag at the secondary ring (~6 mN m at the servo)"}
+  T_servo_p_c: {value: 0.02, unit: N m, source: "assumed: brush + bearing friction of the brushed DC primary servo (P2)"}
+  T_servo_s_c: {value: 0.005, unit: N m, source: "assumed: bearing friction of the brushless secondary servo"}
+  z_slip: {value: 1.0e-3, unit: rad, source: "assumed: LuGre pre-sliding displacement at the element (0.5 um of sheave travel at the spindles)"}
+  sigma1_tau: {value: 1.0e-3, unit: s, source: "assumed: bristle damping sigma1 = sigma0 * 1 ms, well damped stick modes"}
+  b_visc: {value: 1.0e-3, unit: N m s/rad, source: "assumed: viscous (oil) friction sigma2 of each actuation element"}
+
+driveline:
+  J_d: {value: 0.20, unit: kg m^2, source: "assumed: 2.0 FSI crank train + flex plate (0.14) + TC impeller (0.06)"}
+  J_p: {value: 0.06, unit: kg m^2, source: "assumed: as rig-p2 (same CVT: turbine, DNR, primary pulley)"}
+  J_s: {value: 0.04, unit: kg m^2, source: "assumed: as rig-p2 (same CVT: secondary pulley, FDR, differential)"}
+  J_l: {value: 135.5, unit: kg m^2, source: "derived: 1360 kg x 0.31^2 m^2 (vehicle mass at the wheel radius, §A.3) + 4 wheels x 1.2 kg m^2 (assumed)"}
+  k_tc: {value: 1218.9, unit: N m/rad, source: "derived: as rig-p2 (same TC; Table B.1 mode 3)"}
+  c_tc: {value: 1.5, unit: N m s/rad, source: "assumed: as rig-p2"}
+  i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: as rig-p2 (CK2 final drive 5.5:1)"}
+  k_d: {value: 12000.0, unit: N m/rad, source: "assumed: two half shafts + tyre torsional compliance at the differential (typical 2-litre front-wheel drive)"}
+  c_d: {value: 40.0, unit: N m s/rad, source: "assumed: tyre damping, ~10 % on the shuffle mode"}
+  r_GB: {value: 1.0, unit: "-", source: "thesis: no fixed gearbox in the vehicle (§A.3); theta_l is the wheel angle"}
+  S1_speed: {value: [0.0, 80.0, 104.7, 209.4, 314.2, 366.5, 471.2, 576.0, 628.3, 680.7], unit: rad/s, source: "thesis: Figure 7.1 speed axis, idle 764 rpm = 80 rad/s (§7.4)"}
+  S1_torque: {value: [110.0, 110.0, 140.0, 185.0, 200.0, 210.0, 200.0, 185.0, 175.1, 150.0], unit: N m, source: "derived: full-load curve through the stated 210 N m at 3500 rpm and 110 kW at 6000 rpm (§A.3); the shape between is assumed (typical 2.0 FSI)"}
+  S2_T_max: {value: 2000.0, unit: N m, source: "assumed: eddy-current dyno brake torque at the wheels (235 kW at 200 km/h gives 1300 N m there, §A.3)"}
+  tc_r: {value: [0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0], unit: "-", source: "assumed: as rig-p2"}
+  tc_alpha: {value: [2.0, 1.8, 1.6, 1.4, 1.15, 1.0, 1.0], unit: "-", source: "assumed: as rig-p2"}
+  tc_b: {value: [6.4e-3, 6.3e-3, 6.1e-3, 5.6e-3, 4.4e-3, 2.8e-3, 0.0], unit: N m s^2/rad^2, source: "assumed: as rig-p2"}
+  b_p: {value: 2.0e-3, unit: N m s/rad, source: "assumed: as rig-p2"}
+  b_s: {value: 5.0e-3, unit: N m s/rad, source: "assumed: as rig-p2"}
+
+sensors:
+  encoder_lines: {value: 2048.0, unit: "-", source: "thesis: §A.1, 2048-line encoders on both servos (x4 quadrature decoding assumed)"}
+  hall_teeth_p: {value: 24.0, unit: "-", source: "thesis: §A.1, primary Hall pick-up sees 24 teeth"}
+  hall_teeth_s: {value: 35.0, unit: "-", source: "thesis: §A.1, secondary Hall pick-up sees 35 teeth"}
+  hall_jitter: {value: 1.0e-6, unit: s, source: "derived: edge-time noise that keeps the slip estimate error within +-0.2 % (§4.1) with a 10 ms edge window"}
+  torque_noise: {value: 0.2, unit: N m, source: "assumed: 0.1 % of the HBM T20WN 200 N m range (§A.2)"}
+  driveshaft_noise: {value: 2.5, unit: N m, source: "assumed: 0.1 % of the 2500 N m telemetry range (§A.2)"}
+  current_noise: {value: 0.02, unit: A, source: "assumed: amplifier current-monitor noise"}
+  motor_encoder_lines: {value: 1024.0, unit: "-", source: "thesis: §A.2, Heidenhain ERN 120 with 1024 counts per revolution on S1 and S2"}
+
+vehicle:
+  mass: {value: 1360.0, unit: kg, source: "thesis: chassis dyno simulates a 1360 kg vehicle (§A.3)"}
+  r_wheel: {value: 0.31, unit: m, source: "assumed: rolling radius of the A3's 205/55 R16 tyres"}
+  f_roll: {value: 0.012, unit: "-", source: "assumed: passenger-car rolling resistance on the dyno setting"}
+  cdA: {value: 0.70, unit: m^2, source: "assumed: Audi A3 (8P) C_d 0.32 x 2.2 m^2 frontal area"}
+  rho_air: {value: 1.2, unit: kg/m^3, source: "assumed: standard air"}
+  omega_idle: {value: 80.0, unit: rad/s, source: "thesis: idle 764 rpm (§7.4)"}
+  tc_lock_speed: {value: 136.14, unit: rad/s, source: "thesis: TC open below 1300 rpm (§7.4)"}

@@ -1,0 +1,78 @@
+"""Linear model of App. B.4: Table B.1 within ±10 %, rigid-body modes, state space sanity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from empact_plant import actuation as act
+from empact_plant.linear import (
+    INPUTS,
+    OUTPUTS,
+    RATIOS,
+    TABLE_B1,
+    OperatingPoint,
+    eigenfrequencies,
+    linearize,
+    modes,
+    variator_model,
+)
+from empact_plant.params import load_params
+
+P = load_params("rig-p2")
+
+
+@pytest.mark.parametrize("name", ["LOW", "MED", "OD"])
+def test_table_b1_within_10_percent(name: str) -> None:
+    f = modes(P, RATIOS[name])
+    assert len(f) == 5, f
+    for got, want in zip(f, TABLE_B1[name], strict=True):
+        assert abs(got / want - 1.0) <= 0.10, (name, f)
+
+
+def test_mode1_falls_from_low_to_od() -> None:
+    # Table B.1: 8.7 -> 7.7 -> 7.3 Hz (the belt's share of the compliance grows with r_g).
+    f1 = [modes(P, RATIOS[n])[0] for n in ("LOW", "MED", "OD")]
+    assert f1[0] > f1[1] > f1[2]
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+def test_three_rigid_body_modes_and_two_above_100_hz(r_g: float) -> None:
+    f = eigenfrequencies(P, r_g)
+    assert np.sum(f < 0.05) == 3
+    assert np.sum(f > 100.0) == 2  # the sheave translations on the thrust bearings
+
+
+def test_mass_matrix_symmetric_positive_definite() -> None:
+    M = act.mass_matrix(P)
+    assert np.allclose(M, M.T)
+    assert np.all(np.linalg.eigvalsh(M) > 0.0)
+
+
+def test_state_space_shapes_and_stability_on_stable_branch() -> None:
+    lm = linearize(P, OperatingPoint(r_g=1.0, omega_p=150.0, T_ms=0.2, T_load=-20.0))
+    ss = lm.ss
+    assert ss.A.shape == (20, 20)
+    assert ss.B.shape == (20, len(INPUTS))
+    assert ss.C.shape == (len(OUTPUTS), 20)
+    assert lm.c_br > 0.0  # below the traction peak: positive slope (eq. B.8)
+    ev = np.linalg.eigvals(ss.A)
+    # Rigid-body modes (free driveline rotation and the actuation) stay at 0; none is unstable.
+    assert np.max(ev.real) < 1e-6
+
+
+def test_static_gain_theta_mp_to_x_p() -> None:
+    # eq. 4.2: 1 rad of θ_mp = s z / r_w = 0.05 mm of sheave travel.
+    a = P.actuation
+    x_p, _ = act.positions_from_servos(a, 1.0, 0.0)
+    assert x_p == pytest.approx(5e-5, rel=1e-9)
+
+
+def test_variator_model_forces_at_sheaves() -> None:
+    ss = variator_model(P, OperatingPoint(r_g=1.0, omega_p=150.0, T_ms=0.2, T_load=-20.0))
+    assert ss.inputs == ("F_p_act", "F_s_act")
+    assert ss.outputs == ("x_p", "nu")
+    n = ss.A.shape[0] // 2
+    assert n == 6
+    # A closing primary force moves x_p forward (positive acceleration at the x_p coordinate).
+    assert ss.B[n + 1, 0] > 0.0
