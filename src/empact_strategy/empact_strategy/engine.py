@@ -1,0 +1,247 @@
+"""Audi A3 2.0 FSI engine model: full-load curve, throttle-torque map, fuel map, OOL (§1.2, §7.1, §A.3).
+
+The thesis states only two anchor points of the engine (§A.3): a maximum torque of 210 N·m at 3500 rpm
+and a maximum power of 110 kW at 6000 rpm, idle at 764 rpm (§7.3). Figure 7.1 (fuel map and
+throttle-torque map) is given as a picture only, so every *shape* below is an assumption, stated where
+it is made:
+
+* Full-load (WOT) torque: a C¹ cubic Hermite curve through assumed knots typical of a naturally
+  aspirated 2-litre direct-injection engine, with the two thesis anchors imposed exactly: a zero slope
+  at the 210 N·m peak at 3500 rpm and, at 6000 rpm, T = 110 kW / ω with dT/dω = −T/ω, so that
+  dP/dω = 0 there (the power peak).
+* Closed-throttle (motoring) torque: −(FMEP + PMEP₀)·V_d / 4π with a quadratic friction mean effective
+  pressure FMEP(n) of the Chen–Flynn form and a closed-throttle pumping pressure PMEP₀ (values below).
+* Throttle-torque map: T_e(φ, ω) = T_0(ω) + (T_WOT(ω) − T_0(ω))·g(φ, ω) with a progressive pedal
+  characteristic g = (1 − e^{−φ/a}) / (1 − e^{−1/a}), a(ω) growing with speed (a small throttle opening
+  fills the cylinders at low speed, not at high speed). g is strictly increasing in φ, so the inverse
+  φ(T_e, ω) used to back-compute the throttle (§7.3) is closed-form.
+* Fuel map: a Willans-type model ṁ_f = ω·T_ind / (η_i(ω)·Q_LHV)·e(x), with indicated torque
+  T_ind = T_e + T_fric(ω) + T_pump(ω)(1 − x), x the load fraction, η_i(ω) falling at low speed (heat
+  loss) and a full-load enrichment factor e(x). Overrun (T_e ≤ T_0) is fuel cut.
+* Optimal operating line (OOL, the E-line of §1.2): for each power, the speed (and torque) of minimum
+  fuel flow on a grid over the WOT-bounded map, from 1000 rpm up.
+
+All functions take floats or numpy arrays (ω in rad/s, torque in N·m) and broadcast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import numpy.typing as npt
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+from empact_strategy.errors import ParameterError
+
+__all__ = ["RPM", "EngineModel", "EngineParams"]
+
+RPM = 2.0 * math.pi / 60.0
+"""One revolution per minute in rad/s."""
+
+FloatArray = npt.NDArray[np.float64]
+ArrayLike = float | FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class EngineParams:
+    """Parameters of the Audi A3 2.0 FSI model; every value carries its provenance."""
+
+    T_max: float = 210.0
+    """Maximum torque [N·m] — thesis §A.3."""
+    n_T_max_rpm: float = 3500.0
+    """Speed of maximum torque [rpm] — thesis §A.3."""
+    P_max: float = 110e3
+    """Maximum power [W] — thesis §A.3."""
+    n_P_max_rpm: float = 6000.0
+    """Speed of maximum power [rpm] — thesis §A.3."""
+    n_idle_rpm: float = 764.0
+    """Idle (stationary) speed [rpm] — thesis §7.3."""
+    n_max_rpm: float = 6800.0
+    """Rev limit [rpm] — assumed: usual limiter of the 2.0 FSI (power peak at 6000 rpm, §A.3)."""
+    wot_knots_rpm: tuple[float, ...] = (764.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 4500.0, 5200.0)
+    """Extra WOT knots [rpm] besides the two anchors — assumed shape (see ``wot_knots_Nm``)."""
+    wot_knots_Nm: tuple[float, ...] = (150.0, 160.0, 172.0, 183.0, 193.0, 203.0, 204.0, 192.0)
+    """WOT torque at ``wot_knots_rpm`` [N·m] — assumed: the usual shape of a naturally aspirated 2 L
+    DI engine (≈ 72 % of peak at idle, flat 3000–4500 rpm), chosen so that it meets the two anchors
+    smoothly."""
+    T_wot_rev_limit: float = 145.0
+    """WOT torque at the rev limit [N·m] — assumed (continues the post-peak slope −T/ω at 6000 rpm)."""
+    V_d: float = 1.984e-3
+    """Displacement [m³] — assumed: 1984 cm³, the 2.0 FSI's published displacement."""
+    fmep: tuple[float, float, float] = (0.8e5, 0.1e5, 0.02e5)
+    """Friction mean effective pressure FMEP = c0 + c1 (n/1000) + c2 (n/1000)² [Pa] — assumed,
+    Chen–Flynn form with coefficients typical of a modern 2 L SI engine (≈ 0.9 bar at 1000 rpm,
+    ≈ 2.1 bar at 6000 rpm)."""
+    pmep0: float = 0.6e5
+    """Pumping mean effective pressure at closed throttle [Pa] — assumed (0.6 bar, vanishing at WOT)."""
+    throttle_a0: float = 0.25
+    """Pedal progression a(n) = a0 + a1 (n/1000) [-] — assumed (see module docstring)."""
+    throttle_a1: float = 0.06
+    """Speed dependence of the pedal progression [-] — assumed."""
+    eta_i: float = 0.38
+    """Indicated efficiency at high speed [-] — assumed: typical of a 2 L DI gasoline engine."""
+    eta_i_low: float = 0.10
+    """Relative loss of indicated efficiency at 1000 rpm (heat loss ∝ 1/n) [-] — assumed."""
+    Q_LHV: float = 43.0e6
+    """Lower heating value of gasoline [J/kg] — assumed (handbook value 42.7–43.4 MJ/kg)."""
+    enrichment: float = 3.0
+    """Full-load enrichment e(x) = 1 + k max(0, x − x_e)² [-] — assumed k (≈ 7 % richer at WOT)."""
+    enrichment_start: float = 0.85
+    """Load fraction x_e where enrichment starts [-] — assumed."""
+    n_ool_min_rpm: float = 1000.0
+    """Lowest speed of the OOL search [rpm] — assumed: lowest speed at which the engine runs smoothly
+    under load."""
+
+    def __post_init__(self) -> None:
+        for name in ("T_max", "P_max", "n_T_max_rpm", "n_P_max_rpm", "n_idle_rpm", "V_d", "Q_LHV",
+                     "eta_i", "throttle_a0"):
+            if not getattr(self, name) > 0.0:
+                raise ParameterError(f"engine.{name}", getattr(self, name), "must be > 0")
+        if not self.n_idle_rpm < self.n_T_max_rpm < self.n_P_max_rpm < self.n_max_rpm:
+            raise ParameterError("engine.n_*_rpm", (self.n_idle_rpm, self.n_T_max_rpm, self.n_P_max_rpm,
+                                                    self.n_max_rpm), "must satisfy idle < T_max < P_max < limit")
+        if len(self.wot_knots_rpm) != len(self.wot_knots_Nm) or not self.wot_knots_rpm:
+            raise ParameterError("engine.wot_knots_Nm", self.wot_knots_Nm, "must match wot_knots_rpm")
+        if any(t > self.T_max for t in self.wot_knots_Nm):
+            raise ParameterError("engine.wot_knots_Nm", self.wot_knots_Nm, f"must not exceed T_max = {self.T_max}")
+        if not 0.0 < self.eta_i < 1.0 or not 0.0 <= self.eta_i_low < 1.0:
+            raise ParameterError("engine.eta_i", (self.eta_i, self.eta_i_low), "must lie in (0, 1)")
+
+
+class EngineModel:
+    """The engine maps of Figure 7.1 (assumed shapes; see the module docstring)."""
+
+    def __init__(self, params: EngineParams | None = None) -> None:
+        self.params = params if params is not None else EngineParams()
+        p = self.params
+        self.omega_idle = p.n_idle_rpm * RPM
+        """Idle speed ω_idle [rad/s] (764 rpm, §7.3)."""
+        self.omega_max = p.n_max_rpm * RPM
+        """Rev limit [rad/s]."""
+        self._wot = self._build_wot()
+
+    # ---------------------------------------------------------------------------------------------
+    # Full load and motoring
+
+    def _build_wot(self) -> CubicHermiteSpline:
+        p = self.params
+        w_P = p.n_P_max_rpm * RPM
+        T_P = p.P_max / w_P
+        knots = sorted([*zip(p.wot_knots_rpm, p.wot_knots_Nm, strict=True), (p.n_T_max_rpm, p.T_max),
+                        (p.n_P_max_rpm, T_P), (p.n_max_rpm, p.T_wot_rev_limit)])
+        w = np.array([k[0] for k in knots]) * RPM
+        T = np.array([k[1] for k in knots])
+        slopes = PchipInterpolator(w, T).derivative()(w)
+        slopes[np.argmin(np.abs(w - p.n_T_max_rpm * RPM))] = 0.0  # the torque peak (§A.3)
+        slopes[np.argmin(np.abs(w - w_P))] = -T_P / w_P  # dP/dω = T + ω dT/dω = 0 at the power peak
+        return CubicHermiteSpline(w, T, slopes)
+
+    def full_load_torque(self, omega: ArrayLike) -> ArrayLike:
+        """Wide-open-throttle torque T_WOT(ω_e) [N·m] (Figure 7.1, anchors of §A.3)."""
+        w = np.clip(np.asarray(omega, dtype=float), self.omega_idle, self.omega_max)
+        out = self._wot(w)
+        return float(out) if np.ndim(omega) == 0 else out
+
+    def friction_torque(self, omega: ArrayLike) -> ArrayLike:
+        """Friction torque T_fric = FMEP(n)·V_d / 4π [N·m] (assumed Chen–Flynn FMEP)."""
+        p = self.params
+        k = np.asarray(omega, dtype=float) / RPM / 1000.0
+        fmep = p.fmep[0] + p.fmep[1] * k + p.fmep[2] * k * k
+        out = fmep * p.V_d / (4.0 * math.pi)
+        return float(out) if np.ndim(omega) == 0 else out
+
+    def pumping_torque(self) -> float:
+        """Closed-throttle pumping torque PMEP₀·V_d / 4π [N·m] (assumed)."""
+        return self.params.pmep0 * self.params.V_d / (4.0 * math.pi)
+
+    def closed_throttle_torque(self, omega: ArrayLike) -> ArrayLike:
+        """Motoring torque at 0 % throttle T_0(ω_e) = −(T_fric + T_pump) [N·m] (engine braking)."""
+        return -(self.friction_torque(omega) + self.pumping_torque())
+
+    # ---------------------------------------------------------------------------------------------
+    # Throttle-torque map and its inverse
+
+    def _progression(self, omega: ArrayLike) -> ArrayLike:
+        p = self.params
+        return p.throttle_a0 + p.throttle_a1 * np.asarray(omega, dtype=float) / RPM / 1000.0
+
+    def torque(self, throttle: ArrayLike, omega: ArrayLike) -> ArrayLike:
+        """Engine torque T_e(φ, ω_e) [N·m] from throttle φ ∈ [0, 1] and speed (Figure 7.1(b))."""
+        phi = np.clip(np.asarray(throttle, dtype=float), 0.0, 1.0)
+        a = self._progression(omega)
+        g = (1.0 - np.exp(-phi / a)) / (1.0 - np.exp(-1.0 / a))
+        T0 = self.closed_throttle_torque(omega)
+        out = T0 + (self.full_load_torque(omega) - T0) * g
+        return float(out) if np.ndim(out) == 0 else out
+
+    def throttle(self, torque: ArrayLike, omega: ArrayLike) -> ArrayLike:
+        """Throttle φ(T_e, ω_e) ∈ [0, 1] that gives torque T_e at speed ω_e (inverse map, §7.3)."""
+        a = self._progression(omega)
+        T0 = self.closed_throttle_torque(omega)
+        g = np.clip((np.asarray(torque, dtype=float) - T0) / (self.full_load_torque(omega) - T0), 0.0, 1.0)
+        out = np.clip(-a * np.log1p(-g * (1.0 - np.exp(-1.0 / a))), 0.0, 1.0)
+        return float(out) if np.ndim(out) == 0 else out
+
+    # ---------------------------------------------------------------------------------------------
+    # Fuel map and OOL
+
+    def fuel_rate(self, torque: ArrayLike, omega: ArrayLike) -> ArrayLike:
+        """Fuel mass flow ṁ_f(T_e, ω_e) [kg/s] (assumed Willans model; 0 in overrun fuel cut)."""
+        p = self.params
+        w = np.maximum(np.asarray(omega, dtype=float), 1e-6)
+        T = np.asarray(torque, dtype=float)
+        T0 = self.closed_throttle_torque(w)
+        x = np.clip((T - T0) / (self.full_load_torque(w) - T0), 0.0, 1.0)
+        T_ind = T + self.friction_torque(w) + self.pumping_torque() * (1.0 - x)
+        eta = p.eta_i * (1.0 - p.eta_i_low * (1000.0 * RPM / w))
+        enrich = 1.0 + p.enrichment * np.maximum(0.0, x - p.enrichment_start) ** 2
+        out = np.where(T > T0, w * np.maximum(T_ind, 0.0) / (eta * p.Q_LHV) * enrich, 0.0)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def bsfc(self, torque: ArrayLike, omega: ArrayLike) -> ArrayLike:
+        """Brake-specific fuel consumption [g/kWh] (inf where the brake power is ≤ 0)."""
+        power = np.asarray(torque, dtype=float) * np.asarray(omega, dtype=float)
+        fuel = np.asarray(self.fuel_rate(torque, omega))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.where(power > 0.0, fuel / np.maximum(power, 1e-12) * 3.6e9, np.inf)
+        return float(out) if np.ndim(out) == 0 else out
+
+    @cached_property
+    def ool(self) -> tuple[FloatArray, FloatArray]:
+        """Optimal operating line (E-line): (ω_e [rad/s], T_e [N·m]) of minimum fuel per power.
+
+        For each power on a 0.5–P_max grid, the speed of least fuel flow among the speeds (1000 rpm …
+        rev limit) at which that power is within full load. Powers ascend, and so do the speeds.
+        """
+        p = self.params
+        w = np.linspace(p.n_ool_min_rpm * RPM, self.omega_max, 600)
+        powers = np.linspace(0.5e3, p.P_max * 0.999, 300)
+        T = powers[:, None] / w[None, :]
+        feasible = np.asarray(self.full_load_torque(w))[None, :] >= T
+        fuel = np.where(feasible, self.fuel_rate(T, np.broadcast_to(w, T.shape)), np.inf)
+        best = np.argmin(fuel, axis=1)
+        w_ool = np.maximum.accumulate(w[best])
+        T_ool = powers / w_ool
+        return w_ool, T_ool
+
+    def ool_torque(self, omega: ArrayLike) -> ArrayLike:
+        """OOL torque T_OOL(ω_e) [N·m] (interpolated on the OOL's upper branch in speed)."""
+        w_ool, T_ool = self.ool
+        w_u, idx = np.unique(w_ool, return_index=True)
+        last = np.r_[idx[1:] - 1, len(w_ool) - 1]  # at a repeated speed the largest torque
+        out = np.interp(np.asarray(omega, dtype=float), w_u, T_ool[last])
+        return float(out) if np.ndim(out) == 0 else out
+
+    def ool_speed_for_throttle(self, throttle: ArrayLike) -> ArrayLike:
+        """Speed ω_e [rad/s] where the constant-throttle curve T_e(φ, ·) meets the OOL (§7.1).
+
+        Monotone non-decreasing in φ: more throttle, more power on the E-line, higher speed.
+        """
+        w_ool, T_ool = self.ool
+        phi = np.maximum.accumulate(np.asarray(self.throttle(T_ool, w_ool)))
+        phi_u, idx = np.unique(phi, return_index=True)
+        out = np.interp(np.asarray(throttle, dtype=float), phi_u, w_ool[idx])
+        return float(out) if np.ndim(out) == 0 else out
