@@ -36,12 +36,13 @@ from __future__ import annotations
 import inspect
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from contextlib import ExitStack, suppress
 from typing import TYPE_CHECKING, Any
 
 from rclpy.context import Context
-from rclpy.event_handler import EventHandler
+from rclpy.event_handler import EventHandler, QoSSubscriptionEventType
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor, TimeoutObject
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -55,7 +56,11 @@ from empact_ws.errors import ConfigError
 if TYPE_CHECKING:
     from rclpy.node import Node
 
-__all__ = ["EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+__all__ = ["COLD_POLL_NS", "EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+
+COLD_POLL_NS = 100_000_000
+"""Polling period of the subscriptions' QoS events [ns] (10 Hz; see ``_Plan._cold_loop``). They only
+report QoS/type mismatches and lost messages, which the default callbacks log."""
 
 EXECUTOR_KINDS: tuple[str, ...] = ("lean", "single")
 """Executor kinds :func:`make_executor` knows: ``lean`` (:class:`LeanExecutor`), ``single`` (rclpy's)."""
@@ -85,14 +90,28 @@ class _SubEntry:
 
 
 class _Plan:
-    """The wait set and the entity tables of one graph configuration, with their handles held."""
+    """The wait sets and entity tables of one graph configuration, with their handles held.
+
+    Two wait sets: the *hot* one (subscriptions, timers, guard conditions) is re-armed and waited on by
+    the spinning thread every iteration; the *cold* one (services, clients, QoS events, other
+    waitables: seven services and several event handlers per node, almost never ready) is waited on by
+    a helper thread, which raises a flag and triggers a guard condition in the hot set when something
+    in it is ready, then sleeps until the spinning thread has dispatched it. The cold entities thus cost
+    nothing per iteration and still wake the executor at once.
+    """
 
     def __init__(self, executor: LeanExecutor) -> None:
         self.stack = ExitStack()
+        self.thread: threading.Thread | None = None
+        self.stop = False
+        self.cold_flag = threading.Event()
+        self.resume = threading.Event()
+        self.cold_error: BaseException | None = None
+        self.cold_work: list[tuple[Any, Node, str]] = []
         try:
             self._build(executor)
         except BaseException:
-            self.stack.close()
+            self.close()
             raise
 
     def _hold(self, handle: Any) -> bool:
@@ -109,6 +128,7 @@ class _Plan:
         self.services: dict[int, tuple[Any, Node]] = {}
         self.clients: dict[int, tuple[Any, Node]] = {}
         self.events: list[tuple[Any, Any, Node]] = []
+        self.sub_events: list[tuple[Any, Any, Node]] = []
         self.waitables: list[tuple[Any, Node]] = []
         sub_h: list[Any] = []
         tmr_h: list[Any] = []
@@ -141,7 +161,9 @@ class _Plan:
                 event = getattr(wt, "_EventHandler__event", None) if type(wt) is EventHandler else None
                 if not self._hold(wt):
                     continue
-                if event is not None:
+                if event is not None and isinstance(getattr(wt, "event_type", None), QoSSubscriptionEventType):
+                    self.sub_events.append((event, wt, node))
+                elif event is not None:
                     self.events.append((event, wt, node))
                 else:
                     self.waitables.append((wt, node))
@@ -152,29 +174,44 @@ class _Plan:
             if gc is not None and self._hold(gc.handle):
                 self.guards[gc.handle.pointer] = None
                 gc_h.append(gc.handle)
-        context_handle = ex.context.handle
-        if context_handle is None:
+        ctx = ex.context.handle
+        if ctx is None:
             raise InvalidHandle("LeanExecutor: the context is already destroyed")
-        self.stack.enter_context(context_handle)
-        self.ws = _rclpy.WaitSet(
-            len(sub_h) + extra.num_subscriptions,
-            len(gc_h) + extra.num_guard_conditions,
-            len(tmr_h) + extra.num_timers,
-            len(cli_h) + extra.num_clients,
-            len(srv_h) + extra.num_services,
-            len(self.events) + extra.num_events,
-            ex.context.handle,
-        )
-        self.stack.callback(self.ws.destroy_when_not_in_use)
+        self.stack.enter_context(ctx)
         self.sub_handles = tuple(sub_h)
         self.timer_handles = tuple(tmr_h)
-        self.guard_handles = tuple(gc_h)
         self.service_handles = tuple(srv_h)
         self.client_handles = tuple(cli_h)
         self.event_handles = tuple(e[0] for e in self.events)
+        self.sub_event_handles = tuple(e[0] for e in self.sub_events)
+        has_cold = bool(srv_h or cli_h or self.events or self.sub_events or self.waitables)
+        if has_cold:
+            self.cold_stop_gc = self._guard_condition(ctx)  # wakes the helper to stop it
+            self.cold_ready_gc = self._guard_condition(ctx)  # the helper wakes the hot wait
+            self.guards[self.cold_ready_gc.pointer] = None
+            gc_h.append(self.cold_ready_gc)
+            self.cold_ws = _rclpy.WaitSet(
+                extra.num_subscriptions, 1 + extra.num_guard_conditions, extra.num_timers,
+                len(cli_h) + extra.num_clients, len(srv_h) + extra.num_services,
+                len(self.events) + extra.num_events, ctx)
+            self.stack.callback(self.cold_ws.destroy_when_not_in_use)
+            self.poll_ws = _rclpy.WaitSet(0, 0, 0, 0, 0, len(self.sub_events), ctx)
+            self.stack.callback(self.poll_ws.destroy_when_not_in_use)
+        self.guard_handles = tuple(gc_h)
+        self.ws = _rclpy.WaitSet(len(sub_h), len(gc_h), len(tmr_h), 0, 0, 0, ctx)
+        self.stack.callback(self.ws.destroy_when_not_in_use)
+        if has_cold:
+            self.thread = threading.Thread(target=self._cold_loop, name="LeanExecutor-cold", daemon=True)
+            self.thread.start()
+
+    def _guard_condition(self, ctx: Any) -> Any:
+        gc = _rclpy.GuardCondition(ctx)
+        self.stack.callback(gc.destroy_when_not_in_use)
+        self.stack.enter_context(gc)
+        return gc
 
     def arm(self) -> None:
-        """Re-add every entity: ``rcl_wait`` nulls the entries that were not ready."""
+        """Re-add every hot entity: ``rcl_wait`` nulls the entries that were not ready."""
         ws = self.ws
         ws.clear_entities()
         add = ws.add_subscription
@@ -186,19 +223,78 @@ class _Plan:
         add = ws.add_timer
         for h in self.timer_handles:
             add(h)
-        add = ws.add_service
-        for h in self.service_handles:
-            add(h)
-        add = ws.add_client
-        for h in self.client_handles:
-            add(h)
-        add = ws.add_event  # events first, so event handler i has event index i
-        for h in self.event_handles:
-            add(h)
-        for wt, _node in self.waitables:
-            wt.add_to_wait_set(ws)
+
+    def _cold_loop(self) -> None:
+        """Helper thread: wait on the cold set, poll the subscription events, hand over what is ready.
+
+        A subscription's QoS events share the DDS reader's status condition with its data, so a wait set
+        holding them wakes on every message; they are polled every :data:`COLD_POLL_S` instead.
+        """
+        ws, poll = self.cold_ws, self.poll_ws
+        try:
+            while not self.stop:
+                ws.clear_entities()
+                ws.add_guard_condition(self.cold_stop_gc)
+                for h in self.event_handles:  # events first, so event handler i has event index i
+                    ws.add_event(h)
+                for h in self.service_handles:
+                    ws.add_service(h)
+                for h in self.client_handles:
+                    ws.add_client(h)
+                for wt, _node in self.waitables:
+                    wt.add_to_wait_set(ws)
+                ws.wait(COLD_POLL_NS if self.sub_events else -1)
+                if self.stop:
+                    return
+                work: list[tuple[Any, Node, str]] = []
+                for ptr in ws.get_ready_entities("client"):
+                    if ptr in self.clients:
+                        work.append((*self.clients[ptr], "client"))
+                for ptr in ws.get_ready_entities("service"):
+                    if ptr in self.services:
+                        work.append((*self.services[ptr], "service"))
+                for i, (_h, wt, node) in enumerate(self.events):
+                    if ws.is_ready("event", i):
+                        work.append((wt, node, "event"))
+                for wt, node in self.waitables:
+                    if wt.is_ready(ws):
+                        work.append((wt, node, "waitable"))
+                if self.sub_events:
+                    poll.clear_entities()
+                    for h in self.sub_event_handles:
+                        poll.add_event(h)
+                    poll.wait(0)
+                    for i, (_h, wt, node) in enumerate(self.sub_events):
+                        if poll.is_ready("event", i):
+                            work.append((wt, node, "event"))
+                if work:
+                    self._hand_over(work)
+        except BaseException as e:  # reported by the spinning thread at its next pass
+            if not self.stop:
+                self.cold_error = e
+                self._hand_over([])
+
+    def _hand_over(self, work: list[tuple[Any, Node, str]]) -> None:
+        self.cold_work = work
+        self.resume.clear()
+        self.cold_flag.set()
+        self.cold_ready_gc.trigger_guard_condition()
+        self.resume.wait()
 
     def close(self) -> None:
+        """Stop the helper thread, then release every handle (the helper waits on some of them)."""
+        self.stop = True
+        thread = self.thread
+        if thread is not None and thread.is_alive():
+            self.resume.set()
+            with suppress(InvalidHandle):
+                self.cold_stop_gc.trigger_guard_condition()
+            if thread is not threading.current_thread():
+                thread.join(10.0)
+                if thread.is_alive():  # never seen; leaking the handles beats freeing them under rcl_wait
+                    warnings.warn("LeanExecutor: cold-set helper thread did not stop; handles leaked",
+                                  RuntimeWarning, stacklevel=2)
+                    return
         self.stack.close()
 
 
@@ -387,37 +483,33 @@ class LeanExecutor(Executor):
                     self._call(gc.callback, ())
                 if self._dirty or self._is_shutdown:
                     return
-            self._dispatch_rare(plan)
+            if plan.cold_flag.is_set():
+                try:
+                    self._dispatch_cold(plan)
+                finally:
+                    plan.cold_flag.clear()
+                    plan.resume.set()
         finally:
             for gc in pending:  # a guard trigger is consumed by the wait: give back the unhandled ones
                 with suppress(InvalidHandle):
                     gc.trigger()
+            if plan.cold_flag.is_set():  # the pass ended before the cold work: the next wait must not block
+                plan.cold_ready_gc.trigger_guard_condition()
 
-    def _dispatch_rare(self, plan: _Plan) -> None:
-        """Services, clients and waitables, through the base class's Task handlers."""
-        ws = plan.ws
-        work: list[tuple[Any, Node, Callable[[Any], Any]]] = []
-        if plan.clients:
-            for ptr in ws.get_ready_entities("client"):
-                if ptr in plan.clients:
-                    cli, node = plan.clients[ptr]
-                    work.append((cli, node, self._take_client))
-        if plan.services:
-            for ptr in ws.get_ready_entities("service"):
-                if ptr in plan.services:
-                    srv, node = plan.services[ptr]
-                    work.append((srv, node, self._take_service))
-        for i, (_h, wt, node) in enumerate(plan.events):
-            if ws.is_ready("event", i):
-                wt._ready_to_take_data = True
-                work.append((wt, node, self._take_waitable))
-        for wt, node in plan.waitables:
-            if wt.is_ready(ws):
-                work.append((wt, node, self._take_waitable))
-        for entity, node, take in work:
+    def _dispatch_cold(self, plan: _Plan) -> None:
+        """What the helper found ready (services, clients, events, waitables), through Task handlers."""
+        if plan.cold_error is not None:
+            error, plan.cold_error = plan.cold_error, None
+            raise error
+        work, plan.cold_work = plan.cold_work, []
+        takes = {"client": self._take_client, "service": self._take_service, "event": self._take_waitable,
+                 "waitable": self._take_waitable}
+        for entity, node, kind in work:
+            if kind == "event":
+                entity._ready_to_take_data = True
             if not entity.callback_group.can_execute(entity):
                 continue
-            self._run_task(self._make_handler(entity, node, take))
+            self._run_task(self._make_handler(entity, node, takes[kind]))
             if self._dirty or self._is_shutdown:
                 return
 

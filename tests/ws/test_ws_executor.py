@@ -409,3 +409,20 @@ def test_timer_exception_propagates_and_guard_trigger_survives(lean: Env) -> Non
         lean.spin_until(lambda: False, timeout_s=2.0)
     tmr.cancel()
     lean.spin_until(lambda: woke == [1], timeout_s=1.0)
+
+
+def test_qos_events_reach_their_callbacks(env: Env) -> None:
+    """A best-effort publisher and a reliable subscriber are incompatible: both sides hear of it."""
+    from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+
+    node = env.node("qos")
+    sub_events: list[Any] = []
+    pub_events: list[Any] = []
+    node.create_subscription(Int32, "/qos", lambda m: None, RELIABLE,
+                             event_callbacks=SubscriptionEventCallbacks(incompatible_qos=sub_events.append))
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    node.create_publisher(Int32, "/qos", best_effort,
+                          event_callbacks=PublisherEventCallbacks(incompatible_qos=pub_events.append))
+    env.spin_until(lambda: bool(sub_events) and bool(pub_events), timeout_s=5.0)
+    assert sub_events[0].total_count >= 1
+    assert pub_events[0].total_count >= 1
