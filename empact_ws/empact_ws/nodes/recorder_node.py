@@ -1,0 +1,165 @@
+"""The ``recorder`` node: every topic of the graph, raw, into a rosbag2/MCAP bag (SPEC §3, §7, issue 6 item 2).
+
+Subscriptions are raw (``raw=True``: the serialized CDR bytes are written as received, nothing is
+deserialized) with the contract's QoS (reliable, keep-last 1000 for the 1 kHz streams), so nothing is
+lost in lockstep. The log time of each message is its header stamp — simulation time — so a bag of a
+lockstep run is identical from run to run; topics without a header are logged at the node's clock.
+
+Once per second (``report_period_s``) the node flushes the pending chunk (so a kill loses at most that
+second, see :mod:`empact_ws.bag`) and publishes on ``/diagnostics`` what it wrote: messages per topic,
+payload bytes, file size. On close it logs the same per-topic table.
+"""
+
+from __future__ import annotations
+
+import importlib
+import struct
+import sys
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from empact_msgs_py import ros
+from empact_msgs_py.topics import TOPICS, QosKind, spec_for_topic
+from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
+from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
+from empact_ws.errors import ConfigError
+
+__all__ = ["RecorderNode", "main"]
+
+_STAMP = struct.Struct("<iI")
+
+
+def _message_class(msgtype: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Type``."""
+    try:
+        pkg, kind, name = msgtype.split("/")
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ValueError, ImportError, AttributeError):
+        raise ConfigError(f"recorder: message type {msgtype!r} cannot be imported (expected pkg/msg/Type)") from None
+
+
+def _has_header(msgtype: str) -> bool:
+    """Whether the CDR of ``msgtype`` starts with a std_msgs/Header (so the stamp sits at bytes 4–12)."""
+    defs = TYPESTORE.fielddefs.get(msgtype)
+    if not defs or not defs[1]:
+        return False
+    name, (_kind, ref) = defs[1][0]
+    return name == "header" and ref == "std_msgs/msg/Header"
+
+
+class RecorderNode(Node):
+    """Record raw topics into a bag; ``bag`` is created (it must not exist)."""
+
+    def __init__(self, *, bag: Path | str | None = None, extra_topics: Sequence[str] = (),
+                 compression: str = "zstd", custom_data: dict[str, str] | None = None,
+                 context: Context | None = None, node_name: str = "recorder") -> None:
+        super().__init__(node_name, context=context)
+        default_bag = bag or f"empact_{datetime.now(UTC).strftime('%Y%m%d_%H%M%S')}"
+        self.declare_parameter("bag", str(default_bag))
+        self.declare_parameter("extra_topics", list(extra_topics) or [""])
+        self.declare_parameter("compression", compression)
+        self.declare_parameter("chunk_bytes", DEFAULT_CHUNK_BYTES)
+        self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S)
+        self.declare_parameter("report_period_s", 1.0)
+        path = Path(self.get_parameter("bag").value)
+        extras = [t for t in self.get_parameter("extra_topics").value if t]
+        period = float(self.get_parameter("report_period_s").value)
+        if not period > 0.0:
+            raise ConfigError(f"recorder: report_period_s = {period!r}: must be > 0")
+        self._bag = BagWriter(path, compression=str(self.get_parameter("compression").value),
+                              chunk_bytes=int(self.get_parameter("chunk_bytes").value),
+                              flush_period_s=float(self.get_parameter("flush_period_s").value),
+                              custom_data=custom_data).open()
+        self._last_stamp_ns = 0
+        self._closed: BagStats | None = None
+        self._subs = []
+        topics: list[tuple[str, str, Any]] = [(t.name, t.carrier, ros.qos_profile(t.qos)) for t in TOPICS]
+        for extra in extras:
+            name, _, msgtype = extra.partition("=")
+            if any(name == t[0] for t in topics):
+                continue
+            try:
+                spec = spec_for_topic(name)
+                topics.append((name, spec.carrier, ros.qos_profile(spec.qos)))
+            except KeyError:
+                topics.append((name, msgtype or "sensor_msgs/msg/JointState", ros.qos_profile(QosKind.STREAM)))
+        for name, msgtype, qos in topics:
+            self._bag.add_topic(name, msgtype)
+            self._subs.append(self.create_subscription(_message_class(msgtype), name, self._writer_for(name, msgtype),
+                                                       qos, raw=True))
+        self._diag_pub = self.create_publisher(_message_class("diagnostic_msgs/msg/DiagnosticArray"), "/diagnostics",
+                                               ros.qos_profile(QosKind.DIAGNOSTICS))
+        self._timer = self.create_timer(period, self._report)
+        self.get_logger().info(f"recording {len(topics)} topics into {path}")
+
+    @property
+    def bag_path(self) -> Path:
+        """The bag directory."""
+        return self._bag.path
+
+    def _writer_for(self, topic: str, msgtype: str) -> Any:
+        write = self._bag.write
+        if _has_header(msgtype):
+            def on_message(data: bytes) -> None:
+                sec, nanosec = _STAMP.unpack_from(data, 4)
+                stamp = sec * 1_000_000_000 + nanosec
+                self._last_stamp_ns = max(self._last_stamp_ns, stamp)
+                write(topic, data, stamp)
+        else:
+            def on_message(data: bytes) -> None:
+                write(topic, data, self.get_clock().now().nanoseconds)
+        return on_message
+
+    def stats(self) -> BagStats:
+        """What has been written so far (final figures after :meth:`close`)."""
+        return self._closed or self._bag.stats()
+
+    def _report(self) -> None:
+        if self._closed is not None:
+            return
+        self._bag.flush()
+        st = self._bag.stats()
+        values = {t: str(n) for t, n in sorted(st.messages.items())}
+        values.update(total_messages=str(st.total_messages), payload_bytes=str(sum(st.payload_bytes.values())),
+                      file_bytes=str(st.file_bytes), chunks=str(st.chunks), bag=str(st.path))
+        status = DiagnosticStatus(name="recorder", level=DiagnosticLevel.OK,
+                                  message=f"{st.total_messages} messages, {st.file_bytes} B", values=values)
+        self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=self._last_stamp_ns, status=(status,))))
+
+    def close(self) -> BagStats:
+        """Close the bag (summary, footer, metadata.yaml) and log what was written."""
+        if self._closed is None:
+            self._closed = self._bag.close()
+            self.get_logger().info("bag closed:\n" + self._closed.summary())
+        return self._closed
+
+    def destroy_node(self) -> None:
+        """Close the bag, then destroy the node."""
+        self.close()
+        super().destroy_node()
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """``ros2 run``-style entry point: record until Ctrl-C or shutdown; the bag is closed either way."""
+    rclpy.init(args=list(args) if args is not None else None)
+    node = None
+    try:
+        node = RecorderNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main(sys.argv)

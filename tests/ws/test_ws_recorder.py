@@ -1,0 +1,95 @@
+"""The recorder node in-process on an isolated domain: thousands of messages at high rate, none lost, in order."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from test_ws_bag_samples import MS, command, measurement, references
+
+from empact_msgs_py import ros
+from empact_msgs_py.topics import QosKind, spec_for_topic
+from empact_ws.bag import bag_info, read_bag
+from empact_ws.testing import spin_until
+
+pytestmark = pytest.mark.ros
+
+N = 3000
+
+
+def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path) -> None:
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from empact_ws.nodes.recorder_node import RecorderNode
+
+    recorder = RecorderNode(bag=tmp_path / "bag", context=ros_context, extra_topics=["/extra/joints"],
+                            custom_data={"empact.config": "rig-p2"})
+    source = Node("source", context=ros_context)
+    topics = ("/empact/measurement", "/empact/ratio_controller/command", "/empact/references", "/extra/joints")
+    pubs = {t: source.create_publisher(JointState, t, ros.qos_profile(QosKind.STREAM)) for t in topics}
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    spin_until(executor, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), timeout_s=10,
+               what="the recorder's subscriptions to match")
+
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.01)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    meas_msgs = [ros.to_msg(measurement(k)) for k in range(N)]
+    cmd_msgs = [ros.to_msg(command(k, 0.001 * k)) for k in range(N)]
+    t0 = time.perf_counter()
+    try:
+        for k in range(N):
+            pubs["/empact/measurement"].publish(meas_msgs[k])
+            pubs["/empact/ratio_controller/command"].publish(cmd_msgs[k])
+            if k % 10 == 0:
+                pubs["/empact/references"].publish(ros.to_msg(references(k)))
+            if k == 5:
+                pubs["/extra/joints"].publish(JointState(name=["x"], position=[1.0]))
+            # flow control as in lockstep: never more than a few hundred samples ahead of the recorder
+            while k - recorder.stats().messages["/empact/measurement"] > 500:
+                time.sleep(0.0005)
+        rate = 2 * N / (time.perf_counter() - t0)
+        deadline = time.monotonic() + 20
+        while recorder.stats().messages["/empact/measurement"] < N and time.monotonic() < deadline:
+            time.sleep(0.01)
+        deadline = time.monotonic() + 3  # the 1 Hz report reaches /diagnostics (recorded too)
+        while recorder.stats().messages["/diagnostics"] < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        stop.set()
+        spinner.join(timeout=5)
+    executor.remove_node(recorder)
+    stats = recorder.close()
+    recorder.destroy_node()
+    source.destroy_node()
+    executor.shutdown(timeout_sec=1.0)
+
+    assert stats.messages["/empact/measurement"] == N
+    assert stats.messages["/empact/ratio_controller/command"] == N
+    assert stats.messages["/empact/references"] == N // 10
+    assert rate > 500, f"published only {rate:.0f} msg/s"
+    log = read_bag(tmp_path / "bag", require=["/empact/measurement"])
+    np.testing.assert_array_equal(log["/empact/measurement"]["stamp_ns"], np.arange(N) * MS)
+    np.testing.assert_array_equal(log["/empact/measurement"]["theta_mp"], [measurement(k).theta_mp for k in range(N)])
+    np.testing.assert_allclose(log["/empact/ratio_controller/command"]["T"], 0.001 * np.arange(N))
+    np.testing.assert_array_equal(log["/empact/references"]["stamp_ns"], np.arange(0, N, 10) * MS)
+    info = bag_info(tmp_path / "bag")
+    assert info.topics["/extra/joints"] == ("sensor_msgs/msg/JointState", 1)
+    assert info.custom_data == {"empact.config": "rig-p2"}
+    diag = log["/diagnostics"]
+    mine = [i for i, name in enumerate(diag["name"]) if name == "recorder"]
+    assert mine, "the recorder's own 1 Hz report is on /diagnostics"
+    assert int(diag["values"][mine[-1]]["/empact/measurement"]) <= N
+    assert spec_for_topic("/empact/measurement").qos is QosKind.STREAM
