@@ -313,8 +313,10 @@ class LeanExecutor(Executor):
         self._dirty = True
         self._spin_lock = threading.Lock()
         self._spin_thread: int | None = None
+        self._finish_shutdown = False
         self._max_take = int(max_take_per_pass)
         super().__init__(context=context)
+        self._context.on_shutdown(self._on_context_shutdown)
 
     # -- graph changes -------------------------------------------------------------------------------
 
@@ -339,6 +341,16 @@ class LeanExecutor(Executor):
         if guard is not None:
             with suppress(InvalidHandle):
                 guard.trigger()
+
+    def _on_context_shutdown(self) -> None:
+        """Release the held handles now if nobody spins (runs under the context's lock: no ``ok()``)."""
+        self._dirty = True
+        self._poke()
+        if self._spin_lock.acquire(blocking=False):
+            try:
+                self._release()
+            finally:
+                self._spin_lock.release()
 
     def _release(self) -> None:
         plan, self._plan = self._plan, None
@@ -388,7 +400,8 @@ class LeanExecutor(Executor):
             self._is_shutdown = True
         self._poke()
         if self._spin_thread == threading.get_ident():
-            return True  # inside a callback: the spinning frame releases on its way out
+            self._finish_shutdown = True  # inside a callback: the spinning frame finishes on its way out
+            return True
         wait = -1 if timeout_sec is None or timeout_sec < 0 else timeout_sec
         if not self._spin_lock.acquire(timeout=wait):
             return False
@@ -433,6 +446,9 @@ class LeanExecutor(Executor):
                 self._release()
             self._spin_thread = None
             self._spin_lock.release()
+            if self._finish_shutdown:
+                self._finish_shutdown = False
+                Executor.shutdown(self, timeout_sec=0)
 
     # -- dispatch ------------------------------------------------------------------------------------
 

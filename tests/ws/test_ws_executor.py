@@ -426,3 +426,35 @@ def test_qos_events_reach_their_callbacks(env: Env) -> None:
     env.spin_until(lambda: bool(sub_events) and bool(pub_events), timeout_s=5.0)
     assert sub_events[0].total_count >= 1
     assert pub_events[0].total_count >= 1
+
+
+def test_context_shutdown_releases_the_wait_set(lean: Env) -> None:
+    node = lean.node("released")
+    node.create_timer(0.001, lambda: None)
+    node.create_subscription(Int32, "/rel", lambda m: None, RELIABLE)
+    lean.executor.spin_once(timeout_sec=0.01)
+    plan = cast(Any, lean.executor)._plan
+    assert plan is not None
+    assert plan.thread is not None
+    assert plan.thread.is_alive()  # the cold-set helper (services, QoS events)
+    rclpy.shutdown(context=lean.ctx)
+    assert cast(Any, lean.executor)._plan is None
+    assert not plan.thread.is_alive()
+
+
+def test_shutdown_from_a_callback(env: Env) -> None:
+    node = env.node("quitter")
+    count = [0]
+
+    def tick() -> None:
+        count[0] += 1
+        if count[0] == 3:
+            assert env.executor.shutdown(timeout_sec=1.0)
+
+    node.create_timer(0.002, tick)
+    thread = threading.Thread(target=env.executor.spin, daemon=True)
+    thread.start()
+    thread.join(3.0)
+    assert not thread.is_alive()
+    assert count[0] == 3
+    assert env.executor.get_nodes() == []
