@@ -1,18 +1,19 @@
 """Errors of the identification and control-design toolkit :mod:`empact_control.ident`.
 
-``empact_control/errors.py`` (the package base error) belongs to the control helper; until it exists
-this subpackage defines its own base :class:`IdentError`. When the package error exists, IdentError
-should subclass it (one line change here).
+:class:`IdentError` derives from the package base error :class:`empact_control.errors.ControlError`,
+so ``except ControlError`` (the CLI) catches it; :class:`DesignError` is also the package's DesignError.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from empact_control import errors as _pkg
+
 __all__ = ["DataError", "DesignError", "IdentError", "OrderError"]
 
 
-class IdentError(Exception):
+class IdentError(_pkg.ControlError):
     """Base error of :mod:`empact_control.ident`."""
 
 
@@ -29,5 +30,5 @@ class OrderError(IdentError, ValueError):
     """A requested model order cannot be realized from the given Hankel matrix."""
 
 
-class DesignError(IdentError, RuntimeError):
+class DesignError(IdentError, _pkg.DesignError):
     """A control design (H∞ synthesis, reduction, export) failed."""
