@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -483,9 +484,15 @@ def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from empact_ws.bag import recover
 
-    if args.recover and not (Path(args.bag) / "metadata.yaml").exists():
-        report = recover(args.bag)
-        print(f"recovered {report.total_messages} messages ({report.stopped_because})")
+    if args.recover:
+        from empact_ws.bag import bag_info
+
+        try:
+            bag_info(args.bag)
+        except BagError:  # unclosed, truncated or corrupt: rebuild from the complete chunks
+            report = recover(args.bag)
+            print(f"recovered {report.total_messages} messages; dropped a {report.dropped_tail_bytes} B tail "
+                  f"({report.stopped_because})", file=sys.stderr)
     summary, series, log = analyze_bag(args.bag, config=args.config)
     if args.report is not None:
         from empact_ws.report import write_report

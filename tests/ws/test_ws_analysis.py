@@ -208,3 +208,30 @@ def test_cli_analyze_prints_json(tmp_path: Path, capsys: pytest.CaptureFixture[s
     args = parser.parse_args(["analyze", str(tmp_path / "missing")])
     with pytest.raises(BagError, match="missing: no such file or directory"):
         args.func(args)
+
+
+def test_cli_analyze_recover_rebuilds_a_killed_bag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from empact_ws.bag import mcap_path
+
+    with BagWriter(tmp_path / "bag", chunk_bytes=8192) as bag:
+        bag.add_topic("/empact/measurement")
+        for k in range(400):
+            bag.write_message("/empact/measurement", Measurement(
+                stamp_ns=k * MS, theta_mp=0.0, omega_mp=0.0, T_mp=1.0, theta_ms=0.0, omega_ms=0.0, T_ms=0.2,
+                theta_p=0.0, omega_p=200.0, T_p=50.0, theta_s=0.0, omega_s=200.0, T_d=250.0, theta_d=0.0,
+                omega_d=200.0, T_S1=50.0, theta_l=0.0, omega_l=0.0, T_S2=-40.0))
+    # what a kill leaves: no metadata.yaml, a .mcap without summary and footer
+    (tmp_path / "bag" / "metadata.yaml").unlink()
+    file = mcap_path(tmp_path / "bag")
+    file.write_bytes(file.read_bytes()[: file.stat().st_size // 2])
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["analyze", str(tmp_path / "bag"), "--json"])
+    with pytest.raises(BagError, match=r"no metadata\.yaml"):
+        args.func(args)
+    args = parser.parse_args(["analyze", str(tmp_path / "bag"), "--json", "--recover", "--config", "rig-p2"])
+    assert args.func(args) == 0
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert "recovered" in captured.err
+    assert 0 < out["samples"]["/empact/measurement"] < 400

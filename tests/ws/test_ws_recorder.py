@@ -93,3 +93,70 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
     assert mine, "the recorder's own 1 Hz report is on /diagnostics"
     assert int(diag["values"][mine[-1]]["/empact/measurement"]) <= N
     assert spec_for_topic("/empact/measurement").qos is QosKind.STREAM
+
+
+def _start_recorder(bag: Path) -> Any:
+    import os
+    import subprocess
+    import sys
+
+    return subprocess.Popen([sys.executable, "-m", "empact_ws.nodes.recorder_node", "--ros-args", "-p",
+                             f"bag:={bag}", "-p", "config:=rig-p2"], env=dict(os.environ),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _wait_for(cond: Any, what: str, timeout_s: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+def test_recorder_process_sigint_closes_the_bag(tmp_path: Path) -> None:
+    import signal
+
+    proc = _start_recorder(tmp_path / "bag")
+    try:
+        _wait_for((tmp_path / "bag" / "bag.mcap").exists, "the recorder to open its bag")
+        time.sleep(1.5)  # one 1 Hz report on /diagnostics
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    assert "bag closed" in out
+    info = bag_info(tmp_path / "bag")
+    assert info.custom_data["empact.config"] == "rig-p2"
+    assert info.topics["/diagnostics"][1] >= 1  # its own report
+
+
+def test_recorder_process_sigkill_loses_nothing_flushed(ros_context: Any, tmp_path: Path) -> None:
+    import signal
+
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from empact_ws.bag import recover
+
+    proc = _start_recorder(tmp_path / "bag")
+    node = Node("kill_source", context=ros_context)
+    try:
+        pub = node.create_publisher(JointState, "/empact/measurement", ros.qos_profile(QosKind.STREAM))
+        _wait_for(lambda: pub.get_subscription_count() >= 1, "the recorder process to subscribe")
+        for k in range(500):
+            pub.publish(ros.to_msg(measurement(k)))
+            time.sleep(0.0005)
+        time.sleep(2.5)  # > one report period: the recorder has flushed everything it received
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        node.destroy_node()
+    assert not (tmp_path / "bag" / "metadata.yaml").exists()
+    report = recover(tmp_path / "bag")
+    assert report.messages["/empact/measurement"] == 500
+    log = read_bag(tmp_path / "bag")
+    np.testing.assert_array_equal(log["/empact/measurement"]["stamp_ns"], np.arange(500) * MS)

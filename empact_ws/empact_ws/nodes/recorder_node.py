@@ -68,15 +68,22 @@ class RecorderNode(Node):
         self.declare_parameter("chunk_bytes", DEFAULT_CHUNK_BYTES)
         self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S)
         self.declare_parameter("report_period_s", 1.0)
+        self.declare_parameter("config", "")
+        self.declare_parameter("scenario", "")
         path = Path(self.get_parameter("bag").value)
         extras = [t for t in self.get_parameter("extra_topics").value if t]
         period = float(self.get_parameter("report_period_s").value)
         if not period > 0.0:
             raise ConfigError(f"recorder: report_period_s = {period!r}: must be > 0")
+        custom = dict(custom_data or {})
+        for key in ("config", "scenario"):  # the analysis reads the parameter set's name from the bag
+            value = str(self.get_parameter(key).value)
+            if value:
+                custom[f"empact.{key}"] = value
         self._bag = BagWriter(path, compression=str(self.get_parameter("compression").value),
                               chunk_bytes=int(self.get_parameter("chunk_bytes").value),
                               flush_period_s=float(self.get_parameter("flush_period_s").value),
-                              custom_data=custom_data).open()
+                              custom_data=custom).open()
         self._last_stamp_ns = 0
         self._closed: BagStats | None = None
         self._subs = []
