@@ -27,7 +27,7 @@ start   action                                                      ends
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -51,12 +51,15 @@ class SpeedTrace:
     t: FloatArray
     v: FloatArray
     name: str = "trace"
+    a: FloatArray = field(init=False, repr=False)
+    """dv/dt at ``t`` by central differences [m/s²]."""
 
     def __post_init__(self) -> None:
         if self.t.ndim != 1 or self.t.shape != self.v.shape or len(self.t) < 2:
             raise CycleError(self.name, f"needs matching 1-D time and speed arrays, got {self.t.shape}, {self.v.shape}")
         if np.any(np.diff(self.t) <= 0.0) or not np.all(np.isfinite(self.v)) or np.any(self.v < 0.0):
             raise CycleError(self.name, "times must ascend and speeds be finite and >= 0")
+        object.__setattr__(self, "a", np.gradient(self.v, self.t))
 
     @property
     def duration(self) -> float:
@@ -71,7 +74,7 @@ class SpeedTrace:
         """Reference acceleration dv/dt [m/s²] (central differences, linear in between; 0 outside)."""
         if t < self.t[0] or t > self.t[-1]:
             return 0.0
-        return float(np.interp(t, self.t, np.gradient(self.v, self.t)))
+        return float(np.interp(t, self.t, self.a))
 
 
 def load_ftp72(path: str | Path | None = None) -> SpeedTrace:

@@ -122,6 +122,9 @@ class EngineModel:
         self.omega_max = p.n_max_rpm * RPM
         """Rev limit [rad/s]."""
         self._wot = self._build_wot()
+        # 1 rad/s table of the WOT spline: linear interpolation on it is within 1e-3 N·m of the spline
+        self._w_tab = np.arange(self.omega_idle, self.omega_max + 1.0, 1.0)
+        self._T_tab = np.asarray(self._wot(np.minimum(self._w_tab, self.omega_max)))
 
     # ---------------------------------------------------------------------------------------------
     # Full load and motoring
@@ -141,14 +144,19 @@ class EngineModel:
 
     def full_load_torque(self, omega: ArrayLike) -> ArrayLike:
         """Wide-open-throttle torque T_WOT(ω_e) [N·m] (Figure 7.1, anchors of §A.3)."""
-        w = np.clip(np.asarray(omega, dtype=float), self.omega_idle, self.omega_max)
+        out = np.interp(omega, self._w_tab, self._T_tab)
+        return float(out) if np.ndim(omega) == 0 else out
+
+    def full_load_torque_exact(self, omega: ArrayLike) -> ArrayLike:
+        """T_WOT(ω_e) from the spline itself (the tabulated :meth:`full_load_torque` is used at run time)."""
+        w = np.minimum(np.maximum(np.asarray(omega, dtype=float), self.omega_idle), self.omega_max)
         out = self._wot(w)
         return float(out) if np.ndim(omega) == 0 else out
 
     def friction_torque(self, omega: ArrayLike) -> ArrayLike:
         """Friction torque T_fric = FMEP(n)·V_d / 4π [N·m] (assumed Chen–Flynn FMEP)."""
         p = self.params
-        k = np.asarray(omega, dtype=float) / RPM / 1000.0
+        k = omega / (1000.0 * RPM)
         fmep = p.fmep[0] + p.fmep[1] * k + p.fmep[2] * k * k
         out = fmep * p.V_d / (4.0 * math.pi)
         return float(out) if np.ndim(omega) == 0 else out
@@ -166,11 +174,11 @@ class EngineModel:
 
     def _progression(self, omega: ArrayLike) -> ArrayLike:
         p = self.params
-        return p.throttle_a0 + p.throttle_a1 * np.asarray(omega, dtype=float) / RPM / 1000.0
+        return p.throttle_a0 + p.throttle_a1 * omega / (1000.0 * RPM)
 
     def torque(self, throttle: ArrayLike, omega: ArrayLike) -> ArrayLike:
         """Engine torque T_e(φ, ω_e) [N·m] from throttle φ ∈ [0, 1] and speed (Figure 7.1(b))."""
-        phi = np.clip(np.asarray(throttle, dtype=float), 0.0, 1.0)
+        phi = np.minimum(np.maximum(throttle, 0.0), 1.0)
         a = self._progression(omega)
         g = (1.0 - np.exp(-phi / a)) / (1.0 - np.exp(-1.0 / a))
         T0 = self.closed_throttle_torque(omega)
@@ -181,8 +189,8 @@ class EngineModel:
         """Throttle φ(T_e, ω_e) ∈ [0, 1] that gives torque T_e at speed ω_e (inverse map, §7.3)."""
         a = self._progression(omega)
         T0 = self.closed_throttle_torque(omega)
-        g = np.clip((np.asarray(torque, dtype=float) - T0) / (self.full_load_torque(omega) - T0), 0.0, 1.0)
-        out = np.clip(-a * np.log1p(-g * (1.0 - np.exp(-1.0 / a))), 0.0, 1.0)
+        g = np.minimum(np.maximum((torque - T0) / (self.full_load_torque(omega) - T0), 0.0), 1.0)
+        out = np.minimum(np.maximum(-a * np.log1p(-g * (1.0 - np.exp(-1.0 / a))), 0.0), 1.0)
         return float(out) if np.ndim(out) == 0 else out
 
     # ---------------------------------------------------------------------------------------------
@@ -240,8 +248,13 @@ class EngineModel:
 
         Monotone non-decreasing in φ: more throttle, more power on the E-line, higher speed.
         """
+        phi_u, w_u = self._ool_throttle_table
+        out = np.interp(throttle, phi_u, w_u)
+        return float(out) if np.ndim(out) == 0 else out
+
+    @cached_property
+    def _ool_throttle_table(self) -> tuple[FloatArray, FloatArray]:
         w_ool, T_ool = self.ool
         phi = np.maximum.accumulate(np.asarray(self.throttle(T_ool, w_ool)))
         phi_u, idx = np.unique(phi, return_index=True)
-        out = np.interp(np.asarray(throttle, dtype=float), phi_u, w_ool[idx])
-        return float(out) if np.ndim(out) == 0 else out
+        return phi_u, w_ool[idx]

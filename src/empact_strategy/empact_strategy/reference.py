@@ -29,8 +29,9 @@ import numpy.typing as npt
 from scipy import signal
 
 from empact_msgs_py.types import ShiftMode
-from empact_plant.geometry import GeometryParams, positions_from_ratio, ratio, secondary_from_primary
+from empact_plant.geometry import GeometryParams
 from empact_strategy.errors import ParameterError
+from empact_strategy.ratiomap import RatioMap
 
 __all__ = [
     "DiscreteFilter",
@@ -206,6 +207,7 @@ class PulleySpeedReference:
         self.r_p = r_p
         self.rate_hz = rate_hz
         self.params = params if params is not None else ReferenceParams()
+        self.map = RatioMap(geometry)
         self.filter = butterworth(self.params.filter_order, self.params.filter_hz, rate_hz)
         self.l1 = self.filter.l1_gain()
         """‖h‖₁ of the filter: the limiter runs at limit / ‖h‖₁."""
@@ -213,9 +215,9 @@ class PulleySpeedReference:
 
     def reset(self, r_g: float) -> None:
         """Start at rest at ratio r_g [-]."""
-        x_p, _ = positions_from_ratio(self.geometry, float(r_g))
-        self._x_lim = float(x_p)
-        self._x_ref = float(x_p)
+        x_p = self.map.x_p_of(float(r_g))
+        self._x_lim = x_p
+        self._x_ref = x_p
         self._x_dot = 0.0
         self.filter.reset(0.0)
         self._mode = ShiftMode.NORMAL
@@ -231,11 +233,9 @@ class PulleySpeedReference:
         if abs(dt * self.rate_hz - 1.0) > 1e-6:
             raise ParameterError("reference.dt", dt, f"must equal the design period 1/{self.rate_hz} s")
         p = self.params
-        g = self.geometry
-        target = float(np.clip(r_g_target, g.r_g_min, g.r_g_max))
-        x_target, _ = positions_from_ratio(g, target)
+        x_target = self.map.x_p_of(r_g_target)
         limit = p.limit(mode) / self.l1
-        rate = float(np.clip((float(x_target) - self._x_lim) / dt, -limit, limit))
+        rate = min(max((x_target - self._x_lim) / dt, -limit), limit)
         self._x_lim += rate * dt
         # x_p,ref integrates the filtered rate it publishes (trapezoid = the bilinear filter's own rule).
         x_dot = self.filter.step(rate)
@@ -250,7 +250,6 @@ class PulleySpeedReference:
             if self._since_drop >= p.mode_hold_s and abs(x_dot) <= p.limit(mode):
                 self._mode = mode
                 self._since_drop = 0.0
-        x_s = secondary_from_primary(g, self._x_ref)
-        r_g_ref = float(ratio(g, self._x_ref, x_s))
+        r_g_ref = self.map.r_g_of(self._x_ref)
         return PulleySpeedSample(r_g_ref=r_g_ref, x_p_ref=self._x_ref, x_p_dot_ref=x_dot,
                                  theta_mp_ref=self._x_ref * self.r_p, mode=self._mode)

@@ -12,7 +12,9 @@ Two parts:
    With T_p = 2 μ(ν, r_g) F_s R_p / cos β (eq. 3.24–3.25), F_s ≥ F_s,min means
    μ(ν_ref) ≤ μ_cap = |T_p| cos β / (2 R_p F_s,min), i.e. ν_ref ≤ μ⁻¹(μ_cap).
 
-The traction curve μ(ν, r_g) is a parameter (:class:`TractionCurve` protocol). The default
+The traction curve μ(ν, r_g) is a parameter (:class:`TractionCurve` protocol):
+:class:`PlantTraction` uses the plant's curves (``empact_plant.traction``) when the parameter set has a
+``traction`` section, which is what the drive-cycle source does. The fallback
 :class:`ExponentialTraction` is an assumed shape: μ = μ_max (1 − e^{−ν/ν_c}) on the rising branch,
 with ν_c = ν_opt / 3 (μ reaches 95 % of its maximum at the optimum slip) and μ_max = 0.09.
 """
@@ -21,14 +23,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
-from empact_plant.geometry import GeometryParams, positions_from_ratio, radii
+from empact_plant.geometry import GeometryParams
 from empact_strategy.errors import ParameterError
+from empact_strategy.ratiomap import RatioMap
 
-__all__ = ["ExponentialTraction", "SlipParams", "SlipReference", "TractionCurve"]
+__all__ = ["ExponentialTraction", "PlantTraction", "SlipParams", "SlipReference", "TractionCurve"]
 
 
 class TractionCurve(Protocol):
@@ -96,6 +99,29 @@ class ExponentialTraction:
         return -self._nu_c(r_g) * math.log1p(-ratio_)
 
 
+@dataclass(frozen=True, slots=True)
+class PlantTraction:
+    """The plant's traction curves (:mod:`empact_plant.traction`, the ``traction:`` parameter section)."""
+
+    params: Any
+    """:class:`empact_plant.traction.TractionParams`."""
+
+    def mu(self, nu: float, r_g: float) -> float:
+        """μ(ν, r_g) [-] of the plant model."""
+        from empact_plant.traction import traction
+
+        return float(traction(self.params, nu, r_g))
+
+    def nu(self, mu: float, r_g: float) -> float:
+        """Slip on the stable branch where μ is reached [-]; ∞ at or above the curve's peak."""
+        from empact_plant.traction import curve_parameters, slip_for_traction
+
+        mu_max = float(curve_parameters(self.params, r_g)[0])
+        if abs(mu) >= mu_max:
+            return math.inf
+        return abs(float(slip_for_traction(self.params, abs(mu), r_g)))
+
+
 class SlipReference:
     """ν_ref(r_g, T_p) of §7.2 for one variator and actuation."""
 
@@ -105,6 +131,7 @@ class SlipReference:
         if F_s_per_T_ms <= 0.0:
             raise ParameterError("slip.F_s_per_T_ms", F_s_per_T_ms, "must be > 0")
         self.geometry = geometry
+        self.map = RatioMap(geometry)
         self.params = params if params is not None else SlipParams()
         self.traction: TractionCurve = traction if traction is not None else ExponentialTraction(self.params)
         self.F_s_min = self.params.T_ms_min * F_s_per_T_ms
@@ -118,21 +145,18 @@ class SlipReference:
 
     def floor_limit(self, r_g: float, T_p: float) -> float:
         """Largest slip with F_s ≥ F_s,min at this load: μ⁻¹(|T_p| cos β / (2 R_p F_s,min)) [-]."""
-        x_p, x_s = positions_from_ratio(self.geometry, float(r_g))
-        R_p, _ = radii(self.geometry, x_p, x_s)
-        mu_cap = abs(T_p) * math.cos(self.geometry.beta) / (2.0 * float(R_p) * self.F_s_min)
+        R_p = self.map.R_p_of(r_g)
+        mu_cap = abs(T_p) * math.cos(self.geometry.beta) / (2.0 * R_p * self.F_s_min)
         return self.traction.nu(mu_cap, r_g)
 
     def reference(self, r_g: float, T_p: float) -> float:
         """ν_ref(r_g, T_p) = min(table, floor limit) [-] (§7.2)."""
-        r = float(np.clip(r_g, self.geometry.r_g_min, self.geometry.r_g_max))
+        r = min(max(r_g, self.geometry.r_g_min), self.geometry.r_g_max)
         return min(self.table(r, T_p), self.floor_limit(r, T_p))
 
     def required_clamping(self, r_g: float, T_p: float, nu: float) -> float:
         """Secondary clamping force that carries T_p at slip ν, F_s = |T_p| cos β / (2 μ R_p) [N] (eq. 3.24)."""
-        x_p, x_s = positions_from_ratio(self.geometry, float(r_g))
-        R_p, _ = radii(self.geometry, x_p, x_s)
         mu = self.traction.mu(nu, r_g)
         if mu <= 0.0:
             return math.inf
-        return abs(T_p) * math.cos(self.geometry.beta) / (2.0 * mu * float(R_p))
+        return abs(T_p) * math.cos(self.geometry.beta) / (2.0 * mu * self.map.R_p_of(r_g))

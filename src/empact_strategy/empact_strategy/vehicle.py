@@ -35,12 +35,12 @@ class RoadLoad:
 
     mass: float = 1360.0
     """Vehicle test mass m [kg] — thesis §7.4 / §A.3 (the chassis dyno's simulated vehicle)."""
-    r_wheel: float = 0.30
-    """Wheel rolling radius [m] — assumed: dynamic radius of a 205/55 R16 tyre (Audi A3 8P)."""
+    r_wheel: float = 0.31
+    """Wheel rolling radius [m] — assumed: 205/55 R16 tyre of the Audi A3 (as the plant's audi-a3 set)."""
     f_roll: float = 0.012
     """Rolling resistance coefficient [-] — assumed: passenger-car radial tyre on a dyno roller."""
-    cdA: float = 0.69
-    """Drag area C_d·A [m²] — assumed: Audi A3 8P, C_d ≈ 0.32, A ≈ 2.15 m²."""
+    cdA: float = 0.70
+    """Drag area C_d·A [m²] — assumed: Audi A3 8P, C_d ≈ 0.32, A ≈ 2.2 m² (as the plant's audi-a3 set)."""
     rho_air: float = 1.2
     """Air density [kg/m³] — assumed: 20 °C, sea level."""
 
@@ -81,18 +81,18 @@ class RoadLoad:
 class Driveline:
     """Secondary shaft → wheels → load motor kinematics and the rig's load-side inertia."""
 
-    i_FDR: float = 1.0 / 5.4
-    """Final drive speed ratio ω_ds/ω_s [-] — assumed 1/5.4 (CK2-class final drive) unless the plant
-    parameter set has ``driveline.i_FDR``."""
+    i_FDR: float = 1.0 / 5.5
+    """Final drive speed ratio ω_ds/ω_s [-] — assumed 1/5.5 (CK2 final drive, as the plant's sets)
+    unless the plant parameter set has ``driveline.i_FDR``."""
     r_GB: float = 5.36
     """Fixed gearbox speed ratio ω_l/ω_ds [-] — thesis §A.2 (3rd gear, 5.36) unless the plant set has
     ``driveline.r_GB``."""
-    r_wheel: float = 0.30
+    r_wheel: float = 0.31
     """Wheel radius [m] (see :attr:`RoadLoad.r_wheel`)."""
-    J_load_side: float = 0.5 * 5.36**2
-    """Rig inertia at the wheel (driveshaft) coordinate that the load motor need not emulate [kg·m²] —
-    from the plant set (J_l r_GB² + J_s / i_FDR²) when it has a driveline section; else assumed: a
-    0.5 kg·m² load-motor rotor (Siemens 1PA6 frame 180 class) through r_GB = 5.36."""
+    J_load_side: float = 0.26 * 5.36**2
+    """Rig inertia on the load side of the driveshaft, at the wheel coordinate, J_l r_GB² [kg·m²]: the
+    part of the vehicle inertia the load motor need not emulate. From the plant set when it has a
+    driveline section; else assumed: 0.26 kg·m² (load motor rotor and GB output, as rig-p2) × 5.36²."""
     emulate_vehicle: bool = True
     """Whether the load motor must emulate the road load and vehicle inertia (the rig, §7.3); false when
     the plant itself has the vehicle on its load side (the chassis dyno of §7.4)."""
@@ -113,7 +113,7 @@ class Driveline:
             return cls(r_wheel=road.r_wheel, emulate_vehicle=vehicle is None)
         i_fdr = float(dl.i_FDR)
         r_gb = float(dl.r_GB)
-        J = float(dl.J_l) * r_gb**2 + float(dl.J_s) / i_fdr**2
+        J = float(dl.J_l) * r_gb**2
         return cls(i_FDR=i_fdr, r_GB=r_gb, r_wheel=road.r_wheel, J_load_side=J, emulate_vehicle=vehicle is None)
 
     def vehicle_speed(self, omega_s: ArrayLike) -> ArrayLike:

@@ -1,0 +1,266 @@
+"""DriveCycleSource: strategy + driver of a drive cycle as a :class:`empact_ws.protocols.Source`.
+
+Each update (100 Hz by default) reads only the :class:`Measurement` (ground truth is not used) and
+answers References, MotorCommand, TcCommand and DriverSignals stamped with the measurement's stamp:
+
+* vehicle speed v from the load-motor speed, v = ω_l r_wheel / r_GB (or from the secondary shaft,
+  v = ω_s i_FDR r_wheel, with ``speed_signal: secondary``), low-pass filtered at 5 Hz; the variogram
+  uses the secondary speed filtered at 1 Hz (quasi-stationary, §4.3);
+* TC: the lock-up strategy (:mod:`empact_strategy.tc`), or the pedal script's schedule;
+* driver (:mod:`empact_strategy.driver`) → engine torque T_S1, brake torque, throttle;
+* variogram → r_g target → pulley-speed reference (rate limit per shift mode, 5 Hz Butterworth) →
+  r_g,ref, ẋ_p,ref, θ_mp,ref; T_p estimate = α_tc(ω_p/ω_e)·T_e (TC torque amplification from the
+  plant's ``driveline.tc_alpha`` table when open, 1 when locked); ν_ref from the slip strategy;
+* load motor T_S2 (negative = braking). On the rig (no ``vehicle`` section in the plant set) the load
+  motor emulates the vehicle: with T_d,f the measured driveshaft torque low-passed at 2 Hz, the
+  vehicle's road load T_road = F_road(v) r_wheel and the brake T_b, it applies at the wheels
+  T_road + T_b + (1 − ε)(T_d,f − T_road − T_b), ε = J_load / (m r_wheel²), so that at low frequency the
+  rig's load side accelerates as the 1360 kg vehicle would. In the vehicle set the plant itself carries
+  road load and mass and T_S2 is the brake alone. The brake is a friction torque, regularized as
+  T_b tanh(v / 0.5 m/s) so that it holds the vehicle at standstill without pushing it backwards.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from empact_msgs_py.types import (
+    DriverSignals,
+    GroundTruth,
+    Measurement,
+    MotorCommand,
+    References,
+    TcCommand,
+)
+from empact_strategy.cycles import PedalScript, SpeedTrace, audi_a3_script, load_ftp72
+from empact_strategy.driver import Driver, DriverOutput, DriverParams
+from empact_strategy.engine import EngineModel, EngineParams
+from empact_strategy.errors import ParameterError
+from empact_strategy.reference import (
+    PulleySpeedReference,
+    ReferenceParams,
+    ShiftModeDetector,
+    ShiftModeParams,
+)
+from empact_strategy.slipref import PlantTraction, SlipParams, SlipReference
+from empact_strategy.tc import TcParams, TcStrategy
+from empact_strategy.variogram import Variogram, VariogramParams
+from empact_strategy.vehicle import Driveline, RoadLoad
+from empact_ws.protocols import SourceOutput
+
+__all__ = ["CYCLES", "DriveCycleSource"]
+
+CYCLES = ("ftp72", "audi-a3")
+"""Cycles the source knows: the FTP72 speed trace (§7.3) and the Audi chassis-dyno pedal script (§7.4)."""
+
+_SECTIONS: dict[str, type] = {
+    "engine": EngineParams, "variogram": VariogramParams, "reference": ReferenceParams,
+    "shift_mode": ShiftModeParams, "slip": SlipParams, "tc": TcParams, "driver": DriverParams,
+    "road_load": RoadLoad,
+}
+_TOP_KEYS = ("kind", "cycle", "rate_hz", "od_limit", "speed_signal", "duration_s", *_SECTIONS)
+
+V_BRAKE = 0.5
+"""Speed scale of the brake's friction regularization tanh(v / V_BRAKE) [m/s] — assumed: low enough to
+hold the vehicle within ≈ 0.5 km/h of standstill, high enough that the 100 Hz load-motor update of
+this damping-like term stays stable on the rig's ≈ 7.5 kg·m² load side."""
+F_V_HZ = 5.0
+"""Cut-off of the vehicle-speed filter [Hz] — assumed (Hall / encoder quantization; 5× the speed loop)."""
+F_WS_HZ = 1.0
+"""Cut-off of the secondary-speed filter for the variogram [Hz] — assumed (quasi-stationary, §4.3)."""
+F_TD_HZ = 2.0
+"""Cut-off of the driveshaft-torque filter of the vehicle emulation [Hz] — assumed: below the driveline
+modes so the emulation does not feed them back."""
+
+
+def _section(name: str, cls: type, overrides: Any, base: Any = None) -> Any:
+    if overrides is None:
+        return base if base is not None else cls()
+    if not isinstance(overrides, dict):
+        raise ParameterError(f"source.{name}", overrides, "must be a mapping of field overrides")
+    known = [f.name for f in dataclasses.fields(cls)]
+    for key in overrides:
+        if key not in known:
+            raise ParameterError(f"source.{name}.{key}", overrides[key], f"unknown key; known: {known}")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
+    try:
+        return dataclasses.replace(base if base is not None else cls(), **values)
+    except TypeError as exc:
+        raise ParameterError(f"source.{name}", overrides, str(exc)) from None
+
+
+def _lowpass_alpha(f_c: float, dt: float) -> float:
+    """Discrete first-order low-pass coefficient (exact for a step-invariant ZOH design)."""
+    return 1.0 - math.exp(-2.0 * math.pi * f_c * dt)
+
+
+class DriveCycleSource:
+    """Strategy and driver of a drive cycle (see the module docstring)."""
+
+    def __init__(self, params: Any, *, cycle: str = "ftp72", rate_hz: float = 100.0, od_limit: float | None = None,
+                 speed_signal: str = "load", duration_s: float | None = None,
+                 sections: dict[str, Any] | None = None) -> None:
+        """``params`` is the plant's :class:`empact_plant.params.PlantParams`."""
+        if cycle not in CYCLES:
+            raise ParameterError("source.cycle", cycle, f"unknown cycle; known: {list(CYCLES)}")
+        if not rate_hz > 0.0:
+            raise ParameterError("source.rate_hz", rate_hz, "must be > 0")
+        if speed_signal not in ("load", "secondary"):
+            raise ParameterError("source.speed_signal", speed_signal, "must be 'load' or 'secondary'")
+        sec = sections or {}
+        self.params = params
+        self.cycle = cycle
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.speed_signal = speed_signal
+        geometry = params.geometry
+        self.road: RoadLoad = _section("road_load", RoadLoad, sec.get("road_load"), RoadLoad.from_params(params))
+        self.driveline = Driveline.from_params(params, self.road)
+        self.engine = EngineModel(_section("engine", EngineParams, sec.get("engine")))
+        default_od = 1.95 if cycle == "audi-a3" else geometry.r_g_max  # §7.4: OD limited to 1.95 in the Audi
+        vg = _section("variogram", VariogramParams, sec.get("variogram"),
+                      VariogramParams(r_g_od_limit=od_limit if od_limit is not None else default_od,
+                                      r_g_low=geometry.r_g_min))
+        self.variogram = Variogram(self.engine, self.driveline, vg)
+        self.reference = PulleySpeedReference(geometry, params.actuation.r_p, self.rate_hz,
+                                              _section("reference", ReferenceParams, sec.get("reference")))
+        self.shift_mode = ShiftModeDetector(_section("shift_mode", ShiftModeParams, sec.get("shift_mode")))
+        traction = getattr(params, "traction", None)
+        self.slip = SlipReference(geometry, params.actuation.r_s, _section("slip", SlipParams, sec.get("slip")),
+                                  PlantTraction(traction) if traction is not None else None)
+        self.tc = TcStrategy(_section("tc", TcParams, sec.get("tc")))
+        self.driver = Driver(self.engine, self.road, self.driveline,
+                             _section("driver", DriverParams, sec.get("driver")))
+        self.trace: SpeedTrace | None = load_ftp72() if cycle == "ftp72" else None
+        self.script: PedalScript | None = audi_a3_script() if cycle == "audi-a3" else None
+        if duration_s is not None:
+            self.duration = float(duration_s)
+        elif self.trace is not None:
+            self.duration = self.trace.duration
+        else:
+            assert self.script is not None
+            self.duration = float(self.script.duration or 0.0)
+        dl = getattr(params, "driveline", None)
+        self._tc_table = (np.asarray(dl.tc_r), np.asarray(dl.tc_alpha)) if dl is not None else None
+        self._eps = min(1.0, self.driveline.J_load_side / self.road.wheel_inertia)
+        self.reset()
+
+    @classmethod
+    def from_config(cls, params: Any, cfg: dict[str, Any]) -> DriveCycleSource:
+        """Build from a scenario's ``source:`` mapping ({kind: drive-cycle, cycle: ftp72|audi-a3, ...})."""
+        if not isinstance(cfg, dict):
+            raise ParameterError("source", cfg, "must be a mapping")
+        for key, value in cfg.items():
+            if key not in _TOP_KEYS:
+                raise ParameterError(f"source.{key}", value, f"unknown key; known: {list(_TOP_KEYS)}")
+        if cfg.get("kind", "drive-cycle") != "drive-cycle":
+            raise ParameterError("source.kind", cfg.get("kind"), "must be 'drive-cycle'")
+        return cls(params, cycle=str(cfg.get("cycle", "ftp72")), rate_hz=float(cfg.get("rate_hz", 100.0)),
+                   od_limit=None if cfg.get("od_limit") is None else float(cfg["od_limit"]),
+                   speed_signal=str(cfg.get("speed_signal", "load")),
+                   duration_s=None if cfg.get("duration_s") is None else float(cfg["duration_s"]),
+                   sections={k: cfg[k] for k in _SECTIONS if k in cfg})
+
+    def reset(self) -> None:
+        """Back to t = 0 (the first update initializes the filters from its measurement)."""
+        self._started = False
+        self.driver.reset()
+        self.shift_mode.reset()
+        self.tc.reset(False)
+        if self.script is not None:
+            self.script.reset()
+        self._v = 0.0
+        self._w_s = 0.0
+        self._T_d = 0.0
+        self._r_g = 1.0
+
+    def done(self, stamp_ns: int) -> bool:
+        """The cycle is over at ``stamp_ns``."""
+        return stamp_ns * 1e-9 >= self.duration
+
+    # ---------------------------------------------------------------------------------------------
+
+    def _speeds(self, m: Measurement) -> tuple[float, float]:
+        dl = self.driveline
+        if self.speed_signal == "load":
+            v = m.omega_l * dl.r_wheel / dl.r_GB
+        else:
+            v = float(dl.vehicle_speed(m.omega_s))
+        return v, m.omega_s
+
+    def _start(self, m: Measurement) -> None:
+        v, w_s = self._speeds(m)
+        self._v, self._w_s, self._T_d = v, w_s, m.T_d
+        r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
+        self.reference.reset(r_g)
+        self._r_g = r_g
+        self.tc.reset(m.omega_d >= self.tc.params.close_above_rpm * 2.0 * math.pi / 60.0
+                      and abs(m.omega_d - m.omega_p) < 0.02 * max(m.omega_d, 1.0))
+        self._started = True
+
+    def _drive(self, t: float, v: float, omega_e: float, tc_locked: bool) -> tuple[DriverOutput, float]:
+        if self.trace is not None:
+            v_ref = self.trace.speed(t)
+            out = self.driver.update(self.dt, v_ref, self.trace.acceleration(t), v, omega_e, self._r_g, tc_locked)
+            return out, v_ref
+        assert self.script is not None
+        cmd = self.script.update(t, v)
+        if cmd.v_hold is not None:
+            return self.driver.update(self.dt, cmd.v_hold, 0.0, v, omega_e, self._r_g, tc_locked), cmd.v_hold
+        self.driver.reset()
+        return self.driver.pedals(cmd.throttle, cmd.brake, omega_e), v
+
+    def _tc_state(self, t: float, v: float, m: Measurement) -> bool:
+        locked = self.tc.update(self.dt, m.omega_d, m.omega_p)
+        if self.script is not None and self.script.tc_locked_between is not None:
+            lo, hi = self.script.tc_locked_between
+            return lo <= t < hi
+        return locked
+
+    def _T_p_estimate(self, T_e: float, m: Measurement, tc_locked: bool) -> float:
+        if tc_locked or self._tc_table is None:
+            return T_e
+        r_tc = m.omega_p / m.omega_d if m.omega_d > 1.0 else 0.0
+        return T_e * float(np.interp(r_tc, *self._tc_table))
+
+    def _load_motor(self, v: float, T_brake: float) -> float:
+        dl = self.driveline
+        T_b = T_brake * math.tanh(max(v, 0.0) / V_BRAKE)
+        if not dl.emulate_vehicle:
+            return -float(dl.load_motor_torque(T_b))
+        T_road = float(self.road.wheel_torque(v))
+        T_wheel = T_road + T_b + (1.0 - self._eps) * (self._T_d - T_road - T_b)
+        return -float(dl.load_motor_torque(T_wheel))
+
+    def update(self, measurement: Measurement, truth: GroundTruth | None) -> SourceOutput:
+        """Answer the measurement stamped t_k (``truth`` is not used)."""
+        m = measurement
+        if not self._started:
+            self._start(m)
+        t = m.stamp_s
+        v_raw, w_s_raw = self._speeds(m)
+        self._v += _lowpass_alpha(F_V_HZ, self.dt) * (v_raw - self._v)
+        self._w_s += _lowpass_alpha(F_WS_HZ, self.dt) * (w_s_raw - self._w_s)
+        self._T_d += _lowpass_alpha(F_TD_HZ, self.dt) * (m.T_d - self._T_d)
+        v = max(self._v, 0.0)
+        tc_locked = self._tc_state(t, v, m)
+        out, v_ref = self._drive(t, v, m.omega_d, tc_locked)
+        mode = self.shift_mode.update(self.dt, out.throttle, out.brake_decel)
+        r_target = float(self.variogram.ratio_reference(out.throttle, self._w_s))
+        ref = self.reference.update(self.dt, r_target, mode)
+        self._r_g = ref.r_g_ref
+        T_p = self._T_p_estimate(out.T_e, m, tc_locked)
+        nu_ref = self.slip.reference(ref.r_g_ref, T_p)
+        stamp = m.stamp_ns
+        references = References(stamp_ns=stamp, r_g_ref=ref.r_g_ref, x_p_dot_ref=ref.x_p_dot_ref,
+                                theta_mp_ref=ref.theta_mp_ref, nu_ref=nu_ref, T_p_est=T_p, T_ice=out.T_e,
+                                tc_locked=tc_locked, shift_mode=ref.mode)
+        motor = MotorCommand(stamp_ns=stamp, T_S1=out.T_e, T_S2=self._load_motor(v, out.T_brake))
+        driver = DriverSignals(stamp_ns=stamp, v_ref=v_ref, v=v, throttle=out.throttle,
+                               T_e_demand=out.T_e_demand, T_brake=out.T_brake)
+        return SourceOutput(references=references, motor=motor, tc=TcCommand(stamp_ns=stamp, lock=tc_locked),
+                            driver=driver)
