@@ -361,36 +361,63 @@ def _iter_raw(d: Path, topics: set[str] | None) -> Iterator[tuple[str, str, byte
         reader.close()
 
 
+_BATCH = 20_000
+"""Messages per topic decoded at a time (bounds the reader's memory to the columns plus one batch)."""
+
+
 def read_bag(path: Path | str, *, topics: Sequence[str] | None = None, require: Sequence[str] = ()) -> RunLog:
     """Read a closed bag into a RunLog (contract topics only; others are skipped).
 
     ``topics`` limits what is read; every topic of ``require`` must be present with at least one
     message, else :class:`BagError` names it. Malformed messages raise :class:`BagError` carrying the
     :class:`MessageError` text and the message's index and stamp.
+
+    JointState topics give ``stamp_ns`` (int64) and one float64 column per field of the typed message
+    (bools and :class:`ShiftMode` as floats). ``/diagnostics`` gives one row per *status*: ``stamp_ns``,
+    ``name``, ``level`` (float), ``message``, ``hardware_id`` (object arrays of str) and ``values``
+    (object array of dicts).
     """
     d = _bag_dir(path)
+    file = mcap_path(d)
     wanted = set(topics) | set(require) if topics is not None else None
-    raws: dict[str, list[bytes]] = {}
+    pending: dict[str, list[bytes]] = {}
+    parts: dict[str, list[dict[str, npt.NDArray[Any]]]] = {}
+    done: dict[str, int] = {}
+
+    def decode(topic: str) -> None:
+        items = pending.pop(topic, [])
+        if not items:
+            return
+        message = _SPECS[topic].message
+        try:
+            if issubclass(message, Diagnostics):
+                cols = _diagnostics_columns(items)
+            else:
+                cols = _joint_state_columns(cast(type[JointGroup | SignalGroup], message), items)
+        except _BadMessage as exc:
+            stamp = f"stamp {exc.stamp_ns} ns" if exc.stamp_ns >= 0 else "stamp unreadable"
+            raise BagError(f"bag {file}: topic {topic}: message #{done.get(topic, 0) + exc.index} ({stamp}): "
+                           f"{exc.error}") from None
+        parts.setdefault(topic, []).append(cols)
+        done[topic] = done.get(topic, 0) + len(items)
+
     for topic, msgtype, raw in _iter_raw(d, wanted):
         spec = _SPECS.get(topic)
         if spec is None or msgtype != spec.carrier:
             continue
-        raws.setdefault(topic, []).append(raw)
+        batch = pending.setdefault(topic, [])
+        batch.append(raw)
+        if len(batch) >= _BATCH:
+            decode(topic)
+    for topic in list(pending):
+        decode(topic)
     for name in require:
-        if not raws.get(name):
-            present = ", ".join(sorted(raws)) or "none"
-            raise BagError(f"bag {mcap_path(d)}: needed topic {name} is missing (contract topics present: {present})")
+        if not done.get(name):
+            present = ", ".join(sorted(done)) or "none"
+            raise BagError(f"bag {file}: needed topic {name} is missing (contract topics present: {present})")
     log: RunLog = {}
-    for topic, items in raws.items():
-        message = _SPECS[topic].message
-        try:
-            if issubclass(message, Diagnostics):
-                log[topic] = _diagnostics_columns(items)
-            else:
-                log[topic] = _joint_state_columns(cast(type[JointGroup | SignalGroup], message), items)
-        except _BadMessage as exc:
-            stamp = f"stamp {exc.stamp_ns} ns" if exc.stamp_ns >= 0 else "stamp unreadable"
-            raise BagError(f"bag {mcap_path(d)}: topic {topic}: message #{exc.index} ({stamp}): {exc.error}") from None
+    for topic, chunks in parts.items():
+        log[topic] = chunks[0] if len(chunks) == 1 else {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
     return log
 
 

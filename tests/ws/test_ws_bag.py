@@ -226,3 +226,24 @@ def test_stats_report_messages_and_bytes(tmp_path: Path) -> None:
     assert mid.chunks == final.chunks - 1 or mid.chunks == final.chunks
     assert final.file_bytes == mcap_path(tmp_path / "bag").stat().st_size
     assert "/empact/measurement: 100 messages" in final.summary()
+
+
+def test_batched_decoding_keeps_order_and_global_message_index(tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import empact_ws.bag as bagmod
+
+    monkeypatch.setattr(bagmod, "_BATCH", 7)
+    _write_sample_bag(tmp_path / "bag")
+    log = read_bag(tmp_path / "bag")
+    np.testing.assert_array_equal(log["/empact/measurement"]["stamp_ns"], np.arange(N) * MS)
+    assert log["/empact/measurement"]["omega_s"][123] == measurement(123).omega_s
+    assert list(log["/diagnostics"]["message"]) == ["start", "integrator-on", "integrator-on"]
+    with BagWriter(tmp_path / "bad") as bag:
+        bag.add_topic("/empact/measurement")
+        for k in range(30):
+            names, pos, vel, eff = measurement(k).to_arrays()
+            if k == 23:
+                pos = [*pos[:-1], float("inf")]
+            bag.write("/empact/measurement", _raw_joint_state(k * MS, names, pos, vel, eff), k * MS)
+    with pytest.raises(BagError, match=r"message #23 \(stamp 23000000 ns\): Measurement\.load_motor\.position"):
+        read_bag(tmp_path / "bad")
