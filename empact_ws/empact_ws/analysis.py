@@ -39,6 +39,7 @@ __all__ = [
     "analyze",
     "analyze_bag",
     "format_summary",
+    "json_safe",
     "register",
     "servo_power",
     "with_ck2",
@@ -97,7 +98,8 @@ KEYS: dict[str, tuple[str, str]] = {
                        "-"),
     "mode_changes": ("controller-mode timeline: [t_s, component, mode] at every change (first 200)", "-"),
 }
-"""Every key of the summary: description and unit."""
+"""Every key of the summary: description and unit. A figure that is undefined for a run (no references, no
+driving sample) is NaN in the summary and ``null`` in the ``--json`` output."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -339,11 +341,12 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
         if cfg.geometry is not None:
             from empact_plant.geometry import secondary_from_primary  # belt-length constraint, eq. 3.7–3.9
 
-            x_p = theta_mp * cfg.x_p_per_theta_mp
-            x_s = np.asarray(secondary_from_primary(cfg.geometry, x_p), dtype=float)
-            R_s = cfg.R0 - x_s / (2.0 * math.tan(cfg.beta))
-            r_g = _radius_p(cfg, theta_mp) / R_s
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                x_p = theta_mp * cfg.x_p_per_theta_mp
+                x_s = np.asarray(secondary_from_primary(cfg.geometry, x_p), dtype=float)
+                R_s = cfg.R0 - x_s / (2.0 * math.tan(cfg.beta))
+                r_g = _radius_p(cfg, theta_mp) / R_s
+                r_g = np.where(np.isfinite(r_g) & (r_g > 0.0), r_g, np.nan)  # θ_mp outside the sheave travel
                 nu_hat = np.where(np.abs(omega_p) > 1.0, 1.0 - omega_s / (omega_p * r_g), np.nan)
             nu_source = "measurement"
     if REFS in log:
@@ -499,10 +502,21 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
         write_report(log, summary, args.report, series=series)
     if args.json:
-        print(json.dumps(summary, indent=2, allow_nan=True))
+        print(json.dumps(json_safe(summary), indent=2, allow_nan=False))
     else:
         print(format_summary(summary))
     return 0
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by ``None`` (strict JSON: an undefined figure is null)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
 
 
 def format_summary(summary: dict[str, Any]) -> str:

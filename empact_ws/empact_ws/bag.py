@@ -322,7 +322,11 @@ def _reader(d: Path) -> Any:
     try:
         reader.open()
     except (AnyReaderError, ReaderError) as exc:
-        raise BagError(f"bag {mcap_path(d)}: cannot be read: {exc}") from None
+        text = str(exc)
+        if "end magic" in text or "footer" in text.lower():
+            text = (f"truncated or unclosed MCAP ({text.rstrip('.')}: no footer at the end); the writer did not "
+                    f"finish — rebuild with recover() / `empact analyze --recover`")
+        raise BagError(f"bag {mcap_path(d)}: cannot be read: {text}") from None
     except Exception as exc:  # corrupt index, bad YAML, decompression error
         raise BagError(f"bag {mcap_path(d)}: corrupt: {type(exc).__name__}: {exc}") from None
     return reader
