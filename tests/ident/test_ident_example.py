@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from empact_control.ident.example import SPLIT_HZ, run_example
+from empact_control.ident.example import run_ensemble, run_example
 
 
 def test_both_reconstructions_recover_the_second_order_system() -> None:
@@ -20,25 +20,17 @@ def test_both_reconstructions_recover_the_second_order_system() -> None:
 
 
 def test_figure_5_4_split_over_an_ensemble_of_seeds() -> None:
-    """Noise σ = 2e-5, N = 300, ρ = 2, 30 seeds: median error curves.
+    """Noise σ = 2e-5, N = 300, ρ = 2, 30 seeds (median error curves and per-seed wins).
 
-    Step reconstruction lower near DC (< 2 Hz, by ≥ 20 %), impulse reconstruction lower around the
-    resonance (10–30 Hz, by ≥ 10 %). Above ~100 Hz both errors are the shared D = P_0 estimate.
+    Step reconstruction lower below 2 Hz (median curve ≥ 20 % lower, wins in ≥ 60 % of seeds), impulse
+    reconstruction lower over 10–30 Hz (≥ 10 % lower, ≥ 60 % of seeds). Above ~100 Hz both errors
+    are the shared D = P_0 estimate.
     """
-    runs = [run_example(seed=s) for s in range(30)]
-    f = runs[0].f_hz
-    imp = np.median([r.error["impulse"] for r in runs], axis=0)
-    stp = np.median([r.error["step"] for r in runs], axis=0)
-    low = f < 2.0
-    band = (f >= SPLIT_HZ) & (f < 30.0)
-    assert np.mean(stp[low] / imp[low]) < 0.8
-    assert np.mean(stp[band] / imp[band]) > 1.1
-    assert np.median([r.summaries["step"].err_dc for r in runs]) < np.median(
-        [r.summaries["impulse"].err_dc for r in runs]
-    )
-    assert np.median([r.summaries["impulse"].max_err_above_10hz for r in runs]) < np.median(
-        [r.summaries["step"].max_err_above_10hz for r in runs]
-    )
+    ens = run_ensemble(n_seeds=30).as_dict()
+    assert ens["median_err_below_2hz_step"] < 0.8 * ens["median_err_below_2hz_impulse"]
+    assert ens["median_err_10_30hz_impulse"] < 0.9 * ens["median_err_10_30hz_step"]
+    assert ens["step_wins_below_2hz"] >= 0.6
+    assert ens["impulse_wins_10_30hz"] >= 0.6
 
 
 def test_gap_order_selection_degrades_the_impulse_realization_first() -> None:

@@ -30,10 +30,12 @@ from empact_control.ident.realization import (
 
 __all__ = [
     "DEFAULT_NOISE_STD",
+    "EnsembleResult",
     "ExampleResult",
     "ReconstructionSummary",
     "example_system",
     "plot_example",
+    "run_ensemble",
     "run_example",
 ]
 
@@ -169,7 +171,63 @@ def run_example(
     )
 
 
-def plot_example(result: ExampleResult, out_dir: Path) -> Path:
+@dataclass(frozen=True)
+class EnsembleResult:
+    """Figure 5.4 over ``n_seeds`` noise seeds: median error curves and how often each method wins.
+
+    ``step_wins_low``: fraction of seeds whose step error, averaged below ``LOW_HZ``, is the lower;
+    ``impulse_wins_resonance``: fraction whose impulse error averaged over 10–30 Hz is the lower.
+    """
+
+    f_hz: Array
+    median_error: dict[str, Array]
+    step_wins_low: float
+    impulse_wins_resonance: float
+    n_seeds: int
+    noise_std: float
+
+    def as_dict(self) -> dict[str, float | int]:
+        """JSON-ready summary (band means of the median curves and the win fractions)."""
+        f = self.f_hz
+        low, band = f < LOW_HZ, (f >= SPLIT_HZ) & (f < 30.0)
+        return {
+            "n_seeds": self.n_seeds,
+            "noise_std": self.noise_std,
+            "median_err_below_2hz_impulse": float(np.mean(self.median_error["impulse"][low])),
+            "median_err_below_2hz_step": float(np.mean(self.median_error["step"][low])),
+            "median_err_10_30hz_impulse": float(np.mean(self.median_error["impulse"][band])),
+            "median_err_10_30hz_step": float(np.mean(self.median_error["step"][band])),
+            "step_wins_below_2hz": self.step_wins_low,
+            "impulse_wins_10_30hz": self.impulse_wins_resonance,
+        }
+
+
+LOW_HZ = 2.0  # the "low frequency" band of the ensemble statistic
+
+
+def run_ensemble(
+    *, n_seeds: int = 30, noise_std: float = DEFAULT_NOISE_STD, n_samples: int = 300, order: int | None = 2
+) -> EnsembleResult:
+    """:func:`run_example` for seeds 0 … n_seeds−1; Figure 5.4 as a statistic, not one noise draw."""
+    if n_seeds < 1:
+        raise DataError("n_seeds", n_seeds, "must be >= 1")
+    runs = [run_example(noise_std=noise_std, seed=s, n_samples=n_samples, order=order) for s in range(n_seeds)]
+    f = runs[0].f_hz
+    err = {m: np.array([r.error[m] for r in runs]) for m in ("impulse", "step")}
+    low, band = f < LOW_HZ, (f >= SPLIT_HZ) & (f < 30.0)
+    return EnsembleResult(
+        f_hz=f,
+        median_error={m: np.median(e, axis=0) for m, e in err.items()},
+        step_wins_low=float(np.mean(err["step"][:, low].mean(axis=1) < err["impulse"][:, low].mean(axis=1))),
+        impulse_wins_resonance=float(
+            np.mean(err["impulse"][:, band].mean(axis=1) < err["step"][:, band].mean(axis=1))
+        ),
+        n_seeds=n_seeds,
+        noise_std=noise_std,
+    )
+
+
+def plot_example(result: ExampleResult, out_dir: Path, ensemble: EnsembleResult | None = None) -> Path:
     """Figures 5.2–5.4 as three panels in ``out_dir/ident_example.png``; returns the path."""
     import matplotlib
 
@@ -190,6 +248,11 @@ def plot_example(result: ExampleResult, out_dir: Path) -> Path:
     ax[1].legend()
     ax[2].loglog(result.f_hz, result.error["impulse"], "-", label="impulse")
     ax[2].loglog(result.f_hz, result.error["step"], "-.", label="step")
+    if ensemble is not None:
+        ax[2].loglog(ensemble.f_hz, ensemble.median_error["impulse"], "-", color="C0", lw=2.5, alpha=0.4,
+                     label=f"impulse, median of {ensemble.n_seeds} seeds")
+        ax[2].loglog(ensemble.f_hz, ensemble.median_error["step"], "-.", color="C1", lw=2.5, alpha=0.4,
+                     label=f"step, median of {ensemble.n_seeds} seeds")
     ax[2].axvline(SPLIT_HZ, color="0.7", lw=0.8)
     ax[2].set(xlabel="f [Hz]", ylabel="|H − Ĥ|", title="Fig. 5.4: estimation error")
     ax[2].legend()

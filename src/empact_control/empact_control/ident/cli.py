@@ -1,0 +1,272 @@
+"""``empact ident …`` and ``empact design …``: identification and control design from the command line.
+
+* ``ident example [--json] [--out DIR]`` — the §5.2 impulse-vs-step example (Figures 5.2–5.4).
+* ``ident realize FILE [--order N] [--method impulse|step] [--pulse-length L]`` — averaged pulse
+  responses (CSV or NPZ) → discrete state-space model (NPZ) and a Bode figure.
+* ``design hinf [--fbw1 HZ --fbw3 HZ] [--plant FILE | --reference] [--out DIR]`` — decentralized and
+  MIMO H∞ S/KS designs with the weights of eq. 6.3–6.5, exported as controller parameters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from empact_control.ident.errors import DataError
+
+__all__ = ["load_pulse_file", "register"]
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``ident`` and ``design`` subcommands (api.md §6)."""
+    ident = subparsers.add_parser(
+        "ident", help="system identification from pulse responses (thesis ch. 5)",
+        description="Approximate realization from pulse responses (thesis §5.2–5.3).",
+    )
+    isub = ident.add_subparsers(dest="ident_command", metavar="<ident command>", required=True)
+
+    ex = isub.add_parser(
+        "example", help="the §5.2 example: impulse vs step reconstruction of a 2nd-order system",
+        description="2nd-order system (f_n = 100/2π Hz, ζ = 0.25, −20 dB), 10-sample unit pulse at 1 kHz, "
+        "white output noise; reports per reconstruction f_n, ζ, DC gain and max |H − Ĥ| below/above 10 Hz.",
+    )
+    ex.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    ex.add_argument("--out", type=Path, default=None, help="directory for the Figure 5.2–5.4 panels (PNG)")
+    ex.add_argument("--noise", type=float, default=None, help="output noise std [-] (default 2e-5)")
+    ex.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    ex.add_argument("--seeds", type=int, default=30,
+                    help="also report Figure 5.4 as a statistic over this many seeds (0 = off; default 30)")
+    ex.add_argument("--order", type=int, default=2,
+                    help="model order ρ; 0 = pick from the largest Hankel singular-value gap (default 2)")
+    ex.set_defaults(func=_cmd_example)
+
+    rz = isub.add_parser(
+        "realize", help="averaged pulse responses (CSV/NPZ) -> discrete state-space model + Bode figure",
+        description="CSV: first column time [s], one column per output (single input), optional header. "
+        "NPZ: 'pulse_response' (N, ny[, nu]), 'dt' [s], optional 'pulse_length', 'amplitude'. "
+        "The pulse starts at the first sample.",
+    )
+    rz.add_argument("file", type=Path, help="CSV or NPZ file of averaged pulse responses")
+    rz.add_argument("--order", type=int, default=None, help="model order ρ (default: largest singular-value gap)")
+    rz.add_argument("--method", choices=("impulse", "step"), default="impulse",
+                    help="impulse reconstruction + Kung (default) or step reconstruction + Van Helmont")
+    rz.add_argument("--pulse-length", type=int, default=None, help="pulse width l [samples] (CSV: required)")
+    rz.add_argument("--amplitude", type=float, default=None, help="pulse amplitude A (default 1 or from NPZ)")
+    rz.add_argument("--hankel-size", type=int, default=None, help="Hankel block size r (default floor((N-1)/2))")
+    rz.add_argument("--max-order", type=int, default=40, help="largest order the gap search considers")
+    rz.add_argument("--out", type=Path, default=Path("out/ident"), help="output directory (default out/ident)")
+    rz.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    rz.set_defaults(func=_cmd_realize)
+
+    design = subparsers.add_parser(
+        "design", help="control design on identified models (thesis §6.1)",
+        description="Loop-shaping analysis and H∞ mixed-sensitivity design (thesis §6.1).",
+    )
+    dsub = design.add_subparsers(dest="design_command", metavar="<design command>", required=True)
+    hi = dsub.add_parser(
+        "hinf", help="decentralized (sequential) and MIMO H∞ S/KS designs with the weights of eq. 6.3–6.5",
+        description="K1 on P11, then K3 on G22 = P22 − P21 K1 S11 P12 (§6.1.2), and a MIMO design "
+        "(§6.1.3); γ reported; controllers exported as continuous and Tustin-discretized (A, B, C, D).",
+    )
+    hi.add_argument("--fbw1", type=float, default=10.0, help="ratio-loop bandwidth f_bw1 [Hz] (default 10)")
+    hi.add_argument("--fbw3", type=float, default=10.0, help="slip-loop bandwidth f_bw3 [Hz] (default 10)")
+    src = hi.add_mutually_exclusive_group()
+    src.add_argument("--plant", type=Path, default=None,
+                     help="NPZ with A, B, C, D[, dt] of a 2×2 plant (discrete models are mapped with inverse Tustin)")
+    src.add_argument("--reference", action="store_true",
+                     help="use the P_ω-shaped reference plant (assumed gains, see ident.design.reference_plant)")
+    hi.add_argument("--reduce", type=int, nargs=2, metavar=("N1", "N3"), default=None,
+                    help="balanced reduction of K1 and K3 to these orders")
+    hi.add_argument("--out", type=Path, default=Path("out/design"), help="output directory (default out/design)")
+    hi.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    hi.set_defaults(func=_cmd_hinf)
+
+
+def _emit(summary: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        json.dump(summary, sys.stdout, indent=2, default=float)
+        sys.stdout.write("\n")
+        return
+    for key, val in summary.items():
+        if isinstance(val, dict):
+            print(f"{key}:")
+            for k2, v2 in val.items():
+                print(f"  {k2}: {v2:.6g}" if isinstance(v2, float) else f"  {k2}: {v2}")
+        else:
+            print(f"{key}: {val}")
+
+
+def _cmd_example(args: argparse.Namespace) -> int:
+    from empact_control.ident.example import DEFAULT_NOISE_STD, plot_example, run_ensemble, run_example
+
+    noise = DEFAULT_NOISE_STD if args.noise is None else args.noise
+    res = run_example(noise_std=noise, seed=args.seed, order=args.order or None)
+    summary: dict[str, Any] = {m: s.as_dict() for m, s in res.summaries.items()}
+    summary["noise_std"] = noise
+    summary["seed"] = args.seed
+    ens = run_ensemble(n_seeds=args.seeds, noise_std=noise, order=args.order or None) if args.seeds > 0 else None
+    if ens is not None:
+        summary["ensemble"] = ens.as_dict()
+    if args.out is not None:
+        summary["figure"] = str(plot_example(res, args.out, ens))
+    _emit(summary, args.json)
+    return 0
+
+
+def load_pulse_file(path: Path) -> dict[str, Any]:
+    """Read averaged pulse responses: {'pulse_response', 'dt', 'pulse_length'?, 'amplitude'?, 'names'}."""
+    if not path.is_file():
+        raise DataError("file", str(path), "does not exist")
+    if path.suffix == ".npz":
+        with np.load(path) as data:
+            if "pulse_response" not in data or "dt" not in data:
+                raise DataError("file", str(path), "NPZ needs 'pulse_response' and 'dt'")
+            out: dict[str, Any] = {"pulse_response": np.asarray(data["pulse_response"], dtype=float),
+                                   "dt": float(data["dt"])}
+            for key in ("pulse_length", "amplitude"):
+                if key in data:
+                    out[key] = data[key].item()
+        pr = out["pulse_response"]
+        out["names"] = [f"y{i + 1}" for i in range(pr.shape[1] if pr.ndim > 1 else 1)]
+        return out
+    if path.suffix in (".csv", ".txt"):
+        text = path.read_text().splitlines()
+        header = text[0].split(",") if text and not _is_number(text[0].split(",")[0]) else None
+        try:
+            arr = np.loadtxt(path, delimiter=",", skiprows=1 if header else 0, ndmin=2)
+        except ValueError as exc:
+            raise DataError("file", str(path), f"not a numeric CSV: {exc}") from exc
+        if arr.shape[1] < 2 or arr.shape[0] < 8:
+            raise DataError("file", str(path), "CSV needs a time column, >= 1 output column and >= 8 rows")
+        dts = np.diff(arr[:, 0])
+        if np.any(dts <= 0.0) or np.ptp(dts) > 1e-6 * max(abs(float(np.mean(dts))), 1e-12) + 1e-12:
+            raise DataError("file", str(path), "time column must be uniformly increasing")
+        names = [h.strip() for h in header[1:]] if header else [f"y{i + 1}" for i in range(arr.shape[1] - 1)]
+        return {"pulse_response": arr[:, 1:], "dt": float(np.mean(dts)), "names": names}
+    raise DataError("file", str(path), "must be .csv or .npz")
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def _bode(freqs: np.ndarray, resp: np.ndarray, path: Path, title: str, labels: list[str]) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (am, ph) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for j in range(resp.shape[2]):
+        for i in range(resp.shape[1]):
+            lab = labels[i] if resp.shape[2] == 1 else f"{labels[i]} / u{j + 1}"
+            am.semilogx(freqs, 20 * np.log10(np.abs(resp[:, i, j]) + 1e-300), label=lab)
+            ph.semilogx(freqs, np.degrees(np.unwrap(np.angle(resp[:, i, j]))))
+    am.set(ylabel="|H| [dB]", title=title)
+    am.legend(fontsize=8)
+    ph.set(xlabel="f [Hz]", ylabel="phase [deg]")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _cmd_realize(args: argparse.Namespace) -> int:
+    from empact_control.ident.realization import modal_parameters, realize
+
+    data = load_pulse_file(args.file)
+    l = args.pulse_length if args.pulse_length is not None else data.get("pulse_length")
+    if l is None:
+        raise DataError("--pulse-length", None, "is required (not stored in the file)")
+    amp = args.amplitude if args.amplitude is not None else float(data.get("amplitude", 1.0))
+    rz = realize(
+        data["pulse_response"], pulse_length=int(l), dt=data["dt"], amplitude=amp, method=args.method,
+        order=args.order, hankel_size=args.hankel_size, max_order=args.max_order,
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    model = args.out / f"{args.file.stem}_model.npz"
+    np.savez(model, A=rz.A, B=rz.B, C=rz.C, D=rz.D, dt=rz.dt, singular_values=rz.singular_values,
+             method=rz.method)
+    f = np.logspace(np.log10(0.1), np.log10(0.5 / rz.dt * 0.999), 400)
+    fig = _bode(f, rz.frequency_response(f), args.out / f"{args.file.stem}_bode.png",
+                f"{args.file.name}: {rz.method} reconstruction, order {rz.order}", list(data["names"]))
+    dc = rz.frequency_response(np.array([0.0]))[0]
+    summary = {
+        "method": rz.method,
+        "order": rz.order,
+        "dt": rz.dt,
+        "modes": [{"f_n_hz": m.f_n_hz, "zeta": m.zeta} for m in modal_parameters(rz.A, rz.dt)],
+        "dc_gain": np.real(dc).tolist(),
+        "singular_values": rz.singular_values[:12].tolist(),
+        "model": str(model),
+        "figure": str(fig),
+    }
+    _emit(summary, args.json)
+    return 0
+
+
+def _load_plant(path: Path) -> Any:
+    import control
+
+    from empact_control.ident.design import d2c_tustin
+
+    if not path.is_file():
+        raise DataError("--plant", str(path), "does not exist")
+    with np.load(path) as d:
+        missing = [k for k in ("A", "B", "C", "D") if k not in d]
+        if missing:
+            raise DataError("--plant", str(path), f"NPZ misses {missing}")
+        a, b, c, dd = (np.atleast_2d(np.asarray(d[k], dtype=float)) for k in ("A", "B", "C", "D"))
+        dt = float(d["dt"]) if "dt" in d else 0.0
+    if c.shape[0] != 2 or b.shape[1] != 2:
+        raise DataError("--plant", (c.shape[0], b.shape[1]), "expected a 2×2 plant (outputs × inputs)")
+    return d2c_tustin(a, b, c, dd, dt) if dt > 0 else control.ss(a, b, c, dd)
+
+
+def _cmd_hinf(args: argparse.Namespace) -> int:
+    from empact_control.ident.design import (
+        decentralized_hinf,
+        export_controller,
+        loop_margins,
+        mimo_hinf,
+        reduce_controller,
+        reference_plant,
+    )
+
+    if args.plant is not None:
+        plant, source = _load_plant(args.plant), str(args.plant)
+    elif args.reference:
+        plant, source = reference_plant(), "reference P_ω-shaped plant (assumed gains)"
+    else:
+        raise DataError("plant", None, "give --plant FILE.npz (e.g. from 'ident realize') or --reference")
+    d1, d3, g22 = decentralized_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
+    dm = mimo_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
+    k1, k3 = d1.k, d3.k
+    if args.reduce is not None:
+        k1, k3 = reduce_controller(k1, args.reduce[0]), reduce_controller(k3, args.reduce[1])
+    out = args.out
+    files = {
+        "K1": export_controller(k1, out / "k1_hinf.yaml", meta={"gamma": d1.gamma, "loop": "K1", "f_bw_hz": args.fbw1}),
+        "K3": export_controller(k3, out / "k3_hinf.yaml", meta={"gamma": d3.gamma, "loop": "K3", "f_bw_hz": args.fbw3}),
+        "MIMO": export_controller(dm.k, out / "k_mimo_hinf.npz", meta={"gamma": dm.gamma, "loop": "MIMO"}),
+    }
+    summary: dict[str, Any] = {
+        "plant": source,
+        "gamma": {"K1": d1.gamma, "K3": d3.gamma, "MIMO": dm.gamma},
+        "order": {"K1": int(k1.nstates), "K3": int(k3.nstates), "MIMO": int(dm.k.nstates)},
+        "K1_loop": loop_margins(k1 * plant[0, 0]),
+        "K3_loop": loop_margins(k3 * g22),
+        "files": {k: str(v) for k, v in files.items()},
+    }
+    _emit(summary, args.json)
+    return 0

@@ -1,0 +1,70 @@
+"""``empact ident …`` / ``empact design …`` handlers through argparse."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+from empact_control.ident.cli import register
+from empact_control.ident.errors import DataError
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="empact")
+    register(parser.add_subparsers(dest="command"))
+    return parser.parse_args(argv)
+
+
+def test_example_json_has_the_contract_keys(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = _parse(["ident", "example", "--json", "--seeds", "3", "--out", str(tmp_path)])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    for m in ("impulse", "step"):
+        assert set(out[m]) >= {"f_n_hz", "zeta", "dc_gain_db", "max_err_below_10hz", "max_err_above_10hz"}
+        assert out[m]["f_n_hz"] == pytest.approx(15.915, rel=0.01)
+    assert (tmp_path / "ident_example.png").stat().st_size > 10_000
+
+
+def test_realize_csv_writes_model_and_bode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sysd = control.sample_system(control.tf([2.0 * 900.0], [1.0, 2 * 0.2 * 30.0, 900.0]), 1e-3)
+    t = np.arange(400) * 1e-3
+    u = np.zeros(400)
+    u[:5] = 0.5
+    y = np.asarray(control.forced_response(sysd, T=t, U=u).outputs)
+    csv = tmp_path / "pulse.csv"
+    np.savetxt(csv, np.column_stack([t, y]), delimiter=",", header="t,theta_mp", comments="")
+    args = _parse(["ident", "realize", str(csv), "--pulse-length", "5", "--amplitude", "0.5",
+                   "--hankel-size", "80", "--out", str(tmp_path), "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["order"] == 2
+    assert out["dc_gain"][0][0] == pytest.approx(2.0, rel=1e-6)
+    assert out["modes"][0]["f_n_hz"] == pytest.approx(30.0 / (2 * np.pi), rel=1e-6)
+    assert Path(out["figure"]).is_file()
+    model = np.load(out["model"])
+    assert model["A"].shape == (2, 2)
+
+
+def test_realize_needs_the_pulse_length(tmp_path: Path) -> None:
+    csv = tmp_path / "p.csv"
+    np.savetxt(csv, np.column_stack([np.arange(20) * 1e-3, np.ones(20)]), delimiter=",")
+    args = _parse(["ident", "realize", str(csv)])
+    with pytest.raises(DataError, match="pulse-length"):
+        args.func(args)
+
+
+def test_design_hinf_reference_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = _parse(["design", "hinf", "--reference", "--reduce", "6", "12", "--out", str(tmp_path), "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert 0.8 < out["gamma"]["K1"] < 1.3
+    assert out["order"]["K3"] == 12
+    assert Path(out["files"]["K1"]).is_file()
+    bare = _parse(["design", "hinf"])
+    with pytest.raises(DataError, match="plant"):
+        bare.func(bare)
