@@ -70,8 +70,9 @@ def _zero(cls: type[Measurement] | type[GroundTruth]) -> Any:
 class GraphPattern:
     """The five nodes of the per-tick pattern on ``context``; the plant counts ticks and times them."""
 
-    def __init__(self, context: Context, ticks: int) -> None:
+    def __init__(self, context: Context, ticks: int, *, lockstep: bool = True) -> None:
         self.ticks = ticks
+        self.lockstep = lockstep
         self.tick = 0
         self.answers = 0
         self.recorded = 0
@@ -111,6 +112,9 @@ class GraphPattern:
         return answer
 
     def _on_answer(self, msg: Any) -> None:
+        if not self.lockstep:  # free-run: the plant's timer publishes; answers are only counted
+            self.answers += 1
+            return
         if stamp_to_ns(msg.header.stamp) != self.tick * DT_NS:
             raise RuntimeError(f"answer stamped {stamp_to_ns(msg.header.stamp)} ns at tick {self.tick}")
         self.answers += 1
@@ -128,7 +132,8 @@ class GraphPattern:
 
     def publish_tick(self) -> None:
         """Publish measurement and ground truth of the current tick and note the wall time."""
-        self.answers = 0
+        if self.lockstep:
+            self.answers = 0
         stamp = stamp_from_ns(self.tick * DT_NS)
         self._meas_msg.header.stamp = stamp
         self._truth_msg.header.stamp = stamp
