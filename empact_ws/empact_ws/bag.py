@@ -61,6 +61,7 @@ __all__ = [
     "read_bag",
     "recover",
     "serialize",
+    "write_runlog",
 ]
 
 RunLog = dict[str, dict[str, npt.NDArray[Any]]]
@@ -574,6 +575,64 @@ def _diagnostics_columns(items: list[bytes]) -> dict[str, npt.NDArray[Any]]:
             col[j] = r[k]
         out[key] = col
     return out
+
+
+def _typed_rows(cls: type[_Base], cols: Mapping[str, npt.NDArray[Any]]) -> Iterator[_Base]:
+    """Typed messages of a RunLog topic, row by row (the inverse of read_bag's columns)."""
+    from dataclasses import fields
+
+    from empact_msgs_py.types import DiagnosticLevel, DiagnosticStatus, ShiftMode
+
+    stamps = np.asarray(cols["stamp_ns"], dtype=np.int64)
+    if issubclass(cls, Diagnostics):
+        for i, stamp in enumerate(stamps):
+            values = cols["values"][i] if "values" in cols else {}
+            status = DiagnosticStatus(name=str(cols["name"][i]), level=DiagnosticLevel(int(cols["level"][i])),
+                                      message=str(cols["message"][i]), values=dict(values),
+                                      hardware_id=str(cols["hardware_id"][i]) if "hardware_id" in cols else "")
+            yield Diagnostics(stamp_ns=int(stamp), status=(status,))
+        return
+    kinds = {f.name: f.type for f in fields(cls) if f.name != "stamp_ns"}
+    names = [n for n, _c, _i in _columns_of(cast(type[JointGroup | SignalGroup], cls))]
+    data = {n: np.asarray(cols[n]) for n in names}
+    for i, stamp in enumerate(stamps):
+        kw: dict[str, Any] = {}
+        for n in names:
+            v = float(data[n][i])
+            kind = kinds[n]
+            kw[n] = bool(v) if kind in ("bool", bool) else ShiftMode(int(v)) if kind in ("ShiftMode", ShiftMode) else v
+        yield cls(stamp_ns=int(stamp), **kw)
+
+
+def write_runlog(path: Path | str, log: RunLog, *, custom_data: Mapping[str, str] | None = None,
+                 compression: str = "zstd") -> BagStats:
+    """Write a RunLog (e.g. of a batch run) as a bag: contract topics, messages in stamp order.
+
+    At equal stamps the topics follow the order of ``TOPICS`` (measurement first), as in a lockstep
+    run. Topics that are not in the contract are refused (:class:`BagError` names them).
+    """
+    unknown = sorted(set(log) - set(_SPECS))
+    if unknown:
+        raise BagError(f"bag {path}: RunLog topics {unknown} are not topics of the graph")
+    order = [t.name for t in TOPICS if t.name in log]
+    iters = {t: _typed_rows(_SPECS[t].message, log[t]) for t in order}
+    stamps = [np.asarray(log[t]["stamp_ns"], dtype=np.int64) for t in order]
+    if stamps:
+        all_stamps = np.concatenate(stamps)
+        which = np.concatenate([np.full(s.size, i) for i, s in enumerate(stamps)])
+        sequence = which[np.lexsort((which, all_stamps))]
+    else:
+        sequence = np.zeros(0, dtype=int)
+    with BagWriter(path, compression=compression, custom_data=custom_data) as bag:
+        for t in order:
+            bag.add_topic(t)
+        try:
+            for i in sequence:
+                topic = order[int(i)]
+                bag.write_message(topic, next(iters[topic]))
+        except (MessageError, KeyError, ValueError) as exc:
+            raise BagError(f"bag {path}: RunLog row cannot be written: {exc}") from None
+    return bag.stats()
 
 
 # --------------------------------------------------------------------------------------------------

@@ -247,3 +247,27 @@ def test_batched_decoding_keeps_order_and_global_message_index(tmp_path: Path,
             bag.write("/empact/measurement", _raw_joint_state(k * MS, names, pos, vel, eff), k * MS)
     with pytest.raises(BagError, match=r"message #23 \(stamp 23000000 ns\): Measurement\.load_motor\.position"):
         read_bag(tmp_path / "bad")
+
+
+def test_write_runlog_round_trip(tmp_path: Path) -> None:
+    from empact_ws.bag import write_runlog
+
+    _write_sample_bag(tmp_path / "bag")
+    log = read_bag(tmp_path / "bag")
+    stats = write_runlog(tmp_path / "copy", log, custom_data={"empact.config": "rig-p2"})
+    assert stats.messages["/empact/measurement"] == N
+    again = read_bag(tmp_path / "copy")
+    assert set(again) == set(log)
+    for topic, cols in log.items():
+        for name, values in cols.items():
+            if values.dtype == object:
+                assert list(again[topic][name]) == list(values)
+            else:
+                np.testing.assert_array_equal(again[topic][name], values)
+    # messages interleaved in stamp order, measurement first at equal stamps
+    with mcap_path(tmp_path / "copy").open("rb") as f:
+        order = [(m.log_time, c.topic) for _s, c, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert order[:2] == [(0, "/empact/measurement"), (0, "/empact/ground_truth")]
+    assert [t for t, _ in order] == sorted(t for t, _ in order)
+    with pytest.raises(BagError, match=r"RunLog topics \['/nope'\] are not topics of the graph"):
+        write_runlog(tmp_path / "bad", {"/nope": {"stamp_ns": np.zeros(1, dtype=np.int64)}})
