@@ -122,9 +122,10 @@ class EngineModel:
         self.omega_max = p.n_max_rpm * RPM
         """Rev limit [rad/s]."""
         self._wot = self._build_wot()
-        # 1 rad/s table of the WOT spline: linear interpolation on it is within 1e-3 N·m of the spline
-        self._w_tab = np.arange(self.omega_idle, self.omega_max + 1.0, 1.0)
-        self._T_tab = np.asarray(self._wot(np.minimum(self._w_tab, self.omega_max)))
+        # ≈ 1 rad/s table of the WOT spline: linear interpolation on it is within 2e-3 N·m of the spline
+        n_tab = int(np.ceil(self.omega_max - self.omega_idle)) + 1
+        self._w_tab = np.linspace(self.omega_idle, self.omega_max, n_tab)
+        self._T_tab = np.asarray(self._wot(self._w_tab))
 
     # ---------------------------------------------------------------------------------------------
     # Full load and motoring

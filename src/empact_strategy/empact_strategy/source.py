@@ -116,6 +116,9 @@ class DriveCycleSource:
         self.cycle = cycle
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
+        self._period_ns = round(1e9 / self.rate_hz)
+        if abs(self._period_ns * 1e-9 * self.rate_hz - 1.0) > 1e-9:
+            raise ParameterError("source.rate_hz", rate_hz, "must give a whole number of nanoseconds per period")
         self.speed_signal = speed_signal
         geometry = params.geometry
         self.road: RoadLoad = _section("road_load", RoadLoad, sec.get("road_load"), RoadLoad.from_params(params))
@@ -168,6 +171,7 @@ class DriveCycleSource:
     def reset(self) -> None:
         """Back to t = 0 (the first update initializes the filters from its measurement)."""
         self._started = False
+        self._next_due_ns = 0
         self.driver.reset()
         self.shift_mode.reset()
         self.tc.reset(False)
@@ -237,10 +241,18 @@ class DriveCycleSource:
         return -float(dl.load_motor_torque(T_wheel))
 
     def update(self, measurement: Measurement, truth: GroundTruth | None) -> SourceOutput:
-        """Answer the measurement stamped t_k (``truth`` is not used)."""
+        """Answer the measurement stamped t_k (``truth`` is not used).
+
+        Due every 1/rate_hz from the first measurement on; called in between (e.g. by a 1 kHz loop) it
+        answers an empty :class:`SourceOutput`, i.e. "keep the last values".
+        """
         m = measurement
         if not self._started:
             self._start(m)
+            self._next_due_ns = m.stamp_ns
+        if m.stamp_ns < self._next_due_ns:
+            return SourceOutput()  # not due: the last answer holds (protocols.py timing rule)
+        self._next_due_ns += self._period_ns
         t = m.stamp_s
         v_raw, w_s_raw = self._speeds(m)
         self._v += _lowpass_alpha(F_V_HZ, self.dt) * (v_raw - self._v)

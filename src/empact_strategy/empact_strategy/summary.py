@@ -1,0 +1,171 @@
+"""Summary and figure of a drive-cycle run (§7.3 Figure 7.4, §7.4 Figure 7.7) from a RunLog.
+
+A RunLog is ``dict[topic, dict[field, numpy array]]`` (notes/api.md §4). The figures:
+
+* ``speed_within_2kmh_pct``: share of driver samples with |v_ref − v| ≤ 2 km/h (§7.3 acceptance);
+* ``engine_torque_p95_Nm`` / ``engine_torque_max_Nm``: the engine (drive-motor) torque T_S1 as measured;
+* ``engine_speed_min_driving_rpm`` and ``engine_speed_above_idle``: minimum engine speed while driving
+  (v_ref > 0 or v > 0.5 m/s), and whether it stays above idle (764 rpm) within ``IDLE_TOLERANCE_RPM``;
+* ``r_g_ref_min``/``max`` and ``ratio_ref_within_limits`` (LOW…OD limit), ``nu_ref_max`` and
+  ``slip_ref_within_limits`` (0 ≤ ν_ref ≤ the largest table optimum);
+* ``x_p_dot_ref_max_mm_s`` and ``x_p_dot_limits_held``: |ẋ_p,ref| within the limit of the published
+  shift mode at every reference sample;
+* ``mean_P_mp_W``, ``mean_P_ms_W``: servo power P = ωT + (T/k)² R (eq. 2.3–2.4) + 25 W amplifier loss,
+  with no regeneration credited (the electrical power drawn is max(0, ωT + (T/k)² R));
+  ``max_P_mp_W`` and ``max_P_mp_emergency_W`` (§7.4: ≈ 600 W shifting, > 1150 W hard braking);
+* ``max_abs_e_theta_mp_rad``: max |θ_mp,ref − θ_mp| with the reference held between its samples.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from empact_msgs_py.types import ShiftMode
+from empact_strategy.engine import RPM
+from empact_strategy.errors import StrategyError
+from empact_strategy.reference import ReferenceParams
+from empact_strategy.slipref import SlipParams
+
+__all__ = ["IDLE_TOLERANCE_RPM", "plot", "servo_power", "summarize"]
+
+FloatArray = npt.NDArray[np.float64]
+RunLog = dict[str, dict[str, Any]]
+
+IDLE_TOLERANCE_RPM = 20.0
+"""Droop allowed below 764 rpm by the P-only idle guard before the run counts as 'below idle' [rpm]."""
+
+MEAS, REFS, DRIVER = "/empact/measurement", "/empact/references", "/empact/driver"
+
+
+def _topic(log: RunLog, name: str) -> dict[str, FloatArray]:
+    if name not in log:
+        raise StrategyError(f"run log has no topic {name!r}; has {sorted(log)}")
+    return {k: np.asarray(v) for k, v in log[name].items()}
+
+
+def servo_power(omega: FloatArray, T: FloatArray, k: float, R: float, amp_loss: float) -> FloatArray:
+    """Servo supply power max(0, ωT + (T/k)² R) + amplifier loss [W] (eq. 2.3–2.4, no regeneration)."""
+    return np.maximum(0.0, omega * T + (T / k) ** 2 * R) + amp_loss
+
+
+def _hold(stamps_ref: FloatArray, values: FloatArray, stamps: FloatArray) -> FloatArray:
+    """Zero-order hold of a reference sampled at ``stamps_ref`` onto ``stamps``."""
+    idx = np.clip(np.searchsorted(stamps_ref, stamps, side="right") - 1, 0, len(stamps_ref) - 1)
+    return values[idx]
+
+
+def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = None,
+              slip: SlipParams | None = None, od_limit: float | None = None) -> dict[str, float | bool]:
+    """The drive-cycle figures of §7.3/§7.4 (see the module docstring) from a RunLog."""
+    meas = _topic(log, MEAS)
+    refs = _topic(log, REFS)
+    drv = _topic(log, DRIVER)
+    rp = reference if reference is not None else ReferenceParams()
+    sp = slip if slip is not None else SlipParams()
+    g = params.geometry
+    r_max = od_limit if od_limit is not None else g.r_g_max
+    out: dict[str, float | bool] = {}
+    t = meas["stamp_ns"].astype(float) * 1e-9
+    out["duration_s"] = float(t[-1] - t[0]) if len(t) else 0.0
+    err = np.abs(drv["v_ref"] - drv["v"])
+    out["speed_within_2kmh_pct"] = float(100.0 * np.mean(err <= 2.0 / 3.6))
+    out["speed_error_max_kmh"] = float(err.max() * 3.6)
+    T_e = meas["T_S1"]
+    out["engine_torque_p95_Nm"] = float(np.percentile(T_e, 95))
+    out["engine_torque_max_Nm"] = float(T_e.max())
+    driving_d = (drv["v_ref"] > 0.0) | (drv["v"] > 0.5)
+    driving = _hold(drv["stamp_ns"].astype(float), driving_d.astype(float), meas["stamp_ns"].astype(float)) > 0.5
+    n_e = meas["omega_d"] / RPM
+    n_min = float(n_e[driving].min()) if driving.any() else float("nan")
+    out["engine_speed_min_driving_rpm"] = n_min
+    out["engine_speed_above_idle"] = bool(driving.any() and n_min >= 764.0 - IDLE_TOLERANCE_RPM)
+    out["engine_speed_below_idle_pct"] = float(100.0 * np.mean(n_e[driving] < 764.0 - IDLE_TOLERANCE_RPM)) \
+        if driving.any() else 0.0
+    r_ref = refs["r_g_ref"]
+    out["r_g_ref_min"] = float(r_ref.min())
+    out["r_g_ref_max"] = float(r_ref.max())
+    out["ratio_ref_within_limits"] = bool(r_ref.min() >= g.r_g_min - 1e-9 and r_ref.max() <= r_max + 1e-9)
+    nu = refs["nu_ref"]
+    out["nu_ref_max"] = float(nu.max())
+    out["slip_ref_within_limits"] = bool(nu.min() >= 0.0 and nu.max() <= max(sp.nu_opt) + 1e-12)
+    x_dot = np.abs(refs["x_p_dot_ref"])
+    limits = np.array([rp.limit(ShiftMode(int(m))) for m in refs["shift_mode"]])
+    out["x_p_dot_ref_max_mm_s"] = float(x_dot.max() * 1e3)
+    out["x_p_dot_limits_held"] = bool(np.all(x_dot <= limits * (1.0 + 1e-9)))
+    P_mp = servo_power(meas["omega_mp"], meas["T_mp"], params.servo_p.k, params.servo_p.R, params.servo_p.amp_loss)
+    P_ms = servo_power(meas["omega_ms"], meas["T_ms"], params.servo_s.k, params.servo_s.R, params.servo_s.amp_loss)
+    out["mean_P_mp_W"] = float(P_mp.mean())
+    out["mean_P_ms_W"] = float(P_ms.mean())
+    out["max_P_mp_W"] = float(P_mp.max())
+    mode = _hold(refs["stamp_ns"].astype(float), refs["shift_mode"].astype(float), meas["stamp_ns"].astype(float))
+    emergency = mode == float(ShiftMode.EMERGENCY)
+    out["max_P_mp_emergency_W"] = float(P_mp[emergency].max()) if emergency.any() else 0.0
+    theta_ref = _hold(refs["stamp_ns"].astype(float), refs["theta_mp_ref"], meas["stamp_ns"].astype(float))
+    e = theta_ref - meas["theta_mp"]
+    out["max_abs_e_theta_mp_rad"] = float(np.abs(e).max())
+    out["p99_abs_e_theta_mp_rad"] = float(np.percentile(np.abs(e), 99))
+    return out
+
+
+def plot(log: RunLog, params: Any, path: str | Path) -> Path:
+    """The panels of Figure 7.4 / 7.7: (a) ratio, (b) slip, (c) e_θmp, (d) engine torque, (e) servo power,
+    (f) vehicle speed, (g) throttle and TC, (h) engine speed. Writes a PNG to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meas = _topic(log, MEAS)
+    refs = _topic(log, REFS)
+    drv = _topic(log, DRIVER)
+    truth = _topic(log, "/empact/ground_truth") if "/empact/ground_truth" in log else None
+    t = meas["stamp_ns"] * 1e-9
+    tr = refs["stamp_ns"] * 1e-9
+    td = drv["stamp_ns"] * 1e-9
+    step = max(1, len(t) // 20000)  # plot at most ~20k points per trace
+    fig, axes = plt.subplots(4, 2, figsize=(12.0, 10.0), sharex=True)
+    ax = axes.ravel()
+    ax[0].plot(tr, refs["r_g_ref"], label="r_g,ref")
+    if truth is not None:
+        ax[0].plot(t[::step], truth["r_g"][::step], label="r_g", lw=0.8)
+    ax[0].set_ylabel("(a) ratio [-]")
+    ax[1].plot(tr, refs["nu_ref"] * 100, label="ν_ref")
+    if truth is not None:
+        ax[1].plot(t[::step], truth["nu"][::step] * 100, label="ν", lw=0.6)
+    ax[1].set_ylabel("(b) slip [%]")
+    theta_ref = _hold(refs["stamp_ns"].astype(float), refs["theta_mp_ref"], meas["stamp_ns"].astype(float))
+    ax[2].plot(t[::step], (theta_ref - meas["theta_mp"])[::step], lw=0.6)
+    ax[2].set_ylabel("(c) e_θmp [rad]")
+    ax[3].plot(t[::step], meas["T_S1"][::step], lw=0.6)
+    ax[3].set_ylabel("(d) T_e [N·m]")
+    P_mp = servo_power(meas["omega_mp"], meas["T_mp"], params.servo_p.k, params.servo_p.R, params.servo_p.amp_loss)
+    P_ms = servo_power(meas["omega_ms"], meas["T_ms"], params.servo_s.k, params.servo_s.R, params.servo_s.amp_loss)
+    ax[4].plot(t[::step], P_mp[::step], lw=0.6, label="P_mp")
+    ax[4].plot(t[::step], P_ms[::step], lw=0.6, label="P_ms")
+    ax[4].set_ylabel("(e) servo power [W]")
+    ax[5].plot(td, drv["v_ref"] * 3.6, label="v_ref")
+    ax[5].plot(td, drv["v"] * 3.6, label="v", lw=0.8)
+    ax[5].set_ylabel("(f) speed [km/h]")
+    ax[6].plot(td, drv["throttle"] * 100, label="throttle [%]", lw=0.8)
+    ax[6].plot(tr, refs["tc_locked"] * 100, label="TC locked", lw=0.8)
+    ax[6].plot(tr, refs["shift_mode"] * 50, label="shift mode ×50", lw=0.8)
+    ax[6].set_ylabel("(g) driver / modes")
+    ax[7].plot(t[::step], meas["omega_d"][::step] / RPM, lw=0.6)
+    ax[7].axhline(764.0, color="0.5", lw=0.6, ls="--")
+    ax[7].set_ylabel("(h) engine speed [rpm]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, loc="upper right")
+    for a in axes[-1]:
+        a.set_xlabel("time [s]")
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,92 @@
+"""E-line variogram of §7.1 (Figure 7.2): engine braking, ceiling, OD limit, towards LOW, inverse."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from empact_strategy.engine import RPM, EngineModel
+from empact_strategy.errors import ParameterError
+from empact_strategy.variogram import FIGURE_7_2_THROTTLES, Variogram, VariogramParams, plot_figure_7_2
+from empact_strategy.vehicle import Driveline
+
+V = np.linspace(0.0, 200.0 / 3.6, 401)
+VG = Variogram(EngineModel(), Driveline())
+AUDI = Variogram(EngineModel(), Driveline(), VariogramParams(r_g_od_limit=1.95))
+
+
+def speed(vg: Variogram, phi: float) -> np.ndarray:
+    return np.asarray(vg.engine_speed(np.full_like(V, phi), V)) / RPM
+
+
+def test_zero_throttle_lies_above_7_5_percent() -> None:
+    n0, n75 = speed(VG, 0.0), speed(VG, 0.075)
+    assert np.all(n0 >= n75 - 1e-9)
+    # strictly above where neither line is pinned to LOW or OD (e.g. 30-100 km/h)
+    band = (V > 30 / 3.6) & (V < 100 / 3.6)
+    assert np.all(n0[band] > n75[band] + 100.0)
+
+
+def test_ceiling_5000rpm() -> None:
+    for phi in np.linspace(0.0, 1.0, 21):
+        assert np.all(speed(VG, phi) <= 5000.0 + 1e-6)
+    assert speed(VG, 1.0)[V > 60 / 3.6].min() == pytest.approx(5000.0)
+
+
+def test_od_limit_holds_and_is_reached() -> None:
+    w_s = np.asarray(AUDI.driveline.secondary_speed(V))
+    for phi in FIGURE_7_2_THROTTLES:
+        r = np.asarray(AUDI.ratio_reference(np.full_like(V, phi), w_s))
+        assert r.max() <= 1.95 + 1e-12
+        assert r.min() >= 0.4 - 1e-12
+    r_cruise = AUDI.ratio_reference(0.075, AUDI.driveline.secondary_speed(150 / 3.6))
+    assert r_cruise == pytest.approx(1.95)
+    assert VG.ratio_reference(0.075, VG.driveline.secondary_speed(150 / 3.6)) > 1.95
+
+
+def test_standstill_is_low() -> None:
+    assert VG.ratio_reference(0.3, 0.0) == pytest.approx(0.4)
+
+
+def test_large_throttle_moves_towards_low() -> None:
+    w_s = np.asarray(VG.driveline.secondary_speed(V))
+    r50 = np.asarray(VG.ratio_reference(np.full_like(V, 0.5), w_s))
+    r75 = np.asarray(VG.ratio_reference(np.full_like(V, 0.75), w_s))
+    r100 = np.asarray(VG.ratio_reference(np.full_like(V, 1.0), w_s))
+    assert np.all(r75 <= r50 + 1e-12) and np.all(r100 <= r75 + 1e-12)
+    band = (V > 30 / 3.6) & (V < 120 / 3.6)
+    assert np.all(r75[band] < r50[band] - 0.05)
+
+
+def test_desired_speed_rises_with_vehicle_speed_and_throttle() -> None:
+    for phi in FIGURE_7_2_THROTTLES:
+        n = np.asarray(VG.desired_engine_speed(np.full_like(V, phi), V))
+        assert np.all(np.diff(n) >= -1e-9)
+    phi = np.linspace(0.075, 1.0, 100)
+    for v in (20 / 3.6, 60 / 3.6):
+        n = np.asarray(VG.desired_engine_speed(phi, np.full_like(phi, v)))
+        assert np.all(np.diff(n) >= -1e-9)
+        below = n < 5000.0 * RPM - 1e-6  # strictly rising until the ceiling
+        assert below.sum() > 50
+        assert np.all(np.diff(n)[below[1:]] > 0.0)
+
+
+@pytest.mark.parametrize("phi", [0.1, 0.3, 0.45, 0.6, 0.7])
+def test_throttle_from_speed_inverts_the_variogram(phi: float) -> None:
+    v = 60 / 3.6
+    n = VG.desired_engine_speed(phi, v)
+    assert VG.throttle_from_speed(n, v) == pytest.approx(phi, abs=5e-3)
+
+
+def test_figure_7_2_is_written(tmp_path: Path) -> None:
+    out = plot_figure_7_2(VG, tmp_path / "fig72.png")
+    assert out.is_file() and out.stat().st_size > 10_000
+
+
+def test_parameter_validation() -> None:
+    with pytest.raises(ParameterError, match="r_g_od_limit"):
+        VariogramParams(r_g_od_limit=0.9)
+    with pytest.raises(ParameterError, match="n_floor_rpm"):
+        VariogramParams(n_floor_rpm=6000.0)
