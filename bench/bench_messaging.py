@@ -19,7 +19,7 @@ The callbacks do no work besides restamping a prebuilt carrier message and count
 and print, for each, µs per tick (median, p99, mean) and the real-time factor 1 ms / mean tick, plus the
 ratio lean/floor. Each variant gets a fresh context and fresh nodes on the same (isolated) domain.
 
-    .venv/bin/python bench/bench_messaging.py [--ticks 5000] [--warmup 200] [--only lean,floor] [--json]
+    .venv/bin/python bench/bench_messaging.py [--ticks 5000] [--repeat 1] [--warmup 200] [--only lean,floor] [--json]
 """
 
 from __future__ import annotations
@@ -212,11 +212,16 @@ def run_variant(variant: str, ticks: int, domain_id: int) -> dict[str, Any]:
         rclpy.try_shutdown(context=context)
 
 
-def summarize(stamps_ns: list[int], warmup: int) -> dict[str, float]:
-    """Tick durations after ``warmup`` ticks: median, p99, mean [µs] and real-time factor."""
+def tick_durations_us(stamps_ns: list[int], warmup: int) -> list[float]:
+    """Durations of the ticks after the first ``warmup`` [µs]."""
     dts = [(b - a) / 1e3 for a, b in itertools.pairwise(stamps_ns)][warmup:]
     if len(dts) < 10:
         raise RuntimeError(f"only {len(dts)} ticks after a warm-up of {warmup}: use more --ticks")
+    return dts
+
+
+def summarize(dts: list[float]) -> dict[str, float]:
+    """Median, p99, mean tick [µs] and real-time factor (1 ms / mean tick)."""
     dts_sorted = sorted(dts)
     mean = statistics.fmean(dts)
     return {"ticks": float(len(dts)), "median_us": statistics.median(dts),
@@ -228,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the variants and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--ticks", type=int, default=5000, help="lockstep ticks per variant (default 5000)")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved runs of every variant, pooled (default 1)")
     ap.add_argument("--warmup", type=int, default=200, help="ticks left out of the statistics (default 200)")
     ap.add_argument("--only", default=",".join(VARIANTS), help=f"comma list of {', '.join(VARIANTS)}")
     ap.add_argument("--domain", type=int, default=None,
@@ -243,27 +249,31 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(variants) - set(VARIANTS))
     if unknown:
         ap.error(f"unknown variant(s) {unknown}; choose from {', '.join(VARIANTS)}")
-    results: dict[str, dict[str, float]] = {}
-    for variant in variants:
-        run = run_variant(variant, args.ticks, domain)
-        results[variant] = summarize(run["stamps_ns"], args.warmup)
-        results[variant]["wall_s"] = run["wall_s"]
+    pooled: dict[str, list[float]] = {v: [] for v in variants}
+    wall: dict[str, float] = dict.fromkeys(variants, 0.0)
+    for _ in range(args.repeat):  # interleaved, so a change of machine load hits every variant alike
+        for variant in variants:
+            run = run_variant(variant, args.ticks, domain)
+            pooled[variant] += tick_durations_us(run["stamps_ns"], args.warmup)
+            wall[variant] += run["wall_s"]
+    results = {v: summarize(d) | {"wall_s": wall[v]} for v, d in pooled.items()}
     ratios = {}
     if "floor" in results:
         for v in ("single", "lean"):
             if v in results:
-                ratios[f"{v}/floor"] = results[v]["mean_us"] / results["floor"]["mean_us"]
+                for stat in ("median_us", "mean_us"):
+                    ratios[f"{v}/floor {stat[:-3]}"] = results[v][stat] / results["floor"][stat]
     if args.json:
-        print(json.dumps({"ticks": args.ticks, "warmup": args.warmup, "results": results, "ratios": ratios}))
+        print(json.dumps({"ticks": args.ticks, "repeat": args.repeat, "warmup": args.warmup, "results": results,
+                          "ratios": ratios}))
         return 0
-    print(f"messaging floor, {args.ticks} lockstep ticks (first {args.warmup} left out), one process, "
-          f"domain {domain}")
+    print(f"messaging floor: {args.repeat} × {args.ticks} lockstep ticks per variant (first {args.warmup} of each "
+          f"run left out), all nodes in one process, domain {domain}")
     print(f"{'variant':<8} {'median µs':>10} {'p99 µs':>9} {'mean µs':>9} {'RTF':>6} {'wall s':>7}")
     for v, r in results.items():
         print(f"{v:<8} {r['median_us']:>10.1f} {r['p99_us']:>9.1f} {r['mean_us']:>9.1f} {r['rtf']:>6.2f} "
               f"{r['wall_s']:>7.2f}")
-    for k, x in ratios.items():
-        print(f"{k} (mean tick) = {x:.2f}")
+    print("RTF = 1 ms / mean tick; " + ", ".join(f"{k} = {x:.2f}" for k, x in ratios.items()))
     return 0
 
 

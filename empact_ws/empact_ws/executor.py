@@ -170,9 +170,11 @@ class _Plan:
                     extra += wt.get_num_entities()
         # The executor's own guard (graph changes, new tasks, shutdown) and the SIGINT guard wake the
         # wait but have no callback: None marks them.
+        self.control: set[int] = set()
         for gc in (ex._guard, ex._sigint_gc):
             if gc is not None and self._hold(gc.handle):
                 self.guards[gc.handle.pointer] = None
+                self.control.add(gc.handle.pointer)
                 gc_h.append(gc.handle)
         ctx = ex.context.handle
         if ctx is None:
@@ -316,6 +318,8 @@ class LeanExecutor(Executor):
         self._finish_shutdown = False
         self._max_take = int(max_take_per_pass)
         super().__init__(context=context)
+        # Context.ok() takes a lock (~2 µs); the shutdown callback keeps this flag instead.
+        self._context_ok = self._context.ok()
         self._context.on_shutdown(self._on_context_shutdown)
 
     # -- graph changes -------------------------------------------------------------------------------
@@ -344,6 +348,7 @@ class LeanExecutor(Executor):
 
     def _on_context_shutdown(self) -> None:
         """Release the held handles now if nobody spins (runs under the context's lock: no ``ok()``)."""
+        self._context_ok = False
         self._dirty = True
         self._poke()
         if self._spin_lock.acquire(blocking=False):
@@ -361,7 +366,7 @@ class LeanExecutor(Executor):
 
     def spin(self) -> None:
         """Execute callbacks until the executor or its context is shut down."""
-        while self._context.ok() and not self._is_shutdown:
+        while self._context_ok and not self._is_shutdown:
             self._spin_once_impl(-1, None)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
@@ -380,11 +385,11 @@ class LeanExecutor(Executor):
         """Execute callbacks until ``future`` is done, ``timeout_sec`` passed, or shutdown."""
         future.add_done_callback(lambda _f: self._poke())
         if timeout_sec is None or timeout_sec < 0:
-            while self._context.ok() and not self._is_shutdown and not future.done():
+            while self._context_ok and not self._is_shutdown and not future.done():
                 self._spin_once_impl(-1, future.done)
             return
         end = time.monotonic_ns() + int(timeout_sec * 1e9)
-        while self._context.ok() and not self._is_shutdown and not future.done():
+        while self._context_ok and not self._is_shutdown and not future.done():
             left = end - time.monotonic_ns()
             if left <= 0:
                 return
@@ -423,7 +428,7 @@ class LeanExecutor(Executor):
             raise RuntimeError("LeanExecutor: spin_once called from two threads at once")
         self._spin_thread = threading.get_ident()
         try:
-            if self._is_shutdown or not self._context.ok():
+            if self._is_shutdown or not self._context_ok:
                 return
             if self._tasks:
                 self._run_tasks()
@@ -438,11 +443,11 @@ class LeanExecutor(Executor):
             plan.ws.wait(timeout_ns)
             if self._is_shutdown:
                 return
-            if not self._context.ok():
+            if not self._context_ok:
                 raise ExternalShutdownException()
             self._dispatch(plan)
         finally:
-            if self._is_shutdown or not self._context.ok():
+            if self._is_shutdown or not self._context_ok:
                 self._release()
             self._spin_thread = None
             self._spin_lock.release()
@@ -455,7 +460,14 @@ class LeanExecutor(Executor):
     def _dispatch(self, plan: _Plan) -> None:
         """Run everything ``plan.ws`` reports ready; stop early if a callback changes the graph."""
         ws = plan.ws
-        ready_guards = [plan.guards[p] for p in ws.get_ready_entities("guard_condition") if p in plan.guards]
+        ready = ws.get_ready_entities("guard_condition")
+        if ready and not plan.control.isdisjoint(ready):
+            # Woken by the executor's guard or SIGINT: the context may have been shut down without the
+            # Python shutdown callbacks (rclpy's signal handler shuts contexts down in C++).
+            self._context_ok = self._context.ok()
+            if not self._context_ok:
+                raise ExternalShutdownException()
+        ready_guards = [plan.guards[p] for p in ready if p in plan.guards]
         pending = [gc for gc in ready_guards if gc is not None]
         try:
             if plan.timers:
