@@ -550,15 +550,13 @@ def _value_check(cls: type[_Base], name: str) -> Callable[[npt.NDArray[np.float6
 
 def _diagnostics_columns(items: list[bytes]) -> dict[str, npt.NDArray[Any]]:
     """One row per status: stamp_ns, name, level, message, hardware_id, values (dict)."""
-    from empact_msgs_py.ros import stamp_to_ns
-
     rows: list[tuple[int, str, int, str, str, dict[str, str]]] = []
     for i, raw in enumerate(items):
         try:
             msg: Any = TYPESTORE.deserialize_cdr(raw, _DIAGNOSTIC_ARRAY)
         except Exception as exc:  # rosbags SerdeError, struct.error on short data
             raise _BadMessage(i, -1, ValueError(f"not a valid CDR {_DIAGNOSTIC_ARRAY}: {exc}")) from None
-        stamp = stamp_to_ns(msg.header.stamp)
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
         for st in msg.status:
             level = int(st.level)
             if level not in (0, 1, 2, 3):
