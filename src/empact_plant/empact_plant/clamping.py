@@ -230,19 +230,24 @@ def _solve_phi1(u: float, F_C: float, Q0: float, mu1: float, k: float, phi_d: fl
     g_hi = w - (u * math.exp(mu1 * (hi - phi_i)) - F_C) * math.exp(-k * hi) - Q0
     if g_hi < 0.0:
         return phi_d, True
-    phi = 0.5 * (lo + hi)
+    # Start from the root with e^{μ1 φ} e^{−k φ} ≈ e^{−(k − μ1) φ} and F_C ≈ 0 (inside the bracket).
+    y = 1.0 - (Q0 + F_C) / u
+    phi = phi_i - math.log(y) / (k - mu1) if y > 0.0 and k > mu1 else 0.5 * (lo + hi)
+    if not lo < phi < hi:
+        phi = 0.5 * (lo + hi)
     for _ in range(60):
         e1 = u * math.exp(mu1 * (phi - phi_i))
         ek = math.exp(-k * phi)
         g = w - (e1 - F_C) * ek - Q0
+        if abs(g) <= 1e-12 * (u + Q0):
+            return phi, False
         if g > 0.0:
             hi = phi
         else:
             lo = phi
         dg = ek * ((k - mu1) * e1 - k * F_C)
-        step = g / dg if dg > 0.0 else 0.0
-        new = phi - step
-        if dg <= 0.0 or new <= lo or new >= hi:
+        new = phi - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not lo < new < hi:
             new = 0.5 * (lo + hi)
         if abs(new - phi) < 1e-13:
             return new, False
@@ -271,19 +276,24 @@ def _solve_phi2(u: float, F_C: float, Q0: float, mu1: float, k: float, phi_n: fl
         if phi > phi_n:
             return phi_n, True
         return phi, False
-    phi = 0.5 * (lo + hi)
+    # Start from the linearization at φ2 = 0 (inside the bracket).
+    slope0 = (k - mu1) * u * math.exp(mu1 * phi_A) - k * F_C
+    phi = Q0 / slope0 if slope0 > 0.0 else 0.5 * (lo + hi)
+    if not lo < phi < hi:
+        phi = 0.5 * (lo + hi)
     for _ in range(60):
         e1 = u * math.exp(mu1 * (phi_A - phi))
         ek = math.exp(-k * phi)
         g = e1 - F_C - p_end * ek - Q0
+        if abs(g) <= 1e-12 * (u + Q0):
+            return phi, False
         if g > 0.0:
             hi = phi
         else:
             lo = phi
         dg = -mu1 * e1 + k * p_end * ek
-        step = g / dg if dg > 0.0 else 0.0
-        new = phi - step
-        if dg <= 0.0 or new <= lo or new >= hi:
+        new = phi - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not lo < new < hi:
             new = 0.5 * (lo + hi)
         if abs(new - phi) < 1e-13:
             return new, False

@@ -179,8 +179,16 @@ def dxs_dxp(g: GeometryParams, x_p: ArrayLike) -> ArrayLike:
 
 
 def sheave_offset(g: GeometryParams, R_p: ArrayLike, R_s: ArrayLike) -> ArrayLike:
-    """Δ_x = x_p − x_s = 2a sin φ tan β [m] with an unstretched belt, eq. B.7 (inverse slip response)."""
-    return 2.0 * g.a * np.sin(span_angle(g, R_p, R_s)) * g.tan_beta
+    """Δ_x = x_p − x_s [m] along the unstretched-belt path (ΔL = 0) at radii R_p, R_s (App. B.3, eq. B.7).
+
+    From eq. 3.7–3.9 with L = L_0: R_p + R_s − 2R_0 = 2a(1 − cos φ − φ sin φ)/π, hence
+    Δ_x = 2 tan β (R_p + R_s − 2R_0) = (4a tan β / π)(1 − cos φ − φ sin φ) ≤ 0, zero at r_g = 1.
+    Its change is positive when shifting LOW → MED and negative MED → OD, as §B.3 states.
+    Eq. B.7 as printed (2a sin φ tan β) is odd in φ and cannot equal x_p − x_s, which is even in φ
+    on this path; the printed form is not used.
+    """
+    phi = span_angle(g, R_p, R_s)
+    return 4.0 * g.a * g.tan_beta / math.pi * (1.0 - np.cos(phi) - phi * np.sin(phi))
 
 
 def slip(omega_p: ArrayLike, omega_s: ArrayLike, r_g: ArrayLike) -> ArrayLike:

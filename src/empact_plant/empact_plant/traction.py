@@ -171,8 +171,10 @@ def efficiency(tp: TractionParams, nu: ArrayLike, r_g: float, T_p: float, omega_
     """Variator efficiency η = T_s ω_s / (T_p ω_p) at constant input torque T_p > 0 [-] (Figure 3.6b).
 
     For each slip ν the clamping force is the one that transmits T_p through the losses:
-    T_p = T_p,i + T_loss,p with T_p,i = 2 μ F R_p / cos β, F = F_s min(κ, 1) (UD: F = F_s since κ ≥ ...
-    or κ < 1), F_p = κ F_s; then T_s = T_p,i / r_g − T_loss,s and ω_s = r_g (1 − ν) ω_p.
+    T_p = T_p,i + T_loss,p with T_p,i = 2 μ F R_p / cos β, where F = F_s in UD and
+    F = min(F_p, F_s) = F_s min(κ, 1) otherwise, and F_p = κ F_s (κ from the clamping model,
+    :func:`empact_plant.variator.thrust_ratio`); then T_s = T_p,i / r_g − T_loss,s with
+    ω_s = r_g (1 − ν) ω_p. ``R_p`` is the primary running radius [m], ``beta`` the half wedge angle [rad].
     """
     nu_a = np.asarray(nu, dtype=float)
     mu = np.asarray(traction(tp, nu_a, r_g))

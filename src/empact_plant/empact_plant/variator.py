@@ -7,6 +7,12 @@ Pack the parameters once, then call the numba kernel from the (njit) plant step:
     vp = pack_variator_params(params.geometry, params.belt, params.traction)   # float64[VP_N]
     out = np.empty(VO_N)                                                         # float64[VO_N]
     variator_kernel(vp, x_p, x_s, xd_p, omega_p, omega_s, out)                  # writes out[VO_*]
+    variator_kernel_warm(vp, x_p, x_s, xd_p, omega_p, omega_s,
+                         out[VO_T_P_I], out[VO_LOOP_SLOPE], out)                # same, warm-started
+
+The warm variant starts the torque/clamping loop from the previous call's torque and loop slope
+(keep ``out`` between sub-steps, or keep the two numbers); it returns the same state within 1e-9
+relative and is cheaper (bench/bench_variator.py). Use the cold one for the first call.
 
 Arguments (SI): x_p, x_s sheave positions [m] (x_p > 0 closes the primary, x_s > 0 opens the
 secondary, Figure 2.5), xd_p = ẋ_p [m/s], omega_p, omega_s shaft speeds [rad/s]. Outputs (indices):
@@ -22,9 +28,10 @@ secondary, Figure 2.5), xd_p = ẋ_p [m/s], omega_p, omega_s shaft speeds [rad/s
 * ``VO_REGIME`` 0 UD, 1 UR, 2 OD, 3 OR;  ``VO_FLAGS`` clamping.FLAG_* bits
 * ``VO_S0``, ``VO_S1``, ``VO_Q0``, ``VO_PHI1``, ``VO_PHI2`` belt internals; ``VO_R_G``, ``VO_R_P``, ``VO_R_S``
 * ``VO_P_SHAFAI`` dissipated Shafai power b_s ẋ_p² [W] (eq. 3.28, first term)
+* ``VO_LOOP_SLOPE`` dh/dT of the torque/clamping loop at the solution (the warm start's slope hint)
 
 The belt torque and the clamping forces depend on each other (eq. 3.19 and 3.24); the kernel solves
-that algebraic loop at every call (Illinois regula falsi on T_p,i, ≤ 8 clamping evaluations).
+that algebraic loop at every call (secant iteration on T_p,i; ~7 clamping evaluations cold, 2–3 warm).
 :func:`variator_state` is the same computation in plain Python on the exact clamping solver.
 """
 
@@ -56,8 +63,14 @@ from empact_plant.clamping import (
     pack_clamping_params,
     positions_for,
 )
-from empact_plant.geometry import GeometryParams, radii, span_angle
-from empact_plant.traction import TractionParams, loss_torque, traction, traction_slope
+from empact_plant.geometry import GeometryParams, positions_from_ratio, radii, sheave_offset, span_angle
+from empact_plant.traction import (
+    TractionParams,
+    loss_torque,
+    required_clamping,
+    traction,
+    traction_slope,
+)
 
 __all__ = [
     "VO_DMU",
@@ -65,6 +78,7 @@ __all__ = [
     "VO_F_P",
     "VO_F_P_STATIC",
     "VO_F_S",
+    "VO_LOOP_SLOPE",
     "VO_MU",
     "VO_N",
     "VO_NU",
@@ -84,12 +98,15 @@ __all__ = [
     "VO_T_S_I",
     "VP_N",
     "VariatorState",
+    "equal_travel_elongation",
     "inverse_response_offset",
     "pack_variator_params",
+    "required_secondary_force",
     "shafai_damping",
     "shafai_power",
     "thrust_ratio",
     "variator_kernel",
+    "variator_kernel_warm",
     "variator_state",
     "variator_state_fast",
 ]
@@ -110,8 +127,8 @@ VP_N = CP_N + 18
 
 (VO_F_P, VO_F_P_STATIC, VO_F_S, VO_T_P_I, VO_T_S_I, VO_T_LOSS_P, VO_T_LOSS_S, VO_NU, VO_MU, VO_DMU,
  VO_REGIME, VO_FLAGS, VO_S0, VO_S1, VO_Q0, VO_PHI1, VO_PHI2, VO_R_G, VO_R_P, VO_R_S,
- VO_P_SHAFAI) = range(21)
-VO_N = 21
+ VO_P_SHAFAI, VO_LOOP_SLOPE) = range(22)
+VO_N = 22
 """Length of the output vector written by :func:`variator_kernel`."""
 
 _SIGN_SMOOTH = 0.1
@@ -138,9 +155,23 @@ def shafai_power(belt: BeltParams, xd_p: float, kappa: float, f_xp: float, F_s: 
 
 
 def inverse_response_offset(g: GeometryParams, x_p: float, x_s: float) -> float:
-    """Δ_x = x_p − x_s = 2a sin φ tan β [m] at the current radii (eq. B.7, App. B.3)."""
+    """Δ_x = x_p − x_s [m] that the unstretched belt needs at the current radii (App. B.3, eq. B.7).
+
+    See :func:`empact_plant.geometry.sheave_offset` for the exact form used.
+    """
     R_p, R_s = radii(g, x_p, x_s)
-    return float(2.0 * g.a * np.sin(span_angle(g, R_p, R_s)) * g.tan_beta)
+    return float(sheave_offset(g, R_p, R_s))
+
+
+def equal_travel_elongation(g: GeometryParams, x_p: float, x_s: float) -> float:
+    """∂ΔL/∂x when both sheaves translate equally, (φ_p − φ_s) / 2 tan β = 2φ / tan β [-] (App. B.3).
+
+    Shifting with the primary servo alone moves both sheaves equally (§B.3). Towards OD (dx > 0)
+    this shortens the belt in underdrive (φ < 0: F_s and the slip margin drop, slip rises) and
+    lengthens it in overdrive (φ > 0: F_s rises, slip falls): the inverse slip response.
+    """
+    R_p, R_s = radii(g, x_p, x_s)
+    return float(2.0 * span_angle(g, R_p, R_s) / g.tan_beta)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -165,9 +196,49 @@ def _transmitted(cl: npt.NDArray[np.float64], ud: bool) -> float:
 
 
 @njit(cache=True)
-def variator_kernel(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: float, omega_p: float,
-                    omega_s: float, out: npt.NDArray[np.float64]) -> None:
-    """Everything the plant needs from the variator in one call; see the module docstring."""
+def _h(vp: npt.NDArray[np.float64], x_p: float, x_s: float, omega_p: float, m: float, ud: bool, T: float,
+       cl: npt.NDArray[np.float64]) -> float:
+    """Residual h(T) = T − m F(T) of the torque/clamping loop; leaves the clamping state in ``cl``."""
+    clamping_kernel(vp, x_p, x_s, T, omega_p, cl)
+    return T - m * _transmitted(cl, ud)
+
+
+@njit(cache=True)
+def _close_loop(vp: npt.NDArray[np.float64], x_p: float, x_s: float, omega_p: float, m: float, ud: bool,
+                T_hint: float, slope_hint: float, use_hint: bool,
+                cl: npt.NDArray[np.float64]) -> tuple[float, float]:
+    """Solve T = m F(T) (eq. 3.19 with 3.24–3.25) by the secant method; ``cl`` ends at the root.
+
+    Returns (T, dh/dT estimate). Cold start: T = 0, then the fixed-point step T = m F(0). Warm start:
+    T_hint, then a Newton step with slope_hint (a fixed-point step if the slope is unusable).
+    h is increasing (F falls, or rises slowly, with |T|), so the iteration converges superlinearly;
+    the tolerance is 1e-9 |T| + 1e-7 N·m.
+    """
+    warm = use_hint and math.isfinite(T_hint) and T_hint * m >= 0.0
+    x0 = T_hint if warm else 0.0
+    f0 = _h(vp, x_p, x_s, omega_p, m, ud, x0, cl)
+    slope = slope_hint if (warm and math.isfinite(slope_hint) and 0.2 < slope_hint < 5.0) else 1.0
+    if abs(f0) <= 1e-9 * abs(x0) + 1e-7:
+        return x0, slope
+    x1 = x0 - f0 / slope
+    f1 = _h(vp, x_p, x_s, omega_p, m, ud, x1, cl)
+    for _ in range(20):
+        if f1 == f0:
+            break
+        slope = (f1 - f0) / (x1 - x0)
+        if abs(f1) <= 1e-9 * abs(x1) + 1e-7:
+            break
+        x2 = x1 - f1 / slope
+        x0, f0 = x1, f1
+        x1 = x2
+        f1 = _h(vp, x_p, x_s, omega_p, m, ud, x1, cl)
+    return x1, slope
+
+
+@njit(cache=True)
+def _variator(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: float, omega_p: float,
+              omega_s: float, T_hint: float, slope_hint: float, use_hint: bool,
+              out: npt.NDArray[np.float64]) -> None:
     tb2 = 2.0 * math.tan(vp[0])
     R0 = (vp[2] - 2.0 * vp[1]) / (2.0 * math.pi)
     R_p = max(x_p / tb2 + R0, 1e-4)
@@ -181,35 +252,9 @@ def variator_kernel(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: f
     mu = mu_max * math.sin(ang)
     dmu = mu_max * C * B * math.cos(ang) / (1.0 + (B * nu) * (B * nu))
     m = 2.0 * mu * R_p / math.cos(vp[0])  # T_p,i = m F (eq. 3.24–3.25)
-    cl = np.empty(CL_N)
-    # Algebraic loop T = m F(T): Illinois regula falsi on h(T) = T − m F(T), bracket [0, m F(0)].
-    clamping_kernel(vp, x_p, x_s, 0.0, omega_p, cl)
     ud = r_g <= 1.0 and mu * omega_p >= 0.0
-    T_a = 0.0
-    h_a = -m * _transmitted(cl, ud)
-    T_b = -h_a
-    T = T_b
-    if T_b != 0.0:
-        clamping_kernel(vp, x_p, x_s, T_b, omega_p, cl)
-        h_b = T_b - m * _transmitted(cl, ud)
-        side = 0
-        for _ in range(8):
-            if abs(h_b) <= 1e-9 * abs(T_b) + 1e-9:
-                break
-            if h_a == h_b:
-                break
-            T = T_b - h_b * (T_b - T_a) / (h_b - h_a)
-            clamping_kernel(vp, x_p, x_s, T, omega_p, cl)
-            h = T - m * _transmitted(cl, ud)
-            if h * h_b < 0.0:
-                T_a, h_a = T_b, h_b
-                side = 0
-            else:
-                if side == 1:
-                    h_a *= 0.5
-                side = 1
-            T_b, h_b = T, h
-        T = T_b
+    cl = np.empty(CL_N)
+    T, slope = _close_loop(vp, x_p, x_s, omega_p, m, ud, T_hint, slope_hint, use_hint, cl)
     F_p = cl[CL_F_P]
     F_s = cl[CL_F_S]
     b_s = vp[VP_B_CLOSE] if xd_p > 0.0 else vp[VP_B_OPEN]
@@ -234,6 +279,26 @@ def variator_kernel(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: f
     out[VO_R_P] = R_p
     out[VO_R_S] = R_s
     out[VO_P_SHAFAI] = b_s * xd_p * xd_p
+    out[VO_LOOP_SLOPE] = slope
+
+
+@njit(cache=True)
+def variator_kernel(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: float, omega_p: float,
+                    omega_s: float, out: npt.NDArray[np.float64]) -> None:
+    """Everything the plant needs from the variator in one call (cold start); see the module docstring."""
+    _variator(vp, x_p, x_s, xd_p, omega_p, omega_s, 0.0, 1.0, False, out)
+
+
+@njit(cache=True)
+def variator_kernel_warm(vp: npt.NDArray[np.float64], x_p: float, x_s: float, xd_p: float, omega_p: float,
+                         omega_s: float, T_hint: float, slope_hint: float, out: npt.NDArray[np.float64]) -> None:
+    """:func:`variator_kernel` warm-started at T_hint [N·m] with loop slope slope_hint [-].
+
+    Pass the previous sub-step's out[VO_T_P_I] and out[VO_LOOP_SLOPE]. Same result within the loop
+    tolerance (1e-9 relative) in 2–3 clamping evaluations instead of ~7. A non-finite or wrong-signed
+    hint falls back to the cold start; an unusable slope to a fixed-point step.
+    """
+    _variator(vp, x_p, x_s, xd_p, omega_p, omega_s, T_hint, slope_hint, True, out)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -287,12 +352,19 @@ def variator_state(g: GeometryParams, belt: BeltParams, tp: TractionParams, x_p:
         res = clamping_exact(g, belt, x_p, x_s, T, omega_p)
         return res.F_s if ud else min(res.F_p, res.F_s)
 
-    T_max = m * carried(0.0)
-    if T_max == 0.0:
+    def h(T: float) -> float:
+        return T - m * carried(T)
+
+    T_1 = m * carried(0.0)   # h(0) = −T_1
+    if T_1 == 0.0:
         T = 0.0
     else:
-        T = float(optimize.brentq(lambda T: T - m * carried(T), min(0.0, T_max), max(0.0, T_max),
-                                  xtol=1e-10, rtol=1e-12))
+        lo, hi = min(0.0, T_1), max(0.0, T_1)
+        while h(hi) < 0.0:   # F may rise slowly with T (partial band slip in OD): widen the bracket
+            hi += abs(T_1)
+        while h(lo) > 0.0:
+            lo -= abs(T_1)
+        T = float(optimize.brentq(h, lo, hi, xtol=1e-10, rtol=1e-12))
     res = clamping_exact(g, belt, x_p, x_s, T, omega_p)
     b_s = shafai_damping(belt, xd_p)
     return VariatorState(
@@ -326,3 +398,25 @@ def thrust_ratio(g: GeometryParams, belt: BeltParams, r_g: float, F_s: float, T_
     out = np.empty(CL_N)
     clamping_kernel(pack_clamping_params(g, belt), x_p, x_s, T_p_i, omega_p, out)
     return float(out[CL_F_P] / out[CL_F_S])
+
+
+def required_secondary_force(g: GeometryParams, belt: BeltParams, tp: TractionParams, r_g: float,
+                             T_p_i: float, nu: float, omega_p: float) -> float:
+    """Secondary clamping force F_s [N] that transmits T_p,i [N·m] at slip ν and ratio r_g (eq. 3.24–3.25).
+
+    In UD the transmitting force is F_s itself; otherwise it is min(F_p, F_s) = F_s min(κ, 1) with the
+    thrust ratio κ of the clamping model at that F_s (fixed-point iteration). Used by the clamping
+    feedforward (§4.2) and the slip-reference strategy (§7.2).
+    """
+    R_p, _ = radii(g, *positions_from_ratio(g, r_g))
+    F = required_clamping(tp, T_p_i, nu, r_g, float(R_p), g.beta)
+    if r_g <= 1.0 and T_p_i * omega_p >= 0.0:
+        return F
+    F_s = F
+    for _ in range(30):
+        kappa = thrust_ratio(g, belt, r_g, F_s, T_p_i, omega_p)
+        new = F / min(kappa, 1.0)
+        if abs(new - F_s) <= 1e-9 * F_s:
+            return new
+        F_s = new
+    return F_s
