@@ -14,10 +14,13 @@ Sign conventions (chosen so that the static reconstruction of eq. 4.2 holds exac
 * secondary thrust bearing δ_bs = x_s − s z (θ_arp + θ_ars), F_act,s = k_bs δ_bs (closes the secondary);
   eq. 3.37–3.38 give the nut travel x_np, x_ns with the opposite sign of θ_arp to eq. 4.2; we follow
   eq. 4.2 (x_np = −δ_bp, x_ns = δ_bs), which is what the controllers' reconstruction assumes;
-* worm spring δ_w = θ_mp − r_w θ_arp (servo side), chain spring δ_c = θ_ms / (r_r r_c) − θ_ars (ring
+* worm spring δ_w = θ_mp − r_w θ_arp (servo side), chain spring δ_c = −θ_ms / (r_r r_c) − θ_ars (ring
   side), TC spring δ_tc = θ_d − θ_p, driveshaft δ_d = i_FDR θ_s − θ_l / r_GB.
-With rigid springs (all δ = 0) this gives x_p = s z θ_mp / r_w and x_s = s z (θ_ms/(r_r r_c) + θ_mp/r_w),
-eq. 4.2.
+* the secondary servo angle θ_ms (and T_ms) count positive in the clamping direction, so that
+  T_ms > 0 gives F_s = T_ms r_s > 0 as in §3.5 and B.2; with the literal sign of eq. 4.2 a positive
+  T_ms would open the secondary. The chain + planetary reduction therefore reverse the rotation.
+With rigid springs (all δ = 0) this gives x_p = s z θ_mp / r_w and x_s = s z (θ_mp/r_w − θ_ms/(r_r r_c)):
+eq. 4.2 with that sign of θ_ms.
 """
 
 from __future__ import annotations
@@ -140,7 +143,7 @@ def springs(p: PlantParams) -> list[Spring]:
     c, d = p.compliance, p.driveline
     return [
         Spring("worm", c.k_w, _row(theta_mp=1.0, theta_arp=-a.r_w)),
-        Spring("chain", c.k_c, _row(theta_ms=1.0 / (a.r_r * a.r_c), theta_ars=-1.0)),
+        Spring("chain", c.k_c, _row(theta_ms=-1.0 / (a.r_r * a.r_c), theta_ars=-1.0)),
         Spring("TC", d.k_tc, _row(theta_d=1.0, theta_p=-1.0)),
         Spring("driveshaft", d.k_d, _row(theta_s=d.i_FDR, theta_l=-1.0 / d.r_GB)),
         Spring("primary thrust bearing", c.k_bp, _row(theta_arp=sz, x_p=-1.0)),
@@ -157,14 +160,14 @@ def mass_matrix(p: PlantParams) -> npt.NDArray[np.float64]:
 
 
 def positions_from_servos(a: ActuationParams, theta_mp: float, theta_ms: float) -> tuple[float, float]:
-    """Sheave positions (x_p, x_s) [m] from servo angles with rigid springs, eq. 4.2."""
+    """Sheave positions (x_p, x_s) [m] from servo angles with rigid springs, eq. 4.2 (θ_ms sign: module doc)."""
     sz = a.s * a.z
-    return theta_mp / a.r_w * sz, (theta_ms / (a.r_r * a.r_c) + theta_mp / a.r_w) * sz
+    return theta_mp / a.r_w * sz, (theta_mp / a.r_w - theta_ms / (a.r_r * a.r_c)) * sz
 
 
 def servos_from_positions(a: ActuationParams, x_p: float, x_s: float) -> tuple[float, float]:
     """Servo angles (θ_mp, θ_ms) [rad] for sheave positions with rigid springs (inverse of eq. 4.2)."""
     sz = a.s * a.z
     theta_mp = x_p / sz * a.r_w
-    theta_ms = (x_s - x_p) / sz * a.r_r * a.r_c
+    theta_ms = (x_p - x_s) / sz * a.r_r * a.r_c
     return theta_mp, theta_ms
