@@ -89,3 +89,41 @@ class SourceNode(Node):
             self.pubs[name].publish(value.to_msg())
         self.answered += 1
         self.finished = self.outputs.source.done(meas.stamp_ns)
+
+
+def make_node(context: Context | None = None) -> SourceNode:
+    """A source node built from ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
+    from rclpy.parameter import Parameter
+
+    from empact_plant.params import load_params
+    from empact_ws.batch import load_scenario, make_source
+
+    probe = Node("_source_params", context=context, automatically_declare_parameters_from_overrides=True)
+    try:
+        get = {p.name: p.value for p in probe.get_parameters(["scenario", "case", "config", "name"])
+               if p.type_ != Parameter.Type.NOT_SET}
+    finally:
+        probe.destroy_node()
+    if "scenario" not in get:
+        raise ScenarioError("source node: parameter 'scenario' is required")
+    scenario = load_scenario(str(get["scenario"]))
+    cases = {c["name"]: c for c in scenario["cases"]}
+    case = cases.get(str(get.get("case") or scenario["cases"][0]["name"]))
+    if case is None:
+        raise ScenarioError(f"source node: scenario {scenario['name']} has no case {get.get('case')!r}; "
+                            f"cases: {sorted(cases)}")
+    params = load_params(str(get.get("config") or scenario["config"]))
+    source = make_source(params, case)
+    tc = bool(case["initial"].get("tc_locked", True))
+    return SourceNode(str(get.get("name") or "scenario"), source, context, tc_lock_initial=tc)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run a scenario's source as its own process."""
+    from empact_msgs_py import ros as ros_mod
+
+    ros_mod.run_node(make_node, args)
+
+
+if __name__ == "__main__":
+    main()

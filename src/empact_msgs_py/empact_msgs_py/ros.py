@@ -159,14 +159,21 @@ def declare(node: Any, name: str, default: Any, description: str, *, read_only: 
 def run_node(factory: Any, args: list[str] | None = None) -> None:
     """``main()`` of a node executable, in the ros2/demos style.
 
-    ``factory(context)`` builds the node; it spins on the project's executor until Ctrl-C or shutdown.
+    ``factory(context)`` builds the node; it spins on the project's executor until Ctrl-C, shutdown,
+    or the node sets ``finished``. A project error (a lockstep stall, a malformed message, a bad
+    parameter) is logged as one line and the process exits with status 1.
     """
+    import sys
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from empact_msgs_py.errors import ContractError
+
     context = rclpy.Context()
-    rclpy.init(args=args, context=context)
+    rclpy.init(args=args if args is not None else sys.argv, context=context)
     node = None
+    status = 0
     try:
         node = factory(context)
         try:
@@ -176,10 +183,18 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
         except ImportError:
             executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        executor.spin()
+        while context.ok() and not getattr(node, "finished", False):
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as exc:
+        if not isinstance(exc, ContractError) and not type(exc).__module__.startswith("empact"):
+            raise  # not a project error: a bug, keep the traceback
+        print(f"{getattr(node, 'get_name', lambda: 'node')()}: {exc}", file=sys.stderr)
+        status = 1
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+    if status:
+        sys.exit(status)

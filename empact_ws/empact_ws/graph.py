@@ -1,0 +1,306 @@
+"""Bring up the whole graph for a scenario: plant, K1, K2, K3, the scenario's source, the recorder.
+
+In one process by default (every node on one executor, deterministic in lockstep), or one process per
+node over DDS (``processes=True``), which is how the graph spreads over several machines. Either way
+the plant drives the clock: in lockstep it publishes sample k, waits for every due answer, steps.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from empact_ws.errors import ConfigError, EmpactError, ScenarioError
+
+__all__ = ["GraphOptions", "GraphResult", "run_graph"]
+
+CONTROLLERS = {
+    "ratio_controller": ("empact_control.nodes.ratio_controller", "/empact/ratio_controller/command"),
+    "velocity_controller": ("empact_control.nodes.velocity_controller", "/empact/velocity_controller/command"),
+    "slip_controller": ("empact_control.nodes.slip_controller", "/empact/slip_controller/command"),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class GraphOptions:
+    """What ``empact run`` was asked for."""
+
+    scenario: str
+    case: str | None = None
+    config: str | None = None
+    bag: Path | None = None
+    duration_s: float | None = None
+    seed: int | None = None
+    lockstep: bool = True
+    processes: bool = False
+    executor: str = "lean"
+    domain_id: int | None = None
+    discovery: str = "localhost"
+    progress: bool = True
+    lockstep_timeout_s: float = 30.0
+
+
+@dataclass(slots=True)
+class GraphResult:
+    """What a run did."""
+
+    bag: Path | None
+    sim_s: float
+    wall_s: float
+    samples: int
+    recorded: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Sim time per wall time."""
+        return self.sim_s / self.wall_s if self.wall_s > 0 else float("inf")
+
+
+def _case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
+    from empact_ws.batch import load_scenario
+
+    scenario = load_scenario(opts.scenario)
+    cases = {c["name"]: c for c in scenario["cases"]}
+    name = opts.case or scenario["cases"][0]["name"]
+    if name not in cases:
+        raise ScenarioError(f"scenario {scenario['name']}: no case {name!r}; cases: {sorted(cases)}")
+    return scenario, cases[name]
+
+
+def _environment(opts: GraphOptions) -> None:
+    if opts.discovery not in ("localhost", "subnet"):
+        raise ConfigError(f"--discovery {opts.discovery!r}: must be 'localhost' or 'subnet'")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = opts.discovery.upper()
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)
+    if opts.domain_id is not None:
+        if not 0 <= opts.domain_id <= 232:
+            raise ConfigError(f"--domain {opts.domain_id}: must be 0..232")
+        os.environ["ROS_DOMAIN_ID"] = str(opts.domain_id)
+
+
+def _plan(opts: GraphOptions) -> dict[str, Any]:
+    """Everything the nodes need, as plain values (shared by both bring-up modes)."""
+    from empact_plant.params import load_params
+    from empact_ws.batch import make_source
+
+    scenario, case = _case(opts)
+    config = opts.config or scenario["config"]
+    params = load_params(config)
+    source = make_source(params, case)
+    duration = opts.duration_s if opts.duration_s is not None else case.get("duration_s")
+    if duration is None:
+        duration = getattr(source, "duration", None)
+    if duration is None or not duration > 0:
+        raise ScenarioError(f"scenario {scenario['name']}: no duration (give --duration)")
+    seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
+    initial = dict(case["initial"])
+    answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]
+    answers += [f"{t}@{source.rate_hz:g}" for t in ("/empact/motor_command", "/empact/tc_command",
+                                                       "/empact/disturbance")]
+    plant = {
+        "config": str(config), "seed": seed, "mode": "lockstep" if opts.lockstep else "free-run",
+        "answers": answers, "duration_s": float(duration), "lockstep_timeout_s": float(opts.lockstep_timeout_s),
+        "min_subscribers": len(CONTROLLERS) + 2 + (1 if opts.processes else 0),
+        **{f"initial.{k}": (bool(v) if k == "tc_locked" else float(v)) for k, v in initial.items()},
+    }
+    return {"scenario": scenario, "case": case, "config": str(config), "params": params, "source": source,
+            "plant": plant, "duration": float(duration), "controller": dict(case.get("controller") or {}),
+            "source_name": "driver" if case["source"].get("kind") == "drive-cycle" else "scenario"}
+
+
+def _controller_params_file(plan: dict[str, Any], workdir: Path) -> str:
+    if not plan["controller"]:
+        return ""
+    path = workdir / "controller.yaml"
+    path.write_text(yaml.safe_dump(plan["controller"]))
+    return str(path)
+
+
+def _bag_path(opts: GraphOptions, plan: dict[str, Any]) -> Path:
+    if opts.bag is not None:
+        bag = Path(opts.bag)
+    else:
+        bag = Path("bags") / f"{plan['scenario']['name']}_{time.strftime('%Y%m%d_%H%M%S')}"
+    if bag.exists():
+        raise ConfigError(f"bag {bag}: already exists (choose another --bag or remove it)")
+    bag.parent.mkdir(parents=True, exist_ok=True)
+    return bag
+
+
+class _Progress:
+    def __init__(self, enabled: bool, duration: float, label: str) -> None:
+        self.bar = None
+        self.start = time.monotonic()
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=round(duration, 3), desc=label, unit="s sim", file=sys.stderr, mininterval=0.5,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s sim "
+                                       "[{elapsed}<{remaining}{postfix}]")
+        self.shown = 0.0
+
+    def update(self, sim_s: float) -> None:
+        if self.bar is None or sim_s - self.shown < 0.25:
+            return
+        self.bar.update(sim_s - self.shown)
+        self.shown = sim_s
+        wall = time.monotonic() - self.start
+        self.bar.set_postfix_str(f"RTF {sim_s / wall:.2f}" if wall > 0 else "", refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_graph(opts: GraphOptions) -> GraphResult:
+    """Run the scenario through the graph and record it; Ctrl-C stops cleanly with a valid bag."""
+    _environment(opts)
+    plan = _plan(opts)
+    bag = _bag_path(opts, plan)
+    with tempfile.TemporaryDirectory(prefix="empact_run_") as tmp:
+        if opts.processes:
+            return _run_processes(opts, plan, bag, Path(tmp))
+        return _run_in_process(opts, plan, bag, Path(tmp))
+
+
+def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
+    import rclpy
+
+    from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
+    from empact_plant.nodes.plant_node import PlantNode
+    from empact_ws.executor import make_executor
+    from empact_ws.nodes.recorder_node import RecorderNode
+    from empact_ws.nodes.source_node import SourceNode
+
+    context = rclpy.Context()
+    domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    rclpy.init(context=context, domain_id=domain)
+    nodes: list[Any] = []
+    recorder = None
+    progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
+    start = time.monotonic()
+    plant = None
+    try:
+        cfg_file = _controller_params_file(plan, workdir)
+        recorder = RecorderNode(bag=bag, context=context,
+                                custom_data={"empact.config": plan["config"],
+                                             "empact.scenario": plan["scenario"]["name"],
+                                             "empact.case": plan["case"]["name"]})
+        nodes.append(recorder)
+        rate = plan["source"].rate_hz
+        for make in (ratio_controller.make_node, velocity_controller.make_node, slip_controller.make_node):
+            nodes.append(make(context, config=plan["config"], controller_params=cfg_file,
+                              references_rate_hz=float(rate)))
+        nodes.append(SourceNode(plan["source_name"], plan["source"], context,
+                                tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
+        plant = PlantNode(context, **plan["plant"])
+        nodes.append(plant)
+        executor = make_executor(opts.executor, context)
+        for n in nodes:
+            executor.add_node(n)
+        try:
+            while not plant.finished:
+                executor.spin_once(timeout_sec=0.1)
+                progress.update(plant.runner.plant.t_ns * 1e-9)
+        except KeyboardInterrupt:
+            print("empact run: interrupted; closing the bag", file=sys.stderr)
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+    finally:
+        progress.close()
+        wall = time.monotonic() - start
+        recorded: dict[str, int] = {}
+        if recorder is not None:
+            recorded = dict(recorder.close().messages)
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown(context=context)
+    sim = plant.runner.plant.t_ns * 1e-9 if plant is not None else 0.0
+    return GraphResult(bag=bag, sim_s=sim, wall_s=wall, samples=plant.runner.samples_published if plant else 0,
+                       recorded=recorded)
+
+
+def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path) -> list[str]:
+    path = workdir / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
+    return [sys.executable, "-m", module, "--ros-args", "--params-file", str(path)]
+
+
+def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
+    import rclpy
+
+    from empact_msgs_py import ros
+    from empact_msgs_py.types import Measurement
+
+    cfg_file = _controller_params_file(plan, workdir)
+    rate = float(plan["source"].rate_hz)
+    specs: list[tuple[str, list[str]]] = [
+        ("recorder", _node_command("empact_ws.nodes.recorder_node",
+                                   {"bag": str(bag), "config": plan["config"],
+                                    "scenario": plan["scenario"]["name"]}, "recorder", workdir)),
+    ]
+    for name, (module, _) in CONTROLLERS.items():
+        specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,
+                                                   "references_rate_hz": rate}, name, workdir)))
+    specs.append((plan["source_name"], _node_command(
+        "empact_ws.nodes.source_node", {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"],
+                                        "config": plan["config"], "name": plan["source_name"]},
+        plan["source_name"], workdir)))
+    specs.append(("plant", _node_command("empact_plant.nodes.plant_node", plan["plant"], "plant", workdir)))
+    procs: dict[str, subprocess.Popen[bytes]] = {}
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    monitor = rclpy.create_node("run_monitor", context=context)
+    last: dict[str, Any] = {"t": 0.0, "n": 0}
+
+    def on_meas(msg: Any) -> None:
+        last["t"] = Measurement.from_msg(msg).stamp_s
+        last["n"] += 1
+
+    ros.create_subscription(monitor, "/empact/measurement", on_meas)
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(monitor)
+    progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
+    start = time.monotonic()
+    failed: list[str] = []
+    try:
+        for name, cmd in specs:
+            procs[name] = subprocess.Popen(cmd, env=dict(os.environ))
+        while procs["plant"].poll() is None:
+            executor.spin_once(timeout_sec=0.1)
+            progress.update(last["t"])
+            for name, proc in procs.items():
+                if name != "plant" and proc.poll() is not None:
+                    raise EmpactError(f"node {name} exited with status {proc.returncode} mid-run")
+        if procs["plant"].returncode:
+            failed.append(f"plant exited with status {procs['plant'].returncode}")
+    except KeyboardInterrupt:
+        print("empact run: interrupted; closing the bag", file=sys.stderr)
+    finally:
+        progress.close()
+        wall = time.monotonic() - start
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for proc in procs.values():
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        monitor.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        rclpy.try_shutdown(context=context)
+    if failed:
+        raise EmpactError("; ".join(failed))
+    return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"])
