@@ -80,7 +80,7 @@ def test_ool_is_the_minimum_fuel_line() -> None:
         P = w_ool[i] * T_ool[i]
         w = np.linspace(1000 * RPM, ENGINE.omega_max, 400)
         T = P / w
-        ok = T <= np.asarray(ENGINE.full_load_torque(w))
+        ok = np.asarray(ENGINE.full_load_torque(w)) >= T
         others = np.asarray(ENGINE.fuel_rate(T[ok], w[ok]))
         assert ENGINE.fuel_rate(T_ool[i], w_ool[i]) <= others.min() * (1.0 + 2e-3)
     # the E-line lies at low speed and high torque (§1.2): 40 kW below 3000 rpm at > 80 % of full load
@@ -97,7 +97,7 @@ def test_ool_speed_for_throttle_is_monotone() -> None:
 
 
 def test_parameter_validation() -> None:
-    with pytest.raises(ParameterError, match="engine.T_max"):
+    with pytest.raises(ParameterError, match=r"engine\.T_max"):
         EngineParams(T_max=-1.0)
     with pytest.raises(ParameterError, match="wot_knots"):
         EngineParams(wot_knots_Nm=(150.0, 250.0, 172.0, 183.0, 193.0, 203.0, 204.0, 192.0))

@@ -30,7 +30,8 @@ def make() -> PulleySpeedReference:
 
 def test_butterworth_is_third_order_minus_3dB_at_5Hz() -> None:
     f = butterworth(3, 5.0, 100.0)
-    assert len(f.a) == 4 and len(f.b) == 4
+    assert len(f.a) == 4
+    assert len(f.b) == 4
     _, h = signal.freqz(f.b, f.a, worN=[0.0, 5.0, 50.0 / 3.0 * 2.0], fs=100.0)
     assert abs(h[0]) == pytest.approx(1.0, abs=1e-12)
     assert 20 * np.log10(abs(h[1])) == pytest.approx(-3.0103, abs=1e-3)
@@ -94,7 +95,7 @@ def test_mode_drop_waits_for_the_filter() -> None:
 
 
 def test_wrong_period_is_refused() -> None:
-    with pytest.raises(ParameterError, match="reference.dt"):
+    with pytest.raises(ParameterError, match=r"reference\.dt"):
         make().update(0.001, 1.0, ShiftMode.NORMAL)
 
 

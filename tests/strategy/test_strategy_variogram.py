@@ -55,7 +55,8 @@ def test_large_throttle_moves_towards_low() -> None:
     r50 = np.asarray(VG.ratio_reference(np.full_like(V, 0.5), w_s))
     r75 = np.asarray(VG.ratio_reference(np.full_like(V, 0.75), w_s))
     r100 = np.asarray(VG.ratio_reference(np.full_like(V, 1.0), w_s))
-    assert np.all(r75 <= r50 + 1e-12) and np.all(r100 <= r75 + 1e-12)
+    assert np.all(r75 <= r50 + 1e-12)
+    assert np.all(r100 <= r75 + 1e-12)
     band = (V > 30 / 3.6) & (V < 120 / 3.6)
     assert np.all(r75[band] < r50[band] - 0.05)
 
@@ -64,9 +65,9 @@ def test_desired_speed_rises_with_vehicle_speed_and_throttle() -> None:
     for phi in FIGURE_7_2_THROTTLES:
         n = np.asarray(VG.desired_engine_speed(np.full_like(V, phi), V))
         assert np.all(np.diff(n) >= -1e-9)
-    phi = np.linspace(0.075, 1.0, 100)
+    phis = np.linspace(0.075, 1.0, 100)
     for v in (20 / 3.6, 60 / 3.6):
-        n = np.asarray(VG.desired_engine_speed(phi, np.full_like(phi, v)))
+        n = np.asarray(VG.desired_engine_speed(phis, np.full_like(phis, v)))
         assert np.all(np.diff(n) >= -1e-9)
         below = n < 5000.0 * RPM - 1e-6  # strictly rising until the ceiling
         assert below.sum() > 50
@@ -82,7 +83,8 @@ def test_throttle_from_speed_inverts_the_variogram(phi: float) -> None:
 
 def test_figure_7_2_is_written(tmp_path: Path) -> None:
     out = plot_figure_7_2(VG, tmp_path / "fig72.png")
-    assert out.is_file() and out.stat().st_size > 10_000
+    assert out.is_file()
+    assert out.stat().st_size > 10_000
 
 
 def test_parameter_validation() -> None:
