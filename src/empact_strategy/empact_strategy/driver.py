@@ -4,8 +4,9 @@ Per sample (100 Hz by default), with v_ref and a_ref from the cycle and v, ω_e 
 
 1. wheel force demand F = m a_ref + F_road(v_ref) + K_p e_v + K_i ∫e_v (feedforward of the vehicle
    inertia, rolling resistance and air drag plus a PI on e_v = v_ref − v with a closed-loop bandwidth of
-   ≈ 1 Hz on the vehicle mass, :func:`pi_gains`); conditional integration (anti-windup) while the engine
-   is at full load, and the integrator cleared while the vehicle is held at standstill;
+   ≈ 1 Hz on the vehicle mass, :func:`pi_gains`); the PI correction is limited to ±m·2 m/s²;
+   conditional integration (anti-windup) while the engine is at full load or the correction is at its
+   limit, and the integrator cleared while the vehicle is held at standstill;
 2. the engine torque demand T_e = F r_wheel r_g i_FDR; if it is below the closed-throttle torque
    T_0(ω_e) (or the TC is open) the engine stays at T_0 and the rest becomes brake torque at the wheels;
    at standstill with v_ref = 0 the driver holds the brake (no creep, [22]);
@@ -61,11 +62,14 @@ class DriverParams:
     """Below this speed with v_ref = 0 the driver holds the brake [m/s] — assumed."""
     brake_hold: float = 600.0
     """Holding brake torque at the wheels at standstill [N·m] — assumed (≈ 1.5 m/s² worth)."""
+    a_correction_max: float = 2.0
+    """Largest acceleration the PI correction may ask for, |K_p e + I| ≤ m·a [m/s²] — assumed: a driver
+    corrects a speed error gently (the cycle's own acceleration comes from the feedforward)."""
     T_brake_max: float = 4000.0
     """Wheel brake torque at full pedal [N·m] — assumed: ≈ 1 g on 1360 kg at 0.30 m (pedal-script mode)."""
 
     def __post_init__(self) -> None:
-        for name in ("f_bw", "zeta", "n_idle_rpm", "K_idle", "v_stop", "T_brake_max"):
+        for name in ("f_bw", "zeta", "n_idle_rpm", "K_idle", "v_stop", "T_brake_max", "a_correction_max"):
             if not getattr(self, name) > 0.0:
                 raise ParameterError(f"driver.{name}", getattr(self, name), "must be > 0")
         if self.brake_hold < 0.0:
@@ -131,7 +135,10 @@ class Driver:
         e = v_ref - v
         stopped = v_ref <= 1e-3 and a_ref <= 0.0 and v < p.v_stop
         F_ff = self.road.mass * a_ref + float(self.road.force(v_ref))
-        F = F_ff + self.K_p * e + self.integral
+        F_max = self.road.mass * p.a_correction_max
+        F_pi = self.K_p * e + self.integral
+        clamped = abs(F_pi) > F_max and F_pi * e > 0.0
+        F = F_ff + min(max(F_pi, -F_max), F_max)
         r_w = self.road.r_wheel
         if stopped:
             self.integral = 0.0
@@ -141,7 +148,7 @@ class Driver:
         T_e_dem = float(self.driveline.wheel_to_engine_torque(T_w_dem, r_g))
         T_e, T_brake = self._split(T_w_dem, omega_e, r_g, tc_locked)
         saturated = T_e_dem > float(self.engine.full_load_torque(omega_e)) and e > 0.0
-        if not stopped and not saturated:
+        if not stopped and not saturated and not clamped:
             self.integral += self.K_i * e * dt
         T_e = self._idle_guard(T_e, omega_e)
         throttle = float(self.engine.throttle(T_e, omega_e))

@@ -261,7 +261,9 @@ class DriveCycleSource:
         v = max(self._v, 0.0)
         tc_locked = self._tc_state(t, v, m)
         out, v_ref = self._drive(t, v, m.omega_d, tc_locked)
-        mode = self.shift_mode.update(self.dt, out.throttle, out.brake_decel)
+        # emergency detection on the brake that actually decelerates (a standstill hold does not)
+        decel = out.brake_decel * math.tanh(v / V_BRAKE)
+        mode = self.shift_mode.update(self.dt, out.throttle, decel)
         r_target = float(self.variogram.ratio_reference(out.throttle, self._w_s))
         ref = self.reference.update(self.dt, r_target, mode)
         self._r_g = ref.r_g_ref
