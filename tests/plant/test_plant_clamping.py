@@ -222,3 +222,17 @@ def test_axial_stiffness_signs_and_hand_estimate() -> None:
     # Uniform string: ∂F_s/∂x_s ≈ −EA φ_s² / (4 tan²β L) at r_g = 1.
     hand = -BELT.EA * math.pi**2 / (4 * G.tan_beta**2 * G.L0)
     assert jac[1, 1] == pytest.approx(hand, rel=0.02)
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+@pytest.mark.parametrize("T", [0.5, 8.0, 20.0, 60.0, -8.0, -40.0])
+def test_torque_sensitivities_match_finite_differences(r_g: float, T: float) -> None:
+    x_p, x_s = _at(r_g, 2e-5)
+    cp = C.pack_clamping_params(G, BELT)
+    out, up, dn = np.empty(C.CL_N), np.empty(C.CL_N), np.empty(C.CL_N)
+    h = 1e-4
+    C.clamping_kernel(cp, x_p, x_s, T, 150.0, out)
+    C.clamping_kernel(cp, x_p, x_s, T + h, 150.0, up)
+    C.clamping_kernel(cp, x_p, x_s, T - h, 150.0, dn)
+    for i, d in ((C.CL_F_P, C.CL_DFP_DT), (C.CL_F_S, C.CL_DFS_DT)):
+        assert out[d] == pytest.approx((up[i] - dn[i]) / (2 * h), rel=1e-5, abs=1e-3)

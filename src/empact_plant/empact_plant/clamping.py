@@ -65,6 +65,8 @@ from empact_plant.errors import ParameterError
 from empact_plant.geometry import GeometryParams
 
 __all__ = [
+    "CL_DFP_DT",
+    "CL_DFS_DT",
     "CL_FLAGS",
     "CL_F_P",
     "CL_F_S",
@@ -154,8 +156,9 @@ CP_N = 9
 """Length of the clamping parameter vector made by :func:`pack_clamping_params`."""
 
 # Output vector of the numba kernel.
-CL_F_P, CL_F_S, CL_S0, CL_S1, CL_Q0, CL_PHI1, CL_PHI2, CL_REGIME, CL_FLAGS, CL_PHI_T = range(10)
-CL_N = 10
+(CL_F_P, CL_F_S, CL_S0, CL_S1, CL_Q0, CL_PHI1, CL_PHI2, CL_REGIME, CL_FLAGS, CL_PHI_T, CL_DFP_DT,
+ CL_DFS_DT) = range(12)
+CL_N = 12
 """Length of the output vector written by :func:`clamping_kernel`."""
 
 
@@ -325,7 +328,11 @@ def clamping_kernel(cp: npt.NDArray[np.float64], x_p: float, x_s: float, T_p_i: 
 
     cp: :func:`pack_clamping_params`; x_p, x_s [m]; T_p_i [N·m] the torque the primary pulley
     transmits into the belt (positive with ω_p when the primary drives, as T_p in §3.2.2);
-    omega_p [rad/s]. Writes CL_N values into ``out`` (indices CL_*).
+    omega_p [rad/s]. Writes CL_N values into ``out`` (indices CL_*), including the analytic
+    sensitivities ∂F_p/∂T_p,i and ∂F_s/∂T_p,i at fixed sheave positions (CL_DFP_DT, CL_DFS_DT) [1/m]:
+    with Q_0 > 0, ∂F_d/∂Q_0 = −(e^{k φ1} − 1) / (2k tan β) and ∂F_n/∂Q_0 = −(φ_n − φ2) / (2 tan β)
+    (the φ-derivatives of the arc integrals vanish by continuity of P); with partial band slip,
+    the derivative through D = S_1 − S_0 and the implicit S_0(D) of eq. 3.12.
     """
     beta = cp[CP_BETA]
     a = cp[CP_A]
@@ -383,6 +390,8 @@ def clamping_kernel(cp: npt.NDArray[np.float64], x_p: float, x_s: float, T_p_i: 
         out[CL_REGIME] = regime
         out[CL_FLAGS] = FLAG_SLACK
         out[CL_PHI_T] = 0.0
+        out[CL_DFP_DT] = 0.0
+        out[CL_DFS_DT] = 0.0
         return
     et = math.exp(mu1 * phi_t)
     phi1, gs1 = _solve_phi1(u, F_C, Q0, mu1, k, phi_d, phi_d - phi_t)
@@ -420,6 +429,24 @@ def clamping_kernel(cp: npt.NDArray[np.float64], x_p: float, x_s: float, T_p_i: 
     out[CL_REGIME] = regime
     out[CL_FLAGS] = flags
     out[CL_PHI_T] = phi_t
+    # Sensitivities to the belt torque at fixed positions (used by the variator's Newton loop).
+    tau = (1.0 if driving else R_s / R_p) * (1.0 if T_p_i >= 0.0 else -1.0)   # ∂T_d/∂T_p,i
+    if flags & FLAG_PARTIAL_BAND_SLIP:
+        c_arcs = R_d + R_n
+        H_u = L - c_arcs * (math.log1p(D / u) - D / (u + D)) / mu1
+        H_D = c_arcs * D / (u + D) / mu1 + a * cphi
+        du = -H_D / H_u
+        dphi_t = ((du + 1.0) / (u + D) - du / u) / mu1
+        common = 1.0 / mu1 - du * phi_t - u * dphi_t
+        dD = tau / (R_d + cp[CP_DR])
+        dF_d = (phi_d * du + common) / tb2 * dD
+        dF_n = (phi_n * du + common) / tb2 * dD
+    else:
+        dQ = tau / R_d
+        dF_d = 0.0 if gs1 else -math.expm1(k * phi1) / (k * tb2) * dQ
+        dF_n = -s2 / tb2 * dQ
+    out[CL_DFP_DT] = dF_d if driving else dF_n
+    out[CL_DFS_DT] = dF_n if driving else dF_d
 
 
 def _result(out: npt.NDArray[np.float64]) -> ClampingResult:

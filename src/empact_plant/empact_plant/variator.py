@@ -31,7 +31,8 @@ secondary, Figure 2.5), xd_p = ẋ_p [m/s], omega_p, omega_s shaft speeds [rad/s
 * ``VO_LOOP_SLOPE`` dh/dT of the torque/clamping loop at the solution (the warm start's slope hint)
 
 The belt torque and the clamping forces depend on each other (eq. 3.19 and 3.24); the kernel solves
-that algebraic loop at every call (secant iteration on T_p,i; ~7 clamping evaluations cold, 2–3 warm).
+that algebraic loop at every call (safeguarded Newton on T_p,i with the analytic ∂F/∂T of the
+clamping kernel; see bench/bench_variator.py for the evaluation counts and cost).
 :func:`variator_state` is the same computation in plain Python on the exact clamping solver.
 """
 
@@ -46,6 +47,8 @@ from numba import njit
 from scipy import optimize
 
 from empact_plant.clamping import (
+    CL_DFP_DT,
+    CL_DFS_DT,
     CL_F_P,
     CL_F_S,
     CL_FLAGS,
@@ -179,11 +182,26 @@ def equal_travel_elongation(g: GeometryParams, x_p: float, x_s: float) -> float:
 # ----------------------------------------------------------------------------------------------
 
 @njit(cache=True)
+def _interp3(x: float, vp: npt.NDArray[np.float64], i_y: int) -> float:
+    """Linear interpolation of vp[i_y:i_y+3] over the three ratio nodes, held outside (as np.interp)."""
+    n0 = vp[VP_NODES]
+    n1 = vp[VP_NODES + 1]
+    n2 = vp[VP_NODES + 2]
+    if x <= n0:
+        return vp[i_y]
+    if x >= n2:
+        return vp[i_y + 2]
+    if x <= n1:
+        return vp[i_y] + (vp[i_y + 1] - vp[i_y]) * (x - n0) / (n1 - n0)
+    return vp[i_y + 1] + (vp[i_y + 2] - vp[i_y + 1]) * (x - n1) / (n2 - n1)
+
+
+@njit(cache=True)
 def _curve(vp: npt.NDArray[np.float64], r_g: float) -> tuple[float, float, float]:
-    nodes = vp[VP_NODES:VP_NODES + 3]
-    mu_max = np.interp(r_g, nodes, vp[VP_MU_MAX:VP_MU_MAX + 3])
-    nu_pk = np.interp(r_g, nodes, vp[VP_NU_PK:VP_NU_PK + 3])
-    C = np.interp(r_g, nodes, vp[VP_SHAPE:VP_SHAPE + 3])
+    """(μ_max, B, C) of the traction curve at r_g (traction.curve_parameters)."""
+    mu_max = _interp3(r_g, vp, VP_MU_MAX)
+    nu_pk = _interp3(r_g, vp, VP_NU_PK)
+    C = _interp3(r_g, vp, VP_SHAPE)
     return mu_max, math.tan(math.pi / (2.0 * C)) / nu_pk, C
 
 
@@ -196,43 +214,62 @@ def _transmitted(cl: npt.NDArray[np.float64], ud: bool) -> float:
 
 
 @njit(cache=True)
-def _h(vp: npt.NDArray[np.float64], x_p: float, x_s: float, omega_p: float, m: float, ud: bool, T: float,
-       cl: npt.NDArray[np.float64]) -> float:
-    """Residual h(T) = T − m F(T) of the torque/clamping loop; leaves the clamping state in ``cl``."""
-    clamping_kernel(vp, x_p, x_s, T, omega_p, cl)
-    return T - m * _transmitted(cl, ud)
+def _transmitted_slope(cl: npt.NDArray[np.float64], ud: bool) -> float:
+    """∂F/∂T_p,i of the transmitting clamping force at fixed positions."""
+    if ud or cl[CL_F_S] <= cl[CL_F_P]:
+        return cl[CL_DFS_DT]
+    return cl[CL_DFP_DT]
 
 
 @njit(cache=True)
 def _close_loop(vp: npt.NDArray[np.float64], x_p: float, x_s: float, omega_p: float, m: float, ud: bool,
                 T_hint: float, slope_hint: float, use_hint: bool,
                 cl: npt.NDArray[np.float64]) -> tuple[float, float]:
-    """Solve T = m F(T) (eq. 3.19 with 3.24–3.25) by the secant method; ``cl`` ends at the root.
+    """Solve h(T) = T − m F(T) = 0 (eq. 3.19 with 3.24–3.25); ``cl`` ends at the root.
 
-    Returns (T, dh/dT estimate). Cold start: T = 0, then the fixed-point step T = m F(0). Warm start:
-    T_hint, then a Newton step with slope_hint (a fixed-point step if the slope is unusable).
-    h is increasing (F falls, or rises slowly, with |T|), so the iteration converges superlinearly;
-    the tolerance is 1e-9 |T| + 1e-7 N·m.
+    Safeguarded Newton with the analytic h'(T) = 1 − m ∂F/∂T of the clamping kernel, bisection when
+    a step leaves the bracket. Starts at T_hint (warm) or 0 (cold). Returns (T, h'(T)).
+    Tolerance 1e-9 |T| + 1e-7 N·m; once |h| < 1e-5 |T| the last Newton step is taken without a new
+    evaluation, moving F_p, F_s along ∂F/∂T (error O(h²)). ``slope_hint`` is accepted for API
+    stability and not needed.
     """
-    warm = use_hint and math.isfinite(T_hint) and T_hint * m >= 0.0
-    x0 = T_hint if warm else 0.0
-    f0 = _h(vp, x_p, x_s, omega_p, m, ud, x0, cl)
-    slope = slope_hint if (warm and math.isfinite(slope_hint) and 0.2 < slope_hint < 5.0) else 1.0
-    if abs(f0) <= 1e-9 * abs(x0) + 1e-7:
-        return x0, slope
-    x1 = x0 - f0 / slope
-    f1 = _h(vp, x_p, x_s, omega_p, m, ud, x1, cl)
-    for _ in range(20):
-        if f1 == f0:
-            break
-        slope = (f1 - f0) / (x1 - x0)
-        if abs(f1) <= 1e-9 * abs(x1) + 1e-7:
-            break
-        x2 = x1 - f1 / slope
-        x0, f0 = x1, f1
-        x1 = x2
-        f1 = _h(vp, x_p, x_s, omega_p, m, ud, x1, cl)
-    return x1, slope
+    warm = use_hint and math.isfinite(T_hint) and T_hint * m >= 0.0 and abs(T_hint) < 1e5
+    x = T_hint if warm else 0.0
+    lo = -math.inf
+    hi = math.inf
+    slope = 1.0
+    for _ in range(40):
+        clamping_kernel(vp, x_p, x_s, x, omega_p, cl)
+        f = x - m * _transmitted(cl, ud)
+        slope = 1.0 - m * _transmitted_slope(cl, ud)
+        if abs(f) <= 1e-9 * abs(x) + 1e-7:
+            return x, slope
+        if abs(f) <= 1e-5 * abs(x) + 1e-5 and slope > 0.05:
+            # Close enough for a last Newton step without re-evaluation: move T and, to first order,
+            # the clamping forces (residual error O(f²), below 1e-9 relative).
+            dx = -f / slope
+            cl[CL_F_P] += cl[CL_DFP_DT] * dx
+            cl[CL_F_S] += cl[CL_DFS_DT] * dx
+            if cl[CL_Q0] > 0.0:   # eq. 3.19: ∂Q_0/∂T_p,i = sgn(T_p,i) / R_p in D and R alike
+                R_p = x_p / (2.0 * math.tan(vp[0])) + (vp[2] - 2.0 * vp[1]) / (2.0 * math.pi)
+                cl[CL_Q0] += dx / max(R_p, 1e-4) * (1.0 if x >= 0.0 else -1.0)
+            return x + dx, slope
+        if f > 0.0:
+            hi = min(hi, x)
+        else:
+            lo = max(lo, x)
+        new = x - f / slope if slope > 0.05 else x - f
+        if not lo < new < hi:
+            if math.isfinite(lo) and math.isfinite(hi):
+                new = 0.5 * (lo + hi)
+            elif math.isfinite(lo):
+                new = lo + abs(f)
+            else:
+                new = hi - abs(f)
+        if new == x:
+            return x, slope
+        x = new
+    return x, slope
 
 
 @njit(cache=True)
