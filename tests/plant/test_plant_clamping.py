@@ -236,3 +236,14 @@ def test_torque_sensitivities_match_finite_differences(r_g: float, T: float) -> 
     C.clamping_kernel(cp, x_p, x_s, T - h, 150.0, dn)
     for i, d in ((C.CL_F_P, C.CL_DFP_DT), (C.CL_F_S, C.CL_DFS_DT)):
         assert out[d] == pytest.approx((up[i] - dn[i]) / (2 * h), rel=1e-5, abs=1e-3)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.4, 2.26), st.floats(-5e-6, 6e-5), st.floats(-300.0, 300.0), st.floats(-500.0, 500.0))
+def test_fast_kernel_matches_exact_solver_anywhere(r_g: float, dxs: float, T: float, w: float) -> None:
+    x_p, x_s = _at(r_g, dxs)
+    fast = C.clamping_fast(G, BELT, x_p, x_s, T, w)
+    exact = C.clamping_exact(G, BELT, x_p, x_s, T, w)
+    scale = max(exact.F_s, exact.F_p, 1.0)   # forces are continuous across the regime boundaries
+    assert abs(fast.F_s - exact.F_s) <= 1e-6 * scale
+    assert abs(fast.F_p - exact.F_p) <= 1e-6 * scale

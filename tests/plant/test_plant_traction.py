@@ -148,3 +148,13 @@ def test_loss_torque_opposes_rotation() -> None:
 def test_bad_parameters_are_refused(field: str, value: Any) -> None:
     with pytest.raises(ParameterError, match=field):
         dataclasses.replace(TP, **{field: value})
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+def test_slip_for_torque_inverts_eq_3_24(r_g: float) -> None:
+    R_p, R_s = _R(r_g)
+    for nu in (0.002, 0.005, 0.8 * float(tr.curve_parameters(TP, r_g)[1])):
+        _, T_s = tr.belt_torques(TP, nu, r_g, 12e3, 12e3, R_s, G.beta)
+        assert tr.slip_for_torque(TP, r_g * T_s, 12e3, r_g, R_p, G.beta) == pytest.approx(nu, rel=1e-9)
+    with pytest.raises(ParameterError):
+        tr.slip_for_torque(TP, 10.0, 0.0, r_g, R_p, G.beta)

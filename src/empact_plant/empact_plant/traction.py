@@ -38,6 +38,7 @@ __all__ = [
     "efficiency",
     "loss_torque",
     "required_clamping",
+    "slip_for_torque",
     "slip_for_traction",
     "traction",
     "traction_slope",
@@ -154,6 +155,18 @@ def required_clamping(tp: TractionParams, T_p: float, nu: float, r_g: float, R_p
     if mu <= 0.0:
         raise ParameterError("nu", nu, "slip must be non-zero to transmit torque")
     return abs(T_p) * math.cos(beta) / (2.0 * mu * R_p)
+
+
+def slip_for_torque(tp: TractionParams, T_p: float, F: float, r_g: float, R_p: float, beta: float) -> float:
+    """Slip ν [-] on the stable branch that transmits T_p,i [N·m] with clamping force F [N] (eq. 3.24–3.25).
+
+    F is F_s in UD and min(F_p, F_s) otherwise. Beyond the torque capacity 2 μ_max F R_p / cos β the
+    result saturates at ±ν_peak (see :func:`slip_for_traction`).
+    """
+    if not F > 0.0:
+        raise ParameterError("F", F, "clamping force must be > 0 N")
+    mu = T_p * math.cos(beta) / (2.0 * F * R_p)
+    return float(slip_for_traction(tp, mu, r_g))
 
 
 def loss_torque(tp: TractionParams, F: ArrayLike, omega: ArrayLike) -> ArrayLike:
