@@ -5,14 +5,15 @@ How the plant uses this
 Pack the parameters once, then call the numba kernel from the (njit) plant step::
 
     vp = pack_variator_params(params.geometry, params.belt, params.traction)   # float64[VP_N]
-    out = np.empty(VO_N)                                                         # float64[VO_N]
+    out = np.zeros(VO_N)                                                         # float64[VO_N]
     variator_kernel(vp, x_p, x_s, xd_p, omega_p, omega_s, out)                  # writes out[VO_*]
     variator_kernel_warm(vp, x_p, x_s, xd_p, omega_p, omega_s,
                          out[VO_T_P_I], out[VO_LOOP_SLOPE], out)                # same, warm-started
 
-The warm variant starts the torque/clamping loop from the previous call's torque and loop slope
-(keep ``out`` between sub-steps, or keep the two numbers); it returns the same state within 1e-9
-relative and is cheaper (bench/bench_variator.py). Use the cold one for the first call.
+The warm variant starts the torque/clamping loop from the previous call's torque (keep ``out``
+between sub-steps); it returns the same state within 1e-9 relative in fewer clamping evaluations
+(~2 instead of ~5, bench/bench_variator.py). The slope argument is accepted for API stability and
+is not needed (the loop uses the analytic slope). Use the cold one for the first call.
 
 Arguments (SI): x_p, x_s sheave positions [m] (x_p > 0 closes the primary, x_s > 0 opens the
 secondary, Figure 2.5), xd_p = ẋ_p [m/s], omega_p, omega_s shaft speeds [rad/s]. Outputs (indices):
