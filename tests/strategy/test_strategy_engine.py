@@ -101,3 +101,25 @@ def test_parameter_validation() -> None:
         EngineParams(T_max=-1.0)
     with pytest.raises(ParameterError, match="wot_knots"):
         EngineParams(wot_knots_Nm=(150.0, 250.0, 172.0, 183.0, 193.0, 203.0, 204.0, 192.0))
+
+
+def test_scalar_paths_equal_array_paths() -> None:
+    rng = np.random.default_rng(0)
+    phi = rng.uniform(0.0, 1.0, 200)
+    w = rng.uniform(764.0, 6800.0, 200) * RPM
+    T = np.asarray(ENGINE.torque(phi, w))
+    np.testing.assert_allclose(np.array([ENGINE.torque(float(a), float(b)) for a, b in zip(phi, w, strict=True)]), T,
+                               rtol=1e-12)
+    np.testing.assert_allclose(np.array([ENGINE.throttle(float(a), float(b)) for a, b in zip(T, w, strict=True)]),
+                               np.asarray(ENGINE.throttle(T, w)), rtol=1e-10, atol=1e-12)
+
+
+def test_table_interpolation_equals_numpy() -> None:
+    from empact_strategy._interp import Table
+
+    xs, ys = np.array([0.0, 1.0, 2.5, 4.0]), np.array([1.0, -2.0, 3.0, 3.5])
+    tab = Table(xs, ys)
+    for x in np.linspace(-1.0, 5.0, 61):
+        assert tab(float(x)) == pytest.approx(float(np.interp(x, xs, ys)), abs=1e-12)
+    with pytest.raises(ValueError, match="ascending"):
+        Table([0.0, 0.0], [1.0, 2.0])

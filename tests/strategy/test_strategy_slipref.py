@@ -54,3 +54,14 @@ def test_exponential_traction_inverse() -> None:
         for nu in (0.001, 0.005, 0.01):
             assert tr.nu(tr.mu(nu, r_g), r_g) == pytest.approx(nu, rel=1e-9)
     assert tr.nu(0.2, 1.0) == np.inf
+
+
+def test_plant_traction_copy_matches_the_plant() -> None:
+    from empact_plant.traction import slip_for_traction, traction
+
+    pt = PlantTraction(PARAMS.traction)
+    for r_g in (0.4, 0.7, 1.1, 1.8, 2.26):
+        for nu in (0.0005, 0.003, 0.006):
+            assert pt.mu(nu, r_g) == pytest.approx(traction(PARAMS.traction, nu, r_g), rel=1e-12)
+            mu = pt.mu(nu, r_g)
+            assert pt.nu(mu, r_g) == pytest.approx(slip_for_traction(PARAMS.traction, mu, r_g), rel=1e-9)

@@ -92,3 +92,12 @@ def test_parameter_validation() -> None:
         VariogramParams(r_g_od_limit=0.9)
     with pytest.raises(ParameterError, match="n_floor_rpm"):
         VariogramParams(n_floor_rpm=6000.0)
+
+
+def test_scalar_path_equals_array_path() -> None:
+    rng = np.random.default_rng(1)
+    phi = rng.uniform(0.0, 1.0, 300)
+    w_s = rng.uniform(0.0, 900.0, 300)
+    vec = np.asarray(AUDI.ratio_reference(phi, w_s))
+    sca = np.array([AUDI.ratio_reference(float(a), float(b)) for a, b in zip(phi, w_s, strict=True)])
+    np.testing.assert_allclose(sca, vec, rtol=1e-12)

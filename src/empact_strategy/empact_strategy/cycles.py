@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from empact_strategy._interp import Table
 from empact_strategy.errors import CycleError
 
 __all__ = ["MPH", "PedalCommand", "PedalScript", "PedalStep", "SpeedTrace", "audi_a3_script", "load_ftp72"]
@@ -53,6 +54,8 @@ class SpeedTrace:
     name: str = "trace"
     a: FloatArray = field(init=False, repr=False)
     """dv/dt at ``t`` by central differences [m/s²]."""
+    _v_fast: Table = field(init=False, repr=False, compare=False)
+    _a_fast: Table = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.t.ndim != 1 or self.t.shape != self.v.shape or len(self.t) < 2:
@@ -60,6 +63,8 @@ class SpeedTrace:
         if np.any(np.diff(self.t) <= 0.0) or not np.all(np.isfinite(self.v)) or np.any(self.v < 0.0):
             raise CycleError(self.name, "times must ascend and speeds be finite and >= 0")
         object.__setattr__(self, "a", np.gradient(self.v, self.t))
+        object.__setattr__(self, "_v_fast", Table(self.t, self.v))
+        object.__setattr__(self, "_a_fast", Table(self.t, self.a))
 
     @property
     def duration(self) -> float:
@@ -68,13 +73,13 @@ class SpeedTrace:
 
     def speed(self, t: float) -> float:
         """Cycle speed v_FTP(t) [m/s] (linear; held at the ends)."""
-        return float(np.interp(t, self.t, self.v))
+        return self._v_fast(float(t))
 
     def acceleration(self, t: float) -> float:
         """Reference acceleration dv/dt [m/s²] (central differences, linear in between; 0 outside)."""
         if t < self.t[0] or t > self.t[-1]:
             return 0.0
-        return float(np.interp(t, self.t, self.a))
+        return self._a_fast(float(t))
 
 
 def load_ftp72(path: str | Path | None = None) -> SpeedTrace:

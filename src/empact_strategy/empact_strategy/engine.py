@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
+from empact_strategy._interp import Table
 from empact_strategy.errors import ParameterError
 
 __all__ = ["RPM", "EngineModel", "EngineParams"]
@@ -126,6 +127,7 @@ class EngineModel:
         n_tab = int(np.ceil(self.omega_max - self.omega_idle)) + 1
         self._w_tab = np.linspace(self.omega_idle, self.omega_max, n_tab)
         self._T_tab = np.asarray(self._wot(self._w_tab))
+        self._wot_fast = Table(self._w_tab, self._T_tab)
 
     # ---------------------------------------------------------------------------------------------
     # Full load and motoring
@@ -145,6 +147,8 @@ class EngineModel:
 
     def full_load_torque(self, omega: ArrayLike) -> ArrayLike:
         """Wide-open-throttle torque T_WOT(ω_e) [N·m] (Figure 7.1, anchors of §A.3)."""
+        if isinstance(omega, float):
+            return self._wot_fast(omega)
         out = np.interp(omega, self._w_tab, self._T_tab)
         return float(out) if np.ndim(omega) == 0 else out
 
@@ -157,6 +161,9 @@ class EngineModel:
     def friction_torque(self, omega: ArrayLike) -> ArrayLike:
         """Friction torque T_fric = FMEP(n)·V_d / 4π [N·m] (assumed Chen–Flynn FMEP)."""
         p = self.params
+        if isinstance(omega, float):
+            kf = omega / (1000.0 * RPM)
+            return (p.fmep[0] + p.fmep[1] * kf + p.fmep[2] * kf * kf) * p.V_d / (4.0 * math.pi)
         k = omega / (1000.0 * RPM)
         fmep = p.fmep[0] + p.fmep[1] * k + p.fmep[2] * k * k
         out = fmep * p.V_d / (4.0 * math.pi)
@@ -179,6 +186,12 @@ class EngineModel:
 
     def torque(self, throttle: ArrayLike, omega: ArrayLike) -> ArrayLike:
         """Engine torque T_e(φ, ω_e) [N·m] from throttle φ ∈ [0, 1] and speed (Figure 7.1(b))."""
+        if isinstance(throttle, float) and isinstance(omega, float):  # scalar fast path
+            phi_s = min(max(throttle, 0.0), 1.0)
+            a_s = self.params.throttle_a0 + self.params.throttle_a1 * omega / (1000.0 * RPM)
+            T0_s = -(self.friction_torque(omega) + self.pumping_torque())
+            g_s = (1.0 - math.exp(-phi_s / a_s)) / (1.0 - math.exp(-1.0 / a_s))
+            return T0_s + (self.full_load_torque(omega) - T0_s) * g_s
         phi = np.minimum(np.maximum(throttle, 0.0), 1.0)
         a = self._progression(omega)
         g = (1.0 - np.exp(-phi / a)) / (1.0 - np.exp(-1.0 / a))
@@ -188,6 +201,11 @@ class EngineModel:
 
     def throttle(self, torque: ArrayLike, omega: ArrayLike) -> ArrayLike:
         """Throttle φ(T_e, ω_e) ∈ [0, 1] that gives torque T_e at speed ω_e (inverse map, §7.3)."""
+        if isinstance(torque, float) and isinstance(omega, float):  # scalar fast path (strategy rate)
+            a_s = self.params.throttle_a0 + self.params.throttle_a1 * omega / (1000.0 * RPM)
+            T0_s = -(self.friction_torque(omega) + self.pumping_torque())
+            g_s = min(max((torque - T0_s) / (self.full_load_torque(omega) - T0_s), 0.0), 1.0)
+            return min(max(-a_s * math.log1p(-g_s * (1.0 - math.exp(-1.0 / a_s))), 0.0), 1.0)
         a = self._progression(omega)
         T0 = self.closed_throttle_torque(omega)
         g = np.minimum(np.maximum((torque - T0) / (self.full_load_torque(omega) - T0), 0.0), 1.0)
@@ -250,6 +268,8 @@ class EngineModel:
         Monotone non-decreasing in φ: more throttle, more power on the E-line, higher speed.
         """
         phi_u, w_u = self._ool_throttle_table
+        if isinstance(throttle, float):
+            return self._ool_fast(throttle)
         out = np.interp(throttle, phi_u, w_u)
         return float(out) if np.ndim(out) == 0 else out
 
@@ -259,3 +279,7 @@ class EngineModel:
         phi = np.maximum.accumulate(np.asarray(self.throttle(T_ool, w_ool)))
         phi_u, idx = np.unique(phi, return_index=True)
         return phi_u, w_ool[idx]
+
+    @cached_property
+    def _ool_fast(self) -> Table:
+        return Table(*self._ool_throttle_table)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from empact_plant.geometry import GeometryParams, positions_from_ratio
+from empact_strategy._interp import Table
 
 __all__ = ["RatioMap"]
 
@@ -24,14 +25,16 @@ class RatioMap:
         self.r_g = np.linspace(geometry.r_g_min, geometry.r_g_max, n)
         x_p, _ = positions_from_ratio(geometry, self.r_g)
         self.x_p = np.asarray(x_p, dtype=float)
+        self._x_of_r = Table(self.r_g, self.x_p)
+        self._r_of_x = Table(self.x_p, self.r_g)
 
     def x_p_of(self, r_g: float) -> float:
         """Primary sheave position x_p [m] at ratio r_g (clamped to LOW…OD), eq. 3.9."""
-        return float(np.interp(r_g, self.r_g, self.x_p))
+        return self._x_of_r(float(r_g))
 
     def r_g_of(self, x_p: float) -> float:
         """Ratio r_g [-] at primary sheave position x_p (clamped to LOW…OD), eq. 3.9–3.10."""
-        return float(np.interp(x_p, self.x_p, self.r_g))
+        return self._r_of_x(float(x_p))
 
     def R_p_of(self, r_g: float) -> float:
         """Primary running radius R_p = x_p / (2 tan β) + R_0 [m], eq. 3.9."""

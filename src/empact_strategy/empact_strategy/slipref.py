@@ -28,6 +28,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from empact_plant.geometry import GeometryParams
+from empact_strategy._interp import Table
 from empact_strategy.errors import ParameterError
 from empact_strategy.ratiomap import RatioMap
 
@@ -75,7 +76,7 @@ class SlipParams:
 
     def optimum(self, r_g: float) -> float:
         """ν_opt(r_g), linear between the LOW, MED and OD values, held outside [-]."""
-        return float(np.interp(r_g, self.ratios, self.nu_opt))
+        return Table(self.ratios, self.nu_opt)(float(r_g))
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,20 +107,28 @@ class PlantTraction:
     params: Any
     """:class:`empact_plant.traction.TractionParams`."""
 
+    def _curve(self, r_g: float) -> tuple[float, float, float]:
+        """(μ_max, C, B) at r_g: the plant's curve μ = μ_max sin(C arctan(B ν)), B = tan(π/2C)/ν_peak,
+        parameters linear in r_g between its nodes (``empact_plant.traction.curve_parameters``;
+        the test compares this scalar copy with the plant's functions)."""
+        tp = self.params
+        nodes = tp.r_g_nodes
+        mu_max = Table(nodes, tp.mu_max)(r_g)
+        nu_pk = Table(nodes, tp.nu_peak)(r_g)
+        C = Table(nodes, tp.shape)(r_g)
+        return mu_max, C, math.tan(math.pi / (2.0 * C)) / nu_pk
+
     def mu(self, nu: float, r_g: float) -> float:
         """μ(ν, r_g) [-] of the plant model."""
-        from empact_plant.traction import traction
-
-        return float(traction(self.params, nu, r_g))
+        mu_max, C, B = self._curve(r_g)
+        return mu_max * math.sin(C * math.atan(B * nu))
 
     def nu(self, mu: float, r_g: float) -> float:
         """Slip on the stable branch where μ is reached [-]; ∞ at or above the curve's peak."""
-        from empact_plant.traction import curve_parameters, slip_for_traction
-
-        mu_max = float(curve_parameters(self.params, r_g)[0])
+        mu_max, C, B = self._curve(r_g)
         if abs(mu) >= mu_max:
             return math.inf
-        return abs(float(slip_for_traction(self.params, abs(mu), r_g)))
+        return math.tan(math.asin(abs(mu) / mu_max) / C) / B
 
 
 class SlipReference:
@@ -140,8 +149,7 @@ class SlipReference:
     def table(self, r_g: float, T_p: float) -> float:
         """Tabulated slip reference before the floor [-] (LOW/MED/OD tables, linear in r_g and |T_p|)."""
         p = self.params
-        fraction = float(np.interp(abs(T_p), p.load_Nm, p.load_fraction))
-        return p.optimum(r_g) * fraction
+        return p.optimum(r_g) * Table(p.load_Nm, p.load_fraction)(abs(T_p))
 
     def floor_limit(self, r_g: float, T_p: float) -> float:
         """Largest slip with F_s ≥ F_s,min at this load: μ⁻¹(|T_p| cos β / (2 R_p F_s,min)) [-]."""

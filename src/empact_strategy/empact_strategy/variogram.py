@@ -113,11 +113,33 @@ class Variogram:
         locked and no slip.
         """
         p = self.params
+        if isinstance(throttle, float) and isinstance(omega_s, float):
+            return self._ratio_scalar(throttle, omega_s)
         w_s = np.maximum(np.asarray(omega_s, dtype=float), 0.0)
         v = self.driveline.vehicle_speed(w_s)
         w_des = np.asarray(self.desired_engine_speed(throttle, v))
         out = np.clip(w_s / w_des, p.r_g_low, p.r_g_od_limit)
         return float(out) if out.ndim == 0 else out
+
+    def _eco_scalar(self, phi: float, v: float) -> float:
+        p = self.params
+        n_ool = float(self.engine.ool_speed_for_throttle(phi)) / RPM
+        return min(max(p.n_floor_rpm + p.k_throttle_rpm * phi, n_ool) + p.k_speed_rpm_per_mps * v, p.n_ceiling_rpm)
+
+    def _ratio_scalar(self, throttle: float, omega_s: float) -> float:
+        """Scalar :meth:`ratio_reference` (the same formulas without arrays, for the strategy rate)."""
+        p = self.params
+        phi = min(max(throttle, 0.0), 1.0)
+        w_s = max(omega_s, 0.0)
+        v = w_s * self.driveline.i_FDR * self.driveline.r_wheel
+        if phi < p.throttle_brake:
+            n = self._eco_scalar(p.throttle_brake, v) + p.dn_brake_rpm * (1.0 - phi / p.throttle_brake)
+        else:
+            eco = self._eco_scalar(phi, v)
+            w = min(max((phi - p.throttle_low) / (1.0 - p.throttle_low), 0.0), 1.0)
+            n = eco + w * (p.n_ceiling_rpm - eco)
+        w_des = min(n, p.n_ceiling_rpm) * RPM
+        return min(max(w_s / w_des, p.r_g_low), p.r_g_od_limit)
 
     def engine_speed(self, throttle: ArrayLike, v: ArrayLike) -> ArrayLike:
         """Engine speed the variogram gives at vehicle speed v, ω_e = ω_s / r_g,ref [rad/s] (Figure 7.2)."""

@@ -13,6 +13,7 @@ load-side inertia that the load motor must complement to emulate the vehicle mas
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -63,6 +64,8 @@ class RoadLoad:
     def force(self, v: ArrayLike) -> ArrayLike:
         """Road-load force F_road(v) [N] opposing forward motion; rolling resistance fades in below 0.5 m/s
         (tanh) so that it is zero at standstill and continuous."""
+        if isinstance(v, float):
+            return self.mass * G * self.f_roll * math.tanh(v / 0.5) + 0.5 * self.rho_air * self.cdA * v * abs(v)
         v_arr = np.asarray(v, dtype=float)
         out = self.mass * G * self.f_roll * np.tanh(v_arr / 0.5) + 0.5 * self.rho_air * self.cdA * v_arr * np.abs(v_arr)
         return float(out) if np.ndim(out) == 0 else out
