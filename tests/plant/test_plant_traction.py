@@ -158,3 +158,11 @@ def test_slip_for_torque_inverts_eq_3_24(r_g: float) -> None:
         assert tr.slip_for_torque(TP, r_g * T_s, 12e3, r_g, R_p, G.beta) == pytest.approx(nu, rel=1e-9)
     with pytest.raises(ParameterError):
         tr.slip_for_torque(TP, 10.0, 0.0, r_g, R_p, G.beta)
+
+
+def test_belt_damping_turns_small_negative_at_4_percent_slip_figure_b2() -> None:
+    # Figure B.2 (r_g0 = 1): c_br ∝ μ'(ν) goes from positive at ν → 0 to small negative at ν = 4 %.
+    slope0 = tr.traction_slope(TP, 0.0, 1.0)
+    slope4 = tr.traction_slope(TP, 0.04, 1.0)
+    assert slope0 > 0.0
+    assert -0.05 * slope0 < slope4 < 0.0
