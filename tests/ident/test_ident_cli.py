@@ -59,12 +59,14 @@ def test_realize_needs_the_pulse_length(tmp_path: Path) -> None:
 
 
 def test_design_hinf_reference_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = _parse(["design", "hinf", "--reference", "--reduce", "6", "12", "--out", str(tmp_path), "--json"])
+    args = _parse(["design", "hinf", "--reference", "--no-mimo", "--reduce", "6", "12", "--out", str(tmp_path),
+                   "--json"])
     assert args.func(args) == 0
     out = json.loads(capsys.readouterr().out)
     assert 0.8 < out["gamma"]["K1"] < 1.3
     assert out["order"]["K3"] == 12
     assert Path(out["files"]["K1"]).is_file()
+    assert "MIMO" not in out["gamma"]
     bare = _parse(["design", "hinf"])
     with pytest.raises(DataError, match="plant"):
         bare.func(bare)

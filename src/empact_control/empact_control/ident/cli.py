@@ -3,6 +3,7 @@
 * ``ident example [--json] [--out DIR]`` — the §5.2 impulse-vs-step example (Figures 5.2–5.4).
 * ``ident realize FILE [--order N] [--method impulse|step] [--pulse-length L]`` — averaged pulse
   responses (CSV or NPZ) → discrete state-space model (NPZ) and a Bode figure.
+* ``ident rig [--ratios …]`` — identification step 1 of §5.3 on the linearized rig (P11/P22 shapes).
 * ``design hinf [--fbw1 HZ --fbw3 HZ] [--plant FILE | --reference] [--out DIR]`` — decentralized and
   MIMO H∞ S/KS designs with the weights of eq. 6.3–6.5, exported as controller parameters.
 """
@@ -63,6 +64,17 @@ def register(subparsers: Any) -> None:
     rz.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rz.set_defaults(func=_cmd_realize)
 
+    rg = isub.add_parser(
+        "rig", help="identification step 1 (§5.3) on the linearized rig at several ratios",
+        description="K1 closed, K2 = K3 = 0; 10-sample unit pulses on p1 and p2; realization of [S; PS] "
+        "and P = PS·S⁻¹; reports per ratio the P11/P22 shapes (slopes, peaks, dips) and max |λ11 − 1|.",
+    )
+    rg.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
+    rg.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0], help="r_g values")
+    rg.add_argument("--out", type=Path, default=None, help="directory for the Bode figure and models")
+    rg.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    rg.set_defaults(func=_cmd_rig)
+
     design = subparsers.add_parser(
         "design", help="control design on identified models (thesis §6.1)",
         description="Loop-shaping analysis and H∞ mixed-sensitivity design (thesis §6.1).",
@@ -82,6 +94,7 @@ def register(subparsers: Any) -> None:
                      help="use the P_ω-shaped reference plant (assumed gains, see ident.design.reference_plant)")
     hi.add_argument("--reduce", type=int, nargs=2, metavar=("N1", "N3"), default=None,
                     help="balanced reduction of K1 and K3 to these orders")
+    hi.add_argument("--no-mimo", action="store_true", help="skip the MIMO design (the slowest synthesis)")
     hi.add_argument("--out", type=Path, default=Path("out/design"), help="output directory (default out/design)")
     hi.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     hi.set_defaults(func=_cmd_hinf)
@@ -215,6 +228,28 @@ def _cmd_realize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_rig(args: argparse.Namespace) -> int:
+    from empact_control.ident.rig import identify_step1, plot_step1
+    from empact_plant.params import load_params
+
+    res = identify_step1(load_params(args.config), tuple(args.ratios))
+    summary: dict[str, Any] = {}
+    for r_g, r in res.items():
+        summary[f"r_g={r_g:g}"] = {k: v for k, v in r.items() if k != "model"}
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        summary["figure"] = str(plot_step1(res, args.out / "ident_step1_plant.png"))
+        for r_g, r in res.items():
+            a, b, c, d = r["model"].plant
+            np.savez(args.out / f"plant_step1_rg{r_g:g}.npz", A=a, B=b, C=c, D=d, dt=r["model"].h.dt)
+    if args.json:
+        _emit(summary, True)
+    else:
+        for key, val in summary.items():
+            print(f"{key}: {val}")
+    return 0
+
+
 def _load_plant(path: Path) -> Any:
     import control
 
@@ -250,7 +285,7 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
     else:
         raise DataError("plant", None, "give --plant FILE.npz (e.g. from 'ident realize') or --reference")
     d1, d3, g22 = decentralized_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
-    dm = mimo_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
+    dm = None if args.no_mimo else mimo_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
     k1, k3 = d1.k, d3.k
     if args.reduce is not None:
         k1, k3 = reduce_controller(k1, args.reduce[0]), reduce_controller(k3, args.reduce[1])
@@ -258,12 +293,16 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
     files = {
         "K1": export_controller(k1, out / "k1_hinf.yaml", meta={"gamma": d1.gamma, "loop": "K1", "f_bw_hz": args.fbw1}),
         "K3": export_controller(k3, out / "k3_hinf.yaml", meta={"gamma": d3.gamma, "loop": "K3", "f_bw_hz": args.fbw3}),
-        "MIMO": export_controller(dm.k, out / "k_mimo_hinf.npz", meta={"gamma": dm.gamma, "loop": "MIMO"}),
     }
+    gamma = {"K1": d1.gamma, "K3": d3.gamma}
+    order = {"K1": int(k1.nstates), "K3": int(k3.nstates)}
+    if dm is not None:
+        files["MIMO"] = export_controller(dm.k, out / "k_mimo_hinf.npz", meta={"gamma": dm.gamma, "loop": "MIMO"})
+        gamma["MIMO"], order["MIMO"] = dm.gamma, int(dm.k.nstates)
     summary: dict[str, Any] = {
         "plant": source,
-        "gamma": {"K1": d1.gamma, "K3": d3.gamma, "MIMO": dm.gamma},
-        "order": {"K1": int(k1.nstates), "K3": int(k3.nstates), "MIMO": int(dm.k.nstates)},
+        "gamma": gamma,
+        "order": order,
         "K1_loop": loop_margins(k1 * plant[0, 0]),
         "K3_loop": loop_margins(k3 * g22),
         "files": {k: str(v) for k, v in files.items()},

@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ def plant_from_closed_loop(
     return a, h.B @ d_u_inv, c_y - d_y @ d_u_inv @ c_u, d_y @ d_u_inv
 
 
-def plant_frequency_response(s_f: Array, ps_f: Array) -> Array:
+def plant_frequency_response(s_f: CArray, ps_f: CArray) -> CArray:
     """Frequency-wise P = PS·S⁻¹ for (nf, nu, nu) S and (nf, ny, nu) PS."""
     return np.asarray(np.einsum("fij,fjk->fik", ps_f, np.linalg.inv(s_f)))
 
@@ -145,15 +146,15 @@ class ClosedLoopModel:
     pulse_responses: Array
     plant: tuple[Array, Array, Array, Array] = field(repr=False)
 
-    def responses(self, f_hz: Array) -> tuple[Array, Array, Array]:
+    def responses(self, f_hz: Array) -> tuple[CArray, CArray, CArray]:
         """(S, PS, P) frequency responses at f [Hz]: shapes (nf, nu, nu), (nf, ny, nu), (nf, ny, nu)."""
         hf = self.h.frequency_response(f_hz)
         s_f, ps_f = hf[:, : self.n_u], hf[:, self.n_u :]
         a, b, c, d = self.plant
         z = np.exp(1j * 2.0 * np.pi * np.asarray(f_hz, dtype=float) * self.h.dt)
         eye = np.eye(a.shape[0])
-        p_f = np.array([c @ np.linalg.solve(zk * eye - a, b) + d for zk in z])
-        return s_f, ps_f, p_f
+        p_f = np.array([c @ np.linalg.solve(zk * eye - a, b) + d for zk in z], dtype=complex)
+        return s_f.astype(complex), ps_f.astype(complex), p_f
 
 
 def identify_operating_point(

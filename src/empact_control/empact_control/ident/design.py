@@ -90,23 +90,40 @@ def lowpass2(f_hz: float, zeta: float = 1.0 / math.sqrt(2.0)) -> control.Transfe
     return control.tf([w * w], [1.0, 2.0 * zeta * w, w * w])
 
 
-def loop_margins(loop: Any) -> dict[str, float]:
+def loop_margins(loop: Any, f_hz: Array | None = None) -> dict[str, float]:
     """Gain margin [dB], phase margin [deg], crossover frequencies [Hz] and −3 dB |S| bandwidth [Hz].
 
-    ``bandwidth_hz`` is the lowest frequency where |S(jω)| = 1/√2 (rising from below).
+    Evaluated on a dense frequency grid (default 0.01 Hz … 1 kHz, or below the Nyquist frequency of a
+    discrete loop), robust for the high-order loops of identified models: crossover = first
+    frequency where |L| falls through 1, phase margin = 180° + ∠L there (∠L in (−180°, 180°]), gain
+    margin = −|L| in dB where L first crosses the negative real axis inside the unit circle (the gain
+    increase that destabilizes; crossings with |L| > 1 of conditionally stable loops are skipped),
+    ``bandwidth_hz`` = lowest frequency where |S| = |1/(1 + L)| reaches 1/√2.
     """
-    gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(loop)
-    f = np.logspace(-2, 3, 2000)
-    lf = np.asarray(loop(1j * 2 * np.pi * f), dtype=complex).reshape(-1)
+    dt = float(getattr(loop, "dt", 0) or 0)
+    if f_hz is None:
+        f_max = 1e3 if dt == 0.0 else 0.499 / dt
+        f_hz = np.logspace(-2, np.log10(f_max), 6000)
+    f = np.asarray(f_hz, dtype=float)
+    x = np.exp(1j * 2 * np.pi * f * dt) if dt else 1j * 2 * np.pi * f
+    lf = np.asarray(loop(x), dtype=complex).reshape(-1)
+    mag = np.abs(lf)
+    nan = float("nan")
+    down = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))[0]
+    i_c = int(down[0]) if down.size else None
+    # phase crossover: L crosses the negative real axis (imaginary part changes sign with Re L < 0)
+    neg = np.nonzero(
+        (np.sign(lf.imag[:-1]) != np.sign(lf.imag[1:])) & (lf.real[:-1] < 0.0) & (mag[:-1] < 1.0)
+    )[0]
+    i_p = int(neg[0]) if neg.size else None
     s_mag = np.abs(1.0 / (1.0 + lf))
     above = np.nonzero(s_mag >= 1.0 / math.sqrt(2.0))[0]
-    bw = float(f[above[0]]) if above.size else float("nan")
     return {
-        "gain_margin_db": float(20.0 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else float("inf"),
-        "phase_margin_deg": float(pm),
-        "crossover_hz": float(wgc / (2 * np.pi)),
-        "phase_crossover_hz": float(wpc / (2 * np.pi)),
-        "bandwidth_hz": bw,
+        "gain_margin_db": float(-20.0 * np.log10(mag[i_p])) if i_p is not None else float("inf"),
+        "phase_margin_deg": float(180.0 + np.degrees(np.angle(lf[i_c]))) if i_c is not None else nan,
+        "crossover_hz": float(f[i_c]) if i_c is not None else nan,
+        "phase_crossover_hz": float(f[i_p]) if i_p is not None else nan,
+        "bandwidth_hz": float(f[above[0]]) if above.size else nan,
     }
 
 

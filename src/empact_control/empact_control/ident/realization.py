@@ -156,7 +156,7 @@ class Realization:
         """The realization as a python-control discrete StateSpace."""
         return control.ss(self.A, self.B, self.C, self.D, self.dt)
 
-    def frequency_response(self, f_hz: Array) -> Array:
+    def frequency_response(self, f_hz: Array) -> NDArray[np.complex128]:
         """Ĥ(e^{jωdt}) at the frequencies f [Hz]: shape (nf, ny, nu)."""
         z = np.exp(1j * 2.0 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
         n = self.A.shape[0]

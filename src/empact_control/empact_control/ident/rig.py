@@ -1,0 +1,238 @@
+"""Pulse experiments on the simulated rig's linearization, for the identification steps of §5.3–5.4.
+
+:class:`LinearRigRunner` is a :class:`~empact_control.ident.closedloop.PulseRunner` over
+:func:`empact_control.loops.plant_at` — the rig linearized at an operating ratio (App. B.4, ω_p held by
+the drive PI, ZOH at 1 kHz, inputs [T_mp, T_ms], outputs [θ_mp, ω_ms, ν]) — in closed loop with the
+control helper's K1 (and K2 in step 2) from :mod:`empact_control.design`, Tustin-discretized at 1 kHz.
+Pulses p1, p2 are added to the controller outputs (Figure 5.5); the records are the stacked
+[T_mp, T_ms, θ_mp, ω_ms] (step 1) or [T_mp, T_ms, θ_mp, ν] (step 2), with optional white
+measurement noise on the two plant outputs (seeded). The nonlinear plant core (empact_plant.model,
+not yet available) would plug in through the same protocol.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from empact_control.ident.closedloop import PulseRecord
+from empact_control.ident.errors import DataError
+
+__all__ = ["LinearRigRunner", "bode_features", "closed_loop_pulse_system", "identify_step1", "plot_step1"]
+
+Array = NDArray[np.float64]
+DT = 1e-3  # the thesis' 1 kHz (§5.1)
+
+
+def _k_ss(design: Any, dt: float) -> control.StateSpace:
+    return control.ss(control.sample_system(control.tf(list(design.num), list(design.den)), dt, method="tustin"))
+
+
+def closed_loop_pulse_system(
+    plant: control.StateSpace, k1: control.StateSpace, k2: control.StateSpace | None, *, slip_output: bool
+) -> control.StateSpace:
+    """Discrete map p = [p1, p2] → [T_mp, T_ms, θ_mp, ω_ms or ν] with u = p − [K1 θ_mp; K2 ω_ms].
+
+    ``plant`` has inputs [T_mp, T_ms] and outputs [θ_mp, ω_ms, ν] (D = 0); K2 = None leaves loop 2 open.
+    """
+    ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
+    ks = [k1] + ([k2] if k2 is not None else [])
+    n = ap.shape[0]
+    blocks_a = [ap]
+    # controller j reads plant output j (θ_mp for K1, ω_ms for K2) and writes input j
+    a_k = [np.asarray(k.A, dtype=float) for k in ks]
+    b_k = [np.asarray(k.B, dtype=float) for k in ks]
+    c_k = [np.asarray(k.C, dtype=float) for k in ks]
+    d_k = [float(np.asarray(k.D).item()) for k in ks]
+    nk = [a.shape[0] for a in a_k]
+    ntot = n + sum(nk)
+    # u = p + Cu x_total
+    cu = np.zeros((2, ntot))
+    off = n
+    for j in range(len(ks)):
+        cu[j, :n] = -d_k[j] * cp[j]
+        cu[j, off : off + nk[j]] = -c_k[j]
+        off += nk[j]
+    a = np.zeros((ntot, ntot))
+    a[:n, :n] = ap
+    a[:n] += bp @ cu
+    off = n
+    for j in range(len(ks)):
+        a[off : off + nk[j], :n] = b_k[j] @ cp[[j]]
+        a[off : off + nk[j], off : off + nk[j]] = a_k[j]
+        off += nk[j]
+    del blocks_a
+    b = np.zeros((ntot, 2))
+    b[:n] = bp
+    y_rows = np.zeros((2, ntot))
+    y_rows[0, :n] = cp[0]
+    y_rows[1, :n] = cp[2] if slip_output else cp[1]
+    c = np.vstack([cu, y_rows])
+    d = np.vstack([np.eye(2), np.zeros((2, 2))])
+    return control.ss(a, b, c, d, plant.dt)
+
+
+@dataclass
+class LinearRigRunner:
+    """Pulse runner on the linearized rig; ``op`` is the geometric ratio r_g of the operating point.
+
+    ``step``: "step1" (K1 closed, K2 = K3 = 0) or "step2" (K1, K2 closed, slip output). ``noise_std``:
+    white noise [θ_mp rad, ω_ms rad/s or ν −] added to the recorded plant outputs per repetition.
+    In step 2 the recorded u_2 is the total T_ms, so P = PS·S⁻¹ is the plant [T_mp, T_ms] → [θ_mp, ν];
+    P_ω of §5.4.2 (K2 inside the box) follows from it by closing the ω_ms loop.
+    """
+
+    params: Any
+    step: str = "step1"
+    n_samples: int = 1000
+    n_pre: int = 50
+    noise_std: tuple[float, float] = (0.0, 0.0)
+    seed: int = 0
+    omega_p: float = 200.0
+    T_load: float = -50.0
+
+    def __post_init__(self) -> None:
+        if self.step not in ("step1", "step2"):
+            raise DataError("step", self.step, "must be 'step1' or 'step2'")
+        if self.n_samples < 50 or not 0 <= self.n_pre < self.n_samples // 2:
+            raise DataError("n_samples/n_pre", (self.n_samples, self.n_pre), "need N >= 50 and n_pre < N/2")
+        self._rng = np.random.default_rng(self.seed)
+        self._cache: dict[float, tuple[control.StateSpace, control.StateSpace]] = {}
+
+    def systems(self, r_g: float) -> tuple[control.StateSpace, control.StateSpace]:
+        """(plant [T_mp, T_ms] → [θ_mp, ω_ms, ν], closed-loop pulse system) at r_g (cached)."""
+        key = float(r_g)
+        if key not in self._cache:
+            from empact_control.config import ControllerConfig
+            from empact_control.design import k1_design, k2_design
+            from empact_control.loops import plant_at
+
+            cfg = ControllerConfig()
+            plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, dt=DT)
+            k1 = _k_ss(k1_design(cfg), DT)
+            k2 = _k_ss(k2_design(cfg), DT) if self.step == "step2" else None
+            cl = closed_loop_pulse_system(plant, k1, k2, slip_output=self.step == "step2")
+            if np.max(np.abs(cl.poles())) >= 1.0:
+                raise DataError("closed loop", f"r_g = {key}", f"{self.step} loop is unstable")
+            self._cache[key] = (plant, cl)
+        return self._cache[key]
+
+    def __call__(
+        self, op: Any, input_index: int, pulse_length: int, amplitude: float, repetitions: int
+    ) -> PulseRecord:
+        """Simulate ``repetitions`` pulses of ``pulse_length`` samples and ``amplitude`` on p_{input+1}."""
+        if input_index not in (0, 1):
+            raise DataError("input_index", input_index, "must be 0 (p1) or 1 (p2)")
+        _plant, cl = self.systems(float(op))
+        n = self.n_samples
+        u = np.zeros((2, n))
+        u[input_index, self.n_pre : self.n_pre + pulse_length] = amplitude
+        t = np.arange(n) * DT
+        y = np.asarray(control.forced_response(cl, T=t, U=u).outputs, dtype=float).T  # (N, 4)
+        reps = np.repeat(y[None], repetitions, axis=0)
+        sd = np.asarray(self.noise_std, dtype=float)
+        if np.any(sd > 0.0):
+            reps[:, :, 2:] += sd[None, None, :] * self._rng.standard_normal((repetitions, n, 2))
+        return PulseRecord(responses=reps, dt=DT, pulse_length=pulse_length, amplitude=amplitude,
+                           n_pre=self.n_pre, names=("T_mp", "T_ms", "theta_mp",
+                                                    "nu" if self.step == "step2" else "omega_ms"))
+
+
+def bode_features(f_hz: Array, g: NDArray[np.complex128], *, prominence_db: float = 2.0) -> dict[str, Any]:
+    """Shape of a frequency response: low-frequency slope [dB/decade] over 0.2–2 Hz, slope over 20–40 Hz,
+    resonance peaks and anti-resonance dips [Hz] (local extrema of |g| with ``prominence_db``)."""
+    from scipy.signal import find_peaks
+
+    f = np.asarray(f_hz, dtype=float)
+    db = 20.0 * np.log10(np.abs(np.asarray(g)))
+
+    def slope(a: float, b: float) -> float:
+        m = (f >= a) & (f <= b)
+        if m.sum() < 3:
+            return float("nan")
+        return float(np.polyfit(np.log10(f[m]), db[m], 1)[0])
+
+    peaks, _ = find_peaks(db, prominence=prominence_db)
+    dips, _ = find_peaks(-db, prominence=prominence_db)
+    return {
+        "slope_0p2_2hz_db_per_dec": slope(0.2, 2.0),
+        "slope_20_40hz_db_per_dec": slope(20.0, 40.0),
+        "peaks_hz": [float(x) for x in f[peaks]],
+        "dips_hz": [float(x) for x in f[dips]],
+    }
+
+
+def identify_step1(
+    params: Any,
+    ratios: tuple[float, ...] = (0.5, 1.0, 2.0),
+    *,
+    n_samples: int = 400,
+    hankel_size: int = 150,
+    repetitions: int = 1,
+    noise_std: tuple[float, float] = (0.0, 0.0),
+    seed: int = 0,
+) -> dict[float, dict[str, Any]]:
+    """Identification step 1 of §5.3 on the linearized rig at each ratio (10-sample unit pulses).
+
+    Per ratio: the identified model (``model``), the max relative error of P11 / P22 against the
+    linearization over 0.5–100 Hz, the Bode features of P11 and P22, and max |λ11 − 1| (eq. 5.23).
+    """
+    from empact_control.ident.closedloop import identify_operating_point
+    from empact_control.ident.interaction import frequency_response, rga_lambda11
+
+    runner = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed)
+    f_err = np.logspace(np.log10(0.5), 2.0, 60)
+    f_feat = np.logspace(-1.0, np.log10(450.0), 1500)
+    out: dict[float, dict[str, Any]] = {}
+    for r_g in ratios:
+        model = identify_operating_point(
+            runner, r_g, pulse_length=10, amplitude=1.0, repetitions=repetitions,
+            hankel_size=hankel_size, max_order=60, threshold_db=-120.0,
+        )
+        plant, _ = runner.systems(r_g)
+        truth = frequency_response(plant, f_err)[:, :2, :]
+        p_err = model.responses(f_err)[2]
+        rel = np.abs(p_err - truth) / np.abs(truth)
+        p_f = model.responses(f_feat)[2]
+        out[r_g] = {
+            "model": model,
+            "order": model.h.order,
+            "max_rel_err_p11": float(rel[:, 0, 0].max()),
+            "max_rel_err_p22": float(rel[:, 1, 1].max()),
+            "p11": bode_features(f_feat, p_f[:, 0, 0]),
+            "p22": bode_features(f_feat, p_f[:, 1, 1]),
+            "max_abs_lambda11_minus_1": float(np.max(np.abs(rga_lambda11(p_f) - 1.0))),
+        }
+    return out
+
+
+def plot_step1(results: dict[float, dict[str, Any]], path: Any) -> Any:
+    """Figure 5.11 analogue: |P_ij| of the identified plant at each ratio; returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    f = np.logspace(-1.0, np.log10(450.0), 600)
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    styles = ["-", "-.", ":"]
+    for k, (r_g, res) in enumerate(results.items()):
+        p_f = res["model"].responses(f)[2]
+        for i in range(2):
+            for j in range(2):
+                ax[i, j].semilogx(f, 20 * np.log10(np.abs(p_f[:, i, j])), styles[k % 3], label=f"r_g = {r_g:g}")
+    names = [["P11: T_mp → θ_mp", "P12: T_ms → θ_mp"], ["P21: T_mp → ω_ms", "P22: T_ms → ω_ms"]]
+    for i in range(2):
+        for j in range(2):
+            ax[i, j].set(title=names[i][j], ylabel="[dB]")
+            ax[1, j].set(xlabel="f [Hz]")
+    ax[0, 0].legend()
+    fig.suptitle("Identification step 1 on the linearized rig (K1 closed, K2 = K3 = 0)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,52 @@
+"""Identification step 1 (§5.3) on the linearized rig at r_g 0.5 / 1 / 2, with the control helper's K1."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("empact_control.loops")
+pytest.importorskip("empact_plant.linear")
+
+from empact_control.ident.errors import DataError
+from empact_control.ident.rig import LinearRigRunner, identify_step1
+from empact_plant.params import load_params
+
+
+@pytest.fixture(scope="module")
+def step1() -> dict:
+    return identify_step1(load_params("rig-p2"))
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+def test_step1_recovers_the_linearized_plant(step1: dict, r_g: float) -> None:
+    """P = PS·S⁻¹ from closed-loop pulses matches the linearization within 3 % over 0.5–100 Hz."""
+    res = step1[r_g]
+    assert res["max_rel_err_p11"] < 0.03
+    assert res["max_rel_err_p22"] < 0.03
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+def test_step1_shows_the_section_5_4_shapes(step1: dict, r_g: float) -> None:
+    """The §5.4.1 features that the simulated rig has (see the report for those it lacks).
+
+    P11: −1 slope at low frequency. P22: a mode near 8 Hz, −1 slope above it, and a resonance
+    between 60 and 90 Hz (thesis 65 Hz); at r_g = 1 also the +1 slope at low frequency.
+    """
+    p11, p22 = step1[r_g]["p11"], step1[r_g]["p22"]
+    assert p11["slope_0p2_2hz_db_per_dec"] == pytest.approx(-20.0, abs=3.0)
+    assert any(6.0 <= f <= 12.0 for f in p22["peaks_hz"])
+    assert -32.0 < p22["slope_20_40hz_db_per_dec"] < -15.0
+    assert any(60.0 <= f <= 90.0 for f in p22["peaks_hz"])
+    if r_g == 1.0:
+        assert p22["slope_0p2_2hz_db_per_dec"] == pytest.approx(20.0, abs=3.0)
+
+
+def test_runner_records_and_validates() -> None:
+    run = LinearRigRunner(load_params("rig-p2"), n_samples=200, noise_std=(1e-4, 1e-2), seed=3)
+    rec = run(1.0, 1, 10, 0.5, 4)
+    assert rec.responses.shape == (4, 200, 4)
+    assert np.allclose(rec.responses[:, : run.n_pre], 0.0, atol=0.1)  # quiet before the pulse (noise only)
+    assert np.allclose(rec.responses[0, run.n_pre : run.n_pre + 10, 1], 0.5, atol=1e-9)  # K2 = 0: T_ms = p2
+    with pytest.raises(DataError, match="input_index"):
+        run(1.0, 2, 10, 0.5, 1)
