@@ -163,11 +163,14 @@ def _floor_loop(graph: GraphPattern, context: Context) -> None:
     handles = [s.handle for s in subs]
     ws = _rclpy.WaitSet(len(handles), 0, 0, 0, 0, 0, context.handle)
     graph.publish_tick()
-    while not graph.done:
+    expected = 5 * (graph.ticks + 1)
+    while not graph.done or graph.recorded < expected:  # the recorder may take the last answers last
         ws.clear_entities()
         for h in handles:
             ws.add_subscription(h)
-        ws.wait(-1)
+        ws.wait(-1 if not graph.done else 1_000_000_000)
+        if graph.done and not ws.get_ready_entities("subscription"):
+            break
         for ptr in ws.get_ready_entities("subscription"):
             handle, msg_type, raw, callback = entries[ptr]
             while True:
@@ -201,8 +204,12 @@ def run_variant(variant: str, ticks: int, domain_id: int) -> dict[str, Any]:
                 raise RuntimeError(f"{variant}: stopped at tick {graph.tick} of {ticks}")
         wall = time.perf_counter() - start
         expected = 5 * (graph.ticks + 1)
-        if graph.recorded < expected - 5:
-            raise RuntimeError(f"{variant}: recorder took {graph.recorded} messages, expected ~{expected}")
+        if executor is not None:  # the plant's last answer may come before the recorder's copies of it
+            deadline = time.monotonic() + 2.0
+            while graph.recorded < expected and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+        if graph.recorded != expected:
+            raise RuntimeError(f"{variant}: recorder took {graph.recorded} messages, expected {expected}")
         return {"stamps_ns": graph.stamps_ns, "wall_s": wall, "recorded": graph.recorded,
                 "recorded_bytes": graph.recorded_bytes}
     finally:

@@ -458,3 +458,21 @@ def test_shutdown_from_a_callback(env: Env) -> None:
     assert not thread.is_alive()
     assert count[0] == 3
     assert env.executor.get_nodes() == []
+
+
+@pytest.mark.parametrize("variant", ["lean", "single", "floor"])
+def test_lockstep_pattern_of_the_benchmark(variant: str) -> None:
+    """The benchmark's graph pattern completes every tick and records every message with each loop."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    try:
+        import bench_messaging
+    finally:
+        sys.path.pop(0)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    domain = int(os.environ.get("EMPACT_TEST_DOMAIN") or 1 + os.getpid() % 100)
+    run = bench_messaging.run_variant(variant, 100, domain)
+    assert len(run["stamps_ns"]) == 101  # ticks 0..100, each published after all three answers to the last
+    assert run["recorded"] == 5 * 101  # the raw recorder took every message of the five topics
