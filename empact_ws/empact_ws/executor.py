@@ -1,21 +1,29 @@
 """A lean single-threaded rclpy executor for the 1 kHz graph (SPEC §10, issue 8).
 
 Why: for the graph's per-tick message pattern rclpy's ``SingleThreadedExecutor`` spends most of a tick
-in its own bookkeeping — it rebuilds the wait set (one ``with handle`` per entity, a new
-``_rclpy.WaitSet``) on every iteration, wraps every callback in a ``Task`` around a coroutine, and
-executes one callback per wait. :class:`LeanExecutor` keeps the same public semantics and avoids that:
+in its own bookkeeping — every iteration it rebuilds the wait set over every entity of every node (one
+``with handle`` each, a new ``_rclpy.WaitSet``; a default node has seven parameter/type services and
+several QoS event handlers), wraps every callback in a ``Task`` around a coroutine, and executes one
+callback per wait. :class:`LeanExecutor` keeps the public semantics and avoids that:
 
-* the entity lists, the held handles and the ``_rclpy.WaitSet`` are built once per *graph change*
-  (a node added or removed, an entity created or destroyed: anything that calls :meth:`wake`); each
-  iteration only re-arms the wait set (``rcl_wait`` clears the entries that were not ready, so every
-  entity is re-added — one C call each);
+* the entity tables, the held handles and the wait sets are built once per *graph change* (a node
+  added or removed, an entity created or destroyed: anything that calls :meth:`wake`); an iteration
+  only re-arms the *hot* wait set — subscriptions, timers, guard conditions — since ``rcl_wait``
+  nulls the entries that were not ready;
+* the *cold* entities (services, clients, QoS events, other waitables) sit in a second wait set that a
+  helper thread waits on; when one is ready it wakes the spinning thread through a guard condition and
+  the spinning thread runs it, so they cost nothing per iteration yet still wake the executor at once
+  (subscription QoS events are polled at 10 Hz instead, see :data:`COLD_POLL_NS`);
 * after a wait, every ready timer fires, every ready subscription is drained (up to
-  ``max_take_per_pass`` messages each) and every triggered guard condition's callback runs, all in one
-  pass and inline: a plain function callback is called directly, with no ``Task`` or coroutine;
-* coroutine callbacks, services, clients and other waitables (QoS event handlers) are rare and go
-  through the base class's ``Task`` machinery unchanged, so ``async`` callbacks and futures still work;
+  ``max_take_per_pass`` messages each) and every triggered guard condition's callback runs, in one pass
+  and inline: a plain function is called directly, with no ``Task`` or coroutine;
+* coroutine callbacks, services, clients and waitables go through the base class's ``Task`` machinery
+  unchanged, so ``async`` callbacks, ``create_task`` and futures work as before;
 * shutdown (of the executor or of the context) and ``destroy_node`` while spinning stop cleanly, and an
   exception raised by a callback propagates out of ``spin_once``/``spin`` as with the stock executor.
+
+Measured by ``bench/bench_messaging.py`` (see bench/README.md): ~150 µs per lockstep tick against ~910 µs
+for the stock executor and ~135 µs for a bare wait-set loop over the same subscriptions.
 
 Differences from ``SingleThreadedExecutor``, all harmless for a single thread:
 
@@ -23,9 +31,10 @@ Differences from ``SingleThreadedExecutor``, all harmless for a single thread:
 * callback groups are not consulted for the inline callbacks (one thread runs one callback at a time,
   so every group's exclusion holds anyway); a suspended coroutine callback does not block the other
   callbacks of its mutually exclusive group;
-* handles of the entities in the wait set stay "in use" between iterations, so an entity destroyed
+* handles of the entities in the wait sets stay "in use" between iterations, so an entity destroyed
   while the executor holds it is freed at the next rebuild (triggered by the destroy itself), at
-  :meth:`LeanExecutor.shutdown`, or when the context shuts down.
+  :meth:`LeanExecutor.shutdown`, or when the context shuts down;
+* subscription QoS events (incompatible QoS/type, lost messages) reach their callbacks within 0.1 s.
 
 Use :func:`make_executor` to choose between ``"lean"`` (default for ``empact run``) and the stock
 ``"single"`` for comparison.
@@ -230,7 +239,7 @@ class _Plan:
         """Helper thread: wait on the cold set, poll the subscription events, hand over what is ready.
 
         A subscription's QoS events share the DDS reader's status condition with its data, so a wait set
-        holding them wakes on every message; they are polled every :data:`COLD_POLL_S` instead.
+        holding them wakes on every message; they are polled every :data:`COLD_POLL_NS` instead.
         """
         ws, poll = self.cold_ws, self.poll_ws
         try:
@@ -279,6 +288,8 @@ class _Plan:
     def _hand_over(self, work: list[tuple[Any, Node, str]]) -> None:
         self.cold_work = work
         self.resume.clear()
+        if self.stop:  # close() sets stop before resume, so one of the two is seen
+            return
         self.cold_flag.set()
         self.cold_ready_gc.trigger_guard_condition()
         self.resume.wait()
