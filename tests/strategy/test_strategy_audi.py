@@ -28,12 +28,14 @@ def audi_run() -> dict[str, np.ndarray]:
     dl, road = src.driveline, src.road
     J_e, b_tc, dt = 0.3, 0.0025, 0.01
     v, w_e, r_g, theta = 0.0, 80.0, 0.4, 0.0
+    theta_d = theta_l = 0.0  # encoder angles of engine and wheels (the source differences them)
     rows = []
     for k in range(54000):
         w_wheel = v / dl.r_wheel
         w_s = w_wheel / dl.i_FDR
         vals = dict.fromkeys(FIELDS, 0.0)
-        vals.update(omega_l=w_wheel * dl.r_GB, omega_s=w_s, omega_p=w_s / r_g, omega_d=w_e, theta_mp=theta)
+        vals.update(omega_l=w_wheel * dl.r_GB, omega_s=w_s, omega_p=w_s / r_g, omega_d=w_e, theta_mp=theta,
+                    theta_d=theta_d, theta_l=theta_l)
         out = src.update(Measurement(stamp_ns=k * 10_000_000, **vals), None)
         assert out.references is not None
         assert out.motor is not None
@@ -51,6 +53,8 @@ def audi_run() -> dict[str, np.ndarray]:
             w_e = max(0.0, w_e + dt * (out.motor.T_S1 - T_p) / J_e)
         T_wheel = T_p / (r_g * dl.i_FDR) + out.motor.T_S2 * dl.r_GB - float(road.wheel_torque(v))
         v = max(0.0, v + dt * T_wheel / dl.J_load_side * dl.r_wheel)
+        theta_d += dt * w_e
+        theta_l += dt * v / dl.r_wheel * dl.r_GB
     names = ("t", "v", "w_e", "r_g", "mode", "tc", "T_e", "T_S2", "throttle", "x_dot")
     data = np.array(rows)
     return {n: data[:, i] for i, n in enumerate(names)}

@@ -36,6 +36,8 @@ class ToyRig:
         self.w_e = 80.0
         self.r_g = 0.4
         self.T_d = 0.0
+        self.theta_d = 0.0  # encoder angles of the drive and load motors (the source differences them)
+        self.theta_l = 0.0
 
     def measurement(self, k: int, theta_mp: float) -> Measurement:
         dl = self.src.driveline
@@ -43,7 +45,7 @@ class ToyRig:
         w_s = w_wheel / dl.i_FDR
         vals = dict.fromkeys(MEAS_FIELDS, 0.0)
         vals.update(omega_l=w_wheel * dl.r_GB, omega_s=w_s, omega_p=w_s / self.r_g, omega_d=self.w_e,
-                    theta_mp=theta_mp, T_d=self.T_d)
+                    theta_mp=theta_mp, T_d=self.T_d, theta_d=self.theta_d, theta_l=self.theta_l)
         return Measurement(stamp_ns=k * 1_000_000, **vals)
 
     def step(self, dt: float, T_e: float, T_S2: float, locked: bool) -> None:
@@ -58,6 +60,8 @@ class ToyRig:
         self.T_d = T_p / (self.r_g * dl.i_FDR)
         alpha = (self.T_d + T_S2 * dl.r_GB) / dl.J_load_side
         self.v = max(0.0, self.v + dt * alpha * dl.r_wheel)
+        self.theta_d += dt * self.w_e
+        self.theta_l += dt * self.v / dl.r_wheel * dl.r_GB
 
 
 def run_toy(src: DriveCycleSource, seconds: float) -> tuple[dict[str, dict[str, np.ndarray]], list[References]]:

@@ -60,8 +60,9 @@ class DriverParams:
     idle costs < 20 rpm of droop."""
     v_stop: float = 0.5
     """Below this speed with v_ref = 0 the driver holds the brake [m/s] — assumed."""
-    brake_hold: float = 600.0
-    """Holding brake torque at the wheels at standstill [N·m] — assumed (≈ 1.5 m/s² worth)."""
+    brake_hold: float = 1500.0
+    """Holding brake torque at the wheels at standstill [N·m] — assumed: well above the creep torque of
+    an open TC at idle (≈ 600 N·m at the wheels in LOW on rig P2)."""
     a_correction_max: float = 2.0
     """Largest acceleration the PI correction may ask for, |K_p e + I| ≤ m·a [m/s²] — assumed: a driver
     corrects a speed error gently (the cycle's own acceleration comes from the feedforward)."""
@@ -152,8 +153,8 @@ class Driver:
             self.integral += self.K_i * e * dt
         T_e = self._idle_guard(T_e, omega_e)
         throttle = float(self.engine.throttle(T_e, omega_e))
-        return DriverOutput(T_e=T_e, T_brake=T_brake, throttle=throttle, T_e_demand=T_e_dem,
-                            brake_decel=T_brake / (self.road.mass * r_w))
+        decel = 0.0 if stopped else T_brake / (self.road.mass * r_w)  # a standstill hold is no deceleration
+        return DriverOutput(T_e=T_e, T_brake=T_brake, throttle=throttle, T_e_demand=T_e_dem, brake_decel=decel)
 
     def pedals(self, throttle: float, brake: float, omega_e: float) -> DriverOutput:
         """Pedal-script mode: engine torque from the map at throttle φ, brake = pedal × T_brake_max."""

@@ -3,9 +3,11 @@
 Each update (100 Hz by default) reads only the :class:`Measurement` (ground truth is not used) and
 answers References, MotorCommand, TcCommand and DriverSignals stamped with the measurement's stamp:
 
-* vehicle speed v from the load-motor speed, v = ω_l r_wheel / r_GB (or from the secondary shaft,
-  v = ω_s i_FDR r_wheel, with ``speed_signal: secondary``), low-pass filtered at 5 Hz; the variogram
-  uses the secondary speed filtered at 1 Hz (quasi-stationary, §4.3);
+* engine speed ω_e and load-motor speed ω_l from their encoder *angles* differenced over the strategy
+  period (10 ms: ten times finer than a 1 ms count of a 1024-line encoder); vehicle speed
+  v = ω_l r_wheel / r_GB (or v = ω_s i_FDR r_wheel from the secondary Hall speed with
+  ``speed_signal: secondary``), low-pass filtered at 5 Hz; the variogram uses the secondary speed
+  filtered at 1 Hz (quasi-stationary, §4.3);
 * TC: the lock-up strategy (:mod:`empact_strategy.tc`), or the pedal script's schedule;
 * driver (:mod:`empact_strategy.driver`) → engine torque T_S1, brake torque, throttle;
 * variogram → r_g target → pulley-speed reference (rate limit per shift mode, 5 Hz Butterworth) →
@@ -181,6 +183,7 @@ class DriveCycleSource:
         self._w_s = 0.0
         self._T_d = 0.0
         self._r_g = 1.0
+        self._last: tuple[int, float, float] | None = None
 
     def done(self, stamp_ns: int) -> bool:
         """The cycle is over at ``stamp_ns``."""
@@ -188,17 +191,23 @@ class DriveCycleSource:
 
     # ---------------------------------------------------------------------------------------------
 
-    def _speeds(self, m: Measurement) -> tuple[float, float]:
+    def _speeds(self, m: Measurement) -> tuple[float, float, float]:
+        """(v, ω_s, ω_e): angle-differenced ω_l and ω_e over the last period (the measured speeds at start)."""
         dl = self.driveline
-        if self.speed_signal == "load":
-            v = m.omega_l * dl.r_wheel / dl.r_GB
+        if self._last is None:
+            w_l, w_e = m.omega_l, m.omega_d
         else:
-            v = float(dl.vehicle_speed(m.omega_s))
-        return v, m.omega_s
+            stamp, theta_d, theta_l = self._last
+            span = (m.stamp_ns - stamp) * 1e-9
+            w_l = (m.theta_l - theta_l) / span
+            w_e = (m.theta_d - theta_d) / span
+        self._last = (m.stamp_ns, m.theta_d, m.theta_l)
+        v = w_l * dl.r_wheel / dl.r_GB if self.speed_signal == "load" else float(dl.vehicle_speed(m.omega_s))
+        return v, m.omega_s, w_e
 
     def _start(self, m: Measurement) -> None:
-        v, w_s = self._speeds(m)
-        self._v, self._w_s, self._T_d = v, w_s, m.T_d
+        self._v = m.omega_l * self.driveline.r_wheel / self.driveline.r_GB
+        self._w_s, self._T_d = m.omega_s, m.T_d
         r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
         self.reference.reset(r_g)
         self._r_g = r_g
@@ -218,8 +227,11 @@ class DriveCycleSource:
         self.driver.reset()
         return self.driver.pedals(cmd.throttle, cmd.brake, omega_e), v
 
-    def _tc_state(self, t: float, v: float, m: Measurement) -> bool:
-        locked = self.tc.update(self.dt, m.omega_d, m.omega_p)
+    def _tc_state(self, t: float, w_e: float, m: Measurement) -> bool:
+        # turbine speed for closing: the lower of the measured ω_p and the kinematic ω_s / r_g, so that a
+        # slipping belt (ω_p up, ω_s not) does not close the clutch
+        w_turbine = min(m.omega_p, self._w_s / self._r_g)
+        locked = self.tc.update(self.dt, w_e, w_turbine)
         if self.script is not None and self.script.tc_locked_between is not None:
             lo, hi = self.script.tc_locked_between
             return lo <= t < hi
@@ -254,13 +266,13 @@ class DriveCycleSource:
             return SourceOutput()  # not due: the last answer holds (protocols.py timing rule)
         self._next_due_ns += self._period_ns
         t = m.stamp_s
-        v_raw, w_s_raw = self._speeds(m)
+        v_raw, w_s_raw, w_e = self._speeds(m)
         self._v += _lowpass_alpha(F_V_HZ, self.dt) * (v_raw - self._v)
         self._w_s += _lowpass_alpha(F_WS_HZ, self.dt) * (w_s_raw - self._w_s)
         self._T_d += _lowpass_alpha(F_TD_HZ, self.dt) * (m.T_d - self._T_d)
         v = max(self._v, 0.0)
-        tc_locked = self._tc_state(t, v, m)
-        out, v_ref = self._drive(t, v, m.omega_d, tc_locked)
+        tc_locked = self._tc_state(t, w_e, m)
+        out, v_ref = self._drive(t, v, w_e, tc_locked)
         # emergency detection on the brake that actually decelerates (a standstill hold does not)
         decel = out.brake_decel * math.tanh(v / V_BRAKE)
         mode = self.shift_mode.update(self.dt, out.throttle, decel)
