@@ -35,35 +35,39 @@ class ControllerConfig:
     """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
 
     # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
-    k1_gain: float = 0.6
-    """K1 gain [N·m/rad]: high-frequency gain of the lead-lag (derived: tuned for ≈ 9 Hz bandwidth on the
-    rig-p2 linearization at r_g = 1, ν = 1 %; ``empact control loops`` reports the result)."""
-    k1_integrator_zero_hz: float = 2.0
-    """Zero of the lag part whose pole is at the origin [Hz] (assumed: a decade below crossover is the
-    usual choice, keeps the phase loss at 10 Hz at 11°; §5.4.1 gives no number)."""
-    k1_lead_zero_hz: float = 4.0
-    """Lead zero [Hz] (assumed: lead centred at 12 Hz so the phase loss is minimal at 10–15 Hz, §5.4.1)."""
-    k1_lead_pole_hz: float = 36.0
-    """Lead pole [Hz] (assumed: 3× above the 12 Hz lead centre, 53° phase lead)."""
+    k1_gain: float = 0.1886
+    """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 9 Hz at MED on the
+    linearized rig, §4.2 / §6.1.1; ``empact control loops`` reports the margins)."""
+    k1_integrator_zero_hz: float = 1.0
+    """Zero of the lag part whose pole is at the origin [Hz] (assumed: about a decade below the 9 Hz
+    crossover, 6° phase loss there; §5.4.1 gives no number)."""
+    k1_lead_zero_hz: float = 3.0
+    """Lead zero [Hz] (assumed: lead centred at √(3·48) = 12 Hz so the phase loss is minimal at 10–15 Hz,
+    §5.4.1; the rig-p2 plant has −150…−165° there, so a 62° lead gives ≈ 50° phase margin)."""
+    k1_lead_pole_hz: float = 48.0
+    """Lead pole [Hz] (assumed: 4× above the 12 Hz lead centre, 62° maximum phase lead)."""
     k1_lowpass_hz: float = 30.0
     """2nd-order Butterworth low-pass [Hz] (thesis §5.4.1)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
-    k2_gain: float = 0.002
-    """K2 gain [N·m/(rad/s)] (derived: tuned for ≈ 20 Hz bandwidth, §5.4.1, on the rig-p2 linearization)."""
-    k2_lag_zero_hz: float = 2.0
+    k2_gain: float = 0.01879
+    """K2 gain [N·m/(rad/s)] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 20 Hz on the
+    equivalent plant with K1 closed, §5.4.1)."""
+    k2_lag_zero_hz: float = 5.0
     """Lag zero [Hz] (assumed: finite low-frequency boost, no integral action, §4.2)."""
-    k2_lag_pole_hz: float = 0.5
+    k2_lag_pole_hz: float = 1.25
     """Lag pole [Hz] (assumed: DC gain 4× the mid-band gain; finite, so θ_ms is not held stiff, §4.2)."""
-    k2_lead_zero_hz: float = 10.0
-    """Lead zero [Hz] (assumed: lead centred at the 20 Hz target bandwidth)."""
-    k2_lead_pole_hz: float = 40.0
-    """Lead pole [Hz] (assumed: lead centred at 20 Hz, 37° phase lead)."""
+    k2_lead_zero_hz: float = 40.0
+    """Lead zero [Hz] (assumed: the equivalent plant is already at −90° around 20 Hz (rig-p2), so the lead
+    only compensates the sampling delay and the 65 Hz chain resonance, 37° at 80 Hz)."""
+    k2_lead_pole_hz: float = 160.0
+    """Lead pole [Hz] (assumed: 4× the lead zero)."""
 
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 0.4
-    """K3 integral gain at the nominal plant (r_g = 1, ν = 1 %) [N·m/s per unit slip] (derived: tuned for
-    ≈ 9 Hz slip-loop bandwidth on the rig-p2 linearization)."""
+    k3_gain: float = 126.5
+    """K3 integral gain at MED, ν = 0.8 % [N·m/s per unit slip] (derived: ``empact control tune`` on rig-p2:
+    the largest gain with ≥ 30° phase margin and crossover ≤ 9.5 Hz on the equivalent plant with K1, K2
+    closed; the thesis' K3 corners allow only ≈ 3.4 Hz there with that margin, see the report)."""
     k3_zero_hz: float = 6.32
     """Complex zero pair [Hz] (thesis §6.1.1)."""
     k3_zero_zeta: float = 0.61
@@ -78,13 +82,14 @@ class ControllerConfig:
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 2.0)
     """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""
-    schedule_slip: tuple[float, ...] = (0.004, 0.008, 0.012, 0.018, 0.025)
+    schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
-    """g_K3 at LOW over ``schedule_slip`` [-] (derived from the linearization, see ``empact control loops``)."""
-    schedule_med: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
+    schedule_low: tuple[float, ...] = (31.62, 13.34, 10.0, 4.217, 1.0)
+    """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
+    ``k3_gain`` at each point; beyond the traction peak the nearest feasible entry is held)."""
+    schedule_med: tuple[float, ...] = (17.78, 5.623, 1.0, 1.0, 1.0)
     """g_K3 at MED over ``schedule_slip`` [-] (derived)."""
-    schedule_od: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0)
+    schedule_od: tuple[float, ...] = (23.71, 13.34, 3.162, 3.162, 3.162)
     """g_K3 at OD over ``schedule_slip`` [-] (derived)."""
 
     # Switching (§6.3, §7 intro)

@@ -4,9 +4,12 @@ Reference configuration of the encoders: θ_mp = θ_ms = 0 at r_g = 1 with an un
 x_p = x_s = 0 (the zero of :mod:`empact_plant.geometry`). With rigid torsional compliances and thrust
 bearings (eq. 4.1) the sheave positions follow from the servo angles (eq. 4.2):
 
-    x_p = θ_mp s z / r_w ;  x_s = (θ_ms / (r_r r_c) + θ_mp / r_w) s z
+    x_p = θ_mp s z / r_w ;  x_s = (θ_mp / r_w − θ_ms / (r_r r_c)) s z
 
-so that θ_mp = r_p x_p and θ_ms = r_s (x_s − x_p), with r_p = r_w/(s z), r_s = r_r r_c/(s z) (eq. B.2).
+with θ_ms counted positive in the *clamping* direction (the plant's convention,
+:mod:`empact_plant.actuation`: T_ms > 0 gives F_s = T_ms r_s > 0 as in §3.5 and eq. B.2; the literal
+sign of eq. 4.2 would make a positive T_ms open the secondary). Hence θ_mp = r_p x_p and
+θ_ms = r_s (x_p − x_s), with r_p = r_w/(s z), r_s = r_r r_c/(s z) (eq. B.2).
 """
 
 from __future__ import annotations
@@ -62,9 +65,9 @@ class Estimator:
         self._f_grid = np.asarray(geometry.dxs_dxp(g, self._xp_grid), dtype=float)
 
     def sheaves(self, theta_mp: float, theta_ms: float) -> tuple[float, float]:
-        """(x_p, x_s) [m] from (θ_mp, θ_ms) [rad], eq. 4.2."""
+        """(x_p, x_s) [m] from (θ_mp, θ_ms) [rad], eq. 4.2 (θ_ms positive closing)."""
         x_p = theta_mp * self._kp
-        return x_p, theta_ms * self._ks + x_p
+        return x_p, x_p - theta_ms * self._ks
 
     def ratio(self, theta_mp: float, theta_ms: float) -> float:
         """r̂_g [-] from the servo angles, eq. 4.2 + 3.9."""
@@ -92,10 +95,10 @@ class Estimator:
     def omega_ms_ref(self, theta_mp_ref: float, x_p_dot_ref: float) -> float:
         """ω_ms,ref [rad/s] that keeps the belt unstretched while shifting (eq. 3.28's f(x_p), eq. 4.2).
 
-        ẋ_s = f(x_p) ẋ_p along the unstretched-belt path, and θ_ms = r_s (x_s − x_p), so
-        ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref.
+        ẋ_s = f(x_p) ẋ_p along the unstretched-belt path, and θ_ms = r_s (x_p − x_s), so
+        ω_ms,ref = r_s (1 − f(x_p)) ẋ_p,ref.
         """
         x_p = theta_mp_ref / self.r_p
         f = float(np.interp(x_p, self._xp_grid, self._f_grid))
-        value = self.r_s * (f - 1.0) * x_p_dot_ref
+        value = self.r_s * (1.0 - f) * x_p_dot_ref
         return value if math.isfinite(value) else 0.0

@@ -1,0 +1,465 @@
+"""Batch runner: plant core + CVT component controller + a source, no ROS (SPEC §2, api.md §3–4).
+
+``empact batch <name|file> [--json] [--out DIR]`` runs every case of a scenario at 1 kHz in the
+lockstep order of :mod:`empact_ws.protocols` (measurement t_k → source, K1, K2, K3 answer with stamp
+t_k → plant integrates to t_{k+1}), records a RunLog (topic → field → array), and writes a JSON
+summary and a PNG figure per case.
+
+Scenario files (``empact_ws/scenarios/<name>.yaml``) follow api.md §3, plus an optional ``cases:``
+list; each case overrides ``initial``, ``source`` and ``controller`` key by key and has a ``name``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from empact_ws.errors import ConfigError, EmpactError, ScenarioError
+
+__all__ = ["SOURCE_KINDS", "load_scenario", "register", "run_case", "run_scenario", "summarize"]
+
+SOURCE_KINDS = {
+    "rig-script": "empact_control.scripts:RigScriptSource",
+    "drive-cycle": "empact_strategy.source:DriveCycleSource",
+}
+"""Scenario ``source.kind`` → the class that builds the source (``Class.from_config(params, cfg)``)."""
+
+_TOP_KEYS = ("name", "description", "config", "duration_s", "seed", "initial", "source", "controller", "cases")
+_TOPICS = {
+    "/empact/measurement": "Measurement",
+    "/empact/ground_truth": "GroundTruth",
+    "/empact/references": "References",
+    "/empact/ratio_controller/command": "PrimaryServoCommand",
+    "/empact/velocity_controller/command": "SecondaryServoCommand",
+    "/empact/slip_controller/command": "SecondaryServoCommand",
+    "/empact/motor_command": "MotorCommand",
+    "/empact/tc_command": "TcCommand",
+    "/empact/disturbance": "Disturbance",
+}
+
+RunLog = dict[str, dict[str, np.ndarray]]
+
+
+# --------------------------------------------------------------------------------------------------
+# Scenario files
+
+
+def scenario_path(name: str) -> Path:
+    """The file of scenario ``name`` (shipped name or a path)."""
+    p = Path(name)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"scenario file {name}: no such file")
+        return p
+    shipped = resources.files("empact_ws").joinpath("scenarios", f"{name}.yaml")
+    if not shipped.is_file():
+        known = sorted(q.name[:-5] for q in resources.files("empact_ws").joinpath("scenarios").iterdir()
+                       if q.name.endswith(".yaml"))
+        raise ScenarioError(f"scenario {name!r}: unknown; shipped scenarios: {known}")
+    return Path(str(shipped))
+
+
+def load_scenario(name: str) -> dict[str, Any]:
+    """Read and check a scenario; returns the mapping with ``cases`` expanded (at least one case)."""
+    path = scenario_path(name)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario file {path}: must be a mapping")
+    unknown = sorted(set(data) - set(_TOP_KEYS))
+    if unknown:
+        raise ScenarioError(f"scenario file {path}: unknown key {unknown[0]!r}; known: {list(_TOP_KEYS)}")
+    for key in ("name", "config", "initial", "source"):
+        if key not in data:
+            raise ScenarioError(f"scenario file {path}: missing key {key!r}")
+    if not isinstance(data["source"], dict) or data["source"].get("kind") not in SOURCE_KINDS:
+        raise ScenarioError(f"scenario file {path}: source.kind must be one of {sorted(SOURCE_KINDS)}, "
+                            f"got {data['source'].get('kind') if isinstance(data['source'], dict) else None!r}")
+    base = {k: data.get(k) for k in ("initial", "source", "controller")}
+    cases_in = data.get("cases") or [{"name": data["name"]}]
+    cases = []
+    for i, c in enumerate(cases_in):
+        if not isinstance(c, dict) or "name" not in c:
+            raise ScenarioError(f"scenario file {path}: cases[{i}] must be a mapping with a name")
+        extra = sorted(set(c) - {"name", "initial", "source", "controller", "duration_s"})
+        if extra:
+            raise ScenarioError(f"scenario file {path}: cases[{i}] has unknown key {extra[0]!r}")
+        case: dict[str, Any] = {"name": str(c["name"]), "duration_s": c.get("duration_s", data.get("duration_s"))}
+        for key in ("initial", "source", "controller"):
+            merged = dict(base[key] or {})
+            merged.update(c.get(key) or {})
+            case[key] = merged
+        cases.append(case)
+    out = dict(data)
+    out["cases"] = cases
+    out["path"] = str(path)
+    return out
+
+
+def _source_class(kind: str) -> Any:
+    module, _, cls = SOURCE_KINDS[kind].partition(":")
+    try:
+        return getattr(importlib.import_module(module), cls)
+    except (ImportError, AttributeError) as exc:
+        raise ScenarioError(f"source kind {kind!r}: {SOURCE_KINDS[kind]} is not available ({exc})") from None
+
+
+# --------------------------------------------------------------------------------------------------
+# Running
+
+
+class _Recorder:
+    """Accumulates messages per topic into columns (the RunLog of api.md §4)."""
+
+    def __init__(self) -> None:
+        self.cols: dict[str, dict[str, list[float]]] = {}
+        self.names: dict[str, list[str]] = {}
+
+    def add(self, topic: str, msg: Any) -> None:
+        names = self.names.get(topic)
+        if names is None:
+            names = [f.name for f in fields(msg)]
+            self.names[topic] = names
+            self.cols[topic] = {n: [] for n in names}
+        cols = self.cols[topic]
+        for n in names:
+            v = getattr(msg, n)
+            cols[n].append(float(v) if not isinstance(v, int) or n != "stamp_ns" else v)
+
+    def log(self) -> RunLog:
+        out: RunLog = {}
+        for topic, cols in self.cols.items():
+            out[topic] = {n: np.asarray(v, dtype=np.int64 if n == "stamp_ns" else np.float64)
+                          for n, v in cols.items()}
+        return out
+
+
+def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
+             label: str = "") -> tuple[RunLog, Any]:
+    """Run one case; returns (RunLog, the source object)."""
+    from empact_control.component import ComponentController
+    from empact_control.config import ControllerConfig
+    from empact_plant.model import OperatingPoint, Plant, PlantCommand
+
+    try:
+        cfg = ControllerConfig.from_mapping(case.get("controller") or {})
+    except EmpactError:
+        raise
+    source_cfg = dict(case["source"])
+    kind = source_cfg.get("kind", "")
+    if kind not in SOURCE_KINDS:
+        raise ScenarioError(f"case {case['name']}: source.kind must be one of {sorted(SOURCE_KINDS)}")
+    source = _source_class(kind).from_config(params, source_cfg)
+    controller = ComponentController(params, cfg)
+    plant = Plant(params, seed=seed)
+    init = dict(case["initial"])
+    try:
+        if init.get("T_ms") == "auto":
+            hold = _settle_at_slip_ref(plant, params, init, source, OperatingPoint)
+        else:
+            hold = plant.settle(OperatingPoint(**init))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"case {case['name']}: bad initial operating point {init}: {exc}") from None
+    duration = case.get("duration_s")
+    n_max = math.inf if duration is None else round(float(duration) / plant.dt)
+    rec = _Recorder()
+    meas, truth = plant.measure()
+    source.reset()
+    controller.reset()
+    controller.preset(hold.T_mp, hold.T_ms)
+    last: dict[str, Any] = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=None if n_max == math.inf else int(n_max), desc=label or case["name"], unit="ms",
+                   file=sys.stderr, mininterval=0.5, leave=False)
+    k = 0
+    while k < n_max and not source.done(meas.stamp_ns):
+        out = source.update(meas, truth)
+        for key in ("references", "motor", "tc", "disturbance", "driver"):
+            value = getattr(out, key)
+            if value is not None:
+                last[key] = value
+        refs = last.get("references")
+        if refs is None:
+            raise ScenarioError(f"case {case['name']}: the source gave no references at t = 0")
+        c1, c2, c3 = controller.update(meas, refs)
+        motor = last.get("motor")
+        dist = last.get("disturbance")
+        tc = last.get("tc")
+        cmd = PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T + (dist.p2 if dist else 0.0),
+                           T_S1=motor.T_S1 if motor else 0.0, T_S2=motor.T_S2 if motor else 0.0,
+                           tc_lock=tc.lock if tc else True, p1=dist.p1 if dist else 0.0,
+                           p2=0.0, T_load=dist.T_load if dist else 0.0)
+        rec.add("/empact/measurement", meas)
+        rec.add("/empact/ground_truth", truth)
+        rec.add("/empact/references", refs)
+        rec.add("/empact/ratio_controller/command", c1)
+        rec.add("/empact/velocity_controller/command", c2)
+        rec.add("/empact/slip_controller/command", c3)
+        for topic, key in (("/empact/motor_command", "motor"), ("/empact/tc_command", "tc"),
+                           ("/empact/disturbance", "disturbance"), ("/empact/driver", "driver")):
+            if key in last:
+                rec.add(topic, last[key])
+        meas, truth = plant.step(cmd)
+        k += 1
+        if bar is not None and k % 250 == 0:
+            bar.update(250)
+    if bar is not None:
+        bar.close()
+    return rec.log(), source
+
+
+def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: Any, op_cls: Any) -> Any:
+    """Settle with the T_ms that puts the plant at the source's slip reference (secant on the settled
+    slip, starting from the friction-free estimate of :func:`_holding_T_ms`)."""
+    r_g = float(init["r_g"])
+    nu_ref = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
+    T = _holding_T_ms(params, init, source) * 1.2
+
+    def slip_at(T_ms: float) -> float:
+        while True:
+            try:
+                plant.settle(op_cls(**{**init, "T_ms": T_ms}))
+                return float(plant.measure()[1].nu)
+            except ValueError:
+                T_ms *= 1.1  # cannot carry the load at this clamping force: clamp harder
+                nonlocal T
+                T = T_ms
+
+    n0 = slip_at(T)
+    T1 = T * (n0 / nu_ref) ** 0.5 if n0 > 0 else T * 1.1
+    n1 = slip_at(T1)
+    for _ in range(12):
+        if abs(n1 - nu_ref) < 1e-5 or n1 == n0:
+            break
+        T2 = T1 + (nu_ref - n1) * (T1 - T) / (n1 - n0)
+        T2 = min(max(T2, 0.5 * T1), 2.0 * T1)
+        T, n0 = T1, n1
+        T1, n1 = T2, slip_at(T2)
+    return plant.settle(op_cls(**{**init, "T_ms": T1}))
+
+
+def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
+    """T_ms [N·m] whose clamping force carries the initial load at the source's slip reference
+    (eq. 3.24–3.25 inverted, F_s = T_ms r_s): the scenario then starts at its slip reference."""
+    from empact_plant import geometry
+    from empact_plant.traction import required_clamping
+
+    r_g = float(init["r_g"])
+    nu = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
+    d = params.driveline
+    T_s = -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
+    x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)
+    R_p, _ = geometry.radii(params.geometry, x_p, x_s)
+    F = required_clamping(params.traction, r_g * T_s, nu, r_g, float(R_p), params.geometry.beta)
+    return max(F / params.actuation.r_s, 0.05)
+
+
+# --------------------------------------------------------------------------------------------------
+# Summary
+
+
+def _servo_power(R: float, k: float, T: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """P = ω T + (T/k)² R [W], eq. 2.3–2.4 (amplifier loss not included)."""
+    return w * T + (T / k) ** 2 * R
+
+
+def _settle_time(t: np.ndarray, err: np.ndarray, band: float, t0: float, t1: float) -> float:
+    """Time from t0 until |err| stays within ``band`` up to t1 [s]; inf if it never does."""
+    sel = (t >= t0) & (t < t1)
+    ts, es = t[sel], np.abs(err[sel])
+    outside = np.nonzero(es > band)[0]
+    if outside.size == 0:
+        return 0.0
+    i = outside[-1]
+    if i + 1 >= ts.size:
+        return math.inf
+    return float(ts[i + 1] - t0)
+
+
+def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[str, Any]:
+    """The case summary: slip peaks and recovery per load event, max |e_θmp|, servo power."""
+    from empact_control.estimator import Estimator
+    from empact_plant import geometry
+
+    m, g, r = log["/empact/measurement"], log["/empact/ground_truth"], log["/empact/references"]
+    t = m["stamp_ns"] * 1e-9
+    phases = [p for p in phases if t.size and p["t"] < t[-1]]
+    nu = g["nu"]
+    est = Estimator(params)
+    x_p = m["theta_mp"] * est._kp
+    x_s = x_p - m["theta_ms"] * est._ks
+    r_hat = geometry.ratio(params.geometry, x_p, x_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nu_hat = np.where(np.abs(m["omega_p"]) > 1.0, 1.0 - m["omega_s"] / (m["omega_p"] * r_hat), 0.0)
+    nu_ref = r["nu_ref"]
+    e_theta = r["theta_mp_ref"] - m["theta_mp"]
+    P_mp = _servo_power(params.servo_p.R, params.servo_p.k, m["T_mp"], m["omega_mp"])
+    P_ms = _servo_power(params.servo_s.R, params.servo_s.k, m["T_ms"], m["omega_ms"])
+    moving = np.abs(r["x_p_dot_ref"]) > 1e-5
+    quiet = ~moving & (t > 0.5)
+    for p in phases:
+        lo = p["t"] - 0.05
+        hi = p["t"] + p.get("duration", 0.0) + 0.5
+        quiet &= ~((t >= lo) & (t < hi))
+    summary: dict[str, Any] = {
+        "duration_s": float(t[-1] - t[0] + 1e-3) if t.size else 0.0,
+        "max_abs_e_theta_mp_rad": float(np.max(np.abs(e_theta))),
+        "slip_peak": float(np.max(np.abs(nu))),
+        "slip_peak_est": float(np.max(np.abs(nu_hat))),
+        "max_abs_slip_error": float(np.max(np.abs(np.abs(nu) - nu_ref))),
+        "P_mp_peak_W": float(np.max(P_mp)),
+        "P_ms_peak_W": float(np.max(P_ms)),
+        "P_servo_peak_W": float(np.max(P_mp + P_ms)),
+        "P_servo_stationary_W": float(np.mean((P_mp + P_ms)[quiet])) if np.any(quiet) else None,
+        "phases": [],
+    }
+    for p in phases:
+        entry = dict(p)
+        if p["kind"] == "load":
+            t0, dur = p["t"], p["duration"]
+            pulse = dur < 0.5
+            win_end = t0 + (1.5 if pulse else dur)
+            sel = (t >= t0) & (t < t0 + dur + (0.5 if pulse else 0.2))
+            entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
+            entry["slip_peak_est"] = float(np.max(np.abs(nu_hat[sel])))
+            entry["nu_ref"] = float(np.mean(nu_ref[sel]))
+            entry["time_back_0p5pct_s"] = _settle_time(t, np.abs(nu) - nu_ref, 0.005, t0, win_end)
+            below = (t >= t0) & (t < win_end) & (np.abs(nu) >= 0.03)
+            entry["time_below_3pct_s"] = float(t[below][-1] + 1e-3 - t0) if np.any(below) else 0.0
+        else:
+            t0 = p["t"]
+            later = [q["t"] for q in phases if q["kind"] == "ratio" and q["t"] > t0]
+            t1 = later[0] if later else t[-1] + 1e-3
+            sel = (t >= t0) & (t < t1)
+            entry["max_abs_e_theta_mp_rad"] = float(np.max(np.abs(e_theta[sel])))
+            entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
+            entry["max_abs_slip_error"] = float(np.max(np.abs(np.abs(nu[sel]) - nu_ref[sel])))
+            entry["P_servo_peak_W"] = float(np.max((P_mp + P_ms)[sel]))
+        summary["phases"].append(entry)
+    return summary
+
+
+def plot_case(log: RunLog, params: Any, title: str, path: Path) -> None:
+    """PNG figure of one case: ratio, slip, e_θmp, servo torques, servo power."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m, g, r = log["/empact/measurement"], log["/empact/ground_truth"], log["/empact/references"]
+    t = m["stamp_ns"] * 1e-9
+    fig, ax = plt.subplots(5, 1, sharex=True, figsize=(9, 11))
+    ax[0].plot(t, g["r_g"], label="r_g")
+    ax[0].plot(t, r["r_g_ref"], "--", label="r_g,ref")
+    ax[0].set_ylabel("ratio [-]")
+    ax[1].plot(t, np.abs(g["nu"]) * 100, label="|ν|")
+    ax[1].plot(t, r["nu_ref"] * 100, "--", label="ν_ref")
+    ax[1].set_ylabel("slip [%]")
+    ax[2].plot(t, r["theta_mp_ref"] - m["theta_mp"])
+    ax[2].set_ylabel("e_θmp [rad]")
+    ax[3].plot(t, m["T_mp"], label="T_mp")
+    ax[3].plot(t, m["T_ms"] * 10, label="10·T_ms")
+    ax[3].set_ylabel("servo torque [N·m]")
+    P_mp = _servo_power(params.servo_p.R, params.servo_p.k, m["T_mp"], m["omega_mp"])
+    P_ms = _servo_power(params.servo_s.R, params.servo_s.k, m["T_ms"], m["omega_ms"])
+    ax[4].plot(t, P_mp, label="P_mp")
+    ax[4].plot(t, P_ms, label="P_ms")
+    ax[4].set_ylabel("servo power [W]")
+    ax[4].set_xlabel("t [s]")
+    for a in ax:
+        a.grid(True)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="upper right", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = True,
+                 cases: list[str] | None = None) -> dict[str, Any]:
+    """Run every case of a scenario; write summary.json and one PNG per case to ``out_dir`` if given."""
+    from empact_plant.params import load_params
+
+    scenario = load_scenario(name)
+    try:
+        params = load_params(scenario["config"])
+    except EmpactError:
+        raise
+    except Exception as exc:  # the plant's ParameterError is not an EmpactError
+        raise ConfigError(f"scenario {scenario['name']}: parameter set {scenario['config']!r}: {exc}") from None
+    result: dict[str, Any] = {"scenario": scenario["name"], "description": scenario.get("description", ""),
+                              "config": scenario["config"], "cases": {}}
+    for case in scenario["cases"]:
+        if cases and case["name"] not in cases:
+            continue
+        log, source = run_case(params, case, seed=int(scenario.get("seed") or 0), progress=progress,
+                               label=f"{scenario['name']}/{case['name']}")
+        phases = source.phases() if hasattr(source, "phases") else []
+        summary = summarize(log, params, phases)
+        summary["controller"] = case.get("controller") or {}
+        result["cases"][case["name"]] = summary
+        if out_dir is not None:
+            plot_case(log, params, f"{scenario['name']} / {case['name']}", out_dir / f"{case['name']}.png")
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "summary.json").write_text(json.dumps(result, indent=2, default=_json_default))
+    return result
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    raise TypeError(f"not JSON serializable: {obj!r}")
+
+
+# --------------------------------------------------------------------------------------------------
+# CLI
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    out = Path(args.out) if args.out else Path("out") / "batch" / Path(args.scenario).stem
+    result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None)
+    if args.json:
+        print(json.dumps(result, indent=2, default=_json_default))
+    else:
+        print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
+        for name, s in result["cases"].items():
+            print(f"  {name}: slip peak {s['slip_peak'] * 100:.2f} %, max |e_θmp| "
+                  f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W")
+            for p in s["phases"]:
+                if p["kind"] == "load":
+                    print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % in "
+                          f"{p['time_back_0p5pct_s']:.3f} s, below 3 % after {p['time_below_3pct_s']:.3f} s")
+                else:
+                    print(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
+                          f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add ``batch <name|file> [--json] [--out DIR]``."""
+    p = subparsers.add_parser("batch", help="run a scenario with the plant core and controllers (no ROS)")
+    p.add_argument("scenario", help="scenario name (disturbance, shift, shift-rig, switching, ...) or YAML file")
+    p.add_argument("--json", action="store_true", help="print the JSON summary on stdout")
+    p.add_argument("--out", help="output directory (default out/batch/<name>)")
+    p.add_argument("--case", action="append", help="run only this case (repeatable)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_batch)
