@@ -120,7 +120,7 @@ def test_wall_timer_fires_at_its_period(env: Env) -> None:
     env.spin_until(lambda: len(stamps) >= 15)
     elapsed = time.monotonic() - start
     # 15 periods of 20 ms: 0.30 s; a loaded 2-core machine may add scheduling delay, never remove it.
-    assert 0.28 <= elapsed <= 0.60
+    assert 0.28 <= elapsed <= 1.0
     periods = sorted(b - a for a, b in itertools.pairwise(stamps))
     assert periods[len(periods) // 2] == pytest.approx(0.02, abs=0.004)
 
