@@ -51,6 +51,6 @@ def test_bad_leaf_rejected(tmp_path) -> None:
 
     text = resources.files("empact_plant.params").joinpath("rig-p2.yaml").read_text()
     bad = tmp_path / "bad.yaml"
-    bad.write_text(text.replace('k_w: {value: 4.213', 'k_w: {value: -4.213'))
+    bad.write_text(text.replace('k_w: {value: ', 'k_w: {value: -', 1))
     with pytest.raises(ParameterError, match=r"compliance\.k_w"):
         load_params(bad)

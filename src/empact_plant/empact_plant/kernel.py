@@ -248,7 +248,9 @@ def plant_step(X: Arr, U: Arr, pk: Arr, vp: Arr, M: Arr, s1_w: Arr, s1_t: Arr, t
         ud[3] = v[RARS]
         ud[4] = v[RMP]
         ud[5] = v[RMS]
-        g[0] = efficiency_level(T_w, pk[PK_ETA_W], pk[PK_TWC])
+        # Worm: the mesh load is the ring's load torque sz (F_act,p − F_act,s), seen at the worm (3.47 with
+        # T_in = T_load / (η r_w)): forward efficiency η, and it resists back-driving with the same level.
+        g[0] = pk[PK_TWC] + abs(sz * (F_ap - F_as)) / r_w * (1.0 - pk[PK_ETA_W]) / pk[PK_ETA_W]
         g[1] = screw_level(F_ap, pk[PK_S], pk[PK_ETA_S]) + palmgren_torque(
             F_ap, pk[PK_DM], pk[PK_F0], pk[PK_F1], pk[PK_NUOIL], ud[1])
         g[2] = screw_level(F_as, pk[PK_S], pk[PK_ETA_S]) + palmgren_torque(

@@ -316,7 +316,7 @@ class Plant:
         q = X[kn.X_Q:kn.X_Q + 8]
         v = X[kn.X_V:kn.X_V + 8]
         r_g_dot, nu_dot = self._rates
-        values = [X[kn.X_XP], X[kn.X_XDP], aux[kn.AUX_FAP], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], q[kn.RP], v[kn.RP],
+        values = [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], q[kn.RP], v[kn.RP],
                   vo[VO_T_P_I], q[kn.RS], v[kn.RS], vo[VO_T_S_I], q[kn.RARP], v[kn.RARP], aux[kn.AUX_TW],
                   q[kn.RARS], v[kn.RARS], aux[kn.AUX_TC], vo[VO_R_G], r_g_dot, aux[kn.AUX_KAPPA], vo[VO_NU],
                   nu_dot, vo[VO_MU]]
