@@ -50,3 +50,20 @@ def test_runner_records_and_validates() -> None:
     assert np.allclose(rec.responses[0, run.n_pre : run.n_pre + 10, 1], 0.5, atol=1e-9)  # K2 = 0: T_ms = p2
     with pytest.raises(DataError, match="input_index"):
         run(1.0, 2, 10, 0.5, 1)
+
+
+def test_step2_identifies_p_omega_at_r_g_1() -> None:
+    """Step 2 (K1 and K2 closed, slip output): P = PS·S⁻¹ is P_ω ([T_mp, v_2] → [θ_mp, ν], Figure 5.5)."""
+    from empact_control.ident.closedloop import identify_operating_point
+    from empact_control.ident.interaction import frequency_response
+    from empact_control.ident.rig import p_omega
+
+    params = load_params("rig-p2")
+    run = LinearRigRunner(params, step="step2", n_samples=400)
+    model = identify_operating_point(run, 1.0, hankel_size=150, max_order=60, threshold_db=-120.0)
+    f = np.logspace(np.log10(0.5), 2.0, 40)
+    truth = frequency_response(p_omega(params, 1.0), f)
+    est = model.responses(f)[2]
+    rel = np.abs(est - truth) / np.abs(truth)
+    assert np.max(rel[:, 0, 0]) < 0.03
+    assert np.max(rel[:, 1, 1]) < 0.03

@@ -90,6 +90,9 @@ def register(subparsers: Any) -> None:
     src = hi.add_mutually_exclusive_group()
     src.add_argument("--plant", type=Path, default=None,
                      help="NPZ with A, B, C, D[, dt] of a 2×2 plant (discrete models are mapped with inverse Tustin)")
+    src.add_argument("--linearized", type=float, default=None, metavar="R_G",
+                     help="P_ω of §5.4.2 from the linearized rig at this ratio (K2 closed; slow: order ~20)")
+    hi.add_argument("--config", default="rig-p2", help="parameter set for --linearized (default rig-p2)")
     src.add_argument("--reference", action="store_true",
                      help="use the P_ω-shaped reference plant (assumed gains, see ident.design.reference_plant)")
     hi.add_argument("--reduce", type=int, nargs=2, metavar=("N1", "N3"), default=None,
@@ -280,10 +283,20 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
 
     if args.plant is not None:
         plant, source = _load_plant(args.plant), str(args.plant)
+    elif args.linearized is not None:
+        from empact_control.ident.design import d2c_tustin
+        from empact_control.ident.rig import p_omega
+        from empact_plant.params import load_params
+
+        pw = p_omega(load_params(args.config), args.linearized)
+        a, b, c, d = (np.asarray(m, dtype=float) for m in (pw.A, pw.B, pw.C, pw.D))
+        plant = d2c_tustin(a, b, c, d, float(pw.dt))
+        source = f"P_ω of the linearized rig ({args.config}) at r_g = {args.linearized:g}"
     elif args.reference:
         plant, source = reference_plant(), "reference P_ω-shaped plant (assumed gains)"
     else:
-        raise DataError("plant", None, "give --plant FILE.npz (e.g. from 'ident realize') or --reference")
+        raise DataError("plant", None, "give --plant FILE.npz (e.g. from 'ident rig --out'), --linearized R_G "
+                        "or --reference")
     d1, d3, g22 = decentralized_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
     dm = None if args.no_mimo else mimo_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
     k1, k3 = d1.k, d3.k

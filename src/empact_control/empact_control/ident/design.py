@@ -44,6 +44,7 @@ __all__ = [
     "notch",
     "reduce_controller",
     "reference_plant",
+    "shift_axis_poles",
     "wks",
     "ws_ratio",
     "ws_slip",
@@ -53,6 +54,7 @@ Array = NDArray[np.float64]
 BETA = 0.7  # β of eq. 6.3 and 6.5
 G1_DB = -25.0  # g_1 of eq. 6.5 [dB]
 G3_DB = -10.0  # g_3 of eq. 6.5 [dB]
+AXIS_SHIFT = 0.1  # δ = 0.1 × the smallest weight pole ω_p = 2π f_bw/10³ (see shift_axis_poles; assumed)
 
 
 def _w(f_hz: float, name: str = "f") -> float:
@@ -196,6 +198,20 @@ def balanced_minimal(sys: Any, *, rtol: float = 1e-8) -> control.StateSpace:
         return control.ss(control.balred(ss_, n, method="truncate"))
 
 
+def shift_axis_poles(sys: Any, delta: float) -> control.StateSpace:
+    """Plant evaluated at s + δ (A − δI) when it has poles on or right of Re s = −δ (integrators).
+
+    H∞ synthesis (slycot sb10ad) needs the generalized plant free of imaginary-axis poles that the
+    disturbance does not reach — a rigid-body mode (θ_mp) or an integrator is such a pole. δ is
+    chosen below the sensitivity weights' ω_p, so the shift changes |P| only below ~δ/2π Hz.
+    """
+    ss_ = control.ss(sys)
+    if ss_.nstates == 0 or np.max(ss_.poles().real) < -delta:
+        return ss_
+    a = np.asarray(ss_.A, dtype=float) - delta * np.eye(ss_.nstates)
+    return control.ss(a, ss_.B, ss_.C, ss_.D)
+
+
 def _loop2_closed(plant: control.StateSpace, k1: control.StateSpace) -> control.StateSpace:
     """The plant with loop 1 closed by K1 (u1 = −K1 y1): inputs and outputs as P."""
     zero = control.ss([], [], [], [[0.0]])
@@ -213,6 +229,7 @@ def decentralized_hinf(
     p = control.ss(plant)
     if (p.noutputs, p.ninputs) != (2, 2):
         raise DataError("plant", (p.noutputs, p.ninputs), "expected a 2×2 plant")
+    p = shift_axis_poles(p, AXIS_SHIFT * 2.0 * math.pi * min(f_bw1_hz, f_bw3_hz) / 1e3)
     d1 = hinf_mixsyn(balanced_minimal(p[0, 0]), ws_ratio(f_bw1_hz), wks(f_bw1_hz, g1_db))
     g22 = balanced_minimal(_loop2_closed(p, d1.k)[1, 1])
     d3 = hinf_mixsyn(g22, ws_slip(f_bw3_hz), wks(f_bw3_hz, g3_db))
@@ -223,6 +240,7 @@ def mimo_hinf(
     plant: Any, *, f_bw1_hz: float, f_bw3_hz: float, g1_db: float = G1_DB, g3_db: float = G3_DB
 ) -> HinfDesign:
     """MIMO S/KS design with diag(W_1^S, W_3^S) and diag(W_1^KS, W_3^KS) (§6.1.3)."""
+    plant = shift_axis_poles(plant, AXIS_SHIFT * 2.0 * math.pi * min(f_bw1_hz, f_bw3_hz) / 1e3)
     ws = control.append(control.ss(ws_ratio(f_bw1_hz)), control.ss(ws_slip(f_bw3_hz)))
     wk = control.append(control.ss(wks(f_bw1_hz, g1_db)), control.ss(wks(f_bw3_hz, g3_db)))
     return hinf_mixsyn(control.ss(plant), ws, wk)

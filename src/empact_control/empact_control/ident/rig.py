@@ -22,10 +22,22 @@ from numpy.typing import NDArray
 from empact_control.ident.closedloop import PulseRecord
 from empact_control.ident.errors import DataError
 
-__all__ = ["LinearRigRunner", "bode_features", "closed_loop_pulse_system", "identify_step1", "plot_step1"]
+__all__ = [
+    "STABLE_SLIP",
+    "LinearRigRunner",
+    "bode_features",
+    "closed_loop_pulse_system",
+    "identify_step1",
+    "p_omega",
+    "plot_step1",
+]
 
 Array = NDArray[np.float64]
 DT = 1e-3  # the thesis' 1 kHz (§5.1)
+#: Slip of the identification operating point [-]: 0.2 %, in the stable slip region (μ' ≫ 0) where §5.3
+#: runs the first identification step with the slip loop open (assumed value; at the §6 slip references
+#: of 1.8 % / 0.8 % the linearized rig has an unstable slip mode at r_g 0.5 and 1 with T_ms open loop).
+STABLE_SLIP = 0.002
 
 
 def _k_ss(design: Any, dt: float) -> control.StateSpace:
@@ -35,9 +47,12 @@ def _k_ss(design: Any, dt: float) -> control.StateSpace:
 def closed_loop_pulse_system(
     plant: control.StateSpace, k1: control.StateSpace, k2: control.StateSpace | None, *, slip_output: bool
 ) -> control.StateSpace:
-    """Discrete map p = [p1, p2] → [T_mp, T_ms, θ_mp, ω_ms or ν] with u = p − [K1 θ_mp; K2 ω_ms].
+    """Discrete map p = [p1, p2] → [u_1, u_2, θ_mp, ω_ms or ν] with T = p − [K1 θ_mp; K2 ω_ms].
 
     ``plant`` has inputs [T_mp, T_ms] and outputs [θ_mp, ω_ms, ν] (D = 0); K2 = None leaves loop 2 open.
+    Recorded inputs: u_1 = T_mp; u_2 = T_ms when loop 2 is open (step 1: P = plant), and the signal
+    entering the K2 loop, v_2 = p2 (+ K3's output, 0 here), when K2 is closed (step 2), so that
+    P = PS·S⁻¹ is P_ω — the plant with the ω_ms loop inside (the dashed box of Figure 5.5).
     """
     ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
     ks = [k1] + ([k2] if k2 is not None else [])
@@ -71,7 +86,10 @@ def closed_loop_pulse_system(
     y_rows = np.zeros((2, ntot))
     y_rows[0, :n] = cp[0]
     y_rows[1, :n] = cp[2] if slip_output else cp[1]
-    c = np.vstack([cu, y_rows])
+    c_rec = cu.copy()
+    if k2 is not None:
+        c_rec[1] = 0.0  # v_2 = p2
+    c = np.vstack([c_rec, y_rows])
     d = np.vstack([np.eye(2), np.zeros((2, 2))])
     return control.ss(a, b, c, d, plant.dt)
 
@@ -82,8 +100,8 @@ class LinearRigRunner:
 
     ``step``: "step1" (K1 closed, K2 = K3 = 0) or "step2" (K1, K2 closed, slip output). ``noise_std``:
     white noise [θ_mp rad, ω_ms rad/s or ν −] added to the recorded plant outputs per repetition.
-    In step 2 the recorded u_2 is the total T_ms, so P = PS·S⁻¹ is the plant [T_mp, T_ms] → [θ_mp, ν];
-    P_ω of §5.4.2 (K2 inside the box) follows from it by closing the ω_ms loop.
+    In step 2 the recorded u_2 is the signal entering the K2 loop, so P = PS·S⁻¹ is P_ω of §5.4.2
+    ([T_mp, v_2] → [θ_mp, ν] with the ω_ms loop inside), see :func:`p_omega`.
     """
 
     params: Any
@@ -94,6 +112,7 @@ class LinearRigRunner:
     seed: int = 0
     omega_p: float = 200.0
     T_load: float = -50.0
+    nu: float | None = STABLE_SLIP
 
     def __post_init__(self) -> None:
         if self.step not in ("step1", "step2"):
@@ -112,7 +131,7 @@ class LinearRigRunner:
             from empact_control.loops import plant_at
 
             cfg = ControllerConfig()
-            plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, dt=DT)
+            plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, nu=self.nu, dt=DT)
             k1 = _k_ss(k1_design(cfg), DT)
             k2 = _k_ss(k2_design(cfg), DT) if self.step == "step2" else None
             cl = closed_loop_pulse_system(plant, k1, k2, slip_output=self.step == "step2")
@@ -140,6 +159,27 @@ class LinearRigRunner:
         return PulseRecord(responses=reps, dt=DT, pulse_length=pulse_length, amplitude=amplitude,
                            n_pre=self.n_pre, names=("T_mp", "T_ms", "theta_mp",
                                                     "nu" if self.step == "step2" else "omega_ms"))
+
+
+def p_omega(
+    params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float = -50.0, nu: float | None = STABLE_SLIP
+) -> control.StateSpace:
+    """P_ω of §5.4.2 from the linearization: [T_mp, v_2] → [θ_mp, ν] with T_ms = v_2 − K2 ω_ms (discrete)."""
+    from empact_control.config import ControllerConfig
+    from empact_control.design import k2_design
+    from empact_control.loops import plant_at
+
+    plant = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=DT)
+    k2 = _k_ss(k2_design(ControllerConfig()), DT)
+    ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
+    ak, bk, ck, dk = (np.asarray(m, dtype=float) for m in (k2.A, k2.B, k2.C, k2.D))
+    n, m = ap.shape[0], ak.shape[0]
+    b2 = bp[:, [1]]
+    a = np.block([[ap - b2 @ dk @ cp[[1]], -b2 @ ck], [bk @ cp[[1]], ak]])
+    b = np.vstack([bp, np.zeros((m, 2))])
+    c = np.hstack([cp[[0, 2]], np.zeros((2, m))])
+    del n
+    return control.ss(a, b, c, np.zeros((2, 2)), DT)
 
 
 def bode_features(f_hz: Array, g: NDArray[np.complex128], *, prominence_db: float = 2.0) -> dict[str, Any]:
@@ -175,6 +215,7 @@ def identify_step1(
     repetitions: int = 1,
     noise_std: tuple[float, float] = (0.0, 0.0),
     seed: int = 0,
+    nu: float | None = STABLE_SLIP,
 ) -> dict[float, dict[str, Any]]:
     """Identification step 1 of §5.3 on the linearized rig at each ratio (10-sample unit pulses).
 
@@ -184,7 +225,7 @@ def identify_step1(
     from empact_control.ident.closedloop import identify_operating_point
     from empact_control.ident.interaction import frequency_response, rga_lambda11
 
-    runner = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed)
+    runner = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu)
     f_err = np.logspace(np.log10(0.5), 2.0, 60)
     f_feat = np.logspace(-1.0, np.log10(450.0), 1500)
     out: dict[float, dict[str, Any]] = {}
