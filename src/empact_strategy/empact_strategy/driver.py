@@ -55,9 +55,9 @@ class DriverParams:
     """Damping of the speed loop's closed-loop poles [-] — assumed (no overshoot)."""
     n_idle_rpm: float = 764.0
     """Engine idle speed [rpm] — thesis §7.3."""
-    K_idle: float = 10.0
-    """Idle-guard gain [N·m per rad/s] — assumed: ≈ 1 N·m per rpm, so the ≈ 20 N·m drag of an open TC at
-    idle costs < 20 rpm of droop."""
+    K_idle: float = 20.0
+    """Idle-guard gain [N·m per rad/s] — assumed: ≈ 2 N·m per rpm, so the ≈ 37 N·m drag of rig P2's open
+    TC at idle costs < 20 rpm of droop; K Δt / J_d = 0.8 on the 0.25 kg·m² drive side at 100 Hz."""
     v_stop: float = 0.5
     """Below this speed with v_ref = 0 the driver holds the brake [m/s] — assumed."""
     brake_hold: float = 1500.0

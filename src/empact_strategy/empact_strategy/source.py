@@ -13,13 +13,17 @@ answers References, MotorCommand, TcCommand and DriverSignals stamped with the m
 * variogram → r_g target → pulley-speed reference (rate limit per shift mode, 5 Hz Butterworth) →
   r_g,ref, ẋ_p,ref, θ_mp,ref; T_p estimate = α_tc(ω_p/ω_e)·T_e (TC torque amplification from the
   plant's ``driveline.tc_alpha`` table when open, 1 when locked); ν_ref from the slip strategy;
-* load motor T_S2 (negative = braking). On the rig (no ``vehicle`` section in the plant set) the load
-  motor emulates the vehicle: with T_d,f the measured driveshaft torque low-passed at 2 Hz, the
-  vehicle's road load T_road = F_road(v) r_wheel and the brake T_b, it applies at the wheels
-  T_road + T_b + (1 − ε)(T_d,f − T_road − T_b), ε = J_load / (m r_wheel²), so that at low frequency the
-  rig's load side accelerates as the 1360 kg vehicle would. In the vehicle set the plant itself carries
-  road load and mass and T_S2 is the brake alone. The brake is a friction torque, regularized as
-  T_b tanh(v / 0.5 m/s) so that it holds the vehicle at standstill without pushing it backwards.
+* load motor T_S2 (negative = braking). With the TC locked the driveshaft torque is estimated by a
+  complementary filter, T̂_d = T_cmd + LPF_2Hz(T_d − T_cmd), T_cmd = T_e / (r_g i_FDR) the wheel
+  torque the engine command implies: the measured T_d at low frequency, the lag-free command above
+  2 Hz; with the TC open (its torque follows the speeds, not T_e) T̂_d = LPF_2Hz(T_d). On the
+  rig (no ``vehicle`` section in the plant set) the load motor emulates the vehicle: with the road load
+  T_road = F_road(v) r_wheel and the brake T_b it applies at the wheels
+  T_road + T_b + (1 − ε)(T̂_d − T_road − T_b), ε = J_load / (m r_wheel²), so that the rig's load side
+  accelerates as the 1360 kg vehicle would. In the vehicle set the plant itself carries road load and
+  mass and T_S2 is the brake alone. The brake is a friction torque: sliding, T_b tanh(v / 0.1 m/s);
+  sticking (v < 0.3 m/s and T_b ≥ |T̂_d − T_road|), exactly the torque that holds the wheels plus a
+  damping c ω_wheel with c = ½ J_load / Δt (stable at the strategy rate) that brings them to rest.
 """
 
 from __future__ import annotations
@@ -66,17 +70,17 @@ _SECTIONS: dict[str, type] = {
 }
 _TOP_KEYS = ("kind", "cycle", "rate_hz", "od_limit", "speed_signal", "duration_s", *_SECTIONS)
 
-V_BRAKE = 0.5
-"""Speed scale of the brake's friction regularization tanh(v / V_BRAKE) [m/s] — assumed: low enough to
-hold the vehicle within ≈ 0.5 km/h of standstill, high enough that the 100 Hz load-motor update of
-this damping-like term stays stable on the rig's ≈ 7.5 kg·m² load side."""
+V_BRAKE = 0.1
+"""Speed scale of the sliding brake's regularization tanh(v / V_BRAKE) [m/s] — assumed."""
+V_STICK = 0.3
+"""Below this speed a brake strong enough to hold the wheels sticks [m/s] — assumed."""
 F_V_HZ = 5.0
 """Cut-off of the vehicle-speed filter [Hz] — assumed (Hall / encoder quantization; 5× the speed loop)."""
 F_WS_HZ = 1.0
 """Cut-off of the secondary-speed filter for the variogram [Hz] — assumed (quasi-stationary, §4.3)."""
 F_TD_HZ = 2.0
-"""Cut-off of the driveshaft-torque filter of the vehicle emulation [Hz] — assumed: below the driveline
-modes so the emulation does not feed them back."""
+"""Cut-off of the complementary driveshaft-torque estimate [Hz] — assumed: the measured T_d is used
+below the driveline modes only, so the emulation does not feed them back."""
 
 
 def _section(name: str, cls: type, overrides: Any, base: Any = None) -> Any:
@@ -181,7 +185,9 @@ class DriveCycleSource:
             self.script.reset()
         self._v = 0.0
         self._w_s = 0.0
-        self._T_d = 0.0
+        self._T_err = 0.0
+        self._T_lp = 0.0
+        self._was_locked = False
         self._r_g = 1.0
         self._last: tuple[int, float, float] | None = None
 
@@ -207,7 +213,7 @@ class DriveCycleSource:
 
     def _start(self, m: Measurement) -> None:
         self._v = m.omega_l * self.driveline.r_wheel / self.driveline.r_GB
-        self._w_s, self._T_d = m.omega_s, m.T_d
+        self._w_s, self._T_lp = m.omega_s, m.T_d
         r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
         self.reference.reset(r_g)
         self._r_g = r_g
@@ -243,14 +249,23 @@ class DriveCycleSource:
         r_tc = m.omega_p / m.omega_d if m.omega_d > 1.0 else 0.0
         return T_e * float(np.interp(r_tc, *self._tc_table))
 
-    def _load_motor(self, v: float, T_brake: float) -> float:
+    def _load_motor(self, v: float, T_brake: float, T_d_est: float) -> tuple[float, float]:
+        """(T_S2, effective brake torque at the wheels) for speed v, brake T_brake and T̂_d."""
         dl = self.driveline
-        T_b = T_brake * math.tanh(max(v, 0.0) / V_BRAKE)
-        if not dl.emulate_vehicle:
-            return -float(dl.load_motor_torque(T_b))
         T_road = float(self.road.wheel_torque(v))
-        T_wheel = T_road + T_b + (1.0 - self._eps) * (self._T_d - T_road - T_b)
-        return -float(dl.load_motor_torque(T_wheel))
+        T_hold = T_d_est - T_road  # what the brake must resist to keep the wheels at rest
+        stick = v < V_STICK and T_brake >= abs(T_hold) and T_brake > 0.0
+        if stick:
+            c = 0.5 * dl.J_load_side / self.dt
+            T_b = min(max(T_hold + c * v / dl.r_wheel, -T_brake), T_brake)
+        else:
+            T_b = T_brake * math.tanh(v / V_BRAKE)
+        if not dl.emulate_vehicle:
+            return -float(dl.load_motor_torque(T_b)), T_b
+        if stick:  # the vehicle is at rest: nothing to emulate
+            return -float(dl.load_motor_torque(T_road + T_b)), T_b
+        T_wheel = T_road + T_b + (1.0 - self._eps) * (T_d_est - T_road - T_b)
+        return -float(dl.load_motor_torque(T_wheel)), T_b
 
     def update(self, measurement: Measurement, truth: GroundTruth | None) -> SourceOutput:
         """Answer the measurement stamped t_k (``truth`` is not used).
@@ -269,12 +284,23 @@ class DriveCycleSource:
         v_raw, w_s_raw, w_e = self._speeds(m)
         self._v += _lowpass_alpha(F_V_HZ, self.dt) * (v_raw - self._v)
         self._w_s += _lowpass_alpha(F_WS_HZ, self.dt) * (w_s_raw - self._w_s)
-        self._T_d += _lowpass_alpha(F_TD_HZ, self.dt) * (m.T_d - self._T_d)
         v = max(self._v, 0.0)
         tc_locked = self._tc_state(t, w_e, m)
         out, v_ref = self._drive(t, v, w_e, tc_locked)
+        a_td = _lowpass_alpha(F_TD_HZ, self.dt)
+        self._T_lp += a_td * (m.T_d - self._T_lp)
+        if tc_locked:
+            T_cmd = float(self.driveline.engine_to_wheel_torque(out.T_e, self._r_g))
+            if not self._was_locked:
+                self._T_err = self._T_lp - T_cmd  # bumpless start of the complementary estimate
+            self._T_err += a_td * (m.T_d - T_cmd - self._T_err)
+            T_d_est = T_cmd + self._T_err
+        else:
+            T_d_est = self._T_lp  # an open TC passes no T_e-proportional torque to use
+        self._was_locked = tc_locked
+        T_S2, T_b = self._load_motor(v, out.T_brake, T_d_est)
         # emergency detection on the brake that actually decelerates (a standstill hold does not)
-        decel = out.brake_decel * math.tanh(v / V_BRAKE)
+        decel = max(T_b, 0.0) / (self.road.mass * self.road.r_wheel) if out.brake_decel > 0.0 else 0.0
         mode = self.shift_mode.update(self.dt, out.throttle, decel)
         r_target = float(self.variogram.ratio_reference(out.throttle, self._w_s))
         ref = self.reference.update(self.dt, r_target, mode)
@@ -285,7 +311,7 @@ class DriveCycleSource:
         references = References(stamp_ns=stamp, r_g_ref=ref.r_g_ref, x_p_dot_ref=ref.x_p_dot_ref,
                                 theta_mp_ref=ref.theta_mp_ref, nu_ref=nu_ref, T_p_est=T_p, T_ice=out.T_e,
                                 tc_locked=tc_locked, shift_mode=ref.mode)
-        motor = MotorCommand(stamp_ns=stamp, T_S1=out.T_e, T_S2=self._load_motor(v, out.T_brake))
+        motor = MotorCommand(stamp_ns=stamp, T_S1=out.T_e, T_S2=T_S2)
         driver = DriverSignals(stamp_ns=stamp, v_ref=v_ref, v=v, throttle=out.throttle,
                                T_e_demand=out.T_e_demand, T_brake=out.T_brake)
         return SourceOutput(references=references, motor=motor, tc=TcCommand(stamp_ns=stamp, lock=tc_locked),

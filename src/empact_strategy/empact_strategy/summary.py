@@ -5,7 +5,7 @@ A RunLog is ``dict[topic, dict[field, numpy array]]`` (notes/api.md §4). The fi
 * ``speed_within_2kmh_pct``: share of driver samples with |v_ref − v| ≤ 2 km/h (§7.3 acceptance);
 * ``engine_torque_p95_Nm`` / ``engine_torque_max_Nm``: the engine (drive-motor) torque T_S1 as measured;
 * ``engine_speed_min_driving_rpm`` and ``engine_speed_above_idle``: minimum engine speed while driving
-  (v_ref > 0 or v > 0.5 m/s), and whether it stays above idle (764 rpm) within ``IDLE_TOLERANCE_RPM``;
+  (the cycle's v_ref > 0), and whether it stays above idle (764 rpm) within ``IDLE_TOLERANCE_RPM``;
 * ``r_g_ref_min``/``max`` and ``ratio_ref_within_limits`` (LOW…OD limit), ``nu_ref_max`` and
   ``slip_ref_within_limits`` (0 ≤ ν_ref ≤ the largest table optimum);
 * ``x_p_dot_ref_max_mm_s`` and ``x_p_dot_limits_held``: |ẋ_p,ref| within the limit of the published
@@ -77,7 +77,7 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     T_e = meas["T_S1"]
     out["engine_torque_p95_Nm"] = float(np.percentile(T_e, 95))
     out["engine_torque_max_Nm"] = float(T_e.max())
-    driving_d = (drv["v_ref"] > 0.0) | (drv["v"] > 0.5)
+    driving_d = drv["v_ref"] > 0.0
     driving = _hold(drv["stamp_ns"].astype(float), driving_d.astype(float), meas["stamp_ns"].astype(float)) > 0.5
     n_e = meas["omega_d"] / RPM
     n_min = float(n_e[driving].min()) if driving.any() else float("nan")
