@@ -1,0 +1,136 @@
+"""``empact plant ...`` subcommands: modes, static, validate (wired into ``empact`` by the integrator).
+
+    empact plant modes [--config C] [--ratio LOW|MED|OD|<r_g>] [--json]
+    empact plant static --t-ms <N·m> [--ratio R] [--config C] [--omega-p W] [--t-load T] [--json]
+    empact plant validate [--out DIR] [--config C] [--duration S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from empact_plant.errors import ParameterError
+
+__all__ = ["parse_ratio", "register"]
+
+_MODES_HELP = """Undamped eigenfrequencies below 100 Hz of the linear model (App. B.4, Table B.1), at c_br = 0.
+JSON keys: frequencies_hz (ascending list [Hz], rigid-body modes excluded), r_g (ratio used),
+rigid_body_modes (count of modes below 0.05 Hz; 3 expected), config (parameter set)."""
+
+_STATIC_HELP = """Steady state at a secondary servo torque (friction-free statics, App. B.1-B.3).
+JSON keys: F_p_N, F_s_N (clamping forces [N], eq. 3.22-3.23), kappa (thrust ratio F_p/F_s [-], eq. B.1),
+T_mp_hold_Nm (primary servo torque that holds the ratio without friction [N m], eq. B.3),
+T_mp_drive_Nm (torque to move against that load through the worm efficiency [N m]),
+nu (slip [-]), r_g, omega_p_rad_s, T_ms_Nm, T_load_Nm, config."""
+
+
+def parse_ratio(text: str) -> float:
+    """LOW / MED / OD (0.5 / 1.0 / 2.0, Table B.1) or a number; raises ParameterError otherwise."""
+    from empact_plant.linear import RATIOS
+
+    key = text.strip().upper()
+    if key in RATIOS:
+        return RATIOS[key]
+    try:
+        value = float(text)
+    except ValueError:
+        raise ParameterError("--ratio", text, f"must be one of {sorted(RATIOS)} or a number") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise ParameterError("--ratio", text, "must be a finite number > 0")
+    return value
+
+
+def _finite(name: str, value: float) -> float:
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "must be finite")
+    return value
+
+
+def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> int:
+    print(json.dumps(data, indent=2) if args.json else text)
+    return 0
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from empact_plant.linear import eigenfrequencies, modes
+    from empact_plant.params import load_params
+
+    p = load_params(args.config)
+    r_g = parse_ratio(args.ratio)
+    g = p.geometry
+    if not g.r_g_min <= r_g <= g.r_g_max:
+        raise ParameterError("--ratio", r_g, f"must lie within [{g.r_g_min}, {g.r_g_max}]")
+    f = modes(p, r_g)
+    rigid = int(sum(1 for v in eigenfrequencies(p, r_g) if v < 0.05))
+    data = {"config": p.name, "r_g": r_g, "frequencies_hz": f, "rigid_body_modes": rigid}
+    text = f"{p.name} at r_g = {r_g}: " + ", ".join(f"{v:.1f}" for v in f) + f" Hz ({rigid} rigid-body modes)"
+    return _emit(args, data, text)
+
+
+def _static(args: argparse.Namespace) -> int:
+    from empact_plant.linear import OperatingPoint
+    from empact_plant.model import Plant
+    from empact_plant.params import load_params
+
+    p = load_params(args.config)
+    T_ms = _finite("--t-ms", args.t_ms)
+    if not 0.0 < T_ms <= p.servo_s.T_max:
+        raise ParameterError("--t-ms", T_ms, f"must lie in (0, {p.servo_s.T_max}] N m (servo peak torque)")
+    r_g = parse_ratio(args.ratio)
+    g = p.geometry
+    if not g.r_g_min <= r_g <= g.r_g_max:
+        raise ParameterError("--ratio", r_g, f"must lie within [{g.r_g_min}, {g.r_g_max}]")
+    op = OperatingPoint(r_g=r_g, omega_p=_finite("--omega-p", args.omega_p), T_ms=T_ms,
+                        T_load=_finite("--t-load", args.t_load))
+    plant = Plant(p)
+    hold = plant.settle(op)
+    truth = plant.truth()
+    data = {"config": p.name, "r_g": r_g, "omega_p_rad_s": op.omega_p, "T_ms_Nm": T_ms, "T_load_Nm": op.T_load,
+            "F_p_N": truth.F_p, "F_s_N": truth.F_s, "kappa": truth.kappa, "T_mp_hold_Nm": hold.T_mp,
+            "T_mp_drive_Nm": abs(hold.T_mp) / p.friction.eta_worm, "nu": truth.nu}
+    text = (f"{p.name} at r_g = {r_g}, T_ms = {T_ms} N m: F_p = {truth.F_p / 1e3:.2f} kN, "
+            f"F_s = {truth.F_s / 1e3:.2f} kN, kappa = {truth.kappa:.3f}, T_mp hold = {hold.T_mp:.3f} N m, "
+            f"slip = {100 * truth.nu:.3f} %")
+    return _emit(args, data, text)
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from empact_plant.scenarios import run_validation
+
+    result = run_validation(args.out, config=args.config, duration=_finite("--duration", args.duration))
+    print(f"validation-3.9: {result.npz}, {result.csv}, {result.png}; F_s after 0.2 -> 0.4 N m = "
+          f"{result.F_s_after_step / 1e3:.2f} kN; mean |T_mp| when not shifting = {result.T_mp_hold:.2f} N m")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``plant modes``, ``plant static`` and ``plant validate`` to the ``empact`` CLI."""
+    plant = subparsers.add_parser("plant", help="the simulated Empact CVT plant (modes, statics, validation)")
+    sub = plant.add_subparsers(dest="plant_command", required=True)
+
+    modes = sub.add_parser("modes", help="undamped eigenfrequencies below 100 Hz", description=_MODES_HELP,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    modes.add_argument("--config", default="rig-p2", help="parameter set or YAML file (default rig-p2)")
+    modes.add_argument("--ratio", default="MED", help="LOW (0.5), MED (1.0), OD (2.0) or r_g (default MED)")
+    modes.add_argument("--json", action="store_true", help="JSON on stdout (keys above)")
+    modes.set_defaults(func=_modes)
+
+    static = sub.add_parser("static", help="steady clamping forces, thrust ratio and primary hold torque",
+                            description=_STATIC_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    static.add_argument("--t-ms", type=float, required=True, help="secondary servo torque T_ms [N m]")
+    static.add_argument("--ratio", default="MED", help="LOW, MED, OD or r_g (default MED)")
+    static.add_argument("--config", default="rig-p2", help="parameter set or YAML file (default rig-p2)")
+    static.add_argument("--omega-p", type=float, default=150.0, help="primary speed [rad/s] (default 150)")
+    static.add_argument("--t-load", type=float, default=0.0,
+                        help="load motor torque T_S2 [N m], braking negative (default 0)")
+    static.add_argument("--json", action="store_true", help="JSON on stdout (keys above)")
+    static.set_defaults(func=_static)
+
+    validate = sub.add_parser("validate", help="run the validation-3.9 experiment (§3.5, Figure 3.9)")
+    validate.add_argument("--out", default="out/validation-3.9", help="output directory")
+    validate.add_argument("--config", default="rig-p2", help="parameter set or YAML file (default rig-p2)")
+    validate.add_argument("--duration", type=float, default=100.0, help="simulated time [s] (default 100)")
+    validate.set_defaults(func=_validate)
