@@ -69,7 +69,7 @@ inertia:
   m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
 
 compliance:
-  k_w: {value: 4.213, unit: N m/rad, source: "derived: Table B.1 mode 2 (worm, 21.0 Hz) pins it; servo-side torsion of worm shaft + coupling (least squares over LOW/MED/OD with the other four stiffnesses)"}
+  k_w: {value: 4.215, unit: N m/rad, source: "derived: Table B.1 mode 2 (worm, 21.0 Hz) pins it; servo-side torsion of worm shaft + coupling (least squares over LOW/MED/OD with the other four stiffnesses)"}
   k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
   k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
   k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
@@ -78,15 +78,15 @@ compliance:
 friction:
   eta_worm: {value: 0.75, unit: "-", source: "derived: B.1 says |T_mp| = 2 N m holds a ratio at T_ms = 0.6 N m with kappa in 0.5..2; friction-free B.3 gives 1.5 N m with r_s/r_p = 2.5, so the worm must deliver it at efficiency 1.5/2 = 0.75 (a typical single-start steel/bronze worm)"}
   T_worm_c: {value: 0.03, unit: N m, source: "assumed: load-independent worm bearing/seal drag at the servo side"}
-  eta_screw: {value: 0.95, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
-  f1_thrust: {value: 7.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.2 (eq. 3.44)"}
+  eta_screw: {value: 0.90, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
+  f1_thrust: {value: 5.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.07 (eq. 3.44)"}
   d_m_thrust: {value: 0.05, unit: m, source: "assumed: mean diameter of the thrust bearing between the suns"}
   f0_thrust: {value: 1.5, unit: "-", source: "assumed: Palmgren f0 of an oil-lubricated axial ball bearing (eq. 3.45)"}
   nu_oil: {value: 8.0, unit: mm^2/s, source: "assumed: ATF at ~80 degC"}
   eta_chain: {value: 0.98, unit: "-", source: "assumed: roller chain + planetary reduction, load-dependent part"}
-  T_chain_c: {value: 0.3, unit: N m, source: "assumed: load-independent chain/reduction drag at the secondary ring (~6 mN m at the servo)"}
+  T_chain_c: {value: 0.1, unit: N m, source: "assumed: load-independent chain/reduction drag at the secondary ring (~2 mN m at the servo)"}
   T_servo_p_c: {value: 0.02, unit: N m, source: "assumed: brush + bearing friction of the brushed DC primary servo (P2)"}
-  T_servo_s_c: {value: 0.005, unit: N m, source: "assumed: bearing friction of the brushless secondary servo"}
+  T_servo_s_c: {value: 0.002, unit: N m, source: "assumed: bearing friction of the brushless secondary servo"}
   z_slip: {value: 1.0e-3, unit: rad, source: "assumed: LuGre pre-sliding displacement at the element (0.5 um of sheave travel at the spindles)"}
   sigma1_tau: {value: 1.0e-3, unit: s, source: "assumed: bristle damping sigma1 = sigma0 * 1 ms, well damped stick modes"}
   b_visc: {value: 1.0e-3, unit: N m s/rad, source: "assumed: viscous (oil) friction sigma2 of each actuation element"}

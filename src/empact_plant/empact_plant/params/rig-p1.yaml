@@ -78,15 +78,15 @@ compliance:
 friction:
   eta_worm: {value: 0.75, unit: "-", source: "derived: B.1 says |T_mp| = 2 N m holds a ratio at T_ms = 0.6 N m with kappa in 0.5..2; friction-free B.3 gives 1.5 N m with r_s/r_p = 2.5, so the worm must deliver it at efficiency 1.5/2 = 0.75 (a typical single-start steel/bronze worm)"}
   T_worm_c: {value: 0.03, unit: N m, source: "assumed: load-independent worm bearing/seal drag at the servo side"}
-  eta_screw: {value: 0.95, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
-  f1_thrust: {value: 7.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.2 (eq. 3.44)"}
+  eta_screw: {value: 0.90, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
+  f1_thrust: {value: 5.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.07 (eq. 3.44)"}
   d_m_thrust: {value: 0.05, unit: m, source: "assumed: mean diameter of the thrust bearing between the suns"}
   f0_thrust: {value: 1.5, unit: "-", source: "assumed: Palmgren f0 of an oil-lubricated axial ball bearing (eq. 3.45)"}
   nu_oil: {value: 8.0, unit: mm^2/s, source: "assumed: ATF at ~80 degC"}
   eta_chain: {value: 0.98, unit: "-", source: "assumed: roller chain + planetary reduction, load-dependent part"}
-  T_chain_c: {value: 0.3, unit: N m, source: "assumed: load-independent chain/reduction drag at the secondary ring (~6 mN m at the servo)"}
+  T_chain_c: {value: 0.1, unit: N m, source: "assumed: load-independent chain/reduction drag at the secondary ring (~2 mN m at the servo)"}
   T_servo_p_c: {value: 0.02, unit: N m, source: "assumed: brush + bearing friction of the brushed DC primary servo (P2)"}
-  T_servo_s_c: {value: 0.005, unit: N m, source: "assumed: bearing friction of the brushless secondary servo"}
+  T_servo_s_c: {value: 0.002, unit: N m, source: "assumed: bearing friction of the brushless secondary servo"}
   z_slip: {value: 1.0e-3, unit: rad, source: "assumed: LuGre pre-sliding displacement at the element (0.5 um of sheave travel at the spindles)"}
   sigma1_tau: {value: 1.0e-3, unit: s, source: "assumed: bristle damping sigma1 = sigma0 * 1 ms, well damped stick modes"}
   b_visc: {value: 1.0e-3, unit: N m s/rad, source: "assumed: viscous (oil) friction sigma2 of each actuation element"}
@@ -102,8 +102,8 @@ driveline:
   k_d: {value: 14897.0, unit: N m/rad, source: "derived: Table B.1 mode 4 (secondary - driveshaft - load motor, 49.0 Hz) pins it (with r_GB = 3.15)"}
   c_d: {value: 10.0, unit: N m s/rad, source: "assumed: ~5 % damping of the 49 Hz driveshaft mode"}
   r_GB: {value: 3.15, unit: "-", source: "thesis: §A.2, Nissan Primera gearbox in 5th gear; derived: the 90 N m load of §3.5 in OD would exceed the belt capacity at F_s = 20 kN in 3rd gear (5.36: 88 N m at the secondary; B.1 gives 260 N m input in OD only at 30 kN), so §3.5 ran in 5th gear"}
-  S1_speed: {value: [0.0, 303.687, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m to 2900 rpm, 78 kW to 5000 rpm"}
-  S1_torque: {value: [267.0, 256.84, 222.86, 195.0, 173.33, 148.97], unit: N m, source: "thesis: §A.2 (78 kW / omega above 2900 rpm; 267 N m x 303.7 rad/s = 81 kW is the datasheet rounding)"}
+  S1_speed: {value: [0.0, 292.13, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m up to ~2900 rpm (derived: 78 kW / 267 N m = 292 rad/s = 2790 rpm, where the stated figures meet), 78 kW to 5000 rpm"}
+  S1_torque: {value: [267.0, 267.0, 222.86, 195.0, 173.33, 148.97], unit: N m, source: "thesis: §A.2, 267 N m, then 78 kW / omega"}
   S2_T_max: {value: 267.0, unit: N m, source: "thesis: §A.2, same motor type as S1"}
   tc_r: {value: [0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0], unit: "-", source: "assumed: speed-ratio grid of a typical 2-litre TC characteristic"}
   tc_alpha: {value: [2.0, 1.8, 1.6, 1.4, 1.15, 1.0, 1.0], unit: "-", source: "assumed: stall torque ratio 2.0, coupling point at r_tc = 0.9 (eq. 3.1)"}

@@ -101,8 +101,8 @@ driveline:
   k_d: {value: 14897.0, unit: N m/rad, source: "derived: Table B.1 mode 4 (secondary - driveshaft - load motor, 49.0 Hz) pins it (with r_GB = 3.15)"}
   c_d: {value: 10.0, unit: N m s/rad, source: "assumed: ~5 % damping of the 49 Hz driveshaft mode"}
   r_GB: {value: 3.15, unit: "-", source: "thesis: §A.2, Nissan Primera gearbox in 5th gear; derived: the 90 N m load of §3.5 in OD would exceed the belt capacity at F_s = 20 kN in 3rd gear (5.36: 88 N m at the secondary; B.1 gives 260 N m input in OD only at 30 kN), so §3.5 ran in 5th gear"}
-  S1_speed: {value: [0.0, 303.687, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m to 2900 rpm, 78 kW to 5000 rpm"}
-  S1_torque: {value: [267.0, 256.84, 222.86, 195.0, 173.33, 148.97], unit: N m, source: "thesis: §A.2 (78 kW / omega above 2900 rpm; 267 N m x 303.7 rad/s = 81 kW is the datasheet rounding)"}
+  S1_speed: {value: [0.0, 292.13, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m up to ~2900 rpm (derived: 78 kW / 267 N m = 292 rad/s = 2790 rpm, where the stated figures meet), 78 kW to 5000 rpm"}
+  S1_torque: {value: [267.0, 267.0, 222.86, 195.0, 173.33, 148.97], unit: N m, source: "thesis: §A.2, 267 N m, then 78 kW / omega"}
   S2_T_max: {value: 267.0, unit: N m, source: "thesis: §A.2, same motor type as S1"}
   tc_r: {value: [0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0], unit: "-", source: "assumed: speed-ratio grid of a typical 2-litre TC characteristic"}
   tc_alpha: {value: [2.0, 1.8, 1.6, 1.4, 1.15, 1.0, 1.0], unit: "-", source: "assumed: stall torque ratio 2.0, coupling point at r_tc = 0.9 (eq. 3.1)"}
