@@ -93,6 +93,8 @@ def register(subparsers: Any) -> None:
     src.add_argument("--linearized", type=float, default=None, metavar="R_G",
                      help="P_ω of §5.4.2 from the linearized rig at this ratio (K2 closed; slow: order ~20)")
     hi.add_argument("--config", default="rig-p2", help="parameter set for --linearized (default rig-p2)")
+    hi.add_argument("--nu", type=float, default=0.01,
+                    help="slip ν [-] of the --linearized operating point (default 0.01: the §6 nominal plant)")
     src.add_argument("--reference", action="store_true",
                      help="use the P_ω-shaped reference plant (assumed gains, see ident.design.reference_plant)")
     hi.add_argument("--reduce", type=int, nargs=2, metavar=("N1", "N3"), default=None,
@@ -288,10 +290,14 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         from empact_control.ident.rig import p_omega
         from empact_plant.params import load_params
 
-        pw = p_omega(load_params(args.config), args.linearized)
+        pw = p_omega(load_params(args.config), args.linearized, nu=args.nu)
         a, b, c, d = (np.asarray(m, dtype=float) for m in (pw.A, pw.B, pw.C, pw.D))
+        c, d = c.copy(), d.copy()
+        c[1] *= 100.0  # ν in % (the unit of the thesis' slip plots and, assumed, of its weights)
+        d[1] *= 100.0
         plant = d2c_tustin(a, b, c, d, float(pw.dt))
-        source = f"P_ω of the linearized rig ({args.config}) at r_g = {args.linearized:g}"
+        source = (f"P_ω of the linearized rig ({args.config}) at r_g = {args.linearized:g}, "
+                  f"ν = {100 * args.nu:g} %, outputs [θ_mp rad, ν %]")
     elif args.reference:
         plant, source = reference_plant(), "reference P_ω-shaped plant (assumed gains)"
     else:
