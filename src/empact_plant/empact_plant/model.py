@@ -303,8 +303,8 @@ class Plant:
         ti[8], ti[9], ti[10], ti[11] = aux[kn.AUX_TTC], aux[kn.AUX_TD], aux[kn.AUX_T1], aux[kn.AUX_T2]
         s = self._sensors
         noise = s.draw()
-        s.k = sense(s.sp, ti, self._k * self.dt, self.dt, s.prev, s.prev_q, s.hall, s.edge_t, s.edge_n, noise,
-                    s.k, self._meas)
+        s.k = sense(s.sp, ti, self._k * self.dt, self.dt, s.prev, s.prev_q, s.motor_hist, s.motor_head, s.hall,
+                    s.edge_t, s.edge_n, noise, s.k, self._meas)
 
     def measure(self) -> tuple[Measurement, GroundTruth]:
         """The current sample: what the sensors read and the true internal state."""

@@ -2,7 +2,8 @@
 
 * Servo encoders, 2048 lines (×4 quadrature): θ = count · 2π / 8192; speed = difference of two
   successive 1 ms samples (the encoder board gives positions only).
-* Drive/load motor encoders, 1024 counts per revolution, same treatment.
+* Drive/load motor encoders, 1024 counts per revolution; their speed is the angle difference over
+  ``MOTOR_WINDOW`` samples (a 1 ms difference of 1024 counts would resolve only 6 rad/s).
 * Hall pick-ups on the primary (24 teeth) and secondary (35 teeth) shafts: each tooth edge is timed
   (the crossing time interpolated within the 1 ms sample, plus Gaussian timing jitter); the speed is
   the angle of the teeth passed divided by their time span over the last ``HALL_WINDOW`` (at least the
@@ -24,10 +25,13 @@ from numba import njit
 
 from empact_plant.params import PlantParams
 
-__all__ = ["HALL_WINDOW", "SensorState", "sense"]
+__all__ = ["HALL_WINDOW", "MOTOR_WINDOW", "SensorState", "sense"]
 
 HALL_WINDOW = 0.01
 """Time span of teeth used by the Hall speed estimate [s] (assumed frequency-counter gate)."""
+
+MOTOR_WINDOW = 10
+"""Samples over which the drive/load motor encoder speed is differenced [-] (assumed, 10 ms)."""
 
 Arr = npt.NDArray[np.float64]
 _N_EDGES = 64
@@ -48,6 +52,8 @@ class SensorState:
                             p.servo_s.k, HALL_WINDOW])
         self.prev = np.zeros(6)  # previous true angles: mp, ms, d, l, p, s
         self.prev_q = np.zeros(4)  # previous quantized servo/motor angles
+        self.motor_hist = np.zeros((2, MOTOR_WINDOW + 1))  # quantized motor angles, oldest first (ring)
+        self.motor_head = np.zeros(1)
         self.edge_t = np.zeros((2, _N_EDGES))
         self.edge_n = np.zeros((2, _N_EDGES))
         self.hall = np.zeros((2, 3))  # last tooth count, number of stored edges, ring head
@@ -62,6 +68,12 @@ class SensorState:
             # Quantized angle one sample ago, so that the first speed reading is the steady one.
             earlier = angles[i] - speeds[i] * 1e-3
             self.prev_q[i] = math.floor(earlier * lines[i] / (2 * math.pi)) * 2 * math.pi / lines[i]
+        for j in range(2):
+            for m in range(MOTOR_WINDOW + 1):
+                past = angles[2 + j] - speeds[2 + j] * 1e-3 * (MOTOR_WINDOW + 1 - m)
+                c = lines[2 + j] / (2 * math.pi)
+                self.motor_hist[j, m] = math.floor(past * c) / c
+        self.motor_head[0] = 0.0
         for j, (teeth, ang, w) in enumerate(((self.sp[SP_HP], angles[4], speeds[4]),
                                              (self.sp[SP_HS], angles[5], speeds[5]))):
             n_now = math.floor(ang * teeth / (2 * math.pi))
@@ -139,8 +151,8 @@ def _hall(teeth: float, ang: float, ang_prev: float, t: float, dt: float, jitter
 
 
 @njit(cache=True)
-def sense(sp: Arr, truth: Arr, t: float, dt: float, prev: Arr, prev_q: Arr, hall: Arr, edge_t: Arr, edge_n: Arr,
-          noise: Arr, k: int, out: Arr) -> int:
+def sense(sp: Arr, truth: Arr, t: float, dt: float, prev: Arr, prev_q: Arr, motor_hist: Arr, motor_head: Arr,
+          hall: Arr, edge_t: Arr, edge_n: Arr, noise: Arr, k: int, out: Arr) -> int:
     """Measurement vector (Measurement field order) from the true signals; returns the noise index.
 
     truth: [θ_mp, θ_ms, θ_d, θ_l, θ_p, θ_s, T_mp, T_ms, T_p, T_d, T_S1, T_S2].
@@ -153,6 +165,14 @@ def sense(sp: Arr, truth: Arr, t: float, dt: float, prev: Arr, prev_q: Arr, hall
         qa[i] = math.floor(truth[i] * c) / c
         qw[i] = (qa[i] - prev_q[i]) / dt
         prev_q[i] = qa[i]
+    # Motor speeds over the window: the ring slot at ``head`` holds the angle MOTOR_WINDOW + 1 samples ago.
+    n_hist = motor_hist.shape[1]
+    head = int(motor_head[0])
+    for j in range(2):
+        oldest = motor_hist[j, (head + 1) % n_hist]
+        motor_hist[j, head] = qa[2 + j]
+        qw[2 + j] = (qa[2 + j] - oldest) / (dt * (n_hist - 1))
+    motor_head[0] = (head + 1) % n_hist
     th_p, w_p, k = _hall(sp[SP_HP], truth[4], prev[4], t, dt, sp[SP_JIT], noise, k, 0, hall, edge_t, edge_n,
                          sp[SP_WIN])
     th_s, w_s, k = _hall(sp[SP_HS], truth[5], prev[5], t, dt, sp[SP_JIT], noise, k, 1, hall, edge_t, edge_n,
