@@ -48,7 +48,10 @@ def test_pi_follows_a_speed_step_on_a_point_mass() -> None:
     # the designed loop (ζ = 1, ω_n from pi_gains): y = 1 − e^{−ωt} + ωt e^{−ωt}
     w_n = drv.K_i / drv.K_p * 2.0
     ideal = 1.0 - np.exp(-w_n * t) + w_n * t * np.exp(-w_n * t)
-    assert np.abs(y - ideal).max() < 0.12  # 100 Hz sampling and the force quantization of the split
+    # 100 Hz sampling and the 50 ms engine torque response make it lag the continuous design a little
+    assert np.abs(y - ideal).max() < 0.25
+    t50, t50_ideal = t[np.argmax(y >= 0.5)], t[np.argmax(ideal >= 0.5)]  # first crossings of 50 %
+    assert t50 == pytest.approx(t50_ideal, abs=0.1)
     assert abs(y[-1] - 1.0) < 0.02
     assert y.max() < 1.25
 
@@ -60,6 +63,7 @@ def test_idle_guard_takes_over_below_idle() -> None:
     assert out.T_e == pytest.approx(DriverParams().K_idle * (764.0 - 700.0) * RPM)
     assert out.T_brake > 0.0
     assert out.throttle > 0.0
+    drv.reset()  # a fresh engine torque response (it lags a change of request by τ_engine)
     above = drv.update(0.01, 2.0, -1.0, 3.0, 900.0 * RPM, 0.4, False)
     assert above.T_e == pytest.approx(EngineModel().closed_throttle_torque(900.0 * RPM))
 

@@ -8,7 +8,7 @@ description: "Audi A3 chassis-dyno pedal cycle with kickdowns and a hard stop, O
 config: audi-a3
 duration_s: null          # until the source is done (540 s, the end of the script)
 seed: 0
-initial: {r_g: 0.4, omega_p: 10.0, T_ms: 0.1, T_load: 0.0, tc_locked: false}
+initial: {r_g: 0.4, omega_p: 80.0, T_ms: 0.2, T_load: 0.0, tc_locked: false}
 source:
   kind: drive-cycle
   cycle: audi-a3

@@ -8,10 +8,10 @@ description: "FTP72 drive cycle on the rig (P2), strategy + driver of §7.1-7.3,
 config: rig-p2
 duration_s: null          # until the source is done (1369 s, the end of the trace)
 seed: 0
-# Standstill at LOW with an open TC. omega_p is small but not zero (assumed: slip is undefined at
-# omega_p = 0, App. B.2); the driver's standstill brake holds the vehicle and the idle guard brings the
-# engine (drive motor) to 764 rpm within the first second.
-initial: {r_g: 0.4, omega_p: 10.0, T_ms: 0.1, T_load: 0.0, tc_locked: false}
+# LOW with an open TC and the engine at idle (omega_p = omega_d = 80 rad/s = 764 rpm: Plant.settle
+# puts the drive motor at omega_p). The secondary then turns at 32 rad/s (~6 km/h); the driver's
+# standstill brake stops it within the first second.
+initial: {r_g: 0.4, omega_p: 80.0, T_ms: 0.2, T_load: 0.0, tc_locked: false}
 source:
   kind: drive-cycle
   cycle: ftp72

@@ -12,6 +12,7 @@ Per sample (100 Hz by default), with v_ref and a_ref from the cycle and v, ω_e 
    at standstill with v_ref = 0 the driver holds the brake (no creep, [22]);
 3. idle guard: T_e = max(T_e, K_idle (ω_idle − ω_e)), a P-feedback on the engine speed around
    764 rpm — "the maximum of these controller output torques is the required engine torque" (§7.3);
+   the engine delivers it with a first-order torque response (τ = 50 ms, assumed);
 4. the throttle is back-computed from the torque map, φ = φ(T_e, ω_e) (Figure 7.1(b)).
 
 In the pedal-script mode (§7.4) the script sets throttle and brake directly (T_e = T_e(φ, ω_e), with
@@ -58,6 +59,10 @@ class DriverParams:
     K_idle: float = 20.0
     """Idle-guard gain [N·m per rad/s] — assumed: ≈ 2 N·m per rpm, so the ≈ 37 N·m drag of rig P2's open
     TC at idle costs < 20 rpm of droop; K Δt / J_d = 0.8 on the 0.25 kg·m² drive side at 100 Hz."""
+    tau_engine: float = 0.05
+    """Time constant of the engine's torque response to a new torque request [s] — assumed: intake
+    manifold filling of a 2 L SI engine (≈ 3 Hz). The drive motor emulates the engine, so its command
+    carries this lag."""
     v_stop: float = 0.5
     """Below this speed with v_ref = 0 the driver holds the brake [m/s] — assumed."""
     brake_hold: float = 1500.0
@@ -70,7 +75,8 @@ class DriverParams:
     """Wheel brake torque at full pedal [N·m] — assumed: ≈ 1 g on 1360 kg at 0.30 m (pedal-script mode)."""
 
     def __post_init__(self) -> None:
-        for name in ("f_bw", "zeta", "n_idle_rpm", "K_idle", "v_stop", "T_brake_max", "a_correction_max"):
+        for name in ("f_bw", "zeta", "n_idle_rpm", "K_idle", "v_stop", "T_brake_max", "a_correction_max",
+                     "tau_engine"):
             if not getattr(self, name) > 0.0:
                 raise ParameterError(f"driver.{name}", getattr(self, name), "must be > 0")
         if self.brake_hold < 0.0:
@@ -107,8 +113,17 @@ class Driver:
         self.reset()
 
     def reset(self) -> None:
-        """Integrator to zero."""
+        """Integrator to zero, engine torque response at rest."""
         self.integral = 0.0
+        self._T_e: float | None = None
+
+    def _engine_response(self, dt: float, T_e: float) -> float:
+        """First-order engine torque response (exact discretization) to the request T_e."""
+        if self._T_e is None:
+            self._T_e = T_e
+        else:
+            self._T_e += (T_e - self._T_e) * (1.0 - math.exp(-dt / self.params.tau_engine))
+        return self._T_e
 
     def _split(self, T_w_dem: float, omega_e: float, r_g: float, tc_locked: bool) -> tuple[float, float]:
         """(engine torque, wheel brake torque ≥ 0) for a wheel torque demand T_w_dem [N·m]."""
@@ -151,14 +166,14 @@ class Driver:
         saturated = T_e_dem > float(self.engine.full_load_torque(omega_e)) and e > 0.0
         if not stopped and not saturated and not clamped:
             self.integral += self.K_i * e * dt
-        T_e = self._idle_guard(T_e, omega_e)
+        T_e = self._engine_response(dt, self._idle_guard(T_e, omega_e))
         throttle = float(self.engine.throttle(T_e, omega_e))
         decel = 0.0 if stopped else T_brake / (self.road.mass * r_w)  # a standstill hold is no deceleration
         return DriverOutput(T_e=T_e, T_brake=T_brake, throttle=throttle, T_e_demand=T_e_dem, brake_decel=decel)
 
-    def pedals(self, throttle: float, brake: float, omega_e: float) -> DriverOutput:
+    def pedals(self, dt: float, throttle: float, brake: float, omega_e: float) -> DriverOutput:
         """Pedal-script mode: engine torque from the map at throttle φ, brake = pedal × T_brake_max."""
-        T_e = self._idle_guard(float(self.engine.torque(throttle, omega_e)), omega_e)
+        T_e = self._engine_response(dt, self._idle_guard(float(self.engine.torque(throttle, omega_e)), omega_e))
         T_brake = brake * self.params.T_brake_max
         return DriverOutput(T_e=T_e, T_brake=T_brake, throttle=float(self.engine.throttle(T_e, omega_e)),
                             T_e_demand=T_e, brake_decel=T_brake / (self.road.mass * self.road.r_wheel))

@@ -13,17 +13,16 @@ answers References, MotorCommand, TcCommand and DriverSignals stamped with the m
 * variogram → r_g target → pulley-speed reference (rate limit per shift mode, 5 Hz Butterworth) →
   r_g,ref, ẋ_p,ref, θ_mp,ref; T_p estimate = α_tc(ω_p/ω_e)·T_e (TC torque amplification from the
   plant's ``driveline.tc_alpha`` table when open, 1 when locked); ν_ref from the slip strategy;
-* load motor T_S2 (negative = braking). With the TC locked the driveshaft torque is estimated by a
-  complementary filter, T̂_d = T_cmd + LPF_2Hz(T_d − T_cmd), T_cmd = T_e / (r_g i_FDR) the wheel
-  torque the engine command implies: the measured T_d at low frequency, the lag-free command above
-  2 Hz; with the TC open (its torque follows the speeds, not T_e) T̂_d = LPF_2Hz(T_d). On the
-  rig (no ``vehicle`` section in the plant set) the load motor emulates the vehicle: with the road load
-  T_road = F_road(v) r_wheel and the brake T_b it applies at the wheels
-  T_road + T_b + (1 − ε)(T̂_d − T_road − T_b), ε = J_load / (m r_wheel²), so that the rig's load side
-  accelerates as the 1360 kg vehicle would. In the vehicle set the plant itself carries road load and
-  mass and T_S2 is the brake alone. The brake is a friction torque: sliding, T_b tanh(v / 0.1 m/s);
-  sticking (v < 0.3 m/s and T_b ≥ |T̂_d − T_road|), exactly the torque that holds the wheels plus a
-  damping c ω_wheel with c = ½ J_load / Δt (stable at the strategy rate) that brings them to rest.
+* load motor T_S2 (negative = braking). On the rig (no ``vehicle`` section in the plant set) it
+  emulates the vehicle as a chassis dyno does: a vehicle model m r² ω̇_m = T̂_d − T_road(v_m) − T_b,
+  driven by the measured driveshaft torque (low-passed at 5 Hz), gives the wheel speed the rig must
+  have, and the load motor applies T_L = T̂_d − J_load ω̇_m + K_w (ω_wheel − ω_m), K_w = ½ J_load / Δt
+  (an ≈ 8 Hz speed loop on the rig's light load side, stable at the strategy rate), so the driver sees
+  the 1360 kg vehicle at every frequency it acts on. In the vehicle set the plant itself carries road
+  load and mass and T_S2 is the brake alone. The brake is a friction torque: sliding,
+  T_b tanh(v / 0.1 m/s); sticking (v < 0.3 m/s and T_b ≥ |T̂_d − T_road|), exactly the torque that
+  holds the wheels (the model's speed decays to rest in 0.2 s; in the vehicle set, plus a damping
+  c ω_wheel with c = ½ J_load / Δt).
 """
 
 from __future__ import annotations
@@ -74,13 +73,17 @@ V_BRAKE = 0.1
 """Speed scale of the sliding brake's regularization tanh(v / V_BRAKE) [m/s] — assumed."""
 V_STICK = 0.3
 """Below this speed a brake strong enough to hold the wheels sticks [m/s] — assumed."""
+K_TRACK = 1.0
+"""Rate at which the rig's vehicle model is pulled towards the measured wheel speed [1/s] — assumed:
+slow against the ≈ 8 Hz load-speed loop; it only stops the model drifting away when the load motor
+saturates."""
 F_V_HZ = 5.0
 """Cut-off of the vehicle-speed filter [Hz] — assumed (Hall / encoder quantization; 5× the speed loop)."""
 F_WS_HZ = 1.0
 """Cut-off of the secondary-speed filter for the variogram [Hz] — assumed (quasi-stationary, §4.3)."""
-F_TD_HZ = 2.0
-"""Cut-off of the complementary driveshaft-torque estimate [Hz] — assumed: the measured T_d is used
-below the driveline modes only, so the emulation does not feed them back."""
+F_TD_HZ = 5.0
+"""Cut-off of the driveshaft-torque filter of the vehicle emulation [Hz] — assumed: passes the driver's
+≈ 1 Hz loop with little lag (11° at 1 Hz) and removes the strain-gauge noise."""
 
 
 def _section(name: str, cls: type, overrides: Any, base: Any = None) -> Any:
@@ -155,7 +158,6 @@ class DriveCycleSource:
             self.duration = float(self.script.duration or 0.0)
         dl = getattr(params, "driveline", None)
         self._tc_table = (np.asarray(dl.tc_r), np.asarray(dl.tc_alpha)) if dl is not None else None
-        self._eps = min(1.0, self.driveline.J_load_side / self.road.wheel_inertia)
         self.reset()
 
     @classmethod
@@ -185,9 +187,8 @@ class DriveCycleSource:
             self.script.reset()
         self._v = 0.0
         self._w_s = 0.0
-        self._T_err = 0.0
         self._T_lp = 0.0
-        self._was_locked = False
+        self._w_m = 0.0
         self._r_g = 1.0
         self._last: tuple[int, float, float] | None = None
 
@@ -214,6 +215,7 @@ class DriveCycleSource:
     def _start(self, m: Measurement) -> None:
         self._v = m.omega_l * self.driveline.r_wheel / self.driveline.r_GB
         self._w_s, self._T_lp = m.omega_s, m.T_d
+        self._w_m = max(0.0, self._v / self.driveline.r_wheel)
         r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
         self.reference.reset(r_g)
         self._r_g = r_g
@@ -230,8 +232,8 @@ class DriveCycleSource:
         cmd = self.script.update(t, v)
         if cmd.v_hold is not None:
             return self.driver.update(self.dt, cmd.v_hold, 0.0, v, omega_e, self._r_g, tc_locked), cmd.v_hold
-        self.driver.reset()
-        return self.driver.pedals(cmd.throttle, cmd.brake, omega_e), v
+        self.driver.integral = 0.0
+        return self.driver.pedals(self.dt, cmd.throttle, cmd.brake, omega_e), v
 
     def _tc_state(self, t: float, w_e: float, m: Measurement) -> bool:
         # turbine speed for closing: the lower of the measured ω_p and the kinematic ω_s / r_g, so that a
@@ -249,23 +251,36 @@ class DriveCycleSource:
         r_tc = m.omega_p / m.omega_d if m.omega_d > 1.0 else 0.0
         return T_e * float(np.interp(r_tc, *self._tc_table))
 
-    def _load_motor(self, v: float, T_brake: float, T_d_est: float) -> tuple[float, float]:
-        """(T_S2, effective brake torque at the wheels) for speed v, brake T_brake and T̂_d."""
+    def _brake(self, v: float, T_brake: float, T_drive: float) -> tuple[float, bool]:
+        """(brake torque at the wheels, sticking) for speed v, pedal torque T_brake and the net drive
+        torque T_drive the brake must resist at rest (sliding: T_b tanh(v / V_BRAKE))."""
+        if v < V_STICK and T_brake > 0.0 and T_brake >= abs(T_drive):
+            return T_drive, True
+        return T_brake * math.tanh(v / V_BRAKE), False
+
+    def _load_motor(self, v: float, w_wheel: float, T_brake: float) -> tuple[float, float]:
+        """(T_S2, effective brake torque at the wheels)."""
         dl = self.driveline
-        T_road = float(self.road.wheel_torque(v))
-        T_hold = T_d_est - T_road  # what the brake must resist to keep the wheels at rest
-        stick = v < V_STICK and T_brake >= abs(T_hold) and T_brake > 0.0
-        if stick:
-            c = 0.5 * dl.J_load_side / self.dt
-            T_b = min(max(T_hold + c * v / dl.r_wheel, -T_brake), T_brake)
-        else:
-            T_b = T_brake * math.tanh(v / V_BRAKE)
         if not dl.emulate_vehicle:
+            # the plant carries the vehicle: T_S2 is the brake; sticking = hold plus a damping that
+            # brings the wheels to rest, c = ½ J_load / Δt (stable at the strategy rate)
+            T_road = float(self.road.wheel_torque(v))
+            T_b, stick = self._brake(v, T_brake, self._T_lp - T_road)
+            if stick:
+                c = 0.5 * dl.J_load_side / self.dt
+                T_b = min(max(T_b + c * w_wheel, -T_brake), T_brake)
             return -float(dl.load_motor_torque(T_b)), T_b
-        if stick:  # the vehicle is at rest: nothing to emulate
-            return -float(dl.load_motor_torque(T_road + T_b)), T_b
-        T_wheel = T_road + T_b + (1.0 - self._eps) * (T_d_est - T_road - T_b)
-        return -float(dl.load_motor_torque(T_wheel)), T_b
+        # rig: a 1360 kg vehicle model driven by the measured driveshaft torque; the load motor makes the
+        # rig's load side follow the model's wheel speed (dyno-style inertia emulation)
+        J_v = self.road.wheel_inertia
+        v_m = self._w_m * dl.r_wheel
+        T_road = float(self.road.wheel_torque(v_m))
+        T_b, stick = self._brake(v_m, T_brake, self._T_lp - T_road)
+        alpha_m = -self._w_m / 0.2 if stick else (self._T_lp - T_road - T_b) / J_v
+        self._w_m = max(0.0, self._w_m + self.dt * (alpha_m + K_TRACK * (w_wheel - self._w_m)))
+        K_w = 0.5 * dl.J_load_side / self.dt
+        T_L = self._T_lp - dl.J_load_side * alpha_m + K_w * (w_wheel - self._w_m)
+        return -float(dl.load_motor_torque(T_L)), T_b
 
     def update(self, measurement: Measurement, truth: GroundTruth | None) -> SourceOutput:
         """Answer the measurement stamped t_k (``truth`` is not used).
@@ -287,18 +302,8 @@ class DriveCycleSource:
         v = max(self._v, 0.0)
         tc_locked = self._tc_state(t, w_e, m)
         out, v_ref = self._drive(t, v, w_e, tc_locked)
-        a_td = _lowpass_alpha(F_TD_HZ, self.dt)
-        self._T_lp += a_td * (m.T_d - self._T_lp)
-        if tc_locked:
-            T_cmd = float(self.driveline.engine_to_wheel_torque(out.T_e, self._r_g))
-            if not self._was_locked:
-                self._T_err = self._T_lp - T_cmd  # bumpless start of the complementary estimate
-            self._T_err += a_td * (m.T_d - T_cmd - self._T_err)
-            T_d_est = T_cmd + self._T_err
-        else:
-            T_d_est = self._T_lp  # an open TC passes no T_e-proportional torque to use
-        self._was_locked = tc_locked
-        T_S2, T_b = self._load_motor(v, out.T_brake, T_d_est)
+        self._T_lp += _lowpass_alpha(F_TD_HZ, self.dt) * (m.T_d - self._T_lp)
+        T_S2, T_b = self._load_motor(v, v_raw / self.driveline.r_wheel, out.T_brake)
         # emergency detection on the brake that actually decelerates (a standstill hold does not)
         decel = max(T_b, 0.0) / (self.road.mass * self.road.r_wheel) if out.brake_decel > 0.0 else 0.0
         mode = self.shift_mode.update(self.dt, out.throttle, decel)
