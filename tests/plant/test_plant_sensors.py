@@ -50,3 +50,11 @@ def test_torque_noise_level_and_seed(plant: Plant) -> None:
     other = Plant(P, seed=12)
     h2 = other.settle(OperatingPoint(r_g=1.0, omega_p=150.0, T_ms=0.2, T_load=-20.0))
     assert other.step(h2)[0].T_S2 != plant.step(hold)[0].T_S2
+
+
+def test_motor_encoder_speed_resolution(plant: Plant) -> None:
+    # 1024 counts per revolution differenced over 10 ms: within 2π/1024/0.01 = 0.61 rad/s of the truth.
+    hold = plant.settle(OperatingPoint(r_g=1.0, omega_p=150.0, T_ms=0.2, T_load=-20.0))
+    for _ in range(50):
+        meas, _ = plant.step(hold)
+        assert abs(meas.omega_d - 150.0) < 0.7

@@ -78,7 +78,7 @@ compliance:
 friction:
   eta_worm: {value: 0.75, unit: "-", source: "derived: B.1 says |T_mp| = 2 N m holds a ratio at T_ms = 0.6 N m with kappa in 0.5..2; friction-free B.3 gives 1.5 N m with r_s/r_p = 2.5, so the worm must deliver it at efficiency 1.5/2 = 0.75 (a typical single-start steel/bronze worm)"}
   T_worm_c: {value: 0.03, unit: N m, source: "assumed: load-independent worm bearing/seal drag at the servo side"}
-  eta_screw: {value: 0.90, unit: "-", source: "derived: with the thrust-bearing Palmgren friction, makes F_s settle near 18 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c, §3.5); tests check 16-19.5 kN"}
+  eta_screw: {value: 0.90, unit: "-", source: "derived: with the Palmgren and chain friction the secondary path loses ~18 % of the spindle load, so F_s settles at 17-19.5 kN after T_ms 0.2 -> 0.4 N m (Figure 3.10c: 18 kN, §3.5: the spindles have low efficiency) while T_ms = 0.1/0.2/0.6 N m still give 5/10/30 kN within 15 % when approached from below"}
   f1_thrust: {value: 5.0e-4, unit: "-", source: "assumed: Palmgren f1 of an axial ball bearing, 0.0012 (F/C0)^0.33 at F/C0 ~ 0.07 (eq. 3.44)"}
   d_m_thrust: {value: 0.05, unit: m, source: "assumed: mean diameter of the thrust bearing between the suns"}
   f0_thrust: {value: 1.5, unit: "-", source: "assumed: Palmgren f0 of an oil-lubricated axial ball bearing (eq. 3.45)"}
