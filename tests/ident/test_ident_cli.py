@@ -70,3 +70,27 @@ def test_design_hinf_reference_exports(tmp_path: Path, capsys: pytest.CaptureFix
     bare = _parse(["design", "hinf"])
     with pytest.raises(DataError, match="plant"):
         bare.func(bare)
+
+
+def test_pulse_then_realize_pipeline(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("empact_control.loops")
+    npz = tmp_path / "pulse.npz"
+    args = _parse(["ident", "pulse", "--repetitions", "5", "--samples", "300", "--noise", "0", "0",
+                   "--out", str(npz)])
+    assert args.func(args) == 0
+    data = np.load(npz)
+    assert data["pulse_response"].shape == (300, 4)
+    assert data["raw"].shape == (5, 350, 4)
+    capsys.readouterr()
+    args = _parse(["ident", "realize", str(npz), "--hankel-size", "100", "--order", "20", "--out",
+                   str(tmp_path), "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["order"] == 20
+    m = np.load(out["model"])
+    sysd = control.ss(m["A"], m["B"], m["C"], m["D"], float(m["dt"]))
+    u = np.zeros(300)
+    u[:10] = 1.5
+    y = np.asarray(control.forced_response(sysd, T=np.arange(300) * 1e-3, U=u).outputs).T
+    ref = data["pulse_response"]
+    assert np.all(np.sqrt(np.mean((y - ref) ** 2, axis=0)) < 1e-3 * np.abs(ref).max(axis=0))  # reproduces data

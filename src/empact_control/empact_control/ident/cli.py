@@ -3,6 +3,7 @@
 * ``ident example [--json] [--out DIR]`` — the §5.2 impulse-vs-step example (Figures 5.2–5.4).
 * ``ident realize FILE [--order N] [--method impulse|step] [--pulse-length L]`` — averaged pulse
   responses (CSV or NPZ) → discrete state-space model (NPZ) and a Bode figure.
+* ``ident pulse [--r-g …]`` — a repeated pulse experiment on the linearized rig, pre-treated (NPZ).
 * ``ident rig [--ratios …]`` — identification step 1 of §5.3 on the linearized rig (P11/P22 shapes).
 * ``design hinf [--fbw1 HZ --fbw3 HZ] [--plant FILE | --reference] [--out DIR]`` — decentralized and
   MIMO H∞ S/KS designs with the weights of eq. 6.3–6.5, exported as controller parameters.
@@ -63,6 +64,29 @@ def register(subparsers: Any) -> None:
     rz.add_argument("--out", type=Path, default=Path("out/ident"), help="output directory (default out/ident)")
     rz.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rz.set_defaults(func=_cmd_realize)
+
+    pu = isub.add_parser(
+        "pulse", help="pulse experiment on the linearized rig -> pre-treated, averaged responses (NPZ)",
+        description="A pulse of --pulse-length samples and --amplitude on p1 (K1 output) or p2 (K2/K3 output), "
+        "repeated --repetitions times at r_g with white measurement noise; outlier removal, optional zero-phase "
+        "low-pass and trend correction, averaging (§5.1). Writes an NPZ that 'ident realize' reads "
+        "(stacked outputs [T_mp, T_ms, θ_mp, ω_ms] in step 1, [T_mp, v_2, θ_mp, ν] in step 2).",
+    )
+    pu.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
+    pu.add_argument("--r-g", type=float, default=1.0, help="geometric ratio of the operating point (default 1)")
+    pu.add_argument("--step", choices=("step1", "step2"), default="step1", help="identification step of §5.3")
+    pu.add_argument("--input", type=int, choices=(1, 2), default=1, help="pulse on p1 or p2 (default 1)")
+    pu.add_argument("--pulse-length", type=int, default=10, help="pulse width l [samples] (default 10)")
+    pu.add_argument("--amplitude", type=float, default=1.5, help="pulse amplitude [N·m] (default 1.5, §5.4.1)")
+    pu.add_argument("--repetitions", type=int, default=25, help="number of repetitions (default 25)")
+    pu.add_argument("--samples", type=int, default=1000, help="samples per repetition after the pulse start")
+    pu.add_argument("--noise", type=float, nargs=2, default=(1e-4, 1e-2), metavar=("THETA", "Y2"),
+                    help="measurement-noise std on θ_mp [rad] and ω_ms [rad/s] / ν [-] (default 1e-4 1e-2)")
+    pu.add_argument("--lowpass", type=float, default=None, help="zero-phase 8th-order Butterworth cut-off [Hz]")
+    pu.add_argument("--trend", action="store_true", help="trend correction on the pre-pulse and tail windows")
+    pu.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    pu.add_argument("--out", type=Path, default=Path("out/ident/pulse.npz"), help="NPZ to write")
+    pu.set_defaults(func=_cmd_pulse)
 
     rg = isub.add_parser(
         "rig", help="identification step 1 (§5.3) on the linearized rig at several ratios",
@@ -230,6 +254,24 @@ def _cmd_realize(args: argparse.Namespace) -> int:
         "figure": str(fig),
     }
     _emit(summary, args.json)
+    return 0
+
+
+def _cmd_pulse(args: argparse.Namespace) -> int:
+    from empact_control.ident.pretreat import PretreatConfig, pretreat
+    from empact_control.ident.rig import LinearRigRunner
+    from empact_plant.params import load_params
+
+    n_pre = 50
+    runner = LinearRigRunner(load_params(args.config), step=args.step, n_samples=args.samples + n_pre,
+                             n_pre=n_pre, noise_std=(args.noise[0], args.noise[1]), seed=args.seed)
+    rec = runner(args.r_g, args.input - 1, args.pulse_length, args.amplitude, args.repetitions)
+    cfg = PretreatConfig(cutoff_hz=args.lowpass, tail_fraction=0.2 if args.trend else None, n_pre=n_pre)
+    res = pretreat(rec.responses, dt=rec.dt, config=cfg)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(args.out, pulse_response=res.mean[n_pre:], dt=rec.dt, pulse_length=args.pulse_length,
+             amplitude=args.amplitude, raw=rec.responses, kept=res.kept, names=np.array(rec.names))
+    print(f"{args.out}: {int(res.kept.sum())}/{args.repetitions} repetitions kept, outputs {', '.join(rec.names)}")
     return 0
 
 
