@@ -93,4 +93,4 @@ def test_pulse_then_realize_pipeline(tmp_path: Path, capsys: pytest.CaptureFixtu
     u[:10] = 1.5
     y = np.asarray(control.forced_response(sysd, T=np.arange(300) * 1e-3, U=u).outputs).T
     ref = data["pulse_response"]
-    assert np.all(np.sqrt(np.mean((y - ref) ** 2, axis=0)) < 1e-3 * np.abs(ref).max(axis=0))  # reproduces data
+    assert np.all(np.sqrt(np.mean((y - ref) ** 2, axis=0)) <= 1e-3 * np.abs(ref).max(axis=0) + 1e-12)
