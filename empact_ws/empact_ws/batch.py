@@ -229,28 +229,26 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
     slip, starting from the friction-free estimate of :func:`_holding_T_ms`)."""
     r_g = float(init["r_g"])
     nu_ref = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
-    T = _holding_T_ms(params, init, source) * 1.2
 
-    def slip_at(T_ms: float) -> float:
-        while True:
+    def slip_at(T_ms: float) -> tuple[float, float]:
+        """(T_ms actually settled, slip); clamps harder until the load can be carried."""
+        for _ in range(60):
             try:
                 plant.settle(op_cls(**{**init, "T_ms": T_ms}))
-                return float(plant.measure()[1].nu)
+                return T_ms, float(plant.measure()[1].nu)
             except ValueError:
-                T_ms *= 1.1  # cannot carry the load at this clamping force: clamp harder
-                nonlocal T
-                T = T_ms
+                T_ms *= 1.1
+        raise ScenarioError(f"initial point {init}: no clamping torque carries the load")
 
-    n0 = slip_at(T)
-    T1 = T * (n0 / nu_ref) ** 0.5 if n0 > 0 else T * 1.1
-    n1 = slip_at(T1)
-    for _ in range(12):
-        if abs(n1 - nu_ref) < 1e-5 or n1 == n0:
+    T0, n0 = slip_at(_holding_T_ms(params, init, source) * 1.2)
+    T1, n1 = slip_at(T0 * 1.1)
+    for _ in range(15):
+        if abs(n1 - nu_ref) < 2e-5 or n1 == n0:
             break
-        T2 = T1 + (nu_ref - n1) * (T1 - T) / (n1 - n0)
-        T2 = min(max(T2, 0.5 * T1), 2.0 * T1)
-        T, n0 = T1, n1
-        T1, n1 = T2, slip_at(T2)
+        T2 = T1 + (nu_ref - n1) * (T1 - T0) / (n1 - n0)
+        T2 = min(max(T2, 0.7 * T1), 1.5 * T1)
+        T0, n0 = T1, n1
+        T1, n1 = slip_at(T2)
     return plant.settle(op_cls(**{**init, "T_ms": T1}))
 
 

@@ -70,6 +70,7 @@ class ComponentController:
             u1 = self.k1.update(t, meas)
             u2 = self.k2.update(t, meas)
             u3 = self.k3.update(t, meas)
+            self.k2.set_clamping_command(u3)  # used in the next sample (as over the topic)
         else:
             u1, u2, u3 = self.k1.safe(t), self.k2.safe(t), self.k3.safe(t)
         return (PrimaryServoCommand(stamp_ns=stamp, T=u1), SecondaryServoCommand(stamp_ns=stamp, T=u2),

@@ -35,7 +35,7 @@ class ControllerConfig:
     """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
 
     # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
-    k1_gain: float = 0.1886
+    k1_gain: float = 0.1763
     """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 9 Hz at MED on the
     linearized rig, §4.2 / §6.1.1; ``empact control loops`` reports the margins)."""
     k1_integrator_zero_hz: float = 1.0
@@ -49,8 +49,14 @@ class ControllerConfig:
     k1_lowpass_hz: float = 30.0
     """2nd-order Butterworth low-pass [Hz] (thesis §5.4.1)."""
 
+    k1_velocity_ff: float = 0.0067
+    """Velocity feedforward on K1 [N·m·s/rad]: T_mp += this · ω_mp,ref with ω_mp,ref = r_p ẋ_p,ref (assumed
+    extension, not in the thesis; derived: the Shafai damping reflected to the primary servo through the
+    worm, b_s / (r_p² η_worm) = 2e6 N·s/m / ((2e4 1/m)² · 0.75) = 6.7e-3, eq. 3.26 with rig-p2's closing
+    b_s and worm efficiency). In the ``shift`` run it lowers max |e_θmp| from 3.4 to 1.7 rad."""
+
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
-    k2_gain: float = 0.01879
+    k2_gain: float = 0.01822
     """K2 gain [N·m/(rad/s)] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 20 Hz on the
     equivalent plant with K1 closed, §5.4.1)."""
     k2_lag_zero_hz: float = 5.0
@@ -63,11 +69,18 @@ class ControllerConfig:
     k2_lead_pole_hz: float = 160.0
     """Lead pole [Hz] (assumed: 4× the lead zero)."""
 
+    k2_clamping_compliance: float = 8.0
+    """dθ_ms/dT_ms of the clamping path [rad/(N·m)]: K2's reference adds this times the rate of K3's
+    command, so that K2 damps the secondary servo without resisting the motion a commanded clamping
+    change needs (assumed extension, not in the thesis; 0 = the thesis' K2). Derived: the static
+    dθ_ms/dT_ms of the rig-p2 linear model at MED is 7.97 rad/(N·m); in the batch runs it lowers the
+    −50 N·m pulse peak at r_g = 1 from 11 % to 7.6 %."""
+
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 126.5
+    k3_gain: float = 71.14
     """K3 integral gain at MED, ν = 0.8 % [N·m/s per unit slip] (derived: ``empact control tune`` on rig-p2:
     the largest gain with ≥ 30° phase margin and crossover ≤ 9.5 Hz on the equivalent plant with K1, K2
-    closed; the thesis' K3 corners allow only ≈ 3.4 Hz there with that margin, see the report)."""
+    closed; the thesis' K3 corners allow only ≈ 3.7 Hz there with that margin)."""
     k3_zero_hz: float = 6.32
     """Complex zero pair [Hz] (thesis §6.1.1)."""
     k3_zero_zeta: float = 0.61
@@ -84,12 +97,12 @@ class ControllerConfig:
     """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (31.62, 13.34, 10.0, 4.217, 1.0)
+    schedule_low: tuple[float, ...] = (31.62, 17.78, 10.0, 3.162, 1.0)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
     ``k3_gain`` at each point; beyond the traction peak the nearest feasible entry is held)."""
-    schedule_med: tuple[float, ...] = (17.78, 5.623, 1.0, 1.0, 1.0)
+    schedule_med: tuple[float, ...] = (13.34, 4.217, 1.0, 1.0, 1.0)
     """g_K3 at MED over ``schedule_slip`` [-] (derived)."""
-    schedule_od: tuple[float, ...] = (23.71, 13.34, 3.162, 3.162, 3.162)
+    schedule_od: tuple[float, ...] = (23.71, 10.0, 0.2371, 0.2371, 0.2371)
     """g_K3 at OD over ``schedule_slip`` [-] (derived)."""
 
     # Switching (§6.3, §7 intro)

@@ -57,9 +57,9 @@ class _Base:
 class RatioController(_Base):
     """K1: primary servo angle θ_mp → primary servo torque T_mp (§5.4.1, §6.1.1).
 
-    Reads: References.theta_mp_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
-    Error e = θ_mp,ref − θ_mp [rad]; output saturated at ±T_max of the primary servo with
-    conditional-integration anti-windup.
+    Reads: References.theta_mp_ref, x_p_dot_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
+    Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``) + K1(e), saturated
+    at ±T_max of the primary servo with conditional-integration anti-windup.
     """
 
     name = "ratio_controller"
@@ -70,6 +70,8 @@ class RatioController(_Base):
         limit = params.servo_p.T_max
         super().__init__(DiscreteController(self.realization), -limit, limit)
         self.theta_mp_ref = math.nan
+        self.ff_gain = cfg.k1_velocity_ff * params.actuation.r_p
+        self.ff = 0.0
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -79,8 +81,9 @@ class RatioController(_Base):
         self.theta_mp_ref = math.nan
 
     def set_reference(self, refs: References) -> None:
-        """Take θ_mp,ref [rad] from the references (a non-finite reference means "no command")."""
+        """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command")."""
         self.theta_mp_ref = float(refs.theta_mp_ref)
+        self.ff = self.ff_gain * float(refs.x_p_dot_ref) if math.isfinite(refs.x_p_dot_ref) else 0.0
 
     def update(self, t: float, meas: Measurement) -> float:
         """T_mp [N·m] for the measurement answered at time ``t`` [s]."""
@@ -92,7 +95,7 @@ class RatioController(_Base):
             self._bumpless(self.u, e, 1.0)
             self.in_safe = False
         self.e = e
-        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
+        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=self.ff)
         return self.u
 
     def safe(self, t: float) -> float:
@@ -122,7 +125,11 @@ class VelocityController(_Base):
         limit = params.servo_s.T_max
         super().__init__(DiscreteController(self.realization), -limit, limit)
         self.estimator = estimator if estimator is not None else Estimator(params)
+        self.compliance = cfg.k2_clamping_compliance
+        self.dt = cfg.dt
         self.omega_ms_ref = 0.0
+        self._clamp_prev: float | None = None
+        self.omega_clamp = 0.0
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -130,6 +137,15 @@ class VelocityController(_Base):
         self.u = self.e = 0.0
         self.in_safe = False
         self.omega_ms_ref = 0.0
+        self._clamp_prev = None
+        self.omega_clamp = 0.0
+
+    def set_clamping_command(self, T_ms_k3: float) -> None:
+        """The slip controller's latest command [N·m] (``/empact/slip_controller/command``): its rate times
+        ``k2_clamping_compliance`` is the servo speed a clamping change needs, added to ω_ms,ref."""
+        if self._clamp_prev is not None and self.compliance:
+            self.omega_clamp = self.compliance * (T_ms_k3 - self._clamp_prev) / self.dt
+        self._clamp_prev = T_ms_k3
 
     def set_reference(self, refs: References) -> None:
         """ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref [rad/s] from the ratio trajectory."""
@@ -141,7 +157,7 @@ class VelocityController(_Base):
     def update(self, t: float, meas: Measurement) -> float:
         """K2's T_ms contribution [N·m]."""
         self.t = t
-        e = self.omega_ms_ref - meas.omega_ms
+        e = self.omega_ms_ref + self.omega_clamp - meas.omega_ms
         if self.in_safe:
             self.ctrl.reset()
             self.in_safe = False

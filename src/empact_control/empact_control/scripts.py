@@ -184,7 +184,7 @@ class RigScriptSource:
         self._x_p_ref = 0.0
         self._move = -1
         self._target = 1.0
-        self._xdot_cmd = 0.0
+        self._ramp = 0.0
         self._zi = np.zeros(3)
         self._pi_int = 0.0
         self._last_t = 0.0
@@ -213,6 +213,9 @@ class RigScriptSource:
             self._started = True
             r0 = self.estimator.ratio(measurement.theta_mp, measurement.theta_ms)
             self._x_p_ref = self._xp_of(r0)
+            self._ramp = self._x_p_ref
+            self._zi = signal.lfilter_zi(self._b, self._a) * self._x_p_ref
+            self._zi = np.asarray(self._zi, dtype=float)
             self._target = r0
             self._pi_int = measurement.T_S1  # bumpless: start from the settled drive torque
         # ratio script: pick the active move and the commanded sheave speed
@@ -220,24 +223,18 @@ class RigScriptSource:
             self._move += 1
             self._target = self.moves[self._move].r_g
         x_target = self._xp_of(self._target)
-        if self._move >= 0 and abs(x_target - self._x_p_ref) > 1e-9:
-            speed = self.moves[self._move].x_p_dot
-            self._xdot_cmd = math.copysign(speed, x_target - self._x_p_ref)
-        else:
-            self._xdot_cmd = 0.0
-        # 5 Hz Butterworth on ẋ_p,ref (direct form II transposed)
+        speed = self.moves[self._move].x_p_dot if self._move >= 0 else 0.0
+        self._ramp += min(max(x_target - self._ramp, -speed * dt), speed * dt)
+        # the ramp through the 3rd-order 5 Hz Butterworth (§7.1; direct form II transposed, DC gain 1,
+        # so x_p,ref ends exactly at the target); ẋ_p,ref is the filtered ramp's rate
         b, a = self._b, self._a
-        x = self._xdot_cmd
+        x = self._ramp
         y = b[0] * x + self._zi[0]
         self._zi[0] = b[1] * x - a[1] * y + self._zi[1]
         self._zi[1] = b[2] * x - a[2] * y + self._zi[2]
         self._zi[2] = b[3] * x - a[3] * y
-        step = y * dt
-        # stop exactly at the target (the filter's tail would overshoot it otherwise)
-        if (x_target - self._x_p_ref) * (x_target - self._x_p_ref - step) <= 0.0 and self._xdot_cmd != 0.0:
-            step = x_target - self._x_p_ref
-        self._x_p_ref += step
-        self.x_p_dot_ref = step / dt
+        self.x_p_dot_ref = (y - self._x_p_ref) / dt
+        self._x_p_ref = y
         r_ref = self._ratio_of(self._x_p_ref)
         theta_ref = self._x_p_ref * self.estimator.r_p
         nu = self.nu_ref(r_ref)

@@ -1,0 +1,151 @@
+"""Estimator, feedforward, K3 bumpless switching and the ComponentController safe state."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from empact_control.component import ComponentController
+from empact_control.config import ControllerConfig
+from empact_control.estimator import Estimator
+from empact_control.feedforward import ClampingFeedforward
+from empact_msgs_py.types import Measurement, References, ShiftMode
+from empact_plant import geometry
+from empact_plant.actuation import servos_from_positions
+from empact_plant.params import load_params
+from empact_plant.traction import required_clamping
+
+P = load_params("rig-p2")
+CFG = ControllerConfig()
+
+
+def _meas(stamp_ns: int, *, theta_mp: float = 0.0, theta_ms: float = 0.0, omega_p: float = 200.0,
+          omega_s: float = 200.0, omega_ms: float = 0.0) -> Measurement:
+    return Measurement(stamp_ns=stamp_ns, theta_mp=theta_mp, omega_mp=0.0, T_mp=0.0, theta_ms=theta_ms,
+                       omega_ms=omega_ms, T_ms=0.0, theta_p=0.0, omega_p=omega_p, T_p=0.0, theta_s=0.0,
+                       omega_s=omega_s, T_d=0.0, theta_d=0.0, omega_d=omega_p, T_S1=0.0, theta_l=0.0,
+                       omega_l=0.0, T_S2=0.0)
+
+
+def _refs(stamp_ns: int, **kw: float) -> References:
+    base = {"r_g_ref": 1.0, "x_p_dot_ref": 0.0, "theta_mp_ref": 0.0, "nu_ref": 0.008, "T_p_est": 50.0,
+            "T_ice": 50.0}
+    base.update(kw)
+    return References(stamp_ns=stamp_ns, tc_locked=True, shift_mode=ShiftMode.NORMAL, **base)
+
+
+@pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
+def test_estimator_inverts_the_plant_kinematics(r_g: float) -> None:
+    est = Estimator(P)
+    x_p, x_s = (float(v) for v in geometry.positions_from_ratio(P.geometry, r_g))
+    th_mp, th_ms = servos_from_positions(P.actuation, x_p, x_s)  # the plant's convention
+    e = est.estimate(th_mp, th_ms, 200.0, 200.0 * r_g * (1 - 0.01))
+    assert e.r_g == pytest.approx(r_g, rel=1e-9)
+    assert e.nu == pytest.approx(0.01, abs=1e-9)
+    assert est.theta_mp_ref(r_g) == pytest.approx(th_mp, rel=1e-6, abs=1e-4)  # tabulated: < 5 nm of x_p
+
+
+def test_omega_ms_reference_follows_the_unstretched_belt_path() -> None:
+    est = Estimator(P)
+    th_a, th_b = est.theta_mp_ref(0.8), est.theta_mp_ref(0.8 + 1e-4)
+    x_a, xs_a = (float(v) for v in geometry.positions_from_ratio(P.geometry, 0.8))
+    x_b, xs_b = (float(v) for v in geometry.positions_from_ratio(P.geometry, 0.8 + 1e-4))
+    _, ms_a = servos_from_positions(P.actuation, x_a, xs_a)
+    _, ms_b = servos_from_positions(P.actuation, x_b, xs_b)
+    dt = 0.01
+    x_dot = (x_b - x_a) / dt
+    assert est.omega_ms_ref(0.5 * (th_a + th_b), x_dot) == pytest.approx((ms_b - ms_a) / dt, rel=1e-3)
+
+
+def test_feedforward_matches_the_traction_inverse() -> None:
+    ff = ClampingFeedforward(P, CFG)
+    for r_g, nu in ((0.5, 0.018), (1.0, 0.008), (2.0, 0.008)):
+        x_p, x_s = geometry.positions_from_ratio(P.geometry, r_g)
+        R_p, _ = geometry.radii(P.geometry, x_p, x_s)
+        F = required_clamping(P.traction, 80.0, nu, r_g, float(R_p), P.geometry.beta)
+        assert ff.clamping_force(80.0, nu, r_g) == pytest.approx(F, rel=1e-3)
+        assert ff(80.0, nu, r_g) == pytest.approx(max(F / P.actuation.r_s, CFG.T_ms_ff_min), rel=1e-3)
+    assert ff(0.0, 0.008, 1.0) == CFG.T_ms_ff_min  # §7.2 floor
+
+
+def _run_k3(cfg: ControllerConfig, refs_at: object, n: int, nu: float = 0.012) -> np.ndarray:
+    c = ComponentController(P, cfg)
+    c.reset()
+    c.preset(0.0, 0.2)
+    out = []
+    for k in range(n):
+        stamp = k * 1_000_000
+        m = _meas(stamp, omega_s=200.0 * (1 - nu))
+        _, _, u3 = c.update(m, refs_at(stamp))  # type: ignore[operator]
+        out.append(u3.T)
+    return np.asarray(out)
+
+
+def test_k3_integrator_hold_and_off_are_bumpless() -> None:
+    """Switching at t = 0.3 s (integrator hold) and at 0.6 s (K3 off at low ω_s is tested below)."""
+    def refs(stamp: int) -> References:
+        fast = 0.3e9 <= stamp < 0.6e9
+        return _refs(stamp, x_p_dot_ref=-4e-3 if fast else 0.0)
+
+    u = _run_k3(CFG, refs, 900)
+    steps = np.abs(np.diff(u))
+    # Bound: away from the switches the command moves by at most `typical`; at the switch instants
+    # (0.3 s hold, 0.6 s release) by no more than twice that (no torque step), and never > 2 mN·m.
+    typical = float(np.max(steps[50:290]))
+    assert np.max(steps[295:305]) <= 2.0 * typical + 1e-12
+    assert np.max(steps[595:605]) <= 2.0 * typical + 1e-12
+    assert np.max(steps[10:]) < 2e-3
+    # held: the integrator does not move between 0.31 and 0.59 s
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, 0.2)
+    for k in range(450):
+        c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - 0.012)), refs(k * 1_000_000))
+        if k == 320:
+            held = c.k3.ctrl.x_i
+    assert c.k3.ctrl.x_i == held
+
+
+def test_k3_off_at_low_speed_fades_bumplessly() -> None:
+    cfg = dataclasses.replace(CFG, fade_s=0.05)
+    c = ComponentController(P, cfg)
+    c.reset()
+    c.preset(0.0, 0.2)
+    u = []
+    for k in range(600):
+        w = 200.0 if k < 300 else 5.0  # ω_s drops below 10 rad/s at 0.3 s
+        m = _meas(k * 1_000_000, omega_p=w / 0.99, omega_s=w * (1 - 0.0) if k >= 300 else 198.0 * 0.99)
+        u.append(c.update(m, _refs(k * 1_000_000))[2].T)
+    u_arr = np.asarray(u)
+    ff = c.k3.ff
+    assert not c.k3.enabled
+    assert u_arr[-1] == pytest.approx(ff)
+    # the feedback part fades linearly over 50 ms: per-sample step ≤ |u_on − ff| / 50
+    jump = abs(u_arr[299] - ff)
+    assert np.max(np.abs(np.diff(u_arr[299:360]))) <= jump / 50 + 1e-9
+
+
+def test_watchdog_puts_the_component_in_its_safe_state() -> None:
+    c = ComponentController(P, CFG)
+    c.reset()
+    for k in range(20):
+        c1, c2, c3 = c.update(_meas(k * 1_000_000), _refs(k * 1_000_000))
+    # the same measurement answered 10 ms later: stale
+    c1, c2, c3 = c.update(_meas(19 * 1_000_000), _refs(29 * 1_000_000), now_ns=29 * 1_000_000)
+    assert c.watchdog.tripped
+    assert c1.T == 0.0
+    assert c2.T == 0.0
+    assert pytest.approx(CFG.T_ms_safe) == c3.T
+    assert any("safe state" in s.message for s in c.diagnostics())
+    # no measurement at all for 6 ms at a timer tick also trips
+    c.reset()
+    c.update(_meas(0), _refs(0))
+    assert c.tick(5_000_000) is None
+    safe = c.tick(6_000_001)
+    assert safe is not None
+    assert safe[:2] == (0.0, 0.0)
+    assert safe[2] == pytest.approx(CFG.T_ms_safe)
+    assert math.isfinite(c.snapshot()["k3"]["u"])

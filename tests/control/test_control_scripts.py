@@ -1,0 +1,71 @@
+"""RigScriptSource: ratio moves at ẋ_p,ref, load events, drive-motor speed PI (§6.3–6.4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from empact_control.errors import ConfigError
+from empact_control.estimator import Estimator
+from empact_control.scripts import RigScriptSource, speed_pi_gains
+from empact_msgs_py.types import Measurement
+from empact_plant import geometry
+from empact_plant.actuation import servos_from_positions
+from empact_plant.params import load_params
+
+P = load_params("rig-p2")
+
+
+def _meas(stamp_ns: int, r_g: float, omega_p: float) -> Measurement:
+    x_p, x_s = (float(v) for v in geometry.positions_from_ratio(P.geometry, r_g))
+    th_mp, th_ms = servos_from_positions(P.actuation, x_p, x_s)
+    return Measurement(stamp_ns=stamp_ns, theta_mp=th_mp, omega_mp=0.0, T_mp=0.0, theta_ms=th_ms, omega_ms=0.0,
+                       T_ms=0.0, theta_p=0.0, omega_p=omega_p, T_p=0.0, theta_s=0.0, omega_s=omega_p * r_g,
+                       T_d=0.0, theta_d=0.0, omega_d=omega_p, T_S1=30.0, theta_l=0.0, omega_l=0.0, T_S2=-50.0)
+
+
+def test_ratio_move_and_load_events() -> None:
+    src = RigScriptSource.from_config(P, {
+        "kind": "rig-script", "omega_p": 200.0, "T_S2": -50.0, "duration_s": 9.0,
+        "ratio": [{"t": 0.5, "r_g": 2.0, "x_p_dot": 0.004}],
+        "load": [{"t": 1.0, "duration": 0.1, "T": -50.0, "label": "p"}]})
+    src.reset()
+    xdot, rref, tl = [], [], []
+    k = 0
+    while not src.done(k * 1_000_000):
+        out = src.update(_meas(k * 1_000_000, 0.5, 200.0), None)
+        xdot.append(out.references.x_p_dot_ref)
+        rref.append(out.references.r_g_ref)
+        tl.append(out.disturbance.T_load)
+        k += 1
+    xdot_a, r_a, tl_a = np.asarray(xdot), np.asarray(rref), np.asarray(tl)
+    assert k == 9000
+    assert r_a[0] == pytest.approx(0.5, abs=1e-6)
+    assert r_a[-1] == pytest.approx(2.0, abs=1e-6)
+    # a 4 mm/s ramp through the 3rd-order 5 Hz Butterworth: its rate overshoots by 8.2 % (step response)
+    assert 0.004 <= np.max(xdot_a) < 0.004 * 1.09
+    assert np.median(xdot_a[1000:4000]) == pytest.approx(0.004, rel=1e-3)
+    assert np.all(np.abs(xdot_a[:500]) < 1e-9)
+    assert np.sum(tl_a == -50.0) == 100
+    # θ_mp,ref is the static reconstruction of r_g,ref
+    est = Estimator(P)
+    assert est.theta_mp_ref(float(r_a[-1])) == pytest.approx(out.references.theta_mp_ref, abs=1e-3)
+
+
+def test_speed_pi_gives_about_1hz() -> None:
+    k_p, k_i = speed_pi_gains(P, 1.0)
+    from empact_control.scripts import driveline_inertia
+
+    J = driveline_inertia(P, 1.0)
+    w = 2 * np.pi * 1.0
+    L = (k_p + k_i / (1j * w)) / (J * 1j * w)
+    assert abs(L) == pytest.approx(np.sqrt(1 + 1 / 16), rel=1e-6)  # |L(1 Hz)| ≈ 1: crossover ≈ 1 Hz
+
+
+def test_bad_scripts_are_rejected_by_name() -> None:
+    with pytest.raises(ConfigError, match=r"source\.ratio"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", "ratio": [{"t": 1.0, "r_g": 9.0, "x_p_dot": 0.004}]})
+    with pytest.raises(ConfigError, match=r"source\.colour"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", "colour": "red"})
+    with pytest.raises(ConfigError, match="duration"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", "load": [{"t": 1.0, "duration": 0.0, "T": -5.0}]})
