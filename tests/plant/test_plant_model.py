@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from empact_plant.errors import SimulationError
@@ -126,3 +127,22 @@ def test_same_seed_same_measurements() -> None:
         ma, _ = a.step(ha)
         mb, _ = b.step(hb)
     assert ma == mb
+
+
+def test_sub_stepping_converges() -> None:
+    # The default 4 sub-steps against 16 over a shift, a load step and a clamping step (first-order scheme).
+    runs = {}
+    for n_sub in (4, 16):
+        pl = Plant(P, n_sub=n_sub)
+        hold = pl.settle(OperatingPoint(r_g=1.0, omega_p=150.0, T_ms=0.2, T_load=-50.0))
+        out = []
+        for k in range(1500):
+            cmd = PlantCommand(T_mp=hold.T_mp + (1.0 if 200 < k < 1000 else 0.0), T_ms=0.2 + (0.1 if k > 1200 else 0.0),
+                               T_S1=hold.T_S1, T_S2=hold.T_S2 + (-20.0 if k > 600 else 0.0))
+            _, t = pl.step(cmd)
+            out.append((t.r_g, t.nu, t.F_s))
+        runs[n_sub] = np.asarray(out)
+    diff = np.max(np.abs(runs[4] - runs[16]), axis=0)
+    assert diff[0] < 5e-3  # r_g
+    assert diff[1] < 2e-4  # ν
+    assert diff[2] < 0.05 * 15e3  # F_s
