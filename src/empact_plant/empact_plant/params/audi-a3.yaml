@@ -1,5 +1,8 @@
 # Empact prototype P2 in the Audi A3 2.0 FSI on the chassis dyno (thesis §7.4, §A.3). Same CVT as rig-p2;
 # the drive motor is the engine, the load side the wheels and the simulated 1360 kg vehicle.
+# The software OD limit r_g = 1.95 of §7.4 (failed end switch) belongs to the strategy, not to the plant:
+# the sheaves' end stops stay at geometry.r_g_max. The TC state follows the tc_lock command (the strategy
+# opens it below vehicle.tc_lock_speed).
 # Every leaf: value, unit, source (thesis / derived / assumed — with where or why).
 
 geometry:
