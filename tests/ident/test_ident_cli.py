@@ -58,13 +58,21 @@ def test_realize_needs_the_pulse_length(tmp_path: Path) -> None:
         args.func(args)
 
 
-def test_design_hinf_reference_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = _parse(["design", "hinf", "--reference", "--no-mimo", "--reduce", "6", "12", "--out", str(tmp_path),
-                   "--json"])
+def test_design_hinf_plant_file_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A low-order 2×2 plant in an NPZ (discrete, so the inverse-Tustin path runs) keeps the test fast."""
+    s = control.tf("s")
+    w = 2 * np.pi
+    p = control.combine_tf([[20 / ((s + w * 0.1) * (s / (w * 20) + 1)), 0.05 / (s / (w * 5) + 1) ** 2],
+                            [0.02 / (s / (w * 5) + 1) ** 2, 2 / (s / (w * 8) + 1) ** 2]])
+    pd = control.sample_system(control.ss(p), 1e-3, method="tustin")
+    plant = tmp_path / "plant.npz"
+    np.savez(plant, A=pd.A, B=pd.B, C=pd.C, D=pd.D, dt=1e-3)
+    args = _parse(["design", "hinf", "--plant", str(plant), "--no-mimo", "--reduce", "4", "5", "--out",
+                   str(tmp_path), "--json"])
     assert args.func(args) == 0
     out = json.loads(capsys.readouterr().out)
-    assert 0.8 < out["gamma"]["K1"] < 1.3
-    assert out["order"]["K3"] == 12
+    assert 0.5 < out["gamma"]["K1"] < 1.5
+    assert out["order"]["K3"] == 5
     assert Path(out["files"]["K1"]).is_file()
     assert "MIMO" not in out["gamma"]
     bare = _parse(["design", "hinf"])

@@ -183,14 +183,12 @@ def identify_operating_point(
         raise DataError("amplitude", amplitude, f"needs one amplitude per input ({n_u})")
     means: list[Array] = []
     dt = 0.0
-    n_pre = 0
     for i in range(n_u):
         rec = runner(op, i, pulse_length, amps[i], repetitions)
         cfg = pretreat_config or PretreatConfig(cutoff_hz=None, tail_fraction=None, n_pre=rec.n_pre)
         treated = pretreat(rec.responses, dt=rec.dt, config=cfg).mean
         means.append(treated[rec.n_pre :] / amps[i])
-        dt, n_pre = rec.dt, rec.n_pre
-    del n_pre
+        dt = rec.dt
     pr = stack_pulse_responses(means)
     h = realize(
         pr, pulse_length=pulse_length, dt=dt, amplitude=1.0, method=method, order=order,

@@ -57,7 +57,6 @@ def closed_loop_pulse_system(
     ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
     ks = [k1] + ([k2] if k2 is not None else [])
     n = ap.shape[0]
-    blocks_a = [ap]
     # controller j reads plant output j (θ_mp for K1, ω_ms for K2) and writes input j
     a_k = [np.asarray(k.A, dtype=float) for k in ks]
     b_k = [np.asarray(k.B, dtype=float) for k in ks]
@@ -80,7 +79,6 @@ def closed_loop_pulse_system(
         a[off : off + nk[j], :n] = b_k[j] @ cp[[j]]
         a[off : off + nk[j], off : off + nk[j]] = a_k[j]
         off += nk[j]
-    del blocks_a
     b = np.zeros((ntot, 2))
     b[:n] = bp
     y_rows = np.zeros((2, ntot))
@@ -173,12 +171,11 @@ def p_omega(
     k2 = _k_ss(k2_design(ControllerConfig()), DT)
     ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
     ak, bk, ck, dk = (np.asarray(m, dtype=float) for m in (k2.A, k2.B, k2.C, k2.D))
-    n, m = ap.shape[0], ak.shape[0]
+    m = ak.shape[0]
     b2 = bp[:, [1]]
     a = np.block([[ap - b2 @ dk @ cp[[1]], -b2 @ ck], [bk @ cp[[1]], ak]])
     b = np.vstack([bp, np.zeros((m, 2))])
     c = np.hstack([cp[[0, 2]], np.zeros((2, m))])
-    del n
     return control.ss(a, b, c, np.zeros((2, 2)), DT)
 
 
