@@ -6,7 +6,7 @@ answers References, MotorCommand, TcCommand and DriverSignals stamped with the m
 * engine speed ω_e and load-motor speed ω_l from their encoder *angles* differenced over the strategy
   period (10 ms: ten times finer than a 1 ms count of a 1024-line encoder); vehicle speed
   v = ω_l r_wheel / r_GB (or v = ω_s i_FDR r_wheel from the secondary Hall speed with
-  ``speed_signal: secondary``), low-pass filtered at 5 Hz; the variogram uses the secondary speed
+  ``speed_signal: secondary``), low-pass filtered at 10 Hz; the variogram uses the secondary speed
   filtered at 1 Hz (quasi-stationary, §4.3);
 * TC: the lock-up strategy (:mod:`empact_strategy.tc`), or the pedal script's schedule;
 * driver (:mod:`empact_strategy.driver`) → engine torque T_S1, brake torque, throttle;
@@ -15,7 +15,7 @@ answers References, MotorCommand, TcCommand and DriverSignals stamped with the m
   plant's ``driveline.tc_alpha`` table when open, 1 when locked); ν_ref from the slip strategy;
 * load motor T_S2 (negative = braking). On the rig (no ``vehicle`` section in the plant set) it
   emulates the vehicle as a chassis dyno does: a vehicle model m r² ω̇_m = T̂_d − T_road(v_m) − T_b,
-  driven by the measured driveshaft torque (low-passed at 5 Hz), gives the wheel speed the rig must
+  driven by the measured driveshaft torque (low-passed at 20 Hz), gives the wheel speed the rig must
   have, and the load motor applies T_L = T̂_d − J_load ω̇_m + K_w (ω_wheel − ω_m), K_w = ½ J_load / Δt
   (an ≈ 8 Hz speed loop on the rig's light load side, stable at the strategy rate), so the driver sees
   the 1360 kg vehicle at every frequency it acts on. In the vehicle set the plant itself carries road
@@ -77,13 +77,14 @@ K_TRACK = 1.0
 """Rate at which the rig's vehicle model is pulled towards the measured wheel speed [1/s] — assumed:
 slow against the ≈ 8 Hz load-speed loop; it only stops the model drifting away when the load motor
 saturates."""
-F_V_HZ = 5.0
-"""Cut-off of the vehicle-speed filter [Hz] — assumed (Hall / encoder quantization; 5× the speed loop)."""
+F_V_HZ = 10.0
+"""Cut-off of the vehicle-speed filter [Hz] — assumed (encoder quantization; 10× the speed loop)."""
 F_WS_HZ = 1.0
 """Cut-off of the secondary-speed filter for the variogram [Hz] — assumed (quasi-stationary, §4.3)."""
-F_TD_HZ = 5.0
-"""Cut-off of the driveshaft-torque filter of the vehicle emulation [Hz] — assumed: passes the driver's
-≈ 1 Hz loop with little lag (11° at 1 Hz) and removes the strain-gauge noise."""
+F_TD_HZ = 20.0
+"""Cut-off of the driveshaft-torque filter of the vehicle emulation [Hz] — assumed: little lag at the
+≈ 3 Hz shuffle mode of rig + emulated vehicle (a 5 Hz filter's lag there let the driver excite it, 60 s
+FTP72 slice on rig P2), while removing most of the strain-gauge noise."""
 
 
 def _section(name: str, cls: type, overrides: Any, base: Any = None) -> Any:
