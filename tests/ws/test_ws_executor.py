@@ -476,3 +476,47 @@ def test_lockstep_pattern_of_the_benchmark(variant: str) -> None:
     run = bench_messaging.run_variant(variant, 100, domain)
     assert len(run["stamps_ns"]) == 101  # ticks 0..100, each published after all three answers to the last
     assert run["recorded"] == 5 * 101  # the raw recorder took every message of the five topics
+
+
+_SIGINT_CHILD = """
+import sys
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from empact_ws.executor import make_executor
+rclpy.init(domain_id=int(sys.argv[2]))  # the global context, with rclpy's signal handlers
+executor = make_executor(sys.argv[1], None)
+node = Node("sigint_child")
+node.create_timer(0.01, lambda: None)
+executor.add_node(node)
+print("spinning", flush=True)
+try:
+    executor.spin()
+    print("returned", flush=True)
+except ExternalShutdownException:
+    print("external-shutdown", flush=True)
+except KeyboardInterrupt:
+    print("keyboard-interrupt", flush=True)
+"""
+
+
+@pytest.mark.parametrize("kind", EXECUTOR_KINDS)
+def test_sigint_stops_spin_like_the_stock_executor(kind: str) -> None:
+    import signal
+    import subprocess
+    import sys
+
+    domain = os.environ.get("EMPACT_TEST_DOMAIN") or str(1 + os.getpid() % 100)
+    child = subprocess.Popen([sys.executable, "-c", _SIGINT_CHILD, kind, domain], stdout=subprocess.PIPE,
+                             text=True, env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "spinning"
+        time.sleep(0.2)
+        child.send_signal(signal.SIGINT)
+        out, _ = child.communicate(timeout=10)
+    finally:
+        child.kill()
+    # Jazzy's handler shuts the context down and re-raises SIGINT as KeyboardInterrupt in the main thread.
+    assert out.strip() == "keyboard-interrupt"  # what the stock executor does, within the 10 s
+    assert child.returncode == 0
