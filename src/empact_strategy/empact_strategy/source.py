@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -55,7 +55,9 @@ from empact_strategy.slipref import PlantTraction, SlipParams, SlipReference
 from empact_strategy.tc import TcParams, TcStrategy
 from empact_strategy.variogram import Variogram, VariogramParams
 from empact_strategy.vehicle import Driveline, RoadLoad
-from empact_ws.protocols import SourceOutput
+
+if TYPE_CHECKING:  # the workspace package owns the protocol types; imported lazily (no package cycle)
+    from empact_ws.protocols import SourceOutput
 
 __all__ = ["CYCLES", "DriveCycleSource"]
 
@@ -121,6 +123,9 @@ class DriveCycleSource:
             raise ParameterError("source.rate_hz", rate_hz, "must be > 0")
         if speed_signal not in ("load", "secondary"):
             raise ParameterError("source.speed_signal", speed_signal, "must be 'load' or 'secondary'")
+        from empact_ws.protocols import SourceOutput  # the workspace owns the protocol types
+
+        self._output = SourceOutput
         sec = sections or {}
         self.params = params
         self.cycle = cycle
@@ -294,7 +299,7 @@ class DriveCycleSource:
             self._start(m)
             self._next_due_ns = m.stamp_ns
         if m.stamp_ns < self._next_due_ns:
-            return SourceOutput()  # not due: the last answer holds (protocols.py timing rule)
+            return self._output()  # not due: the last answer holds (protocols.py timing rule)
         self._next_due_ns += self._period_ns
         t = m.stamp_s
         v_raw, w_s_raw, w_e = self._speeds(m)
@@ -320,5 +325,5 @@ class DriveCycleSource:
         motor = MotorCommand(stamp_ns=stamp, T_S1=out.T_e, T_S2=T_S2)
         driver = DriverSignals(stamp_ns=stamp, v_ref=v_ref, v=v, throttle=out.throttle,
                                T_e_demand=out.T_e_demand, T_brake=out.T_brake)
-        return SourceOutput(references=references, motor=motor, tc=TcCommand(stamp_ns=stamp, lock=tc_locked),
+        return self._output(references=references, motor=motor, tc=TcCommand(stamp_ns=stamp, lock=tc_locked),
                             driver=driver)
