@@ -67,3 +67,14 @@ def test_step2_identifies_p_omega_at_r_g_1() -> None:
     rel = np.abs(est - truth) / np.abs(truth)
     assert np.max(rel[:, 0, 0]) < 0.03
     assert np.max(rel[:, 1, 1]) < 0.03
+
+
+def test_rga_study_summary_and_figure(tmp_path) -> None:
+    from empact_control.ident.rig import rga_study
+
+    out = rga_study(load_params("rig-p2"), (1.0,), path=tmp_path / "rga.png")
+    s = out["r_g=1"]
+    assert s["max_abs_lambda11_minus_1_Fp_Fs"] > 10.0  # Figure 5.22a: no diagonal dominance
+    assert s["max_abs_lambda11_minus_1_Fp-kFs_Fs"] < 0.01  # Figure 5.22b
+    assert s["kappa"] == pytest.approx(1.0, abs=1e-3)
+    assert (tmp_path / "rga.png").stat().st_size > 10_000

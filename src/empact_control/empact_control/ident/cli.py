@@ -4,6 +4,7 @@
 * ``ident realize FILE [--order N] [--method impulse|step] [--pulse-length L]`` — averaged pulse
   responses (CSV or NPZ) → discrete state-space model (NPZ) and a Bode figure.
 * ``ident pulse [--r-g …]`` — a repeated pulse experiment on the linearized rig, pre-treated (NPZ).
+* ``ident rga [--ratios …]`` — RGA / interaction bound of P_ω and of the direct-actuation variator.
 * ``ident rig [--ratios …]`` — identification step 1 of §5.3 on the linearized rig (P11/P22 shapes).
 * ``design hinf [--fbw1 HZ --fbw3 HZ] [--plant FILE | --reference] [--out DIR]`` — decentralized and
   MIMO H∞ S/KS designs with the weights of eq. 6.3–6.5, exported as controller parameters.
@@ -98,6 +99,18 @@ def register(subparsers: Any) -> None:
     rg.add_argument("--out", type=Path, default=None, help="directory for the Bode figure and models")
     rg.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rg.set_defaults(func=_cmd_rig)
+
+    ra = isub.add_parser(
+        "rga", help="RGA and interaction bound of P_ω and of the direct-actuation variator (Fig. 5.21–5.23)",
+        description="|λ11| (eq. 5.23) of the linearized rig's P_ω, its bound |κ|^(−1/2) (eq. 5.25), and |λ11| of "
+        "the variator without the Empact mechanism for u = [F_p,act, F_s,act] and [F_p,act − κF_s,act, F_s,act].",
+    )
+    ra.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
+    ra.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0], help="r_g values")
+    ra.add_argument("--nu", type=float, default=0.01, help="slip of P_ω [-] (default 0.01)")
+    ra.add_argument("--out", type=Path, default=None, help="directory for the figure")
+    ra.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    ra.set_defaults(func=_cmd_rga)
 
     design = subparsers.add_parser(
         "design", help="control design on identified models (thesis §6.1)",
@@ -275,6 +288,21 @@ def _cmd_pulse(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_rga(args: argparse.Namespace) -> int:
+    from empact_control.ident.rig import rga_study
+    from empact_plant.params import load_params
+
+    path = None
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = args.out / "ident_rga.png"
+    summary: dict[str, Any] = dict(rga_study(load_params(args.config), tuple(args.ratios), nu=args.nu, path=path))
+    if path is not None:
+        summary["figure"] = str(path)
+    _emit(summary, args.json)
+    return 0
+
+
 def _cmd_rig(args: argparse.Namespace) -> int:
     from empact_control.ident.rig import identify_step1, plot_step1
     from empact_plant.params import load_params
@@ -321,6 +349,7 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         export_controller,
         loop_margins,
         mimo_hinf,
+        plot_design,
         reduce_controller,
         reference_plant,
     )
@@ -367,6 +396,7 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         "K1_loop": loop_margins(k1 * plant[0, 0]),
         "K3_loop": loop_margins(k3 * g22),
         "files": {k: str(v) for k, v in files.items()},
+        "figure": str(plot_design(plant, d1, d3, g22, out / "design_hinf.png", k1=k1, k3=k3)),
     }
     _emit(summary, args.json)
     return 0

@@ -42,6 +42,7 @@ __all__ = [
     "lowpass2",
     "mimo_hinf",
     "notch",
+    "plot_design",
     "reduce_controller",
     "reference_plant",
     "shift_axis_poles",
@@ -328,4 +329,44 @@ def export_controller(
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
     else:
         raise DataError("path", str(path), "must end in .npz, .yaml or .yml")
+    return path
+
+
+def plot_design(
+    plant: Any, d1: HinfDesign, d3: HinfDesign, g22: Any, path: Path, *, k1: Any = None, k3: Any = None
+) -> Path:
+    """Figures 6.3, 6.4 and 6.6 for the sequential design: |S| vs 1/|W^S|, |KS| vs 1/|W^KS| per loop,
+    and the Nyquist curves of K1·P11 and K3·G22. ``k1``/``k3`` override the controllers (e.g. reduced)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from empact_control.ident.interaction import frequency_response
+
+    f = np.logspace(-2, 3, 800)
+    fig, ax = plt.subplots(2, 3, figsize=(15, 8))
+    loops = (("K1 on P11 (ratio)", control.ss(plant)[0, 0], d1, k1 or d1.k),
+             ("K3 on G22 (slip)", g22, d3, k3 or d3.k))
+    for row, (name, g, d, k) in enumerate(loops):
+        gf = frequency_response(g, f)[:, 0, 0]
+        kf = frequency_response(k, f)[:, 0, 0]
+        s_f = 1.0 / (1.0 + gf * kf)
+        ax[row, 0].loglog(f, np.abs(s_f), label="|S|")
+        ax[row, 0].loglog(f, 1.0 / np.abs(frequency_response(d.ws, f)[:, 0, 0]), "k", lw=0.8, label="1/|W^S|")
+        ax[row, 0].set(title=f"{name}: sensitivity (γ = {d.gamma:.3g})", xlabel="f [Hz]")
+        ax[row, 1].loglog(f, np.abs(kf * s_f), label="|KS|")
+        ax[row, 1].loglog(f, 1.0 / np.abs(frequency_response(d.wks, f)[:, 0, 0]), "k", lw=0.8, label="1/|W^KS|")
+        ax[row, 1].set(title=f"{name}: control sensitivity", xlabel="f [Hz]")
+        lf = gf * kf
+        ax[row, 2].plot(lf.real, lf.imag, label="L(jω)")
+        ax[row, 2].plot(lf.real, -lf.imag, ":", color="C0")
+        ax[row, 2].plot([-1.0], [0.0], "r+", ms=12)
+        ax[row, 2].set(xlim=(-3, 2), ylim=(-3, 3), title=f"{name}: Nyquist", xlabel="Re", ylabel="Im")
+        for a in ax[row]:
+            a.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path

@@ -30,6 +30,7 @@ __all__ = [
     "identify_step1",
     "p_omega",
     "plot_step1",
+    "rga_study",
 ]
 
 Array = NDArray[np.float64]
@@ -274,3 +275,62 @@ def plot_step1(results: dict[float, dict[str, Any]], path: Any) -> Any:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def rga_study(
+    params: Any, ratios: tuple[float, ...] = (0.5, 1.0, 2.0), *, nu: float = 0.01, path: Any = None
+) -> dict[str, dict[str, float]]:
+    """Figures 5.21–5.23 on the linearized rig: |λ11| of P_ω (ν = ``nu``, the §5.5 optimal-efficiency
+    slip level, assumed 1 %), the bound |κ|^(−1/2) (eq. 5.25), and |λ11| of the direct-actuation
+    variator for u = [F_p,act, F_s,act], [F_p,act − F_s,act, F_s,act] and [F_p,act − κ F_s,act, F_s,act]
+    (κ the static force ratio). Returns per ratio max |λ11 − 1| over 0.1–100 Hz for each; draws the
+    figure when ``path`` is given.
+    """
+    from empact_control.ident.interaction import frequency_response, input_combination, interaction_bound, rga_lambda11
+    from empact_plant.linear import OperatingPoint, variator_model
+
+    f = np.logspace(-1.0, 2.0, 400)
+    curves: dict[float, dict[str, Any]] = {}
+    summary: dict[str, dict[str, float]] = {}
+    for r_g in ratios:
+        g_w = frequency_response(p_omega(params, r_g, nu=nu), f)
+        v = variator_model(params, OperatingPoint(r_g=r_g, omega_p=200.0, T_ms=0.3, T_load=-50.0))
+        g_v = frequency_response(control.ss(v.A, v.B, v.C, v.D), f)
+        kappa = float(np.real(-g_v[0, 0, 1] / g_v[0, 0, 0]))
+        c: dict[str, Any] = {
+            "P_omega": rga_lambda11(g_w),
+            "bound": interaction_bound(g_w),
+            "Fp_Fs": rga_lambda11(g_v),
+            "Fp-Fs_Fs": rga_lambda11(input_combination(g_v, 1.0)),
+            "Fp-kFs_Fs": rga_lambda11(input_combination(g_v, kappa)),
+        }
+        curves[r_g] = c
+        summary[f"r_g={r_g:g}"] = {
+            "kappa": kappa,
+            **{f"max_abs_lambda11_minus_1_{k}": float(np.max(np.abs(c[k] - 1.0)))
+               for k in ("P_omega", "Fp_Fs", "Fp-Fs_Fs", "Fp-kFs_Fs")},
+            "min_bound_db_P_omega": float(20.0 * np.log10(np.min(np.abs(c["bound"])))),
+        }
+    if path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 4, figsize=(18, 4.2))
+        titles = {"P_omega": f"Fig. 5.21: |λ11| of P_ω (ν = {100 * nu:g} %)", "Fp_Fs": "Fig. 5.22a: u = [F_p, F_s]",
+                  "Fp-kFs_Fs": "Fig. 5.22b: u = [F_p − κF_s, F_s]"}
+        for r_g, c in curves.items():
+            for a, key in zip(ax[:3], ("P_omega", "Fp_Fs", "Fp-kFs_Fs"), strict=True):
+                a.semilogx(f, np.abs(c[key]), label=f"r_g = {r_g:g}")
+                a.set(title=titles[key], xlabel="f [Hz]", ylabel="|λ11|")
+            ax[3].semilogx(f, 20 * np.log10(np.abs(c["bound"])), label=f"r_g = {r_g:g}")
+        ax[2].set_ylim(0.0, 2.0)
+        ax[2].ticklabel_format(axis="y", useOffset=False)
+        ax[3].set(title="Fig. 5.23: |κ|^(−1/2) of P_ω [dB]", xlabel="f [Hz]")
+        for a in ax:
+            a.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return summary
