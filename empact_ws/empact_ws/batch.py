@@ -12,12 +12,11 @@ list; each case overrides ``initial``, ``source`` and ``controller`` key by key 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
 from collections.abc import Mapping
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,8 @@ import yaml
 
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
 
-__all__ = ["SOURCE_KINDS", "load_scenario", "register", "run_case", "run_scenario", "summarize"]
+__all__ = ["SOURCE_KINDS", "PreparedCase", "load_scenario", "prepare_case", "register", "run_case",
+           "run_scenario", "summarize"]
 
 SOURCE_KINDS = {
     "rig-script": "empact_control.scripts:RigScriptSource",
@@ -109,14 +109,6 @@ def load_scenario(name: str) -> dict[str, Any]:
     return out
 
 
-def _source_class(kind: str) -> Any:
-    module, _, cls = SOURCE_KINDS[kind].partition(":")
-    try:
-        return getattr(importlib.import_module(module), cls)
-    except (ImportError, AttributeError) as exc:
-        raise ScenarioError(f"source kind {kind!r}: {SOURCE_KINDS[kind]} is not available ({exc})") from None
-
-
 # --------------------------------------------------------------------------------------------------
 # Running
 
@@ -147,39 +139,73 @@ class _Recorder:
         return out
 
 
-def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
-             label: str = "") -> tuple[RunLog, Any]:
-    """Run one case; returns (RunLog, the source object)."""
+@dataclass(slots=True)
+class PreparedCase:
+    """A case ready to run: the settled plant, its source, the controller and how it starts.
+
+    ``initial`` is the operating point the plant was settled at, with ``T_ms: auto`` resolved, so a
+    plant node in another process settles to the very same state; ``hold`` is the command that holds
+    it (the controllers start from its torques, bumplessly).
+    """
+
+    plant: Any
+    source: Any
+    controller: Any
+    cfg: Any
+    initial: dict[str, Any]
+    hold: Any
+    duration_s: float | None
+
+
+def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> PreparedCase:
+    """Build and settle everything a case needs (shared by the batch runner and ``empact run``)."""
     from empact_control.component import ComponentController
     from empact_control.config import ControllerConfig
-    from empact_plant.model import OperatingPoint, Plant, PlantCommand
+    from empact_plant.model import OperatingPoint, Plant
+    from empact_ws.sources import make_source
 
-    try:
-        cfg = ControllerConfig.from_mapping(case.get("controller") or {})
-    except EmpactError:
-        raise
-    source_cfg = dict(case["source"])
-    kind = source_cfg.get("kind", "")
-    if kind not in SOURCE_KINDS:
-        raise ScenarioError(f"case {case['name']}: source.kind must be one of {sorted(SOURCE_KINDS)}")
-    source = _source_class(kind).from_config(params, source_cfg)
+    cfg = ControllerConfig.from_mapping(case.get("controller") or {})
+    source = make_source(params, case)
     controller = ComponentController(params, cfg)
     plant = Plant(params, seed=seed)
     init = dict(case["initial"])
     try:
         if init.get("T_ms") == "auto":
             hold = _settle_at_slip_ref(plant, params, init, source, OperatingPoint)
+            init["T_ms"] = float(hold.T_ms)
         else:
             hold = plant.settle(OperatingPoint(**init))
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"case {case['name']}: bad initial operating point {init}: {exc}") from None
-    duration = case.get("duration_s")
-    n_max = math.inf if duration is None else round(float(duration) / plant.dt)
-    rec = _Recorder()
-    meas, truth = plant.measure()
     source.reset()
     controller.reset()
     controller.preset(hold.T_mp, hold.T_ms)
+    duration = case.get("duration_s")
+    return PreparedCase(plant=plant, source=source, controller=controller, cfg=cfg, initial=init, hold=hold,
+                        duration_s=None if duration is None else float(duration))
+
+
+def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
+             label: str = "") -> tuple[RunLog, Any]:
+    """Run one case; returns (RunLog, the source object).
+
+    The order is the graph's lockstep order, message for message: at sample t_k the source answers if
+    it is due (its outputs held and re-stamped, as the source node publishes them), the controllers
+    answer with the references of that sample, the plant applies everything for one period. The
+    RunLog holds exactly the messages the graph would record (references and motor commands at the
+    source's rate), so a batch run and a recorded graph run compare one to one.
+    """
+    from empact_msgs_py.lockstep import is_due, period_ns
+    from empact_plant.model import PlantCommand
+    from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
+
+    prep = prepare_case(params, case, seed=seed)
+    plant, source, controller = prep.plant, prep.source, prep.controller
+    n_max = math.inf if prep.duration_s is None else round(prep.duration_s / plant.dt)
+    src_period = period_ns(source.rate_hz, round(plant.dt * 1e9))
+    outputs = SourceOutputs(source, tc_lock_initial=bool(prep.initial.get("tc_locked", True)))
+    rec = _Recorder()
+    meas, truth = plant.measure()
     last: dict[str, Any] = {}
     bar = None
     if progress:
@@ -189,32 +215,19 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
                    file=sys.stderr, mininterval=0.5, leave=False)
     k = 0
     while k < n_max and not source.done(meas.stamp_ns):
-        out = source.update(meas, truth)
-        for key in ("references", "motor", "tc", "disturbance", "driver"):
-            value = getattr(out, key)
-            if value is not None:
-                last[key] = value
-        refs = last.get("references")
-        if refs is None:
-            raise ScenarioError(f"case {case['name']}: the source gave no references at t = 0")
-        c1, c2, c3 = controller.update(meas, refs)
-        motor = last.get("motor")
-        dist = last.get("disturbance")
-        tc = last.get("tc")
-        cmd = PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T + (dist.p2 if dist else 0.0),
-                           T_S1=motor.T_S1 if motor else 0.0, T_S2=motor.T_S2 if motor else 0.0,
-                           tc_lock=tc.lock if tc else True, p1=dist.p1 if dist else 0.0,
-                           p2=0.0, T_load=dist.T_load if dist else 0.0)
         rec.add("/empact/measurement", meas)
         rec.add("/empact/ground_truth", truth)
-        rec.add("/empact/references", refs)
+        if is_due(meas.stamp_ns, src_period):
+            for key, value in outputs.answer(meas).items():
+                last[key] = value
+                rec.add(OUTPUT_TOPICS[key], value)
+        c1, c2, c3 = controller.update(meas, last["references"])
         rec.add("/empact/ratio_controller/command", c1)
         rec.add("/empact/velocity_controller/command", c2)
         rec.add("/empact/slip_controller/command", c3)
-        for topic, key in (("/empact/motor_command", "motor"), ("/empact/tc_command", "tc"),
-                           ("/empact/disturbance", "disturbance"), ("/empact/driver", "driver")):
-            if key in last:
-                rec.add(topic, last[key])
+        motor, dist, tc = last["motor"], last["disturbance"], last["tc"]
+        cmd = PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2, tc_lock=tc.lock,
+                           p1=dist.p1, p2=dist.p2, T_load=dist.T_load)
         meas, truth = plant.step(cmd)
         k += 1
         if bar is not None and k % 250 == 0:
@@ -272,9 +285,11 @@ def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
 # Summary
 
 
-def _servo_power(R: float, k: float, T: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """P = ω T + (T/k)² R [W], eq. 2.3–2.4 (amplifier loss not included)."""
-    return w * T + (T / k) ** 2 * R
+def _servo_power(servo: Any, T: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Servo power [W] as the bag analysis counts it (eq. 2.3–2.4 + amplifier, no regeneration)."""
+    from empact_ws.analysis import servo_power
+
+    return servo_power(w, T, servo.k, servo.R, servo.amp_loss)
 
 
 def _settle_time(t: np.ndarray, err: np.ndarray, band: float, t0: float, t1: float) -> float:
@@ -307,8 +322,8 @@ def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[st
         nu_hat = np.where(np.abs(m["omega_p"]) > 1.0, 1.0 - m["omega_s"] / (m["omega_p"] * r_hat), 0.0)
     nu_ref = r["nu_ref"]
     e_theta = r["theta_mp_ref"] - m["theta_mp"]
-    P_mp = _servo_power(params.servo_p.R, params.servo_p.k, m["T_mp"], m["omega_mp"])
-    P_ms = _servo_power(params.servo_s.R, params.servo_s.k, m["T_ms"], m["omega_ms"])
+    P_mp = _servo_power(params.servo_p, m["T_mp"], m["omega_mp"])
+    P_ms = _servo_power(params.servo_s, m["T_ms"], m["omega_ms"])
     moving = np.abs(r["x_p_dot_ref"]) > 1e-5
     quiet = ~moving & (t > 0.5)
     for p in phases:
@@ -374,8 +389,8 @@ def plot_case(log: RunLog, params: Any, title: str, path: Path) -> None:
     ax[3].plot(t, m["T_mp"], label="T_mp")
     ax[3].plot(t, m["T_ms"] * 10, label="10·T_ms")
     ax[3].set_ylabel("servo torque [N·m]")
-    P_mp = _servo_power(params.servo_p.R, params.servo_p.k, m["T_mp"], m["omega_mp"])
-    P_ms = _servo_power(params.servo_s.R, params.servo_s.k, m["T_ms"], m["omega_ms"])
+    P_mp = _servo_power(params.servo_p, m["T_mp"], m["omega_mp"])
+    P_ms = _servo_power(params.servo_s, m["T_ms"], m["omega_ms"])
     ax[4].plot(t, P_mp, label="P_mp")
     ax[4].plot(t, P_ms, label="P_ms")
     ax[4].set_ylabel("servo power [W]")

@@ -90,19 +90,19 @@ def _environment(opts: GraphOptions) -> None:
 def _plan(opts: GraphOptions) -> dict[str, Any]:
     """Everything the nodes need, as plain values (shared by both bring-up modes)."""
     from empact_plant.params import load_params
-    from empact_ws.batch import make_source
+    from empact_ws.batch import prepare_case
 
     scenario, case = _case(opts)
     config = opts.config or scenario["config"]
     params = load_params(config)
-    source = make_source(params, case)
-    duration = opts.duration_s if opts.duration_s is not None else case.get("duration_s")
+    seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
+    prep = prepare_case(params, case, seed=seed)
+    source = prep.source
+    duration = opts.duration_s if opts.duration_s is not None else prep.duration_s
     if duration is None:
         duration = getattr(source, "duration", None)
     if duration is None or not duration > 0:
         raise ScenarioError(f"scenario {scenario['name']}: no duration (give --duration)")
-    seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
-    initial = dict(case["initial"])
     answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]
     answers += [f"{t}@{source.rate_hz:g}" for t in ("/empact/motor_command", "/empact/tc_command",
                                                        "/empact/disturbance")]
@@ -110,10 +110,13 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
         "config": str(config), "seed": seed, "mode": "lockstep" if opts.lockstep else "free-run",
         "answers": answers, "duration_s": float(duration), "lockstep_timeout_s": float(opts.lockstep_timeout_s),
         "min_subscribers": len(CONTROLLERS) + 2 + (1 if opts.processes else 0),
-        **{f"initial.{k}": (bool(v) if k == "tc_locked" else float(v)) for k, v in initial.items()},
+        "initial": yaml.safe_dump(dict(prep.initial), default_flow_style=True).strip(),
     }
+    presets = {"ratio_controller": float(prep.hold.T_mp), "velocity_controller": 0.0,
+               "slip_controller": float(prep.hold.T_ms)}
     return {"scenario": scenario, "case": case, "config": str(config), "params": params, "source": source,
-            "plant": plant, "duration": float(duration), "controller": dict(case.get("controller") or {}),
+            "prepared": prep, "plant": plant, "presets": presets, "duration": float(duration),
+            "controller": dict(case.get("controller") or {}),
             "source_name": "driver" if case["source"].get("kind") == "drive-cycle" else "scenario"}
 
 
@@ -197,12 +200,14 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
                                              "empact.case": plan["case"]["name"]})
         nodes.append(recorder)
         rate = plan["source"].rate_hz
-        for make in (ratio_controller.make_node, velocity_controller.make_node, slip_controller.make_node):
+        for name, make in (("ratio_controller", ratio_controller.make_node),
+                           ("velocity_controller", velocity_controller.make_node),
+                           ("slip_controller", slip_controller.make_node)):
             nodes.append(make(context, config=plan["config"], controller_params=cfg_file,
-                              references_rate_hz=float(rate)))
+                              references_rate_hz=float(rate), preset_T=plan["presets"][name]))
         nodes.append(SourceNode(plan["source_name"], plan["source"], context,
                                 tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
-        plant = PlantNode(context, **plan["plant"])
+        plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
         nodes.append(plant)
         executor = make_executor(opts.executor, context)
         for n in nodes:
@@ -250,7 +255,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     ]
     for name, (module, _) in CONTROLLERS.items():
         specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,
-                                                   "references_rate_hz": rate}, name, workdir)))
+                                                   "references_rate_hz": rate, "preset_T": plan["presets"][name]},
+                                          name, workdir)))
     specs.append((plan["source_name"], _node_command(
         "empact_ws.nodes.source_node", {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"],
                                         "config": plan["config"], "name": plan["source_name"]},

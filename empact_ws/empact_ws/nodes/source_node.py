@@ -10,7 +10,6 @@ the plant's topics.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 from rclpy.context import Context
@@ -18,55 +17,12 @@ from rclpy.node import Node
 
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import is_due, period_ns
-from empact_msgs_py.types import Disturbance, Measurement, MotorCommand, TcCommand, _Base
+from empact_msgs_py.types import Measurement
 from empact_ws.errors import ScenarioError
-from empact_ws.protocols import Source, SourceOutput
+from empact_ws.protocols import Source
+from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
-__all__ = ["OUTPUT_TOPICS", "SourceNode", "SourceOutputs"]
-
-OUTPUT_TOPICS = {
-    "references": "/empact/references",
-    "motor": "/empact/motor_command",
-    "tc": "/empact/tc_command",
-    "disturbance": "/empact/disturbance",
-    "driver": "/empact/driver",
-}
-"""Where each field of :class:`SourceOutput` goes."""
-
-
-class SourceOutputs:
-    """Hold-and-restamp logic of a source's outputs (ROS-free; the batch runner can use it too)."""
-
-    REQUIRED = ("references", "motor", "tc", "disturbance")
-
-    def __init__(self, source: Source, *, tc_lock_initial: bool = True) -> None:
-        self.source = source
-        self.last: dict[str, _Base | None] = {
-            "references": None,
-            "motor": MotorCommand(stamp_ns=0, T_S1=0.0, T_S2=0.0),
-            "tc": TcCommand(stamp_ns=0, lock=tc_lock_initial),
-            "disturbance": Disturbance(stamp_ns=0),
-            "driver": None,
-        }
-
-    def answer(self, meas: Measurement) -> dict[str, _Base]:
-        """The messages to publish for this measurement, keyed by :data:`OUTPUT_TOPICS` field."""
-        out: SourceOutput = self.source.update(meas, None)
-        stamp = meas.stamp_ns
-        result: dict[str, _Base] = {}
-        for name in OUTPUT_TOPICS:
-            new = getattr(out, name)
-            value = new if new is not None else self.last[name]
-            if value is None:
-                if name in self.REQUIRED:
-                    raise ScenarioError(f"the source produced no {name} at t = {meas.stamp_s:.3f} s")
-                continue
-            if value.stamp_ns != stamp:
-                value = dataclasses.replace(value, stamp_ns=stamp)
-            self.last[name] = value
-            result[name] = value
-        return result
-
+__all__ = ["SourceNode", "main", "make_node"]
 
 class SourceNode(Node):
     """Publishes a source's outputs in answer to the measurements at its rate."""
@@ -96,7 +52,8 @@ def make_node(context: Context | None = None) -> SourceNode:
     from rclpy.parameter import Parameter
 
     from empact_plant.params import load_params
-    from empact_ws.batch import load_scenario, make_source
+    from empact_ws.batch import load_scenario
+    from empact_ws.sources import make_source
 
     probe = Node("_source_params", context=context, automatically_declare_parameters_from_overrides=True)
     try:

@@ -54,9 +54,8 @@ class ComponentController:
     def preset(self, T_mp: float, T_ms: float) -> None:
         """Start bumplessly from the torques that hold the plant (e.g. ``Plant.settle``'s hold command):
         K1's integrator holds T_mp, K3 switches on from T_ms."""
-        self.k1.ctrl.x_i = float(T_mp)
-        self.k1.u = float(T_mp)
-        self.k3.u = float(T_ms)
+        self.k1.preset(T_mp)
+        self.k3.preset(T_ms)
 
     def update(self, meas: Measurement, refs: References, now_ns: int | None = None
                ) -> tuple[PrimaryServoCommand, SecondaryServoCommand, SecondaryServoCommand]:

@@ -98,6 +98,11 @@ class RatioController(_Base):
         self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=self.ff)
         return self.u
 
+    def preset(self, T: float) -> None:
+        """Start bumplessly from the torque T_mp [N·m] that holds the plant: the integrator carries it."""
+        self.ctrl.x_i = float(T)
+        self.u = float(T)
+
     def safe(self, t: float) -> float:
         """Safe state: primary torque zero."""
         self.t = t
@@ -164,6 +169,10 @@ class VelocityController(_Base):
         self.e = e
         self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
         return self.u
+
+    def preset(self, T: float) -> None:
+        """K2 has no integral action: nothing to preset (kept for a uniform controller interface)."""
+        del T
 
     def safe(self, t: float) -> float:
         """Safe state: no velocity feedback (the clamping is held by K3's safe torque)."""
@@ -268,6 +277,10 @@ class SlipController(_Base):
                 fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
             self.u = min(max(self.ff + fb, self.u_min), self.u_max)
         return self.u
+
+    def preset(self, T: float) -> None:
+        """Start bumplessly from the clamping torque T_ms [N·m] that holds the plant."""
+        self.u = float(T)
 
     def safe(self, t: float) -> float:
         """Safe state: hold the clamping at ``T_ms_safe``."""

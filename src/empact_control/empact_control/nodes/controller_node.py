@@ -10,7 +10,8 @@ Watchdog: a wall-clock timer checks that measurements keep coming; after ``stale
 (the plant died or stalled) the controller publishes its safe torque and reports it on /diagnostics.
 
 Parameters: ``config`` (plant parameter set), ``controller_params`` (YAML of ControllerConfig keys, or
-empty for defaults), ``references_rate_hz`` (rate of /empact/references), ``stale_after_s``.
+empty for defaults), ``references_rate_hz`` (rate of /empact/references), ``stale_after_s``,
+``preset_T`` (bumpless start from the settled plant's holding torque).
 """
 
 from __future__ import annotations
@@ -25,7 +26,14 @@ from rclpy.node import Node
 from empact_control.config import ControllerConfig
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import SampleSynchronizer, period_ns
-from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement, References
+from empact_msgs_py.types import (
+    DiagnosticLevel,
+    Diagnostics,
+    DiagnosticStatus,
+    Measurement,
+    References,
+    SecondaryServoCommand,
+)
 from empact_plant.params import load_params
 
 __all__ = ["ControllerNode"]
@@ -35,7 +43,7 @@ class ControllerNode(Node):
     """Generic K-node: ``make(params, cfg)`` builds the core controller object."""
 
     def __init__(self, name: str, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
-                 context: Context | None = None, **overrides: Any) -> None:
+                 context: Context | None = None, *, previous_slip_command: bool = False, **overrides: Any) -> None:
         from rclpy.parameter import Parameter
 
         super().__init__(name, context=context,
@@ -51,6 +59,11 @@ class ControllerNode(Node):
         self.params = load_params(config)
         self.cfg = ControllerConfig.from_yaml(cfg_file) if cfg_file else ControllerConfig()
         self.core = make(self.params, self.cfg)
+        preset = float(ros.declare(self, "preset_T", 0.0,
+                                   "torque the controller starts from (the settled plant's holding torque) [N·m]",
+                                   read_only=True))
+        if preset:
+            self.core.preset(preset)
         self.out_cls = out_cls
         self.sync: SampleSynchronizer[Measurement, References] = SampleSynchronizer(
             period_ns(rate, round(self.cfg.dt * 1e9)))
@@ -58,6 +71,14 @@ class ControllerNode(Node):
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         ros.create_subscription(self, "/empact/measurement", self._on_measurement)
         ros.create_subscription(self, "/empact/references", self._on_references)
+        # K2 feeds the slip controller's previous command forward (VelocityController.set_clamping_command);
+        # the measurement of sample k waits for K3's answer to sample k-1, exactly as in the batch runner.
+        self._k3: dict[int, float] | None = None
+        self._queue: list[tuple[Measurement, References | None]] = []
+        self._first_stamp: int | None = None
+        if previous_slip_command:
+            self._k3 = {}
+            ros.create_subscription(self, "/empact/slip_controller/command", self._on_slip_command)
         self.answered = 0
         self.safe_reason = ""
         self._last_wall = time.monotonic()
@@ -74,8 +95,24 @@ class ControllerNode(Node):
         refs = References.from_msg(msg)
         self._answer(self.sync.offer_references(refs.stamp_ns, refs))
 
+    def _on_slip_command(self, msg: Any) -> None:
+        assert self._k3 is not None
+        cmd = SecondaryServoCommand.from_msg(msg)
+        self._k3[cmd.stamp_ns] = cmd.T
+        self._answer([])
+
     def _answer(self, ready: list[tuple[Measurement, References | None]]) -> None:
-        for meas, refs in ready:
+        self._queue.extend(ready)
+        while self._queue:
+            meas, refs = self._queue[0]
+            if self._first_stamp is None:
+                self._first_stamp = meas.stamp_ns
+            if self._k3 is not None and meas.stamp_ns != self._first_stamp:
+                previous = meas.stamp_ns - round(self.cfg.dt * 1e9)
+                if previous not in self._k3:
+                    return  # K3's answer to the previous sample is still on its way
+                self.core.set_clamping_command(self._k3.pop(previous))
+            self._queue.pop(0)
             t = meas.stamp_s
             if refs is None:
                 torque = self.core.safe(t)

@@ -17,7 +17,7 @@ __all__ = ["main", "make_node"]
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
     """The K2 node on ``/empact/velocity_controller/command``."""
     return ControllerNode("velocity_controller", "/empact/velocity_controller/command", SecondaryServoCommand,
-                          VelocityController, context, **overrides)
+                          VelocityController, context, previous_slip_command=True, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

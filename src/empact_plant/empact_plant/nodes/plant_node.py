@@ -13,7 +13,7 @@ Modes (parameter ``mode``):
 
 Parameters: ``config`` (parameter set or YAML path), ``seed``, ``mode``, ``answers`` (``topic@rate_hz``
 strings), ``duration_s`` (0 = run until stopped), ``lockstep_timeout_s``, ``min_subscribers``
-(measurement subscribers to wait for before the first sample), ``initial.*`` (operating point).
+(measurement subscribers to wait for before the first sample), ``initial`` (operating point, YAML).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import yaml
 from rclpy.context import Context
 from rclpy.node import Node
 
@@ -71,15 +72,18 @@ class PlantNode(Node):
                                            floating_range=(0.01, 3600.0)))
         self.min_subscribers = int(ros.declare(self, "min_subscribers", 1,
                                                "measurement subscribers to wait for before the first sample"))
-        initial = {k: ros.declare(self, f"initial.{k}", v, f"initial operating point: {k}", read_only=True)
-                   for k, v in (("r_g", 1.0), ("omega_p", 200.0), ("T_ms", 0.2), ("T_load", 0.0),
-                                ("tc_locked", True))}
+        initial_text = ros.declare(self, "initial", "{r_g: 1.0, omega_p: 200.0, T_ms: 0.2, T_load: 0.0}",
+                                   "initial operating point, a YAML mapping of OperatingPoint fields "
+                                   "(r_g, omega_p, T_ms, T_load, tc_locked, nu)", read_only=True)
+        initial = yaml.safe_load(initial_text)
+        if not isinstance(initial, dict):
+            raise ValueError(f"parameter initial = {initial_text!r}: must be a YAML mapping")
         self.params = load_params(config)
         if plant is None:
             plant = Plant(self.params, seed=int(seed))
             plant.settle(OperatingPoint(**initial))
         self.runner = PlantRunner(plant, PlantCommand, answers if self.mode == "lockstep" else {},
-                                  duration_s=duration or None, tc_lock_initial=bool(initial["tc_locked"]))
+                                  duration_s=duration or None, tc_lock_initial=bool(initial.get("tc_locked", True)))
         self.pub_meas = ros.create_publisher(self, "/empact/measurement")
         self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
@@ -108,10 +112,13 @@ class PlantNode(Node):
         self._last_progress = time.monotonic()
 
     def _step(self) -> None:
-        if self.runner.finished():
+        if self.finished:
+            return
+        meas, truth = self.runner.advance()
+        if self.runner.finished():  # the sample at t_end is not published: N ms of sim time = N samples
             self.finished = True
             return
-        self._publish(*self.runner.advance())
+        self._publish(meas, truth)
 
     def _free_run_tick(self) -> None:
         if self.started and not self.finished:

@@ -1,0 +1,75 @@
+"""Build a scenario case's source (scenario script or drive cycle) from its ``source:`` mapping."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from collections.abc import Mapping
+from typing import Any
+
+from empact_msgs_py.types import Disturbance, Measurement, MotorCommand, TcCommand, _Base
+from empact_ws.errors import ScenarioError
+from empact_ws.protocols import Source, SourceOutput
+
+__all__ = ["OUTPUT_TOPICS", "SourceOutputs", "make_source"]
+
+
+def make_source(params: Any, case: Mapping[str, Any]) -> Source:
+    """The :class:`~empact_ws.protocols.Source` of a case (as expanded by :func:`empact_ws.batch.load_scenario`)."""
+    from empact_ws.batch import SOURCE_KINDS
+
+    cfg = dict(case["source"])
+    kind = cfg.get("kind", "")
+    if kind not in SOURCE_KINDS:
+        raise ScenarioError(f"case {case.get('name')}: source.kind must be one of {sorted(SOURCE_KINDS)}, got {kind!r}")
+    module, _, name = SOURCE_KINDS[kind].partition(":")
+    try:
+        cls = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise ScenarioError(f"source kind {kind!r}: {SOURCE_KINDS[kind]} is not available ({exc})") from None
+    source: Source = cls.from_config(params, cfg)
+    return source
+
+
+OUTPUT_TOPICS = {
+    "references": "/empact/references",
+    "motor": "/empact/motor_command",
+    "tc": "/empact/tc_command",
+    "disturbance": "/empact/disturbance",
+    "driver": "/empact/driver",
+}
+"""Where each field of :class:`SourceOutput` goes."""
+
+
+class SourceOutputs:
+    """Hold-and-restamp logic of a source's outputs (ROS-free; the batch runner can use it too)."""
+
+    REQUIRED = ("references", "motor", "tc", "disturbance")
+
+    def __init__(self, source: Source, *, tc_lock_initial: bool = True) -> None:
+        self.source = source
+        self.last: dict[str, _Base | None] = {
+            "references": None,
+            "motor": MotorCommand(stamp_ns=0, T_S1=0.0, T_S2=0.0),
+            "tc": TcCommand(stamp_ns=0, lock=tc_lock_initial),
+            "disturbance": Disturbance(stamp_ns=0),
+            "driver": None,
+        }
+
+    def answer(self, meas: Measurement) -> dict[str, _Base]:
+        """The messages to publish for this measurement, keyed by :data:`OUTPUT_TOPICS` field."""
+        out: SourceOutput = self.source.update(meas, None)
+        stamp = meas.stamp_ns
+        result: dict[str, _Base] = {}
+        for name in OUTPUT_TOPICS:
+            new = getattr(out, name)
+            value = new if new is not None else self.last[name]
+            if value is None:
+                if name in self.REQUIRED:
+                    raise ScenarioError(f"the source produced no {name} at t = {meas.stamp_s:.3f} s")
+                continue
+            if value.stamp_ns != stamp:
+                value = dataclasses.replace(value, stamp_ns=stamp)
+            self.last[name] = value
+            result[name] = value
+        return result
