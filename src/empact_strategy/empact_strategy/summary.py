@@ -2,7 +2,8 @@
 
 A RunLog is ``dict[topic, dict[field, numpy array]]`` (notes/api.md §4). The figures:
 
-* ``speed_within_2kmh_pct``: share of driver samples with |v_ref − v| ≤ 2 km/h (§7.3 acceptance);
+* ``speed_within_2kmh_pct``: share of driver samples with |v_ref − v| ≤ 2 km/h (§7.3 acceptance; in
+  the pedal script of §7.4 v_ref is the held speed, or the measured speed while pedals are scripted);
 * ``engine_torque_p95_Nm`` / ``engine_torque_max_Nm``: the engine (drive-motor) torque T_S1 as measured;
 * ``engine_speed_min_driving_rpm`` and ``engine_speed_above_idle``: minimum engine speed while driving
   (the cycle's v_ref > 0), and whether it stays above idle (764 rpm) within ``IDLE_TOLERANCE_RPM``;
@@ -13,7 +14,8 @@ A RunLog is ``dict[topic, dict[field, numpy array]]`` (notes/api.md §4). The fi
 * ``mean_P_mp_W``, ``mean_P_ms_W``: servo power P = ωT + (T/k)² R (eq. 2.3–2.4) + 25 W amplifier loss,
   with no regeneration credited (the electrical power drawn is max(0, ωT + (T/k)² R));
   ``max_P_mp_W`` and ``max_P_mp_emergency_W`` (§7.4: ≈ 600 W shifting, > 1150 W hard braking);
-* ``max_abs_e_theta_mp_rad``: max |θ_mp,ref − θ_mp| with the reference held between its samples.
+* ``max_abs_e_theta_mp_rad``: max |θ_mp,ref − θ_mp| with the reference held between its samples;
+* ``kickdown_s``, ``emergency_s``, ``tc_locked_pct``: time in the 6 and 10 mm/s modes, TC lock-up share.
 """
 
 from __future__ import annotations
@@ -103,6 +105,10 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     out["max_P_mp_W"] = float(P_mp.max())
     mode = _hold(refs["stamp_ns"].astype(float), refs["shift_mode"].astype(float), meas["stamp_ns"].astype(float))
     emergency = mode == float(ShiftMode.EMERGENCY)
+    dt_meas = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    out["kickdown_s"] = float(np.sum(mode == float(ShiftMode.KICKDOWN)) * dt_meas)
+    out["emergency_s"] = float(np.sum(emergency) * dt_meas)
+    out["tc_locked_pct"] = float(100.0 * np.mean(refs["tc_locked"]))
     out["max_P_mp_emergency_W"] = float(P_mp[emergency].max()) if emergency.any() else 0.0
     theta_ref = _hold(refs["stamp_ns"].astype(float), refs["theta_mp_ref"], meas["stamp_ns"].astype(float))
     e = theta_ref - meas["theta_mp"]
