@@ -78,3 +78,17 @@ def test_rga_study_summary_and_figure(tmp_path) -> None:
     assert s["max_abs_lambda11_minus_1_Fp-kFs_Fs"] < 0.01  # Figure 5.22b
     assert s["kappa"] == pytest.approx(1.0, abs=1e-3)
     assert (tmp_path / "rga.png").stat().st_size > 10_000
+
+
+def test_plant_pulse_runner_on_the_nonlinear_core() -> None:
+    pytest.importorskip("empact_plant.model")
+    from empact_control.ident.rig import PlantPulseRunner
+
+    run = PlantPulseRunner(load_params("rig-p2"), n_samples=200, n_settle=100)
+    rec = run(1.0, 0, 10, 1.5, 2)
+    assert rec.responses.shape == (2, 200, 4)
+    r = rec.responses[0]
+    assert r[run.n_pre, 0] == pytest.approx(1.5, abs=1e-9)  # T_mp = K1 output + p1; θ_mp has not moved yet
+    assert np.allclose(r[:, 1], 0.0)  # step 1: K2 = 0, no pulse on p2 → T_ms constant
+    assert r[run.n_pre + 20, 2] > 0.01  # θ_mp moves with the positive pulse [rad]
+    assert np.allclose(r[: run.n_pre], 0.0, atol=1e-9)  # steady before the pulse

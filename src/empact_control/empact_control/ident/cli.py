@@ -96,6 +96,9 @@ def register(subparsers: Any) -> None:
     )
     rg.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
     rg.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0], help="r_g values")
+    rg.add_argument("--nonlinear", action="store_true",
+                    help="pulse the nonlinear plant core (empact_plant.model) instead of the linearization "
+                    "(10 repetitions of 1.5 N·m, order from a −40 dB singular-value threshold)")
     rg.add_argument("--out", type=Path, default=None, help="directory for the Bode figure and models")
     rg.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rg.set_defaults(func=_cmd_rig)
@@ -307,7 +310,11 @@ def _cmd_rig(args: argparse.Namespace) -> int:
     from empact_control.ident.rig import identify_step1, plot_step1
     from empact_plant.params import load_params
 
-    res = identify_step1(load_params(args.config), tuple(args.ratios))
+    if args.nonlinear:
+        res = identify_step1(load_params(args.config), tuple(args.ratios), nonlinear=True, n_samples=1000,
+                             hankel_size=300, repetitions=10, threshold_db=-40.0, max_order=30)
+    else:
+        res = identify_step1(load_params(args.config), tuple(args.ratios))
     summary: dict[str, Any] = {}
     for r_g, r in res.items():
         summary[f"r_g={r_g:g}"] = {k: v for k, v in r.items() if k != "model"}

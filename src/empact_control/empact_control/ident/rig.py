@@ -25,6 +25,7 @@ from empact_control.ident.errors import DataError
 __all__ = [
     "STABLE_SLIP",
     "LinearRigRunner",
+    "PlantPulseRunner",
     "bode_features",
     "closed_loop_pulse_system",
     "identify_step1",
@@ -214,25 +215,31 @@ def identify_step1(
     noise_std: tuple[float, float] = (0.0, 0.0),
     seed: int = 0,
     nu: float | None = STABLE_SLIP,
+    nonlinear: bool = False,
+    threshold_db: float = -120.0,
+    max_order: int = 60,
 ) -> dict[float, dict[str, Any]]:
-    """Identification step 1 of §5.3 on the linearized rig at each ratio (10-sample unit pulses).
+    """Identification step 1 of §5.3 at each ratio (10-sample pulses; unit on the linearization,
+    1.5 N·m as in §5.4.1 on the nonlinear plant with ``nonlinear=True``).
 
     Per ratio: the identified model (``model``), the max relative error of P11 / P22 against the
     linearization over 0.5–100 Hz, the Bode features of P11 and P22, and max |λ11 − 1| (eq. 5.23).
     """
-    from empact_control.ident.closedloop import identify_operating_point
+    from empact_control.ident.closedloop import PulseRunner, identify_operating_point
     from empact_control.ident.interaction import frequency_response, rga_lambda11
 
-    runner = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu)
+    lin = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu)
+    runner: PulseRunner = PlantPulseRunner(params, n_samples=n_samples, seed=seed) if nonlinear else lin
+    amplitude = 1.5 if nonlinear else 1.0
     f_err = np.logspace(np.log10(0.5), 2.0, 60)
     f_feat = np.logspace(-1.0, np.log10(450.0), 1500)
     out: dict[float, dict[str, Any]] = {}
     for r_g in ratios:
         model = identify_operating_point(
-            runner, r_g, pulse_length=10, amplitude=1.0, repetitions=repetitions,
-            hankel_size=hankel_size, max_order=60, threshold_db=-120.0,
+            runner, r_g, pulse_length=10, amplitude=amplitude, repetitions=repetitions,
+            hankel_size=hankel_size, max_order=max_order, threshold_db=threshold_db,
         )
-        plant, _ = runner.systems(r_g)
+        plant, _ = lin.systems(r_g)
         truth = frequency_response(plant, f_err)[:, :2, :]
         p_err = model.responses(f_err)[2]
         rel = np.abs(p_err - truth) / np.abs(truth)
@@ -334,3 +341,91 @@ def rga_study(
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return summary
+
+
+@dataclass
+class PlantPulseRunner:
+    """Pulse runner on the nonlinear plant core (:class:`empact_plant.model.Plant`), §5.3 step 1 or 2.
+
+    Per repetition the plant is settled at ``OperatingPoint(r_g=op, omega_p, T_ms=T_ms0, T_load)``
+    (§5.4: T_ms0 = 0.2 N·m, ω_p0 = 200 rad/s), K1 (the control helper's design, Tustin at 1 kHz) holds
+    θ_mp at its settled value, the drive motor's speed PI (:func:`empact_control.scripts.speed_pi_gains`)
+    holds ω_p, the load torque is constant; in step 2 K2 holds ω_ms at 0. After ``n_settle`` samples
+    the pulse (PlantCommand.p1/p2) starts at sample ``n_pre`` of the record. Recorded: the commanded
+    servo torques (controller output + pulse) and the measured θ_mp and ω_ms (step 1) or the true slip ν
+    (step 2: the plant has no slip sensor; the estimator is the control helper's), as deviations from
+    their pre-pulse means. Each repetition uses fresh sensor noise (one seeded plant).
+    """
+
+    params: Any
+    step: str = "step1"
+    n_samples: int = 1000
+    n_pre: int = 50
+    n_settle: int = 300
+    omega_p: float = 200.0
+    T_ms0: float = 0.2
+    T_load: float = -50.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.step not in ("step1", "step2"):
+            raise DataError("step", self.step, "must be 'step1' or 'step2'")
+        if self.n_samples < 50 or not 1 <= self.n_pre < self.n_samples // 2:
+            raise DataError("n_samples/n_pre", (self.n_samples, self.n_pre), "need N >= 50 and 1 <= n_pre < N/2")
+        from empact_plant.model import Plant
+
+        self._plant = Plant(self.params, seed=self.seed)
+
+    def __call__(
+        self, op: Any, input_index: int, pulse_length: int, amplitude: float, repetitions: int
+    ) -> PulseRecord:
+        """Run ``repetitions`` pulse experiments at r_g = ``op``; see the class docstring."""
+        from empact_control.config import ControllerConfig
+        from empact_control.design import k1_design, k2_design
+        from empact_control.scripts import speed_pi_gains
+        from empact_plant.model import OperatingPoint, PlantCommand
+
+        if input_index not in (0, 1):
+            raise DataError("input_index", input_index, "must be 0 (p1) or 1 (p2)")
+        r_g = float(op)
+        cfg = ControllerConfig()
+        k1 = _k_ss(k1_design(cfg), DT)
+        k2 = _k_ss(k2_design(cfg), DT) if self.step == "step2" else None
+        k_p, k_i = speed_pi_gains(self.params, r_g)
+        n_tot = self.n_settle + self.n_samples
+        start = self.n_settle + self.n_pre
+        rec = np.zeros((repetitions, self.n_samples, 4))
+        plant = self._plant
+        for rep in range(repetitions):
+            hold = plant.settle(OperatingPoint(r_g=r_g, omega_p=self.omega_p, T_ms=self.T_ms0, T_load=self.T_load))
+            meas, truth = plant.measure()
+            theta_ref = meas.theta_mp
+            ctrl = [(np.asarray(k.A), np.asarray(k.B), np.asarray(k.C), float(np.asarray(k.D).item()),
+                     np.zeros(np.asarray(k.A).shape[0])) for k in ([k1] + ([k2] if k2 is not None else []))]
+            integ = 0.0
+            for k in range(n_tot):
+                errors = [theta_ref - meas.theta_mp, -meas.omega_ms]
+                outs = []
+                for j, (a, b, c, d, x) in enumerate(ctrl):
+                    outs.append(float((c @ x)[0]) + d * errors[j])
+                    ctrl[j] = (a, b, c, d, a @ x + b[:, 0] * errors[j])
+                e_w = self.omega_p - meas.omega_p
+                integ += k_i * DT * e_w
+                p1 = amplitude if input_index == 0 and start <= k < start + pulse_length else 0.0
+                p2 = amplitude if input_index == 1 and start <= k < start + pulse_length else 0.0
+                t_mp = hold.T_mp + outs[0]
+                t_ms = hold.T_ms + (outs[1] if len(outs) > 1 else 0.0)
+                if k >= self.n_settle:
+                    i = k - self.n_settle
+                    y2 = truth.nu if self.step == "step2" else meas.omega_ms
+                    # step 2 records v_2 = p2 (the K2-loop input), step 1 the total T_ms (see closed_loop_pulse_system)
+                    u2 = p2 if self.step == "step2" else t_ms + p2
+                    rec[rep, i] = (t_mp + p1, u2, meas.theta_mp, y2)
+                cmd = PlantCommand(T_mp=t_mp, T_ms=t_ms, T_S1=hold.T_S1 + integ + k_p * e_w, T_S2=hold.T_S2,
+                                   tc_lock=True, p1=p1, p2=p2)
+                meas, truth = plant.step(cmd)
+            rec[rep] -= rec[rep, : self.n_pre].mean(axis=0)
+        names = ("T_mp", "v_2" if self.step == "step2" else "T_ms", "theta_mp",
+                 "nu" if self.step == "step2" else "omega_ms")
+        return PulseRecord(responses=rec, dt=DT, pulse_length=pulse_length, amplitude=amplitude,
+                           n_pre=self.n_pre, names=names)
