@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import operator
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -114,28 +115,75 @@ def load_scenario(name: str) -> dict[str, Any]:
 
 
 class _Recorder:
-    """Accumulates messages per topic into columns (the RunLog of api.md §4)."""
+    """Accumulates messages per topic into columns (the RunLog of api.md §4).
+
+    Each message is taken as one tuple of its fields (one ``attrgetter`` call); every ``CHUNK`` rows
+    the tuples become a float64 block, so a 23-minute cycle costs 8 bytes per value, not a Python
+    float object each. Stamps stay int64; bools and enums become 0/1 and their value as float.
+    """
+
+    CHUNK = 8192
 
     def __init__(self) -> None:
-        self.cols: dict[str, dict[str, list[float]]] = {}
         self.names: dict[str, list[str]] = {}
+        self._getters: dict[str, Any] = {}
+        self._rows: dict[str, list[tuple[Any, ...]]] = {}
+        self._stamps: dict[str, list[int]] = {}
+        self._blocks: dict[str, list[np.ndarray]] = {}
+        self._stamp_blocks: dict[str, list[np.ndarray]] = {}
 
     def add(self, topic: str, msg: Any) -> None:
-        names = self.names.get(topic)
-        if names is None:
-            names = [f.name for f in fields(msg)]
-            self.names[topic] = names
-            self.cols[topic] = {n: [] for n in names}
-        cols = self.cols[topic]
-        for n in names:
-            v = getattr(msg, n)
-            cols[n].append(float(v) if not isinstance(v, int) or n != "stamp_ns" else v)
+        rows = self._rows.get(topic)
+        if rows is None:
+            rows = self._start(topic, msg)
+        rows.append(self._getters[topic](msg))
+        self._stamps[topic].append(msg.stamp_ns)
+        if len(rows) >= self.CHUNK:
+            self._flush(topic)
+
+    def _start(self, topic: str, msg: Any) -> list[tuple[Any, ...]]:
+        names = [f.name for f in fields(msg)]
+        self.names[topic] = names
+        values = [n for n in names if n != "stamp_ns"]
+        if len(values) == 1:
+            one = operator.attrgetter(values[0])
+            self._getters[topic] = lambda m: (one(m),)
+        else:
+            self._getters[topic] = operator.attrgetter(*values)
+        self._rows[topic] = []
+        self._stamps[topic] = []
+        self._blocks[topic] = []
+        self._stamp_blocks[topic] = []
+        return self._rows[topic]
+
+    def _flush(self, topic: str) -> None:
+        rows = self._rows[topic]
+        if rows:
+            self._blocks[topic].append(np.array(rows, dtype=np.float64).reshape(len(rows), -1))
+            self._stamp_blocks[topic].append(np.array(self._stamps[topic], dtype=np.int64))
+            rows.clear()
+            self._stamps[topic].clear()
 
     def log(self) -> RunLog:
         out: RunLog = {}
-        for topic, cols in self.cols.items():
-            out[topic] = {n: np.asarray(v, dtype=np.int64 if n == "stamp_ns" else np.float64)
-                          for n, v in cols.items()}
+        for topic, names in self.names.items():
+            self._flush(topic)
+            width = len(names) - 1
+            blocks = self._blocks[topic]
+            table = np.concatenate(blocks) if blocks else np.zeros((0, width))
+            self._blocks[topic] = [table]
+            sb = self._stamp_blocks[topic]
+            stamps = np.concatenate(sb) if sb else np.zeros(0, dtype=np.int64)
+            self._stamp_blocks[topic] = [stamps]
+            cols: dict[str, np.ndarray] = {}
+            i = 0
+            for n in names:
+                if n == "stamp_ns":
+                    cols[n] = stamps.copy()
+                else:
+                    cols[n] = np.ascontiguousarray(table[:, i])
+                    i += 1
+            out[topic] = cols
         return out
 
 
@@ -171,8 +219,7 @@ def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> Prep
     init = dict(case["initial"])
     try:
         if init.get("T_ms") == "auto":
-            hold = _settle_at_slip_ref(plant, params, init, source, OperatingPoint)
-            init["T_ms"] = float(hold.T_ms)
+            hold, init["T_ms"] = _settle_at_slip_ref(plant, params, init, source, OperatingPoint)
         else:
             hold = plant.settle(OperatingPoint(**init))
     except (TypeError, ValueError) as exc:
@@ -237,9 +284,10 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     return rec.log(), source
 
 
-def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: Any, op_cls: Any) -> Any:
+def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: Any, op_cls: Any
+                        ) -> tuple[Any, float]:
     """Settle with the T_ms that puts the plant at the source's slip reference (secant on the settled
-    slip, starting from the friction-free estimate of :func:`_holding_T_ms`)."""
+    slip, starting from the friction-free estimate of :func:`_holding_T_ms`); returns (hold, T_ms)."""
     r_g = float(init["r_g"])
     nu_ref = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
 
@@ -262,7 +310,7 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
         T2 = min(max(T2, 0.7 * T1), 1.5 * T1)
         T0, n0 = T1, n1
         T1, n1 = slip_at(T2)
-    return plant.settle(op_cls(**{**init, "T_ms": T1}))
+    return plant.settle(op_cls(**{**init, "T_ms": T1})), float(T1)
 
 
 def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:

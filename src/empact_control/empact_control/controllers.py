@@ -133,6 +133,7 @@ class VelocityController(_Base):
         self.compliance = cfg.k2_clamping_compliance
         self.dt = cfg.dt
         self.omega_ms_ref = 0.0
+        self._ref_key: tuple[float, float] | None = None
         self._clamp_prev: float | None = None
         self.omega_clamp = 0.0
 
@@ -142,6 +143,7 @@ class VelocityController(_Base):
         self.u = self.e = 0.0
         self.in_safe = False
         self.omega_ms_ref = 0.0
+        self._ref_key = None
         self._clamp_prev = None
         self.omega_clamp = 0.0
 
@@ -154,10 +156,14 @@ class VelocityController(_Base):
 
     def set_reference(self, refs: References) -> None:
         """ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref [rad/s] from the ratio trajectory."""
+        key = (refs.theta_mp_ref, refs.x_p_dot_ref)
+        if key == self._ref_key:  # a pure function of the two: the same references give the same speed
+            return
         if math.isfinite(refs.theta_mp_ref):
             self.omega_ms_ref = self.estimator.omega_ms_ref(refs.theta_mp_ref, refs.x_p_dot_ref)
         else:
             self.omega_ms_ref = 0.0
+        self._ref_key = key
 
     def update(self, t: float, meas: Measurement) -> float:
         """K2's T_ms contribution [N·m]."""
@@ -228,6 +234,9 @@ class SlipController(_Base):
         self._fade_from = 0.0
         self._fade_left = 0
         self._leak = 0.0
+        self._ff_key: tuple[float, float, float] | None = None
+        self._ff_value = 0.0
+        self._gain_value = 1.0
 
     def set_reference(self, refs: References) -> None:
         """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
@@ -243,8 +252,13 @@ class SlipController(_Base):
         cfg = self.cfg
         est = self.estimator.estimate(meas.theta_mp, meas.theta_ms, meas.omega_p, meas.omega_s)
         self.nu_hat = est.nu
-        self.ff = self.feedforward(self.T_p_est, self.nu_ref, self.r_g_ref)
-        self.gain = self.schedule(self.nu_ref, self.r_g_ref)
+        key = (self.T_p_est, self.nu_ref, self.r_g_ref)
+        if key != self._ff_key:  # both are pure functions of the references, which change at the source's rate
+            self._ff_value = self.feedforward(self.T_p_est, self.nu_ref, self.r_g_ref)
+            self._gain_value = self.schedule(self.nu_ref, self.r_g_ref)
+            self._ff_key = key
+        self.ff = self._ff_value
+        self.gain = self._gain_value
         e = abs(est.nu) - abs(self.nu_ref)
         self.e = e
         state = self.switch(x_p_dot_ref=self.x_p_dot_ref, T_ice=self.T_ice, T_p_est=self.T_p_est,

@@ -29,12 +29,15 @@ cores can use them as their I/O types.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import operator
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, Self, TypeVar
 
 from empact_msgs_py.errors import MessageError
+
+_T = TypeVar("_T")
 
 __all__ = [
     "DiagnosticLevel",
@@ -51,6 +54,7 @@ __all__ = [
     "ShiftMode",
     "SignalGroup",
     "TcCommand",
+    "unchecked",
 ]
 
 
@@ -64,6 +68,60 @@ def _check_finite(message: str, name: str, value: float) -> float:
     return number
 
 
+_FLOAT_FIELDS: dict[type, tuple[str, ...]] = {}
+"""Per message class: its float fields (the ones ``__post_init__`` checks for finiteness)."""
+_FLOAT_GETTERS: dict[type, Callable[[Any], tuple[Any, ...]]] = {}
+
+
+def _NO_FLOATS(obj: Any) -> tuple[Any, ...]:
+    """Getter of a class without float fields (never called: ``__post_init__`` returns early)."""
+    return ()
+
+
+def _float_getter(cls: type) -> Callable[[Any], tuple[Any, ...]]:
+    """Build and cache the getter of ``cls``'s float fields (as a tuple, one C call per message)."""
+    names = tuple(f.name for f in fields(cls) if f.name != "stamp_ns" and f.type in ("float", float))
+    _FLOAT_FIELDS[cls] = names
+    if not names:
+        getter: Callable[[Any], tuple[Any, ...]] = _NO_FLOATS
+    elif len(names) == 1:
+        one = operator.attrgetter(names[0])
+
+        def getter(obj: Any) -> tuple[Any, ...]:
+            return (one(obj),)
+    else:
+        getter = operator.attrgetter(*names)
+    _FLOAT_GETTERS[cls] = getter
+    return getter
+
+
+def unchecked(cls: type[_T], stamp_ns: int, values: Sequence[Any]) -> _T:
+    """Build a message of ``cls`` from its non-stamp field values in declaration order, without
+    validation: for trusted producers only (the plant, whose state is finite or it raises)."""
+    setter = _SETTERS.get(cls)
+    if setter is None:
+        setter = _make_setter(cls)
+    return setter(stamp_ns, values)
+
+
+_SETTERS: dict[type, Callable[[int, Sequence[Any]], Any]] = {}
+
+
+def _make_setter(cls: type) -> Callable[[int, Sequence[Any]], Any]:
+    names = [f.name for f in fields(cls)]
+    body = ["def build(stamp_ns, values):", "    obj = new(cls)", "    set_(obj, 'stamp_ns', stamp_ns)"]
+    rest = [n for n in names if n != "stamp_ns"]
+    if rest:
+        body.append(f"    ({', '.join(f'v{i}' for i in range(len(rest)))},) = values")
+        body += [f"    set_(obj, {n!r}, v{i})" for i, n in enumerate(rest)]
+    body.append("    return obj")
+    scope: dict[str, Any] = {"new": object.__new__, "set_": object.__setattr__, "cls": cls}
+    exec("\n".join(body), scope)
+    setter: Callable[[int, Sequence[Any]], Any] = scope["build"]
+    _SETTERS[cls] = setter
+    return setter
+
+
 @dataclass(frozen=True, slots=True)
 class _Base:
     """Common part of every message: the simulation-time stamp."""
@@ -71,12 +129,24 @@ class _Base:
     stamp_ns: int
 
     def __post_init__(self) -> None:
-        if isinstance(self.stamp_ns, bool) or not isinstance(self.stamp_ns, int) or self.stamp_ns < 0:
-            raise MessageError(type(self).__name__, "stamp_ns", self.stamp_ns, "must be an integer >= 0")
-        for f in fields(self):
-            if f.name == "stamp_ns" or f.type not in ("float", float):
-                continue
-            _check_finite(type(self).__name__, f.name, getattr(self, f.name))
+        stamp = self.stamp_ns
+        if (type(stamp) is not int and (isinstance(stamp, bool) or not isinstance(stamp, int))) or stamp < 0:
+            raise MessageError(type(self).__name__, "stamp_ns", stamp, "must be an integer >= 0")
+        getter = _FLOAT_GETTERS.get(type(self))
+        if getter is None:
+            getter = _float_getter(type(self))
+        if getter is _NO_FLOATS:
+            return
+        # Fast path: the sum of finite floats is finite unless it overflows; anything else (a
+        # non-number, NaN, ±inf, an overflowing sum) takes the per-field check, which names the field.
+        try:
+            total = sum(getter(self), 0.0)
+            if type(total) is float and total - total == 0.0:
+                return
+        except TypeError:
+            pass
+        for name in _FLOAT_FIELDS[type(self)]:
+            _check_finite(type(self).__name__, name, getattr(self, name))
 
     @property
     def stamp_s(self) -> float:

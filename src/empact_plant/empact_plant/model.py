@@ -19,15 +19,13 @@ for ``/diagnostics``. A state that goes non-finite raises :class:`SimulationErro
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TypeVar
 
 import numpy as np
 from scipy import optimize
 
-from empact_msgs_py.types import GroundTruth, Measurement
+from empact_msgs_py.types import GroundTruth, Measurement, unchecked
 from empact_plant import actuation as act
 from empact_plant import kernel as kn
 from empact_plant.driveline import TC_LOCK_CAPACITY, tc_open_torques
@@ -54,7 +52,6 @@ from empact_plant.variator import (
 
 __all__ = ["OperatingPoint", "Plant", "PlantCommand"]
 
-_M = TypeVar("_M", Measurement, GroundTruth)
 _ROT = [act.I_P, act.I_MP, act.I_ARP, act.I_S, act.I_MS, act.I_ARS, act.I_D, act.I_L]
 
 
@@ -308,19 +305,18 @@ class Plant:
 
     def measure(self) -> tuple[Measurement, GroundTruth]:
         """The current sample: what the sensors read and the true internal state."""
-        return _fast(Measurement, self.t_ns, self._meas.tolist()), self.truth()
+        return unchecked(Measurement, self.t_ns, self._meas.tolist()), self.truth()
 
     def truth(self) -> GroundTruth:
         """Ground truth at the current sample."""
-        X, vo, aux = self.X, self._vo, self._aux
-        q = X[kn.X_Q:kn.X_Q + 8]
-        v = X[kn.X_V:kn.X_V + 8]
+        X, vo, aux = self.X.tolist(), self._vo.tolist(), self._aux.tolist()
+        Q, V = kn.X_Q, kn.X_V
         r_g_dot, nu_dot = self._rates
-        values = [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], q[kn.RP], v[kn.RP],
-                  vo[VO_T_P_I], q[kn.RS], v[kn.RS], vo[VO_T_S_I], q[kn.RARP], v[kn.RARP], aux[kn.AUX_TW],
-                  q[kn.RARS], v[kn.RARS], aux[kn.AUX_TC], vo[VO_R_G], r_g_dot, aux[kn.AUX_KAPPA], vo[VO_NU],
-                  nu_dot, vo[VO_MU]]
-        return _fast(GroundTruth, self.t_ns, [float(x) for x in values])
+        values = [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], X[Q + kn.RP],
+                  X[V + kn.RP], vo[VO_T_P_I], X[Q + kn.RS], X[V + kn.RS], vo[VO_T_S_I], X[Q + kn.RARP],
+                  X[V + kn.RARP], aux[kn.AUX_TW], X[Q + kn.RARS], X[V + kn.RARS], aux[kn.AUX_TC], vo[VO_R_G],
+                  float(r_g_dot), aux[kn.AUX_KAPPA], vo[VO_NU], float(nu_dot), vo[VO_MU]]
+        return unchecked(GroundTruth, self.t_ns, values)
 
     # ------------------------------------------------------------------------------------------
     def energy(self) -> dict[str, float]:
@@ -344,21 +340,6 @@ class Plant:
                 "in_S1": float(X[kn.X_E_S1]), "in_S2": float(X[kn.X_E_S2]), "dissipated": float(X[kn.X_E_DISS]),
                 "road_load": float(X[kn.X_E_LOAD]), "belt_axial": float(X[kn.X_E_BELT]), "kinetic": kinetic,
                 "springs": springs, "bristles": bristles}
-
-
-_FIELDS: dict[type, tuple[str, ...]] = {
-    cls: tuple(f.name for f in dataclasses.fields(cls) if f.name != "stamp_ns") for cls in (Measurement, GroundTruth)
-}
-
-
-def _fast(cls: type[_M], stamp_ns: int, values: list[float]) -> _M:
-    """Build a message without re-validating it: the plant guarantees finite values (it raises
-    :class:`SimulationError` otherwise), and validation would cost more than the whole 1 ms step."""
-    obj = object.__new__(cls)
-    object.__setattr__(obj, "stamp_ns", stamp_ns)
-    for name, value in zip(_FIELDS[cls], values, strict=True):
-        object.__setattr__(obj, name, value)
-    return obj
 
 
 def _road_load(p: PlantParams, v: float) -> float:
