@@ -47,6 +47,11 @@ class GraphOptions:
     discovery: str = "localhost"
     progress: bool = True
     lockstep_timeout_s: float = 30.0
+    # Replay hook (empact_ws.replay, `empact replay --rerun`); in-process runs only.
+    source: Any = None
+    """A ready-made Source answering instead of the scenario's (the case still gives the initial point)."""
+    controller: dict[str, Any] | None = None
+    """Controller parameters merged over the case's ``controller:`` mapping."""
 
 
 @dataclass(slots=True)
@@ -93,11 +98,15 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     from empact_ws.batch import prepare_case
 
     scenario, case = _case(opts)
+    if opts.controller:  # replay hook
+        case = {**case, "controller": {**(case.get("controller") or {}), **opts.controller}}
+    if opts.source is not None and opts.processes:  # replay hook
+        raise ConfigError("a ready-made source (replay --rerun) runs in one process only, not with --processes")
     config = opts.config or scenario["config"]
     params = load_params(config)
     seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
     prep = prepare_case(params, case, seed=seed)
-    source = prep.source
+    source = prep.source if opts.source is None else opts.source  # replay hook
     duration = opts.duration_s if opts.duration_s is not None else prep.duration_s
     if duration is None:
         duration = getattr(source, "duration", None)
@@ -110,12 +119,16 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
         "config": str(config), "seed": seed, "mode": "lockstep" if opts.lockstep else "free-run",
         "answers": answers, "duration_s": float(duration), "lockstep_timeout_s": float(opts.lockstep_timeout_s),
         "min_subscribers": len(CONTROLLERS) + 2 + (1 if opts.processes else 0),
+        # Over DDS between processes, endpoints match a little after they appear in the graph.
+        "start_delay_s": 1.0 if opts.processes else 0.0,
         "initial": yaml.safe_dump(dict(prep.initial), default_flow_style=True).strip(),
     }
     presets = {"ratio_controller": float(prep.hold.T_mp), "velocity_controller": 0.0,
                "slip_controller": float(prep.hold.T_ms)}
     return {"scenario": scenario, "case": case, "config": str(config), "params": params, "source": source,
             "prepared": prep, "plant": plant, "presets": presets, "duration": float(duration),
+            # In lockstep the plant's own timeout catches a stall; the controllers go safe only when it is dead.
+            "stale_after_s": 2.0 * float(opts.lockstep_timeout_s) if opts.lockstep else 0.005,
             "controller": dict(case.get("controller") or {}),
             "source_name": "driver" if case["source"].get("kind") == "drive-cycle" else "scenario"}
 
@@ -197,14 +210,16 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         recorder = RecorderNode(bag=bag, context=context,
                                 custom_data={"empact.config": plan["config"],
                                              "empact.scenario": plan["scenario"]["name"],
-                                             "empact.case": plan["case"]["name"]})
+                                             "empact.case": plan["case"]["name"],
+                                             "empact.seed": str(plan["plant"]["seed"])})
         nodes.append(recorder)
         rate = plan["source"].rate_hz
         for name, make in (("ratio_controller", ratio_controller.make_node),
                            ("velocity_controller", velocity_controller.make_node),
                            ("slip_controller", slip_controller.make_node)):
             nodes.append(make(context, config=plan["config"], controller_params=cfg_file,
-                              references_rate_hz=float(rate), preset_T=plan["presets"][name]))
+                              references_rate_hz=float(rate), preset_T=plan["presets"][name],
+                              stale_after_s=plan["stale_after_s"]))
         nodes.append(SourceNode(plan["source_name"], plan["source"], context,
                                 tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
         plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
@@ -216,6 +231,7 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
             while not plant.finished:
                 executor.spin_once(timeout_sec=0.1)
                 progress.update(plant.runner.plant.t_ns * 1e-9)
+            _drain(executor, recorder, plant.runner.samples_published)
         except KeyboardInterrupt:
             print("empact run: interrupted; closing the bag", file=sys.stderr)
         finally:
@@ -232,6 +248,17 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
     sim = plant.runner.plant.t_ns * 1e-9 if plant is not None else 0.0
     return GraphResult(bag=bag, sim_s=sim, wall_s=wall, samples=plant.runner.samples_published if plant else 0,
                        recorded=recorded)
+
+
+def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
+    """Spin until the recorder holds every 1 kHz message of the run (the last answers are in flight)."""
+    deadline = time.monotonic() + timeout_s
+    topics = ["/empact/measurement", "/empact/ground_truth", *(t for _, t in CONTROLLERS.values())]
+    while time.monotonic() < deadline:
+        counts = recorder.stats().messages
+        if all(counts.get(t, 0) >= samples for t in topics):
+            return
+        executor.spin_once(timeout_sec=0.01)
 
 
 def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path) -> list[str]:
@@ -255,7 +282,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     ]
     for name, (module, _) in CONTROLLERS.items():
         specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,
-                                                   "references_rate_hz": rate, "preset_T": plan["presets"][name]},
+                                                   "references_rate_hz": rate, "preset_T": plan["presets"][name],
+                                                   "stale_after_s": plan["stale_after_s"]},
                                           name, workdir)))
     specs.append((plan["source_name"], _node_command(
         "empact_ws.nodes.source_node", {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"],

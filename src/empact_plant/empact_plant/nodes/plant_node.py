@@ -13,7 +13,7 @@ Modes (parameter ``mode``):
 
 Parameters: ``config`` (parameter set or YAML path), ``seed``, ``mode``, ``answers`` (``topic@rate_hz``
 strings), ``duration_s`` (0 = run until stopped), ``lockstep_timeout_s``, ``min_subscribers``
-(measurement subscribers to wait for before the first sample), ``initial`` (operating point, YAML).
+(measurement subscribers to wait for before the first sample), ``start_delay_s``, ``initial`` (operating point, YAML).
 """
 
 from __future__ import annotations
@@ -72,6 +72,10 @@ class PlantNode(Node):
                                            floating_range=(0.01, 3600.0)))
         self.min_subscribers = int(ros.declare(self, "min_subscribers", 1,
                                                "measurement subscribers to wait for before the first sample"))
+        self.start_delay_s = float(ros.declare(self, "start_delay_s", 0.0,
+                                               "wall time to let discovery settle once the graph is complete [s]",
+                                               floating_range=(0.0, 60.0)))
+        self._ready_since: float | None = None
         initial_text = ros.declare(self, "initial", "{r_g: 1.0, omega_p: 200.0, T_ms: 0.2, T_load: 0.0}",
                                    "initial operating point, a YAML mapping of OperatingPoint fields "
                                    "(r_g, omega_p, T_ms, T_load, tc_locked, nu)", read_only=True)
@@ -100,6 +104,8 @@ class PlantNode(Node):
 
     def _make_callback(self, topic: str, cls: type) -> Any:
         def callback(msg: Any) -> None:
+            if self.finished:
+                return  # the run is over: late answers (or a controller's safe command) change nothing
             typed = cls.from_msg(msg)  # type: ignore[attr-defined]
             if self.runner.offer(topic, typed, lockstep=self.mode == "lockstep") and self.started:
                 self._step()
@@ -126,7 +132,17 @@ class PlantNode(Node):
 
     def _supervise(self) -> None:
         if not self.started:
-            if self.pub_meas.get_subscription_count() >= self.min_subscribers:
+            if not self._graph_ready():
+                self._ready_since = None
+                if time.monotonic() - self._last_progress > self.timeout_s:
+                    self.error = LockstepError(f"graph incomplete after {self.timeout_s:g} s: {self._graph_missing()}")
+                    self.get_logger().error(str(self.error))
+                    raise self.error
+                return
+            now = time.monotonic()
+            if self._ready_since is None:
+                self._ready_since = now
+            if now - self._ready_since >= self.start_delay_s:
                 self.started = True
                 self._publish(*self.runner.first())
             return
@@ -140,6 +156,19 @@ class PlantNode(Node):
                 self.get_logger().error(str(self.error))
                 self._publish_diagnostics()
                 raise self.error
+
+    def _graph_ready(self) -> bool:
+        """Every expected subscriber of the samples and every answering publisher is in the graph."""
+        return not self._graph_missing()
+
+    def _graph_missing(self) -> str:
+        """What the graph still lacks before the first sample ('' when complete)."""
+        missing = []
+        subscribers = self.pub_meas.get_subscription_count()
+        if subscribers < self.min_subscribers:
+            missing.append(f"{subscribers} of {self.min_subscribers} subscribers on /empact/measurement")
+        missing += [f"no publisher on {t}" for t in sorted(self.runner.barrier.topics) if self.count_publishers(t) < 1]
+        return "; ".join(missing)
 
     def _publish_diagnostics(self) -> None:
         counters = dict(getattr(self.runner.plant, "counters", {}) or {})
