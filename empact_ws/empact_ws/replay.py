@@ -95,10 +95,10 @@ def _qos(conn: Any) -> Any:
     def dur(t: Any) -> Duration:
         return Duration(seconds=int(t.sec), nanoseconds=int(t.nsec))
 
-    kw: dict[str, Any] = {"history": HistoryPolicy(int(q.history)), "depth": max(int(q.depth), 1),
-                          "reliability": ReliabilityPolicy(int(q.reliability)),
-                          "durability": DurabilityPolicy(int(q.durability)),
-                          "liveliness": LivelinessPolicy(int(q.liveliness))}
+    kw: dict[str, Any] = {"history": HistoryPolicy(int(q.history.value)), "depth": max(int(q.depth), 1),
+                          "reliability": ReliabilityPolicy(int(q.reliability.value)),
+                          "durability": DurabilityPolicy(int(q.durability.value)),
+                          "liveliness": LivelinessPolicy(int(q.liveliness.value))}
     for name in ("deadline", "lifespan", "liveliness_lease_duration"):
         t = getattr(q, name)
         if t.sec or t.nsec:  # zero means "default" in a rosbag2 record
@@ -149,8 +149,9 @@ def play(path: Path | str, *, topics: Sequence[str] | None = None, remap: Mappin
         for c in conns:
             name = remap.get(c.topic, c.topic)
             if name not in by_topic:
+                kind, qos = _message_class(c.msgtype), _qos(c)
                 try:
-                    by_topic[name] = node.create_publisher(_message_class(c.msgtype), name, _qos(c))
+                    by_topic[name] = node.create_publisher(kind, name, qos)
                 except Exception as exc:  # rclpy InvalidTopicNameException and the like
                     raise ConfigError(f"--remap: cannot publish on {name!r}: {exc}") from None
             pubs[c.id] = by_topic[name]

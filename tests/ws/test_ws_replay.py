@@ -232,15 +232,19 @@ def test_play_republishes_every_selected_message_in_order(rig_bag: Path, ros_dom
     result: dict[str, Any] = {}
 
     def player() -> None:
-        result["r"] = play(rig_bag, topics=list(selected), remap={"/empact/measurement": "/rig/measurement"},
-                           lockstep=True, domain_id=ros_domain, wait_for_subscribers_s=10.0)
+        try:
+            result["r"] = play(rig_bag, topics=list(selected), remap={"/empact/measurement": "/rig/measurement"},
+                               lockstep=True, domain_id=ros_domain, wait_for_subscribers_s=10.0)
+        except Exception as exc:  # reported by the main thread
+            result["error"] = exc
 
     thread = threading.Thread(target=player)
     thread.start()
     total = sum(len(v) for v in expected.values())
-    spin_until(ros_executor, lambda: sum(len(v) for v in got.values()) >= total, timeout_s=30.0,
+    spin_until(ros_executor, lambda: sum(len(v) for v in got.values()) >= total or "error" in result, timeout_s=30.0,
                what=f"{total} replayed messages", seen=lambda: {k: len(v) for k, v in got.items()})
     thread.join(timeout=10.0)
+    assert "error" not in result, result.get("error")
     assert got["/rig/measurement"] == expected["/empact/measurement"]  # every message, raw bytes, in order
     assert got["/empact/references"] == expected["/empact/references"]
     assert unselected == []
