@@ -110,8 +110,13 @@ class PlantRunner:
         return self.end_ns is not None and self.plant.t_ns >= self.end_ns
 
     def advance(self) -> tuple[Measurement, GroundTruth]:
-        """Apply the latched commands for one period and return the next sample."""
+        """Apply the latched commands for one period and return the next sample.
+
+        The sample at the end of the run (:meth:`finished` true) is not published, so it is not
+        counted in ``samples_published``: N ms of simulated time are N samples.
+        """
         meas, truth = self.plant.step(self.make_command(**self.inputs.command_fields()))
         self.barrier.start(meas.stamp_ns)
-        self.samples_published += 1
+        if not self.finished():
+            self.samples_published += 1
         return meas, truth
