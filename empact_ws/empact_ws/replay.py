@@ -128,8 +128,8 @@ def play(path: Path | str, *, topics: Sequence[str] | None = None, remap: Mappin
         import os
 
         context = rclpy.Context()
-        rclpy.init(context=context, domain_id=domain_id if domain_id is not None else
-                   int(os.environ.get("ROS_DOMAIN_ID", "0")))
+        rclpy.init(args=[], context=context, domain_id=domain_id if domain_id is not None else  # not sys.argv:
+                   int(os.environ.get("ROS_DOMAIN_ID", "0")))  # its FROM:=TO would be read as ROS remap rules
     from rosbags.highlevel import AnyReader
 
     node = None
@@ -474,6 +474,10 @@ def compare(path_a: Path | str, path_b: Path | str, *, config: str | None = None
             "signals": _signal_diffs(la, lb)}
 
 
+_DETAIL = ("/empact/measurement", "/empact/references")
+"""Topics whose every field's max |B-A| the table lists (the others: only their largest)."""
+
+
 def format_comparison(result: Mapping[str, Any]) -> str:
     """Human-readable tables of :func:`compare`."""
     lines = [f"A: {result['a']}", f"B: {result['b']}", "",
@@ -490,6 +494,7 @@ def format_comparison(result: Mapping[str, Any]) -> str:
     for topic, c in result["messages"].items():
         lines.append(f"{topic:40s} {c['a']:9d} {c['b']:9d}" + ("" if c["a"] == c["b"] else "  (differs)"))
     lines += ["", "signals on the common stamps: max |B-A| (largest field)"]
+    detail: list[str] = []
     for topic, s in result["signals"].items():
         diffs = {k: v for k, v in s["max_abs_diff"].items() if math.isfinite(v)}
         if not diffs:
@@ -498,7 +503,9 @@ def format_comparison(result: Mapping[str, Any]) -> str:
         worst = max(diffs, key=lambda k: diffs[k])
         text = "identical" if diffs[worst] == 0.0 else f"{diffs[worst]:.4g} ({worst})"
         lines.append(f"{topic:40s} {s['common_samples']:9d} common samples, {text}")
-    return "\n".join(lines)
+        if topic in _DETAIL and diffs[worst] > 0.0:
+            detail.append(f"{topic}: " + ", ".join(f"{k} {v:.4g}" for k, v in diffs.items()))
+    return "\n".join(lines + (["", *detail] if detail else []))
 
 
 # --------------------------------------------------------------------------------------------------

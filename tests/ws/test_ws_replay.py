@@ -222,9 +222,8 @@ def test_play_republishes_every_selected_message_in_order(rig_bag: Path, ros_dom
     expected = _raw_messages(rig_bag, selected)
     got: dict[str, list[bytes]] = {"/rig/measurement": [], "/empact/references": []}
     node = rclpy.create_node("replay_probe", context=ros_context)
-    for name in got:
-        node.create_subscription(JointState, name, lambda data, n=name: got[n].append(bytes(data)),
-                                 ros.qos_profile(QosKind.STREAM), raw=True)
+    for name, into in got.items():
+        node.create_subscription(JointState, name, into.append, ros.qos_profile(QosKind.STREAM), raw=True)
     unselected: list[bytes] = []
     node.create_subscription(JointState, "/empact/ground_truth", unselected.append, ros.qos_profile(QosKind.STREAM),
                              raw=True)
@@ -271,3 +270,39 @@ def test_graph_rerun_reproduces_a_graph_run(tmp_path: Path, ros_domain: int) -> 
     assert res.seed == 2
     assert res.samples == 300
     _same(read_bag(original), read_bag(tmp_path / "again"))
+    # new controller parameters reach the graph's controller nodes as they reach the batch loop
+    detuned = {"k3_gain": 2.0 * 71.14}
+    rerun(original, out=tmp_path / "graph", controller=detuned, progress=False, domain_id=ros_domain)
+    batch = rerun(original, controller=detuned, batch=True, progress=False)
+    assert batch.log is not None
+    graph = read_bag(tmp_path / "graph")
+    _same(batch.log, graph)
+    k3 = "/empact/slip_controller/command"
+    assert not np.array_equal(graph[k3]["T"], read_bag(original)[k3]["T"])
+
+
+@pytest.mark.ros
+def test_ctrl_c_stops_playback_cleanly(rig_bag: Path, ros_domain: int) -> None:
+    import os
+    import select
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "empact_ws.cli", "replay", str(rig_bag), "--rate", "0.02",
+                             "--domain", str(ros_domain)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stderr is not None
+    seen = b""
+    deadline = time.monotonic() + 30.0
+    while b"replay rig" not in seen:  # the progress bar: playing (15 s of wall time at 0.02x)
+        assert time.monotonic() < deadline, seen
+        if select.select([proc.stderr], [], [], 0.1)[0]:
+            seen += os.read(proc.stderr.fileno(), 4096)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=20)
+    text = (seen + err).decode()
+    assert proc.returncode == 130, text
+    assert "interrupted after" in text
+    assert "Traceback" not in text
