@@ -67,7 +67,7 @@ def test_rate_limits_hold_and_are_nearly_used(mode: ShiftMode, limit: float) -> 
     assert s.theta_mp_ref == pytest.approx(s.x_p_ref * PARAMS.actuation.r_w / (PARAMS.actuation.s * PARAMS.actuation.z))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.4, 2.26), st.sampled_from(list(ShiftMode))), min_size=5, max_size=40))
 def test_limits_hold_for_any_target_sequence(seq: list[tuple[float, ShiftMode]]) -> None:
     ref = make()
@@ -127,3 +127,31 @@ def test_emergency_detection_with_hysteresis() -> None:
     assert d.update(DT, 0.0, 4.0) == ShiftMode.EMERGENCY
     assert d.update(DT, 0.0, 2.5) == ShiftMode.EMERGENCY
     assert d.update(DT, 0.0, 1.9) == ShiftMode.NORMAL
+
+
+def test_filter_tail_fits_the_limit_margin() -> None:
+    """The guarantee behind the mode hold: the faster inputs older than mode_hold_s cannot push the
+    filtered rate over the new limit (see reference.LIMIT_MARGIN)."""
+    from empact_strategy.reference import LIMIT_MARGIN
+
+    ref = make()
+    p = ReferenceParams()
+    n = round(p.mode_hold_s * 100.0)
+    impulse = np.zeros(4000)
+    impulse[0] = 1.0
+    h = np.abs(signal.lfilter(ref.filter.b, ref.filter.a, impulse))
+    tail = h[n:].sum() / h.sum()
+    worst = (p.x_p_dot_emergency - p.x_p_dot_normal) / p.x_p_dot_normal * tail
+    assert worst < LIMIT_MARGIN
+
+
+def test_mode_bouncing_keeps_the_limit() -> None:
+    ref = make()
+    ref.reset(0.4)
+    p = ReferenceParams()
+    plan = [(2.26, ShiftMode.EMERGENCY, 30), (2.26, ShiftMode.NORMAL, 45), (0.5, ShiftMode.KICKDOWN, 20),
+            (0.5, ShiftMode.NORMAL, 200)]
+    for r_g, mode, n in plan:
+        for _ in range(n):
+            s = ref.update(DT, r_g, mode)
+            assert abs(s.x_p_dot_ref) <= p.limit(s.mode)

@@ -17,7 +17,8 @@ How the shift modes are detected (:class:`ShiftModeDetector`, thresholds in :cla
 kickdown when the throttle is ≥ 50 % *and* has risen by ≥ 15 points over its 0.3 s lag (a pedal step),
 held while the throttle stays ≥ 45 %; emergency braking when the demanded braking deceleration is
 ≥ 3 m/s², held until it falls below 2 m/s². After a mode ends, the published mode keeps the higher
-limit until the filtered rate is within the lower limit and 0.5 s have passed (the filter's tail).
+limit until 0.5 s after the last faster limiter rate and the filtered rate is within the lower limit
+(the filter's tail is then below the margin :data:`LIMIT_MARGIN`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from empact_strategy.errors import ParameterError
 from empact_strategy.ratiomap import RatioMap
 
 __all__ = [
+    "LIMIT_MARGIN",
     "DiscreteFilter",
     "PulleySpeedReference",
     "PulleySpeedSample",
@@ -42,6 +44,13 @@ __all__ = [
     "ShiftModeParams",
     "butterworth",
 ]
+
+
+LIMIT_MARGIN = 1e-3
+"""Relative margin of the limiter below limit / ‖h‖₁. After a faster mode ends, the published limit
+drops only once ``mode_hold_s`` (0.5 s = 50 samples) have passed since the last faster limiter rate;
+the filter's impulse-response tail beyond 50 samples is 5e-4 of ‖h‖₁, so the old faster inputs can add
+at most (10 − 4) / 4 × 5e-4 = 7.5e-4 of the new limit: inside this margin (tested)."""
 
 
 class DiscreteFilter:
@@ -221,7 +230,7 @@ class PulleySpeedReference:
         self._x_dot = 0.0
         self.filter.reset(0.0)
         self._mode = ShiftMode.NORMAL
-        self._since_drop = 0.0
+        self._since_fast = dict.fromkeys(ShiftMode, 0.0)
 
     @property
     def x_p_ref(self) -> float:
@@ -234,22 +243,23 @@ class PulleySpeedReference:
             raise ParameterError("reference.dt", dt, f"must equal the design period 1/{self.rate_hz} s")
         p = self.params
         x_target = self.map.x_p_of(r_g_target)
-        limit = p.limit(mode) / self.l1
+        limit = p.limit(mode) * (1.0 - LIMIT_MARGIN) / self.l1
         rate = min(max((x_target - self._x_lim) / dt, -limit), limit)
         self._x_lim += rate * dt
         # x_p,ref integrates the filtered rate it publishes (trapezoid = the bilinear filter's own rule).
         x_dot = self.filter.step(rate)
         self._x_ref += 0.5 * (x_dot + self._x_dot) * dt
         self._x_dot = x_dot
-        # Published mode: a higher limit stays until the filter's output fits the lower one.
-        if mode >= self._mode:
+        # Published mode: a higher limit stays until the filter has forgotten every input faster than the
+        # requested mode allows, i.e. mode_hold_s after the last such limiter rate (tail bound above).
+        for m in ShiftMode:
+            if abs(rate) > p.limit(m) * (1.0 - LIMIT_MARGIN) / self.l1 * (1.0 + 1e-12):
+                self._since_fast[m] = 0.0
+            else:
+                self._since_fast[m] += dt
+        forgotten = self._since_fast[mode] >= p.mode_hold_s - 1e-9 and abs(x_dot) <= p.limit(mode)
+        if mode >= self._mode or forgotten:
             self._mode = mode
-            self._since_drop = 0.0
-        else:
-            self._since_drop += dt
-            if self._since_drop >= p.mode_hold_s and abs(x_dot) <= p.limit(mode):
-                self._mode = mode
-                self._since_drop = 0.0
         r_g_ref = self.map.r_g_of(self._x_ref)
         return PulleySpeedSample(r_g_ref=r_g_ref, x_p_ref=self._x_ref, x_p_dot_ref=x_dot,
                                  theta_mp_ref=self._x_ref * self.r_p, mode=self._mode)
