@@ -25,7 +25,7 @@ import math
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -340,30 +340,12 @@ def rerun(path: Path | str, *, out: Path | str | None = None, controller: Mappin
                        time.monotonic() - start)
 
 
-class _Columns:
-    """Messages per topic into RunLog columns (stamp_ns int64, every other field float64)."""
-
-    def __init__(self) -> None:
-        self.cols: dict[str, dict[str, list[Any]]] = {}
-
-    def add(self, topic: str, msg: Any) -> None:
-        cols = self.cols.get(topic)
-        if cols is None:
-            cols = self.cols[topic] = {f.name: [] for f in fields(msg)}
-        for name, values in cols.items():
-            values.append(getattr(msg, name))
-
-    def log(self) -> RunLog:
-        return {topic: {n: np.asarray(v, dtype=np.int64 if n == "stamp_ns" else np.float64) for n, v in cols.items()}
-                for topic, cols in self.cols.items()}
-
-
 def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int = 0, progress: bool = False) -> RunLog:
     """The batch runner's lockstep loop (:func:`empact_ws.batch.run_case`, message for message) with ``source``
     in place of the case's own; the plant and controller are those of ``prepare_case(params, case)``."""
     from empact_msgs_py.lockstep import is_due, period_ns
     from empact_plant.model import PlantCommand
-    from empact_ws.batch import prepare_case
+    from empact_ws.batch import _Recorder, prepare_case  # the batch runner's RunLog columns, as run_case keeps them
     from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
     prep = prepare_case(params, case, seed=seed)
@@ -371,7 +353,7 @@ def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int 
     source.reset()
     src_period = period_ns(source.rate_hz, round(plant.dt * 1e9))
     outputs = SourceOutputs(source, tc_lock_initial=bool(prep.initial.get("tc_locked", True)))
-    rec = _Columns()
+    rec = _Recorder()
     meas, truth = plant.measure()
     last: dict[str, Any] = {}
     bar = None
