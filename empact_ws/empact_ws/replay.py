@@ -300,12 +300,14 @@ def rerun(path: Path | str, *, out: Path | str | None = None, controller: Mappin
 
     ``controller`` overrides controller parameters (ControllerConfig keys) over the recorded case's;
     ``scenario``/``case``/``config``/``seed`` override what the bag's custom data names. ``batch``
-    runs the batch runner's loop without ROS (``out`` optional); otherwise the in-process graph runs
-    and records ``out`` (default ``bags/<name>_rerun_<time>``).
+    runs the batch runner's loop without ROS (``out`` optional: the RunLog is returned either way);
+    otherwise the in-process graph runs and records ``out`` (default ``bags/<name>_rerun_<time>``).
     """
     from empact_ws.bagsource import BagSource
 
     p = Path(path)
+    if out is not None and Path(out).exists():
+        raise ConfigError(f"bag {out}: already exists (choose another --bag or remove it)")
     scen, the_case, cfg, seed = _rerun_case(p, scenario, case, config, seed, controller)
     source = BagSource.from_bag(p)
     start = time.monotonic()
@@ -331,7 +333,7 @@ def rerun(path: Path | str, *, out: Path | str | None = None, controller: Mappin
     from empact_ws.graph import GraphOptions, run_graph
 
     if out is None:
-        out = Path("bags") / f"{p.name}_rerun_{time.strftime('%Y%m%d_%H%M%S')}"
+        out = Path("bags") / f"{p.resolve().name}_rerun_{time.strftime('%Y%m%d_%H%M%S')}"
     result = run_graph(GraphOptions(scenario=str(scen["path"]), case=str(the_case["name"]), config=cfg, bag=Path(out),
                                     duration_s=source.duration, seed=seed, progress=progress, domain_id=domain_id,
                                     source=source, controller=overrides or None))
@@ -499,7 +501,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         if args.topics or args.remap:
             raise ConfigError("--topics / --remap select what is republished; --rerun replays the source topics")
         controller = _controller_file(args.controller_params) if args.controller_params else None
-        res = rerun(args.bag, out=args.out, controller=controller, config=args.config, seed=args.seed,
+        out = args.out or Path("bags") / f"{args.bag.resolve().name}_rerun_{time.strftime('%Y%m%d_%H%M%S')}"
+        res = rerun(args.bag, out=out, controller=controller, config=args.config, seed=args.seed,
                     scenario=args.scenario, case=args.case, batch=args.batch, progress=not args.no_progress,
                     domain_id=args.domain)
         figures = {"bag": str(res.bag) if res.bag else None, "rerun_of": str(args.bag), "scenario": res.scenario,

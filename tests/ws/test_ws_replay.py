@@ -306,3 +306,7 @@ def test_ctrl_c_stops_playback_cleanly(rig_bag: Path, ros_domain: int) -> None:
     assert proc.returncode == 130, text
     assert "interrupted after" in text
     assert "Traceback" not in text
+
+
+def test_rerun_refuses_to_overwrite_a_bag(rig_bag: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _fails(["replay", str(rig_bag), "--rerun", "--batch", "--bag", str(rig_bag)], capsys, "already exists")
