@@ -34,14 +34,22 @@ def test_ratio_and_velocity_loops(figures: dict[str, Any], ratio: str) -> None:
     assert f["stable_all"]
 
 
-@pytest.mark.xfail(strict=True, reason="rig-p2's linear model has an open-loop unstable (LOW) / undamped (MED) "
-                   "8 Hz secondary-actuation mode that only K2 damps; see the report")
 def test_k1_alone_is_stable(figures: dict[str, Any]) -> None:
+    """§4.3: K1 stable on its own (the 8 Hz secondary-actuation mode is damped by the viscous friction)."""
     assert all(figures[r]["stable_K1"] for r in ("LOW", "MED", "OD"))
 
 
-@pytest.mark.xfail(strict=True, reason="with the thesis' K3 corners on rig-p2, ≥ 30° phase margin allows only "
-                   "≈ 1–6 Hz slip crossover (tune); 8–10 Hz not reached")
+def test_slip_first_crossover_is_faster_than_before(figures: dict[str, Any]) -> None:
+    """The slip loop's first crossover (measured 8.3 / 7.3 / 3.2 Hz) with ≥ 30° / 6 dB margins."""
+    assert figures["LOW"]["slip"]["first_crossover_hz"] >= 7.0
+    assert figures["MED"]["slip"]["first_crossover_hz"] >= 6.5
+    for r in ("LOW", "MED", "OD"):
+        assert figures[r]["slip"]["phase_margin_deg"] >= 30.0
+        assert figures[r]["slip"]["gain_margin_db"] >= 6.0
+
+
+@pytest.mark.xfail(strict=True, reason="slip crossovers 8.3 / 7.3 / 3.2 Hz (first) with a second 0 dB crossing at the "
+                   "22–23 Hz drive-line modes at LOW and MED; OD held low (see config.schedule_od)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 

@@ -35,9 +35,10 @@ class ControllerConfig:
     """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
 
     # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
-    k1_gain: float = 0.1763
+    k1_gain: float = 0.1985
     """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 9 Hz at MED on the
-    linearized rig, §4.2 / §6.1.1; ``empact control loops`` reports the margins)."""
+    linearized rig with the viscous actuation friction, §4.2 / §6.1.1; ``empact control loops`` reports the
+    margins)."""
     k1_integrator_zero_hz: float = 1.0
     """Zero of the lag part whose pole is at the origin [Hz] (assumed: about a decade below the 9 Hz
     crossover, 6° phase loss there; §5.4.1 gives no number)."""
@@ -56,7 +57,7 @@ class ControllerConfig:
     b_s and worm efficiency). In the ``shift`` run it lowers max |e_θmp| from 3.4 to 1.7 rad."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
-    k2_gain: float = 0.01822
+    k2_gain: float = 0.01814
     """K2 gain [N·m/(rad/s)] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 20 Hz on the
     equivalent plant with K1 closed, §5.4.1)."""
     k2_lag_zero_hz: float = 5.0
@@ -69,18 +70,20 @@ class ControllerConfig:
     k2_lead_pole_hz: float = 160.0
     """Lead pole [Hz] (assumed: 4× the lead zero)."""
 
-    k2_clamping_compliance: float = 8.0
+    k2_clamping_compliance: float = 6.0
     """dθ_ms/dT_ms of the clamping path [rad/(N·m)]: K2's reference adds this times the rate of K3's
     command, so that K2 damps the secondary servo without resisting the motion a commanded clamping
     change needs (assumed extension, not in the thesis; 0 = the thesis' K2). Derived: the static
-    dθ_ms/dT_ms of the rig-p2 linear model at MED is 7.97 rad/(N·m); in the batch runs it lowers the
-    −50 N·m pulse peak at r_g = 1 from 11 % to 7.6 %."""
+    dθ_ms/dT_ms of the rig-p2 linear model at MED is 7.97 rad/(N·m); 6 (assumed: 75 % of it) gives the
+    slip loop, which :mod:`empact_control.loops` analyses with this path, the largest K3 gain with
+    ≥ 30° / 6 dB margins at MED (0, 2, 4, 6, 8 compared))."""
 
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 71.14
+    k3_gain: float = 126.5
     """K3 integral gain at MED, ν = 0.8 % [N·m/s per unit slip] (derived: ``empact control tune`` on rig-p2:
-    the largest gain with ≥ 30° phase margin and crossover ≤ 9.5 Hz on the equivalent plant with K1, K2
-    closed; the thesis' K3 corners allow only ≈ 3.7 Hz there with that margin)."""
+    the largest gain with ≥ 30° phase and ≥ 6 dB gain margin at every crossing and first crossover
+    ≤ 9.5 Hz on the equivalent plant with K1, K2 and the K3 → K2 clamping-rate path closed; the thesis'
+    K3 corners give ≈ 6 Hz first crossover there, a second crossing sits at the 20–25 Hz drive-line modes)."""
     k3_zero_hz: float = 6.32
     """Complex zero pair [Hz] (thesis §6.1.1)."""
     k3_zero_zeta: float = 0.61
@@ -97,13 +100,16 @@ class ControllerConfig:
     """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (31.62, 17.78, 10.0, 3.162, 1.0)
+    schedule_low: tuple[float, ...] = (10.0, 4.217, 2.371, 1.334, 0.5623)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
     ``k3_gain`` at each point; beyond the traction peak the nearest feasible entry is held)."""
-    schedule_med: tuple[float, ...] = (13.34, 4.217, 1.0, 1.0, 1.0)
+    schedule_med: tuple[float, ...] = (4.217, 2.371, 1.0, 1.0, 1.0)
     """g_K3 at MED over ``schedule_slip`` [-] (derived)."""
-    schedule_od: tuple[float, ...] = (23.71, 10.0, 0.2371, 0.2371, 0.2371)
-    """g_K3 at OD over ``schedule_slip`` [-] (derived)."""
+    schedule_od: tuple[float, ...] = (10.0, 5.623, 0.75, 0.75, 0.75)
+    """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
+    gives 1.78, but on the nonlinear plant that gain lets the slip run to 28 % while ``shift-rig`` shifts
+    through OD (in OD the belt torque follows min(F_p, F_s), the linear analysis F_s only), 0.75 keeps
+    it at 5 % (0.24 before: 5.9 %))."""
 
     # Switching (§6.3, §7 intro)
     strategy: str = "integrator"

@@ -8,10 +8,13 @@ those of the sampled-data loop that the batch runner and the nodes run.
 
 Loops are closed in the order of §4.3: K1 (θ_mp ← T_mp) on the plant alone; K2 (ω_ms ← T_ms) on the
 equivalent plant with K1 closed; K3 (ν ← T_ms, with gain g_K3) on the equivalent plant with K1 and K2
-closed. Per loop: bandwidth = crossover (|L| = 1), closed-loop bandwidth (first frequency where |S| = 1/√2, S =
-1/(1 + L); for the velocity loop, without integral action, the −3 dB frequency of T = L/(1 + L)), gain and
-phase margins, and closed-loop stability (poles of the discrete interconnection
-inside the unit circle) of K1 alone, K1 + K2 (K3 off) and K1 + K2 + K3.
+closed; K3's command reaches T_ms directly and through K2's reference (``k2_clamping_compliance``, the
+clamping-rate path of :class:`empact_control.controllers.VelocityController`), so the slip loop is
+L₃ = G_ω22 · g_K3 K3 · (1 + c K2 (z − 1)/(z² T)). Per loop: bandwidth = the highest crossover (|L| = 1),
+``first_crossover_hz`` the lowest one, closed-loop bandwidth (first frequency where |S| = 1/√2,
+S = 1/(1 + L); for the velocity loop, without integral action, the −3 dB frequency of T = L/(1 + L)), gain
+and phase margins, and closed-loop stability (poles of the discrete interconnection inside the unit circle)
+of K1 alone, K1 + K2 (K3 off) and K1 + K2 + K3.
 """
 
 from __future__ import annotations
@@ -175,7 +178,8 @@ def _margins(L: CArray, f: Array) -> dict[str, float]:
     """Crossover, gain and phase margins of an open loop L(f) on the grid (smallest over crossings)."""
     mag = np.abs(L)
     ph = np.unwrap(np.angle(L))
-    out: dict[str, float] = {"crossover_hz": math.nan, "phase_margin_deg": math.inf, "gain_margin_db": math.inf}
+    out: dict[str, float] = {"crossover_hz": math.nan, "phase_margin_deg": math.inf, "gain_margin_db": math.inf,
+                             "first_crossover_hz": math.nan}
     cross = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0) & (mag[1:] >= 1.0))[0]
     for i in (int(v) for v in cross):
         a = (0.0 - math.log(mag[i])) / (math.log(mag[i + 1]) - math.log(mag[i]))
@@ -184,6 +188,8 @@ def _margins(L: CArray, f: Array) -> dict[str, float]:
         pm = 180.0 - abs((math.degrees(phase) + 180.0) % 360.0 - 180.0)  # angular distance to −1
         if math.isnan(out["crossover_hz"]) or fc > out["crossover_hz"]:
             out["crossover_hz"] = fc
+        if math.isnan(out["first_crossover_hz"]) or fc < out["first_crossover_hz"]:
+            out["first_crossover_hz"] = fc
         out["phase_margin_deg"] = min(out["phase_margin_deg"], pm)
     # phase crossings of −180° (mod 360): above the crossover |L| < 1 gives the gain (increase) margin;
     # a crossing with |L| > 1 (conditionally stable loop) gives the gain *reduction* margin.
@@ -228,12 +234,34 @@ def _bandwidth_T(L: CArray, f: Array) -> float:
     return float(f[i] + a * (f[i + 1] - f[i]))
 
 
-def _closed_loop_stable(G: ct.StateSpace, Ks: list[tuple[int, int, DiscreteRealization, float]]) -> bool:
-    """Poles of G with the listed loops (out index, in index, controller, sign·gain) closed, u = −sign K y."""
+def _clamping_path(r2: DiscreteRealization, compliance: float, dt: float) -> ct.StateSpace:
+    """F(z) = 1 + c K2(z) (z − 1)/(z² T): how K3's command reaches T_ms through K2's reference.
+
+    :class:`empact_control.controllers.VelocityController` adds ``k2_clamping_compliance`` times the rate
+    of K3's previous answer, c (u₃[k−1] − u₃[k−2]) / T, to ω_ms,ref, so T_ms = u₃ + K2(c Δu₃/T − ω_ms).
+    """
+    k2 = ct.ss(*_controller_ss(r2), dt)
+    rate = ct.tf([1.0, -1.0], [dt, 0.0, 0.0], dt)
+    return ct.ss(1.0 + compliance * ct.series(rate, k2))
+
+
+def _series_ss(r: DiscreteRealization, pre: ct.StateSpace | None) -> tuple[Array, Array, Array, Array]:
+    """(A, B, C, D) of ``pre`` · K(z) (``pre`` after the controller), or of K alone."""
+    if pre is None:
+        return _controller_ss(r)
+    k = ct.series(ct.ss(*_controller_ss(r), pre.dt), pre)
+    return tuple(np.atleast_2d(np.asarray(m, dtype=float)) for m in (k.A, k.B, k.C, k.D))  # type: ignore[return-value]
+
+
+def _closed_loop_stable(G: ct.StateSpace, Ks: list[tuple[int, int, DiscreteRealization, float]],
+                        pre: dict[int, ct.StateSpace] | None = None) -> bool:
+    """Poles of G with the listed loops (out index, in index, controller, sign·gain) closed, u = −sign K y.
+
+    ``pre`` maps a loop's position in ``Ks`` to a filter after its controller (the K3 → K2 path)."""
     A, B, C = (np.asarray(m) for m in (G.A, G.B, G.C))
     blocks = []
-    for o, i, r, s in Ks:
-        a, b, c, d = _controller_ss(r)
+    for n_loop, (o, i, r, s) in enumerate(Ks):
+        a, b, c, d = _series_ss(r, (pre or {}).get(n_loop))
         blocks.append((o, i, a, s * b, c, s * d))
     n = A.shape[0]
     nk = sum(b[2].shape[0] for b in blocks)
@@ -265,6 +293,9 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
     g3 = GainSchedule(cfg)(nu, r_g)
     K = np.zeros((2, 3, f.size), dtype=np.complex128)
     k1, k2, k3 = _kd_resp(r1, f), _kd_resp(r2, f), -g3 * _kd_resp(r3, f)
+    z = np.exp(2j * math.pi * f * cfg.dt)
+    clamp = _clamping_path(r2, cfg.k2_clamping_compliance, cfg.dt) if cfg.k2_clamping_compliance else None
+    k3 = k3 * (1.0 + cfg.k2_clamping_compliance * k2 * (z - 1.0) / (z * z * cfg.dt))
     out: dict[str, Any] = {"r_g": r_g, "nu": nu, "omega_p": omega_p, "T_load": T_load, "g_K3": g3}
 
     def equivalent(Kpart: CArray, o: int, i: int) -> CArray:
@@ -288,7 +319,8 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
         return {name: {"abs_L_at": float(abs(L[j]))} for name, L in (("ratio", L1), ("velocity", L2), ("slip", L3))}
     stable1 = _closed_loop_stable(G, [(0, 0, r1, 1.0)])
     stable12 = _closed_loop_stable(G, [(0, 0, r1, 1.0), (1, 1, r2, 1.0)])
-    stable123 = _closed_loop_stable(G, [(0, 0, r1, 1.0), (1, 1, r2, 1.0), (2, 1, r3, -g3)])
+    stable123 = _closed_loop_stable(G, [(0, 0, r1, 1.0), (1, 1, r2, 1.0), (2, 1, r3, -g3)],
+                                    None if clamp is None else {2: clamp})
     for name, L, stable in (("ratio", L1, stable1), ("velocity", L2, stable12), ("slip", L3, stable123)):
         entry = _margins(L, f)
         # bandwidth: the open-loop 0 dB crossover (the usual motion-control definition); the −3 dB
@@ -315,14 +347,16 @@ def _loop_gain_at(params: Any, cfg: ControllerConfig, loop: str, r_g: float, nu:
 
 
 def _best_slip_gain(params: Any, c: ControllerConfig, r_g: float, nu: float, target_hz: float,
-                    min_pm_deg: float) -> float:
-    """Largest K3 gain factor with a stable loop, PM ≥ ``min_pm_deg`` and crossover ≤ ``target_hz``."""
+                    min_pm_deg: float, min_gm_db: float = 6.0) -> float:
+    """Largest K3 gain factor with a stable loop, PM ≥ ``min_pm_deg`` and GM ≥ ``min_gm_db`` at every
+    crossing, and its first (slip-loop) crossover ≤ ``target_hz``; a further crossing at the 20–30 Hz
+    drive-line resonance is allowed when it keeps those margins."""
     best = math.nan
     for factor in np.geomspace(1e-2, 1e3, 41):
         cc = dataclasses.replace(c, k3_gain=c.k3_gain * float(factor))
         s = loop_figures(params, cc, r_g, nu=nu)["slip"]
-        ok = (s["stable"] and s["phase_margin_deg"] >= min_pm_deg and math.isfinite(s["crossover_hz"])
-              and s["crossover_hz"] <= target_hz)
+        ok = (s["stable"] and s["phase_margin_deg"] >= min_pm_deg and s["gain_margin_db"] >= min_gm_db
+              and math.isfinite(s["first_crossover_hz"]) and s["first_crossover_hz"] <= target_hz)
         if ok:
             best = float(factor)
     return best

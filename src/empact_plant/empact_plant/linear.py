@@ -8,7 +8,8 @@ M q̈ + D q̇ + K q = F_ext on the generalized coordinates of eq. B.9 (see :mod:
   K_belt = k_bt ∇ΔL ∇ΔLᵀ. k_bt is the clamping model's axial stiffness (∂F/∂x of eq. 3.22–3.23,
   :func:`empact_plant.clamping.axial_stiffness`) projected on ∇ΔL, so the actuation keeps its rigid-body
   mode (App. B.4: three rigid-body modes at c_br = 0).
-* D: stiffness-proportional Rayleigh damping β K of the actuation springs, the TC and driveshaft
+* D: stiffness-proportional Rayleigh damping β K of the actuation springs, the viscous part σ₂ of
+  the LuGre friction of the six actuation elements (as in the nonlinear kernel), the TC and driveshaft
   dampers, the Shafai damper b_s on x_p (eq. 3.26) and the belt damper c_br between the shafts
   (eq. B.8). c_br is the exact slope −∂T_s,i/∂ω_s of eq. 3.24; the printed B.8 has R_p0/r_g0 where
   the derivative gives R_s0/r_g0 (= R_p0/r_g0²); the two agree at r_g = 1.
@@ -232,7 +233,27 @@ def _damping(p: PlantParams, M: Array, c_br: float, r_g: float, r_s: float, x_p_
     D[act.I_P, act.I_S] -= r_g * c_br
     D[act.I_P, act.I_P] += p.driveline.b_p
     D[act.I_S, act.I_S] += p.driveline.b_s
+    D += p.friction.b_visc * _viscous_friction_pattern(p)
     return D
+
+
+def _viscous_friction_pattern(p: PlantParams) -> Array:
+    """Σ rᵢ rᵢᵀ over the six LuGre elements (eq. 3.39–3.47) [-]: D gains σ₂ times this.
+
+    The linear model keeps only the viscous part σ₂ (``friction.b_visc``) of the LuGre friction, as the
+    thesis' linear identification does (§5.4.1, Figure 5.7d: "only the linear viscous part of the
+    friction model"). The relative speeds are those of the nonlinear kernel: worm r_w θ̇_arp, primary
+    screw z θ̇_arp, secondary screw z (θ̇_arp + θ̇_ars), chain θ̇_ars, both servo bearings θ̇_mp, θ̇_ms.
+    """
+    z, r_w = p.actuation.z, p.actuation.r_w
+    rows = np.zeros((6, act.N_Q))
+    rows[0, act.I_ARP] = r_w
+    rows[1, act.I_ARP] = z
+    rows[2, act.I_ARP] = rows[2, act.I_ARS] = z
+    rows[3, act.I_ARS] = 1.0
+    rows[4, act.I_MP] = 1.0
+    rows[5, act.I_MS] = 1.0
+    return rows.T @ rows
 
 
 def _belt_damper(p: PlantParams, nu: float, r_g: float, F: float, R_s: float, omega_p: float) -> float:
