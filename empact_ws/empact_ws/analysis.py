@@ -5,7 +5,8 @@ few constants of the plant parameter set named in the bag (servo k and R, geomet
 
 * servo power, eq. 2.3–2.4: ``P_m = max(ω_m T_m, 0) + (T_m/k)² R + P_amp`` — negative mechanical power
   is *not* credited (the servos cannot regenerate, §2.2.1), ``P_amp`` = 25 W per amplifier;
-* ``P_act = P_mp + P_ms`` (2.2), ``P_acc`` = 120 W (§2.2.1), ``P_in = T_p ω_p`` (2.6),
+* ``P_act = P_mp + P_ms`` (2.2), ``P_acc`` = 120 W (§2.2.1), ``P_in = T_p ω_p`` (2.6, at the torque sensor's
+  speed: the drive motor's, equal to ω_p with the TC locked),
   ``P_out = T_d ω_s i_FDR`` (2.7), ``η_Empact = P_out / (P_in + P_act + P_acc)`` (2.8);
 * the CK2 reference transmission on the same run (eq. 2.5, 2.9, see :class:`Ck2Params`): line pressure
   from the clamping force each strategy needs, pump power ``ω_e p_line c_pump`` on the engine.
@@ -67,10 +68,10 @@ KEYS: dict[str, tuple[str, str]] = {
     "mean_P_act_W": ("cycle mean of P_act,Empact = P_mp + P_ms, eq. 2.2", "W"),
     "P_acc_W": ("accessory (electro-hydraulic pump) power P_acc, §2.2.1", "W"),
     "mean_P_total_W": ("cycle mean of P_act + P_acc (servos and pump: the thesis' 155 W)", "W"),
-    "mean_P_in_W": ("cycle mean of P_in = T_p ω_p, eq. 2.6", "W"),
+    "mean_P_in_W": ("cycle mean of P_in = T_p ω_p, eq. 2.6 (ω at the torque sensor: the drive motor's)", "W"),
     "mean_P_out_W": ("cycle mean of P_out = T_d ω_s i_FDR, eq. 2.7", "W"),
     "i_FDR": ("final drive speed ratio used in eq. 2.7", "-"),
-    "eta_threshold_W": ("driving samples: P_in above this; η is computed over them", "W"),
+    "eta_threshold_W": ("driving samples: P_in above this and P_out above half of it; η is computed over them", "W"),
     "driving_fraction": ("share of samples with P_in above the threshold", "-"),
     "eta_empact_pct": ("η_Empact, eq. 2.8, on the means over driving samples", "%"),
     "eta_empact_median_pct": ("median of the η_Empact(t) time series over driving samples", "%"),
@@ -323,9 +324,13 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
     P_mp = servo_power(c("omega_mp"), c("T_mp"), cfg.k_mp, cfg.R_mp, cfg.amp_loss_p)
     P_ms = servo_power(c("omega_ms"), c("T_ms"), cfg.k_ms, cfg.R_ms, cfg.amp_loss_s)
     P_act = P_mp + P_ms
-    P_in = c("T_p") * c("omega_p")
+    # The input torque sensor sits between the drive motor and the TC (§A.2), so P_in is taken at the
+    # drive-motor speed: with the TC locked that is ω_p; with it open (FTP72 launches, §7.3) the TC's loss
+    # belongs to the transmission, as eq. 2.6's note says ("the power losses of the TC ... are incorporated").
+    P_in = c("T_p") * c("omega_d")
     P_out = c("T_d") * c("omega_s") * cfg.i_FDR
-    driving = P_in > cfg.eta_threshold_W
+    # Driving: power goes in and comes out at the wheels (idling into an open TC at standstill is not).
+    driving = (P_in > cfg.eta_threshold_W) & (P_out > 0.5 * cfg.eta_threshold_W)
     den = P_in + P_act + cfg.P_acc
     eta = np.where(driving, P_out / np.where(driving, den, 1.0), np.nan)
 

@@ -455,8 +455,17 @@ def plot_case(log: RunLog, params: Any, title: str, path: Path) -> None:
 
 
 def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = True,
-                 cases: list[str] | None = None) -> dict[str, Any]:
-    """Run every case of a scenario; write summary.json and one PNG per case to ``out_dir`` if given."""
+                 cases: list[str] | None = None, duration_s: float | None = None,
+                 bag: Path | None = None) -> dict[str, Any]:
+    """Run every case of a scenario; write summary.json and one PNG per case to ``out_dir`` if given.
+
+    Drive cycles are summarized by :func:`empact_strategy.summary.summarize` (speed tracking, engine
+    torque, servo powers, …), rig scripts by :func:`summarize` (slip peaks, recovery, tracking, power).
+    ``duration_s`` shortens every case; ``bag`` also writes each case's RunLog as a bag
+    (``<bag>`` for one case, ``<bag>/<case>`` for several) that ``empact analyze`` reads like a graph run's.
+    """
+    import time
+
     from empact_plant.params import load_params
 
     scenario = load_scenario(name)
@@ -468,17 +477,43 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         raise ConfigError(f"scenario {scenario['name']}: parameter set {scenario['config']!r}: {exc}") from None
     result: dict[str, Any] = {"scenario": scenario["name"], "description": scenario.get("description", ""),
                               "config": scenario["config"], "cases": {}}
-    for case in scenario["cases"]:
-        if cases and case["name"] not in cases:
-            continue
+    selected = [c for c in scenario["cases"] if not cases or c["name"] in cases]
+    if cases and not selected:
+        raise ScenarioError(f"scenario {scenario['name']}: no case {cases}; cases: "
+                            f"{[c['name'] for c in scenario['cases']]}")
+    for case in selected:
+        case = dict(case)
+        if duration_s is not None:
+            case["duration_s"] = float(duration_s)
+        start = time.monotonic()
         log, source = run_case(params, case, seed=int(scenario.get("seed") or 0), progress=progress,
                                label=f"{scenario['name']}/{case['name']}")
-        phases = source.phases() if hasattr(source, "phases") else []
-        summary = summarize(log, params, phases)
+        wall = time.monotonic() - start
+        drive_cycle = case["source"].get("kind") == "drive-cycle"
+        summary: dict[str, Any]
+        if drive_cycle:
+            from empact_strategy import summary as cycle_summary
+
+            summary = dict(cycle_summary.summarize(log, params))
+        else:
+            phases = source.phases() if hasattr(source, "phases") else []
+            summary = summarize(log, params, phases)
+        summary["wall_s"] = wall
         summary["controller"] = case.get("controller") or {}
         result["cases"][case["name"]] = summary
         if out_dir is not None:
-            plot_case(log, params, f"{scenario['name']} / {case['name']}", out_dir / f"{case['name']}.png")
+            png = out_dir / f"{case['name']}.png"
+            if drive_cycle:
+                png.parent.mkdir(parents=True, exist_ok=True)
+                cycle_summary.plot(log, params, png)
+            else:
+                plot_case(log, params, f"{scenario['name']} / {case['name']}", png)
+        if bag is not None:
+            from empact_ws.bag import write_runlog
+
+            target = bag if len(selected) == 1 else bag / case["name"]
+            write_runlog(target, log, custom_data={"empact.config": str(scenario["config"]),
+                                                   "empact.scenario": scenario["name"], "empact.case": case["name"]})
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "summary.json").write_text(json.dumps(result, indent=2, default=_json_default))
@@ -497,21 +532,28 @@ def _json_default(obj: Any) -> Any:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / "batch" / Path(args.scenario).stem
-    result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None)
+    result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None,
+                          duration_s=args.duration, bag=Path(args.bag) if args.bag else None)
     if args.json:
         print(json.dumps(result, indent=2, default=_json_default))
-    else:
-        print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
-        for name, s in result["cases"].items():
-            print(f"  {name}: slip peak {s['slip_peak'] * 100:.2f} %, max |e_θmp| "
-                  f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W")
-            for p in s["phases"]:
-                if p["kind"] == "load":
-                    print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % in "
-                          f"{p['time_back_0p5pct_s']:.3f} s, below 3 % after {p['time_below_3pct_s']:.3f} s")
-                else:
-                    print(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
-                          f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
+        return 0
+    print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
+    for name, s in result["cases"].items():
+        if "phases" not in s:  # a drive cycle
+            print(f"  {name}: speed within 2 km/h {s['speed_within_2kmh_pct']:.1f} % of the time, engine torque "
+                  f"p95 {s['engine_torque_p95_Nm']:.0f} N·m, mean P_mp {s['mean_P_mp_W']:.1f} W, mean P_ms "
+                  f"{s['mean_P_ms_W']:.1f} W, max |e_θmp| {s['max_abs_e_theta_mp_rad']:.2f} rad "
+                  f"({s['wall_s']:.0f} s wall)")
+            continue
+        print(f"  {name}: slip peak {s['slip_peak'] * 100:.2f} %, max |e_θmp| "
+              f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W")
+        for p in s["phases"]:
+            if p["kind"] == "load":
+                print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % in "
+                      f"{p['time_back_0p5pct_s']:.3f} s, below 3 % after {p['time_below_3pct_s']:.3f} s")
+            else:
+                print(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
+                      f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
     return 0
 
 
@@ -523,4 +565,6 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", help="output directory (default out/batch/<name>)")
     p.add_argument("--case", action="append", help="run only this case (repeatable)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--duration", type=float, metavar="S", help="shorten every case to S seconds of sim time")
+    p.add_argument("--bag", help="also write the run as a bag (one per case under it if several)")
     p.set_defaults(func=_cmd_batch)

@@ -5,7 +5,7 @@
 # lock-up strategy (open below 1300 rpm). Summary: empact_strategy.summary.summarize; figure: .plot.
 name: ftp72
 description: "FTP72 drive cycle on the rig (P2), strategy + driver of §7.1-7.3, 1369 s"
-config: rig-p2
+config: rig-p2-3rd
 duration_s: null          # until the source is done (1369 s, the end of the trace)
 seed: 0
 # LOW with an open TC and the engine at idle (omega_p = omega_d = 80 rad/s = 764 rpm: Plant.settle

@@ -47,7 +47,7 @@ __all__ = [
     "provenance",
 ]
 
-PARAMETER_SETS = ("rig-p2", "rig-p1", "audi-a3")
+PARAMETER_SETS = ("rig-p2", "rig-p2-3rd", "rig-p1", "audi-a3")
 """The shipped parameter sets; ``rig-p2`` is the default (the FTP72 prototype of chapter 7)."""
 
 _PROVENANCE_KINDS = ("thesis", "derived", "assumed")
@@ -215,13 +215,32 @@ def _read(name: str | Path) -> tuple[str, Any]:
         text = resources.files(__package__).joinpath(f"{name}.yaml").read_text()
         label = str(name)
     try:
-        return label, yaml.safe_load(text)
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ParameterError("config", str(name), f"is not valid YAML: {exc}") from None
+    if isinstance(data, dict) and "base" in data:
+        data = _merge(_read(data["base"])[1], {k: v for k, v in data.items() if k != "base"}, str(name))
+    return label, data
+
+
+def _merge(base: Any, overlay: dict[str, Any], name: str) -> dict[str, Any]:
+    """A set written as ``base: <set>`` plus the leaves it changes (leaf by leaf, section by section)."""
+    if not isinstance(base, dict):
+        raise ParameterError("config", name, "its base set is not a YAML mapping")
+    merged = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items() if k != "name"}
+    for section, leaves in overlay.items():
+        if isinstance(leaves, dict) and isinstance(merged.get(section), dict):
+            merged[section].update(leaves)
+        else:
+            merged[section] = leaves
+    return merged
 
 
 def load_params(name: str | Path = "rig-p2") -> PlantParams:
-    """Load a shipped parameter set by name (``rig-p2``, ``rig-p1``, ``audi-a3``) or a YAML file."""
+    """Load a shipped parameter set by name (``rig-p2``, ``rig-p2-3rd``, ``rig-p1``, ``audi-a3``) or a YAML file.
+
+    A file may start from another set with ``base: <name or path>`` and list only the leaves it changes.
+    """
     label, data = _read(name)
     if not isinstance(data, dict):
         raise ParameterError("config", str(name), "must be a YAML mapping of sections")
