@@ -5,12 +5,15 @@ This is the only module of :mod:`empact_msgs_py` that imports ROS message packag
 
 from __future__ import annotations
 
+import os
+from array import array as _array
 from typing import Any, TypeVar
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from diagnostic_msgs.msg import DiagnosticStatus as RosDiagnosticStatus
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.topics import QosKind
@@ -26,6 +29,7 @@ from empact_msgs_py.types import (
 __all__ = ["carrier_type", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns", "to_msg"]
 
 T = TypeVar("T", bound=_Base)
+_new = object.__new__
 
 
 def stamp_from_ns(stamp_ns: int) -> Time:
@@ -55,12 +59,40 @@ def to_msg(obj: _Base) -> Any:
     if not isinstance(obj, (JointGroup, SignalGroup)):
         raise TypeError(f"{type(obj).__name__} has no carrier")
     names, position, velocity, effort = obj.to_arrays()
+    if _FAST_CARRIER:
+        return _joint_state(obj.stamp_ns, names, position, velocity, effort)
     msg = JointState()
     msg.header.stamp = stamp_from_ns(obj.stamp_ns)
     msg.name = names
     msg.position = position
     msg.velocity = velocity
     msg.effort = effort
+    return msg
+
+
+# The generated message classes' constructors import, build and copy defaults on every call (≈ 5 µs
+# for a JointState, several per 1 ms tick). With field checks off (ROS_PYTHON_CHECK_FIELDS unset, the
+# default) their setters store the value as is, so a carrier can be filled slot by slot instead; the
+# slot layout is checked once here, and any other layout (or checks on) takes the constructors.
+_FAST_CARRIER = (
+    os.environ.get("ROS_PYTHON_CHECK_FIELDS", "") != "1"
+    and list(JointState.__slots__) == ["_header", "_name", "_position", "_velocity", "_effort", "_check_fields"]
+    and list(Header.__slots__) == ["_stamp", "_frame_id", "_check_fields"]
+    and list(Time.__slots__) == ["_sec", "_nanosec", "_check_fields"]
+)
+
+
+def _joint_state(stamp_ns: int, names: list[str], position: list[float], velocity: list[float],
+                 effort: list[float]) -> Any:
+    """A ``JointState`` equal to the one the constructor and setters build (field checks off)."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    stamp = _new(Time)
+    stamp._sec, stamp._nanosec, stamp._check_fields = sec, nanosec, False
+    header = _new(Header)
+    header._stamp, header._frame_id, header._check_fields = stamp, "", False
+    msg = _new(JointState)
+    msg._header, msg._name, msg._check_fields = header, names, False
+    msg._position, msg._velocity, msg._effort = _array("d", position), _array("d", velocity), _array("d", effort)
     return msg
 
 

@@ -184,14 +184,12 @@ class JointGroup(_Base):
 
     def to_arrays(self) -> tuple[list[str], list[float], list[float], list[float]]:
         """``(names, position, velocity, effort)`` as the carrier holds them."""
-        names = [j[0] for j in self.JOINTS]
-        cols: list[list[float]] = []
-        for col in (1, 2, 3):
-            if self.JOINTS[0][col] is None:
-                cols.append([])
-            else:
-                cols.append([getattr(self, str(j[col])) for j in self.JOINTS])
-        return names, cols[0], cols[1], cols[2]
+        plan = _ARRAY_PLANS.get(type(self))
+        if plan is None:
+            plan = _array_plan(type(self))
+        names, getters = plan
+        cols = [list(g(self)) if g is not None else [] for g in getters]
+        return list(names), cols[0], cols[1], cols[2]
 
     @classmethod
     def from_arrays(
@@ -203,8 +201,23 @@ class JointGroup(_Base):
         effort: Sequence[float],
     ) -> Self:
         """Build from carrier arrays, checking names, lengths and finiteness."""
+        plan = _JOINT_PLANS.get(cls)
+        if plan is None:
+            plan = _joint_plan(cls)
+        expected, widths, order = plan
+        # Fast path: names, lengths and finiteness in a few C calls; anything off takes the checks
+        # below, which name the field and the value.
+        if (len(position), len(velocity), len(effort)) == widths and list(names) == expected:
+            flat = [*position, *velocity, *effort]
+            try:
+                total = sum(flat, 0.0)
+                if type(total) is float and total - total == 0.0:
+                    row = [float(flat[i]) for i in order]
+                    if type(stamp_ns) is int and stamp_ns >= 0:
+                        return unchecked(cls, stamp_ns, row)
+            except TypeError:
+                pass
         message = cls.__name__
-        expected = [j[0] for j in cls.JOINTS]
         got = list(names)
         if got != expected:
             raise MessageError(message, "name", got, f"expected joints {expected}")
@@ -221,6 +234,62 @@ class JointGroup(_Base):
                 attr = str(joint[col])
                 values[attr] = _check_finite(message, f"{joint[0]}.{column_name} ({attr})", value)
         return cls(stamp_ns=stamp_ns, **values)
+
+
+_JOINT_PLANS: dict[type, tuple[list[str], tuple[int, int, int], list[int]]] = {}
+_ARRAY_PLANS: dict[type, tuple[tuple[str, ...], list[Callable[[Any], tuple[Any, ...]] | None]]] = {}
+
+
+def _tuple_getter(attrs: list[str]) -> Callable[[Any], tuple[Any, ...]]:
+    """``obj -> (obj.a, obj.b, ...)`` for the attribute names ``attrs`` (a tuple even for one name)."""
+    if len(attrs) == 1:
+        one = operator.attrgetter(attrs[0])
+
+        def single(obj: Any) -> tuple[Any, ...]:
+            return (one(obj),)
+
+        return single
+    getter: Callable[[Any], tuple[Any, ...]] = operator.attrgetter(*attrs)
+    return getter
+
+
+def _array_plan(cls: type[JointGroup]) -> tuple[tuple[str, ...], list[Callable[[Any], tuple[Any, ...]] | None]]:
+    """(joint names, one getter per carrier column giving its values as a tuple, or None if empty)."""
+    getters: list[Callable[[Any], tuple[Any, ...]] | None] = []
+    for col in (1, 2, 3):
+        if cls.JOINTS[0][col] is None:
+            getters.append(None)
+            continue
+        attrs = [str(j[col]) for j in cls.JOINTS]
+        getters.append(_tuple_getter(attrs))
+    plan = (tuple(j[0] for j in cls.JOINTS), getters)
+    _ARRAY_PLANS[cls] = plan
+    return plan
+
+
+def _joint_plan(cls: type[JointGroup]) -> tuple[list[str], tuple[int, int, int], list[int]]:
+    """(joint names, carrier column lengths, index of each dataclass field in position+velocity+effort)."""
+    expected = [j[0] for j in cls.JOINTS]
+    n = len(expected)
+    if not n:
+        plan_none: tuple[list[str], tuple[int, int, int], list[int]] = ([], (-1, -1, -1), [])
+        _JOINT_PLANS[cls] = plan_none  # never matches: the checks below report what is wrong
+        return plan_none
+    widths = tuple(n if cls.JOINTS[0][col] is not None else 0 for col in (1, 2, 3))
+    where: dict[str, int] = {}
+    offset = 0
+    for col in (1, 2, 3):
+        if widths[col - 1]:
+            for i, joint in enumerate(cls.JOINTS):
+                where[str(joint[col])] = offset + i
+            offset += n
+    names = [f.name for f in fields(cls) if f.name != "stamp_ns"]
+    if any(name not in where for name in names):  # a field no joint carries: leave it to the checks below
+        plan: tuple[list[str], tuple[int, int, int], list[int]] = ([], (-1, -1, -1), [])
+    else:
+        plan = (expected, (widths[0], widths[1], widths[2]), [where[name] for name in names])
+    _JOINT_PLANS[cls] = plan
+    return plan
 
 
 @dataclass(frozen=True, slots=True)
