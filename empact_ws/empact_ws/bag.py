@@ -88,7 +88,7 @@ def qos_for(kind: QosKind) -> Qos:
     """The rosbag2 QoS record of a :class:`QosKind` (same policies as :func:`empact_msgs_py.ros.qos_profile`)."""
     zero = QosTime(0, 0)
     depth = {QosKind.STREAM: 1000, QosKind.LATCHED: 1, QosKind.DIAGNOSTICS: 100}[kind]
-    durability = QosDurability.TRANSIENT_LOCAL if kind is QosKind.LATCHED else QosDurability.VOLATILE
+    durability = QosDurability.VOLATILE if kind is QosKind.DIAGNOSTICS else QosDurability.TRANSIENT_LOCAL
     return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE, durability, zero, zero,
                QosLiveliness.AUTOMATIC, zero, False)
 

@@ -100,3 +100,38 @@ def test_unknown_topic_lists_the_known_ones() -> None:
 def test_empty_joint_state_is_rejected() -> None:
     with pytest.raises(m.MessageError, match="expected joints"):
         m.Measurement.from_msg(JointState())
+
+
+def test_raw_cdr_of_a_malformed_carrier_raises_the_same_error() -> None:
+    from rclpy.serialization import serialize_message
+
+    from empact_msgs_py import ros
+
+    msg = _measurement().to_msg()
+    msg.velocity[2] = math.nan
+    with pytest.raises(m.MessageError) as direct:
+        m.Measurement.from_msg(msg)
+    with pytest.raises(m.MessageError) as raw:
+        ros.from_cdr(m.Measurement, serialize_message(msg))
+    assert str(raw.value) == str(direct.value)
+    msg = _measurement().to_msg()
+    msg.name = msg.name[:-1]
+    with pytest.raises(m.MessageError, match="Measurement"):
+        ros.from_cdr(m.Measurement, serialize_message(msg))
+
+
+def test_truncated_cdr_is_an_error_not_a_partial_message() -> None:
+    from rclpy.serialization import serialize_message
+
+    from empact_msgs_py import ros
+
+    data = serialize_message(_measurement().to_msg())
+    with pytest.raises(m.MessageError, match=r"Measurement\.<serialized> .* is not a serialized JointState"):
+        ros.from_cdr(m.Measurement, data[: len(data) // 2])
+
+
+def test_a_stamp_beyond_int32_seconds_is_rejected() -> None:
+    with pytest.raises(m.MessageError, match=r"TcCommand\.stamp_ns .*int32 seconds"):
+        m.TcCommand(stamp_ns=m.types.STAMP_NS_MAX, lock=True)
+    with pytest.raises(m.MessageError, match=r"stamp_ns"):
+        m.TcCommand(stamp_ns=-1, lock=True)

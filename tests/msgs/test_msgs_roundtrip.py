@@ -14,7 +14,7 @@ from empact_msgs_py import ros
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, ShiftMode
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
-stamps = st.integers(min_value=0, max_value=2**62)
+stamps = st.integers(min_value=0, max_value=m.types.STAMP_NS_MAX - 1)
 
 MESSAGE_TYPES = sorted({t.message for t in m.TOPICS if t.message is not Diagnostics}, key=lambda c: c.__name__)
 
@@ -86,3 +86,17 @@ def test_every_topic_has_unique_name_and_known_carrier() -> None:
     for t in m.TOPICS:
         assert t.carrier in ("sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray")
         assert m.spec_for_topic(t.name) is t
+
+
+@pytest.mark.parametrize("cls", MESSAGE_TYPES, ids=lambda c: c.__name__)
+def test_raw_cdr_parse_equals_deserialize_then_from_msg(cls: typing.Any) -> None:
+    """``ros.from_cdr`` (the raw subscriptions' fast path) gives what rclpy's deserializer + from_msg give."""
+    from rclpy.serialization import serialize_message
+
+    @settings(max_examples=40, deadline=None)
+    @given(_strategy_for(cls))
+    def check(obj: typing.Any) -> None:
+        data = serialize_message(obj.to_msg())
+        assert ros.from_cdr(cls, data) == obj
+
+    check()

@@ -6,6 +6,7 @@ This is the only module of :mod:`empact_msgs_py` that imports ROS message packag
 from __future__ import annotations
 
 import os
+import struct
 from array import array as _array
 from typing import Any, TypeVar
 
@@ -26,7 +27,7 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["carrier_type", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns", "to_msg"]
+__all__ = ["carrier_type", "from_cdr", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns", "to_msg"]
 
 T = TypeVar("T", bound=_Base)
 _new = object.__new__
@@ -111,6 +112,75 @@ def from_msg(cls: type[T], msg: Any) -> T:
     )
 
 
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+
+
+def _joint_state_cdr(data: bytes) -> tuple[int, list[str], list[float], list[float], list[float]] | None:
+    """(stamp_ns, name, position, velocity, effort) of a little-endian CDR ``sensor_msgs/JointState``, or
+    ``None`` if ``data`` is anything else (then rclpy's deserializer decides what it is).
+
+    Layout (XCDR1, offsets aligned relative to the payload after the 4-byte encapsulation header):
+    header.stamp (int32 sec, uint32 nanosec), header.frame_id (uint32 length incl. NUL, bytes), then
+    name (uint32 count, per string: align 4, uint32 length incl. NUL, bytes), then position, velocity,
+    effort (align 4, uint32 count, align 8 if non-empty, count doubles).
+    """
+    if len(data) < 20 or data[0] != 0 or data[1] != 1:
+        return None
+    try:
+        sec, nanosec = _STAMP.unpack_from(data, 4)
+        (length,) = _U32.unpack_from(data, 12)
+        o = 16 + length
+        o += -(o - 4) % 4
+        (count,) = _U32.unpack_from(data, o)
+        o += 4
+        if count > len(data):
+            return None
+        names = []
+        for _ in range(count):
+            o += -(o - 4) % 4
+            (length,) = _U32.unpack_from(data, o)
+            end = o + 4 + length
+            if length < 1 or end > len(data) or data[end - 1] != 0:
+                return None
+            names.append(data[o + 4:end - 1].decode())
+            o = end
+        columns = []
+        for _ in range(3):
+            o += -(o - 4) % 4
+            (count,) = _U32.unpack_from(data, o)
+            o += 4
+            if count:
+                o += -(o - 4) % 8
+                if o + 8 * count > len(data):
+                    return None
+                columns.append(list(struct.unpack_from(f"<{count}d", data, o)))
+                o += 8 * count
+            else:
+                columns.append([])
+    except (struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nanosec, names, columns[0], columns[1], columns[2]
+
+
+def from_cdr(cls: type[T], data: bytes) -> T:
+    """Parse the serialized carrier of a raw subscription as ``cls`` — what ``from_msg(cls,
+    deserialize_message(data, JointState))`` gives (same checks, same :class:`MessageError`), without
+    building the rclpy message objects first."""
+    if issubclass(cls, (JointGroup, SignalGroup)):
+        parsed = _joint_state_cdr(data)
+        if parsed is not None:
+            return cls.from_arrays(*parsed)  # type: ignore[return-value]
+    from rclpy.serialization import deserialize_message
+
+    try:
+        msg = deserialize_message(data, carrier_type(cls))
+    except RuntimeError as exc:  # rclpy's RMWError: truncated or not this carrier
+        raise MessageError(cls.__name__, "<serialized>", f"{len(data)} bytes",
+                           f"is not a serialized {carrier_type(cls).__name__} ({exc})") from None
+    return from_msg(cls, msg)
+
+
 def _diagnostics_to_msg(obj: Diagnostics) -> DiagnosticArray:
     msg = DiagnosticArray()
     msg.header.stamp = stamp_from_ns(obj.stamp_ns)
@@ -146,7 +216,7 @@ def qos_profile(kind: QosKind) -> Any:
 
     if kind is QosKind.STREAM:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     if kind is QosKind.LATCHED:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)

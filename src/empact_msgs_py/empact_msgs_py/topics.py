@@ -39,8 +39,12 @@ STRATEGY_RATE_HZ = 100.0
 class QosKind(Enum):
     """QoS profile families; :func:`empact_msgs_py.ros.qos_profile` builds the rclpy profile.
 
-    ``STREAM``: reliable, volatile, keep-last 1000 — nothing is lost in lockstep (the plant never runs
-    more than one sample ahead) and a slow subscriber in free-run gets a second of buffer.
+    ``STREAM``: reliable, transient-local, keep-last 1000 — nothing is lost in lockstep (the plant never
+    runs more than one sample ahead), a slow subscriber in free-run gets a second of buffer, and an
+    answer published before a peer's subscription has matched (a process that came up late, DDS
+    discovery still going on between several processes) reaches it when it matches instead of being
+    lost: without this the first references of a run could miss a controller and stall the lockstep.
+    A late joiner gets at most the last 1000 samples of each publisher.
     ``LATCHED``: reliable, transient-local, keep-last 1 — the last value reaches late joiners.
     ``DIAGNOSTICS``: reliable, volatile, keep-last 100.
     """

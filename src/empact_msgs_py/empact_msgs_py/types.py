@@ -40,6 +40,7 @@ from empact_msgs_py.errors import MessageError
 _T = TypeVar("_T")
 
 __all__ = [
+    "STAMP_NS_MAX",
     "DiagnosticLevel",
     "DiagnosticStatus",
     "Diagnostics",
@@ -56,6 +57,9 @@ __all__ = [
     "TcCommand",
     "unchecked",
 ]
+
+STAMP_NS_MAX = 2**31 * 1_000_000_000
+"""Stamps are below 2³¹ s: ``builtin_interfaces/Time.sec`` is an int32 on the wire (about 68 years)."""
 
 
 def _check_finite(message: str, name: str, value: float) -> float:
@@ -130,8 +134,10 @@ class _Base:
 
     def __post_init__(self) -> None:
         stamp = self.stamp_ns
-        if (type(stamp) is not int and (isinstance(stamp, bool) or not isinstance(stamp, int))) or stamp < 0:
-            raise MessageError(type(self).__name__, "stamp_ns", stamp, "must be an integer >= 0")
+        if (type(stamp) is not int and (isinstance(stamp, bool) or not isinstance(stamp, int))) or not (
+                0 <= stamp < STAMP_NS_MAX):
+            raise MessageError(type(self).__name__, "stamp_ns", stamp,
+                               f"must be an integer in [0, {STAMP_NS_MAX}) (int32 seconds on the wire)")
         getter = _FLOAT_GETTERS.get(type(self))
         if getter is None:
             getter = _float_getter(type(self))
@@ -580,18 +586,32 @@ class References(SignalGroup):
 
 @dataclass(frozen=True, slots=True)
 class DriverSignals(SignalGroup):
-    """Driver → strategy: the driver's inputs and what it sees, for one sample (§7.3)."""
+    """Driver → strategy: the driver's inputs and what it sees, for one sample (§7.3).
+
+    The strategy answers a sample from these signals of the same stamp: throttle, T_e, ω_e and a_b are
+    what it needs and cannot read from the measurement.
+    """
 
     v_ref: float
     """Cycle speed v_FTP [m/s]."""
     v: float
     """Vehicle speed v [m/s] as the driver sees it."""
     throttle: float
-    """Throttle (accelerator) position [-], 0…1 (back-computed from the torque map on the rig)."""
+    """Throttle (accelerator) position φ [-], 0…1 (back-computed from the torque map on the rig); the
+    variogram's and the kickdown detection's input (§7.1)."""
     T_e_demand: float
-    """Engine torque demand [N·m]."""
+    """Engine torque demand of the speed controller [N·m], before the torque split and the idle guard."""
     T_brake: float
     """Brake torque demand at the wheels [N·m]."""
+    T_e: float
+    """Engine torque T_e = T_ICE [N·m] as commanded to the drive motor S1 (after the idle guard and the
+    engine's torque response, §7.3); the strategy's T_p estimate and switching-rule torque (§4.3, §7)."""
+    omega_e: float
+    """Engine speed ω_e [rad/s] as the driver estimates it (drive-motor encoder angle differenced over
+    the driver's period); the TC lock-up strategy's input (§7)."""
+    a_brake: float
+    """Braking deceleration a_b = T_b / (m r_wheel) [m/s²] of the brake torque that actually acts (a
+    standstill hold counts 0); the emergency-braking detection's input (§7.1)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
 from rclpy.context import Context
 from rclpy.node import Node
@@ -37,6 +37,15 @@ from empact_msgs_py.types import (
 from empact_plant.params import load_params
 
 __all__ = ["ControllerNode"]
+
+_M = TypeVar("_M")
+
+
+def _parse(cls: type[_M], msg: Any) -> _M:
+    """The typed message from a raw subscription's bytes (or from a carrier message, as tests pass)."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        return ros.from_cdr(cls, bytes(msg))  # type: ignore[type-var, no-any-return]
+    return cls.from_msg(msg)  # type: ignore[attr-defined, no-any-return]
 
 
 class ControllerNode(Node):
@@ -69,8 +78,10 @@ class ControllerNode(Node):
             period_ns(rate, round(self.cfg.dt * 1e9)))
         self.pub = ros.create_publisher(self, out_topic)
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
-        ros.create_subscription(self, "/empact/measurement", self._on_measurement)
-        ros.create_subscription(self, "/empact/references", self._on_references)
+        # Raw subscriptions: the node parses the CDR itself (ros.from_cdr, same checks as from_msg) instead of
+        # having rclpy build a JointState first — a third of the per-tick cost of the graph (SPEC §10).
+        ros.create_subscription(self, "/empact/measurement", self._on_measurement, raw=True)
+        ros.create_subscription(self, "/empact/references", self._on_references, raw=True)
         # K2 feeds the slip controller's previous command forward (VelocityController.set_clamping_command);
         # the measurement of sample k waits for K3's answer to sample k-1, exactly as in the batch runner.
         self._k3: dict[int, float] | None = None
@@ -78,7 +89,7 @@ class ControllerNode(Node):
         self._first_stamp: int | None = None
         if previous_slip_command:
             self._k3 = {}
-            ros.create_subscription(self, "/empact/slip_controller/command", self._on_slip_command)
+            ros.create_subscription(self, "/empact/slip_controller/command", self._on_slip_command, raw=True)
         self.answered = 0
         self.safe_reason = ""
         self._last_wall = time.monotonic()
@@ -87,17 +98,17 @@ class ControllerNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
 
     def _on_measurement(self, msg: Any) -> None:
-        meas = Measurement.from_msg(msg)
+        meas = _parse(Measurement, msg)
         self._last_wall = time.monotonic()
         self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
 
     def _on_references(self, msg: Any) -> None:
-        refs = References.from_msg(msg)
+        refs = _parse(References, msg)
         self._answer(self.sync.offer_references(refs.stamp_ns, refs))
 
     def _on_slip_command(self, msg: Any) -> None:
         assert self._k3 is not None
-        cmd = SecondaryServoCommand.from_msg(msg)
+        cmd = _parse(SecondaryServoCommand, msg)
         self._k3[cmd.stamp_ns] = cmd.T
         self._answer([])
 
