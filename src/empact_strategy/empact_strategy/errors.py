@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["CycleError", "ParameterError", "StrategyError"]
+__all__ = ["CycleError", "ParameterError", "StampError", "StrategyError"]
 
 
 class StrategyError(Exception):
@@ -29,3 +29,12 @@ class CycleError(StrategyError, ValueError):
     def __init__(self, what: str, problem: str) -> None:
         self.what = what
         super().__init__(f"drive cycle {what}: {problem}")
+
+
+class StampError(StrategyError, ValueError):
+    """A core was handed the inputs of another sample (names both stamps): a lockstep bug upstream."""
+
+    def __init__(self, what: str, stamp_ns: int, sample_ns: int, rule: str) -> None:
+        self.stamp_ns = stamp_ns
+        self.sample_ns = sample_ns
+        super().__init__(f"{what} stamped {stamp_ns} ns given for the sample at {sample_ns} ns: {rule}")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from empact_strategy.engine import RPM
 from empact_strategy.errors import ParameterError
 
-__all__ = ["TcParams", "TcStrategy"]
+__all__ = ["TcParams", "TcStrategy", "locked_at_start"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +38,12 @@ class TcParams:
                                  f"must exceed open_below_rpm = {self.open_below_rpm}")
         if self.dwell_s < 0.0:
             raise ParameterError("tc.dwell_s", self.dwell_s, "must be >= 0")
+
+
+def locked_at_start(params: TcParams, omega_e: float, omega_p: float) -> bool:
+    """Whether a run that starts at engine speed ω_e and primary (turbine) speed ω_p [rad/s] starts with
+    the clutch closed: the engine at or above the closing speed and pump and turbine together (within 2 %)."""
+    return omega_e >= params.close_above_rpm * RPM and abs(omega_e - omega_p) < 0.02 * max(omega_e, 1.0)
 
 
 class TcStrategy:
