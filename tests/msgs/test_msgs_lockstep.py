@@ -9,7 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from empact_msgs_py.lockstep import AnswerBarrier, LockstepError, SampleSynchronizer, period_ns
+from empact_msgs_py.lockstep import (
+    AnswerBarrier,
+    FeedbackSynchronizer,
+    LockstepError,
+    SampleSynchronizer,
+    period_ns,
+)
 
 MS = 1_000_000
 
@@ -91,3 +97,40 @@ def test_measurement_waits_for_its_references() -> None:
     assert list(itertools.chain(sync.offer_measurement(10 * MS, "m10"))) == []
     with pytest.raises(LockstepError, match="out of order"):
         sync.offer_measurement(5 * MS, "late")
+
+
+def test_feedback_waits_for_the_answer_to_the_previous_measurement() -> None:
+    sync: FeedbackSynchronizer[str, str] = FeedbackSynchronizer(initial="prior")
+    assert sync.offer_measurement(0, "m0") == [("m0", "prior")]  # the first goes with the initial value
+    assert sync.offer_measurement(10 * MS, "m10") == []  # waits for the answer to m0
+    assert sync.pending() == 1
+    assert sync.offer_feedback(0, "f0") == [("m10", "f0")]
+    assert sync.offer_feedback(10 * MS, "f10") == []  # early: kept for the next measurement
+    assert sync.offer_measurement(20 * MS, "m20") == [("m20", "f10")]
+    with pytest.raises(LockstepError, match="out of order"):
+        sync.offer_feedback(5 * MS, "late")
+    with pytest.raises(LockstepError, match="out of order"):
+        sync.offer_measurement(20 * MS, "again")
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32))
+def test_feedback_pairing_does_not_depend_on_arrival_order(seed: int) -> None:
+    """A loop over another node (it answers each released measurement): each measurement k gets the
+    answer to k - 1 whatever order the measurements and the answers are delivered in."""
+    rng = random.Random(seed)
+    stamps = [k * 10 * MS for k in range(20)]
+    sync: FeedbackSynchronizer[int, int] = FeedbackSynchronizer()
+    out: list[tuple[int, int | None]] = []
+    answers: list[int] = []  # answers in flight (the other node answers each released measurement)
+    mi = 0
+    while mi < len(stamps) or answers:
+        if answers and (mi >= len(stamps) or rng.random() < 0.5):
+            ready = sync.offer_feedback(answers[0], answers.pop(0))
+        else:
+            ready = sync.offer_measurement(stamps[mi], stamps[mi])
+            mi += 1
+        out += ready
+        answers += [m for m, _ in ready]
+    assert [m for m, _ in out] == stamps
+    assert [f for _, f in out] == [None, *stamps[:-1]]

@@ -9,6 +9,10 @@ depend on which of two topics the middleware delivers first: :class:`SampleSynch
 measurement until the references of the same sample have arrived when the strategy is due at that
 sample, and otherwise pairs it with the latest references. The batch runner makes the same pairing, so
 a graph run and a batch run compute the same numbers, and two graph runs give identical bags.
+
+A node that closes a loop over another node's answer to the *previous* sample (the driver answers
+sample k from the strategy's references of sample k−1, the strategy then answers k from the driver's
+signals of k) holds each measurement in a :class:`FeedbackSynchronizer` until that answer has arrived.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from typing import Generic, TypeVar
 
 from empact_msgs_py.errors import ContractError
 
-__all__ = ["AnswerBarrier", "LockstepError", "SampleSynchronizer", "is_due", "period_ns"]
+__all__ = ["AnswerBarrier", "FeedbackSynchronizer", "LockstepError", "SampleSynchronizer", "is_due", "period_ns"]
 
 M = TypeVar("M")
 R = TypeVar("R")
@@ -154,5 +158,60 @@ class SampleSynchronizer(Generic[M, R]):
             if is_due(stamp, self.ref_period_ns) and self._latest_stamp != stamp:
                 break  # the references of this very sample are still on their way
             self._meas.popleft()
+            ready.append((meas, self._latest))
+        return ready
+
+
+class FeedbackSynchronizer(Generic[M, R]):
+    """Pairs each measurement with another node's answer to the measurement released before it.
+
+    The first measurement is released at once with ``initial``; every later one waits until feedback
+    stamped at or after the previously released measurement has arrived and is paired with the latest
+    feedback stamped before it. Offer only the measurements the node answers (e.g. its due samples):
+    the feedback loop runs at the node's own rate.
+    """
+
+    def __init__(self, initial: R | None = None) -> None:
+        self._latest: R | None = initial
+        self._latest_stamp = -1
+        self._previous: int | None = None
+        self._feedback: deque[tuple[int, R]] = deque()
+        self._meas: deque[tuple[int, M]] = deque()
+
+    @property
+    def latest_stamp_ns(self) -> int:
+        """Stamp of the feedback the last released measurement was paired with (-1: none)."""
+        return self._latest_stamp
+
+    def offer_feedback(self, stamp_ns: int, feedback: R) -> list[tuple[M, R | None]]:
+        """Add feedback stamped ``stamp_ns``; return the measurements that became ready."""
+        last = self._feedback[-1][0] if self._feedback else self._latest_stamp
+        if stamp_ns <= last:
+            raise LockstepError(f"feedback stamped {stamp_ns} ns arrived out of order (after {last} ns)")
+        self._feedback.append((stamp_ns, feedback))
+        return self._drain()
+
+    def offer_measurement(self, stamp_ns: int, meas: M) -> list[tuple[M, R | None]]:
+        """Add a measurement; return the measurements that are ready, in stamp order."""
+        last = self._meas[-1][0] if self._meas else self._previous
+        if last is not None and stamp_ns <= last:
+            raise LockstepError(f"measurement stamped {stamp_ns} ns arrived out of order (after {last} ns)")
+        self._meas.append((stamp_ns, meas))
+        return self._drain()
+
+    def pending(self) -> int:
+        """Measurements waiting for feedback."""
+        return len(self._meas)
+
+    def _drain(self) -> list[tuple[M, R | None]]:
+        ready: list[tuple[M, R | None]] = []
+        while self._meas:
+            stamp, meas = self._meas[0]
+            while self._feedback and self._feedback[0][0] < stamp:
+                self._latest_stamp, self._latest = self._feedback.popleft()
+            if self._previous is not None and self._latest_stamp < self._previous:
+                break  # the answer to the previous measurement is still on its way
+            self._meas.popleft()
+            self._previous = stamp
             ready.append((meas, self._latest))
         return ready
