@@ -41,7 +41,8 @@ def register(subparsers: Any) -> None:
         "free-run at 1 kHz wall clock; record every topic to a rosbag2/MCAP bag. Ctrl-C stops cleanly and "
         "leaves a valid bag.",
         epilog="Scenarios: the names shipped in empact_ws/scenarios (ftp72, audi-a3, disturbance, shift, "
-        "shift-rig, switching, validation-3.9) or a YAML file of the same format.")
+        "shift-rig, switching) or a YAML file of the same format. The open-loop validation run of §3.5 commands "
+        "the servo torques directly, without K1-K3, so it runs on the plant core: empact plant validate.")
     p.add_argument("scenario", help="scenario name or YAML file")
     p.add_argument("--case", help="case of a multi-case scenario (default: the first)")
     p.add_argument("--config", help="plant parameter set (rig-p2, rig-p1, audi-a3) or YAML; default: the scenario's")
