@@ -1,5 +1,11 @@
 """Bring up the whole graph for a scenario: plant, K1, K2, K3, the scenario's source, the recorder.
 
+The source of a drive cycle runs as two nodes, ``driver`` (:mod:`empact_strategy.nodes.driver_node`:
+motor commands, driver signals and the — zero — disturbance) and ``strategy``
+(:mod:`empact_strategy.nodes.strategy_node`: references and TC command); a rig script runs as one
+``scenario`` node and a recording replayed by ``empact replay --rerun`` as one node named after the
+recorded source (:class:`~empact_ws.nodes.source_node.SourceNode`).
+
 In one process by default (every node on one executor, deterministic in lockstep), or one process per
 node over DDS (``processes=True``), which is how the graph spreads over several machines. Either way
 the plant drives the clock: in lockstep it publishes sample k, waits for every due answer, steps.
@@ -28,6 +34,8 @@ CONTROLLERS = {
     "velocity_controller": ("empact_control.nodes.velocity_controller", "/empact/velocity_controller/command"),
     "slip_controller": ("empact_control.nodes.slip_controller", "/empact/slip_controller/command"),
 }
+SPLIT_SOURCE = ("driver", "strategy")
+"""The nodes that run a drive cycle's source (``empact_strategy.nodes.<name>_node``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,12 +121,18 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     if duration is None or not duration > 0:
         raise ScenarioError(f"scenario {scenario['name']}: no duration (give --duration)")
     answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]
+    # from the source node, or for a drive cycle: motor command and (zero) disturbance from the driver,
+    # TC command from the strategy
     answers += [f"{t}@{source.rate_hz:g}" for t in ("/empact/motor_command", "/empact/tc_command",
                                                        "/empact/disturbance")]
+    drive_cycle = case["source"].get("kind") == "drive-cycle"
+    source_nodes = SPLIT_SOURCE if drive_cycle and opts.source is None else (
+        "driver" if drive_cycle else "scenario",)
     plant = {
         "config": str(config), "seed": seed, "mode": "lockstep" if opts.lockstep else "free-run",
         "answers": answers, "duration_s": float(duration), "lockstep_timeout_s": float(opts.lockstep_timeout_s),
-        "min_subscribers": len(CONTROLLERS) + 2 + (1 if opts.processes else 0),
+        # controllers, source node(s), recorder (and the run monitor of --processes)
+        "min_subscribers": len(CONTROLLERS) + len(source_nodes) + 1 + (1 if opts.processes else 0),
         # Over DDS between processes, endpoints match a little after they appear in the graph.
         "start_delay_s": 1.0 if opts.processes else 0.0,
         "initial": yaml.safe_dump(dict(prep.initial), default_flow_style=True).strip(),
@@ -130,7 +144,7 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
             # In lockstep the plant's own timeout catches a stall; the controllers go safe only when it is dead.
             "stale_after_s": 2.0 * float(opts.lockstep_timeout_s) if opts.lockstep else 0.005,
             "controller": dict(case.get("controller") or {}),
-            "source_name": "driver" if case["source"].get("kind") == "drive-cycle" else "scenario"}
+            "source_nodes": source_nodes}
 
 
 def _controller_params_file(plan: dict[str, Any], workdir: Path) -> str:
@@ -220,8 +234,15 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
             nodes.append(make(context, config=plan["config"], controller_params=cfg_file,
                               references_rate_hz=float(rate), preset_T=plan["presets"][name],
                               stale_after_s=plan["stale_after_s"]))
-        nodes.append(SourceNode(plan["source_name"], plan["source"], context,
-                                tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
+        if plan["source_nodes"] == SPLIT_SOURCE:
+            from empact_strategy.nodes.driver_node import DriverNode
+            from empact_strategy.nodes.strategy_node import StrategyNode
+
+            nodes.append(DriverNode(plan["source"].driver_core, context))
+            nodes.append(StrategyNode(plan["source"].strategy_core, context))
+        else:
+            nodes.append(SourceNode(plan["source_nodes"][0], plan["source"], context,
+                                    tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
         plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
         nodes.append(plant)
         executor = make_executor(opts.executor, context)
@@ -285,10 +306,14 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
                                                    "references_rate_hz": rate, "preset_T": plan["presets"][name],
                                                    "stale_after_s": plan["stale_after_s"]},
                                           name, workdir)))
-    specs.append((plan["source_name"], _node_command(
-        "empact_ws.nodes.source_node", {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"],
-                                        "config": plan["config"], "name": plan["source_name"]},
-        plan["source_name"], workdir)))
+    case_params = {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"], "config": plan["config"]}
+    if plan["source_nodes"] == SPLIT_SOURCE:
+        for name in SPLIT_SOURCE:
+            specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", case_params, name, workdir)))
+    else:
+        name = plan["source_nodes"][0]
+        specs.append((name, _node_command("empact_ws.nodes.source_node", {**case_params, "name": name},
+                                          name, workdir)))
     specs.append(("plant", _node_command("empact_plant.nodes.plant_node", plan["plant"], "plant", workdir)))
     procs: dict[str, subprocess.Popen[bytes]] = {}
     context = rclpy.Context()

@@ -62,19 +62,44 @@ def test_stock_executor_gives_the_same_run(tmp_path: Path) -> None:
     _same(read_bag(a), read_bag(b))
 
 
-def test_drive_cycle_graph_answers_at_the_strategy_rate(tmp_path: Path) -> None:
-    bag, _ = _run(tmp_path, "ftp", scenario="ftp72")
-    log = read_bag(bag)
-    n = round(DURATION_S * 1000)
+CYCLE_S = 3.0
+CYCLE_TOPICS = (*TOPICS, "/empact/driver")
+
+
+@pytest.fixture(scope="module")
+def ftp72_graph(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """3 s of FTP72 through the whole in-process graph (the driver and strategy nodes answer at 100 Hz)."""
+    bag = tmp_path_factory.mktemp("ftp72") / "bag"
+    run_graph(GraphOptions(scenario="ftp72", bag=bag, duration_s=CYCLE_S, progress=False))
+    return read_bag(bag)
+
+
+def test_drive_cycle_graph_answers_at_the_strategy_rate(ftp72_graph: dict) -> None:
+    log = ftp72_graph
+    n = round(CYCLE_S * 1000)
     assert len(log["/empact/measurement"]["stamp_ns"]) == n
-    refs = log["/empact/references"]["stamp_ns"]
-    np.testing.assert_array_equal(refs, np.arange(0, n, 10) * 1_000_000)  # 100 Hz, stamped like the samples
-    assert len(log["/empact/driver"]["stamp_ns"]) == len(refs)
+    due = np.arange(0, n, 10) * 1_000_000  # 100 Hz, stamped like the samples
+    for topic in ("/empact/references", "/empact/tc_command", "/empact/motor_command", "/empact/disturbance",
+                  "/empact/driver"):
+        np.testing.assert_array_equal(log[topic]["stamp_ns"], due, err_msg=topic)
     assert len(log["/empact/slip_controller/command"]["stamp_ns"]) == n
+    assert not np.any(log["/empact/disturbance"]["T_load"])  # a drive cycle injects no disturbance
+
+
+def test_drive_cycle_graph_matches_the_batch_runner(ftp72_graph: dict) -> None:
+    """The driver and strategy nodes give, bit for bit, what the batch runner's DriveCycleSource gives."""
+    scenario = load_scenario("ftp72")
+    case = dict(scenario["cases"][0], duration_s=CYCLE_S)
+    batch, _ = run_case(load_params(scenario["config"]), case, seed=int(scenario.get("seed") or 0), progress=False)
+    _same(batch, ftp72_graph, CYCLE_TOPICS)
 
 
 @pytest.mark.slow
-def test_nodes_in_separate_processes_give_the_same_run(tmp_path: Path) -> None:
-    a, _ = _run(tmp_path, "inproc")
-    b, _ = _run(tmp_path, "procs", processes=True)
-    _same(read_bag(a), read_bag(b))
+@pytest.mark.parametrize("scenario", ["disturbance", "ftp72"])
+def test_nodes_in_separate_processes_give_the_same_run(tmp_path: Path, scenario: str) -> None:
+    a, _ = _run(tmp_path, "inproc", scenario=scenario)
+    b, _ = _run(tmp_path, "procs", scenario=scenario, processes=True)
+    la, lb = read_bag(a), read_bag(b)
+    topics = CYCLE_TOPICS if scenario == "ftp72" else TOPICS
+    assert all(len(lb[t]["stamp_ns"]) for t in topics)
+    _same(la, lb, topics)
