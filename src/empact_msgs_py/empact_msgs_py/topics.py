@@ -82,7 +82,7 @@ TOPICS: tuple[TopicSpec, ...] = (
               "slip_controller", "K3 (+ clamping feedforward) torque on the secondary servo"),
     TopicSpec("/empact/motor_command", MotorCommand, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "driver",
               "drive motor S1 and load motor S2 torque commands"),
-    TopicSpec("/empact/disturbance", Disturbance, _JS, QosKind.STREAM, None, "scenario",
+    TopicSpec("/empact/disturbance", Disturbance, _JS, QosKind.STREAM, None, "scenario or driver",
               "injected load torque and identification pulses"),
     TopicSpec("/empact/references", References, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "strategy",
               "ratio, pulley-speed, slip references and mode flags"),
