@@ -1,4 +1,6 @@
-"""A node that runs a :class:`~empact_ws.protocols.Source` on the graph: a scenario script or a drive cycle.
+"""A node that runs a :class:`~empact_ws.protocols.Source` on the graph: a scenario script, or a recording
+replayed by ``empact replay --rerun``. (A drive cycle runs as two nodes, ``driver`` and ``strategy``:
+:mod:`empact_strategy.nodes`; this node can still run its composed :class:`DriveCycleSource`.)
 
 At every sample where the source is due (its ``rate_hz``), the node answers the measurement with the
 source's outputs, all stamped with the measurement's stamp: references, motor command, TC command and
