@@ -299,7 +299,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     specs: list[tuple[str, list[str]]] = [
         ("recorder", _node_command("empact_ws.nodes.recorder_node",
                                    {"bag": str(bag), "config": plan["config"],
-                                    "scenario": plan["scenario"]["name"]}, "recorder", workdir)),
+                                    "scenario": plan["scenario"]["name"], "case": plan["case"]["name"],
+                                    "seed": str(plan["plant"]["seed"])}, "recorder", workdir)),
     ]
     for name, (module, _) in CONTROLLERS.items():
         specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from empact_plant.params import load_params
-from empact_ws.bag import read_bag
+from empact_ws.bag import bag_info, read_bag
 from empact_ws.batch import load_scenario, run_case
 from empact_ws.graph import GraphOptions, run_graph
 
@@ -103,3 +103,9 @@ def test_nodes_in_separate_processes_give_the_same_run(tmp_path: Path, scenario:
     topics = CYCLE_TOPICS if scenario == "ftp72" else TOPICS
     assert all(len(lb[t]["stamp_ns"]) for t in topics)
     _same(la, lb, topics)
+    # both bring-ups record the run's provenance the analysis and replay read back
+    for bag in (a, b):
+        custom = bag_info(bag).custom_data
+        assert {k: custom.get(k) for k in ("empact.scenario", "empact.case", "empact.seed")} == {
+            "empact.scenario": scenario, "empact.case": load_scenario(scenario)["cases"][0]["name"],
+            "empact.seed": str(int(load_scenario(scenario).get("seed") or 0))}

@@ -70,13 +70,15 @@ class RecorderNode(Node):
         self.declare_parameter("report_period_s", 1.0)
         self.declare_parameter("config", "")
         self.declare_parameter("scenario", "")
+        self.declare_parameter("case", "")
+        self.declare_parameter("seed", "")
         path = Path(self.get_parameter("bag").value)
         extras = [t for t in self.get_parameter("extra_topics").value if t]
         period = float(self.get_parameter("report_period_s").value)
         if not period > 0.0:
             raise ConfigError(f"recorder: report_period_s = {period!r}: must be > 0")
         custom = dict(custom_data or {})
-        for key in ("config", "scenario"):  # the analysis reads the parameter set's name from the bag
+        for key in ("config", "scenario", "case", "seed"):  # the analysis reads the parameter set's name from the bag
             value = str(self.get_parameter(key).value)
             if value:
                 custom[f"empact.{key}"] = value
