@@ -271,3 +271,36 @@ def test_write_runlog_round_trip(tmp_path: Path) -> None:
     assert [t for t, _ in order] == sorted(t for t, _ in order)
     with pytest.raises(BagError, match=r"RunLog topics \['/nope'\] are not topics of the graph"):
         write_runlog(tmp_path / "bad", {"/nope": {"stamp_ns": np.zeros(1, dtype=np.int64)}})
+
+
+def test_direct_joint_state_cdr_equals_the_generic_serializers() -> None:
+    """bag.joint_state_cdr (the fast path of serialize) gives rosbags' bytes, and rclpy reads them back
+    (rclpy's own bytes differ only in padding it leaves uninitialized)."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from empact_msgs_py.ros import stamp_to_ns
+    from empact_ws.bag import TYPESTORE, joint_state_cdr
+
+    floats = st.lists(st.floats(allow_nan=False, width=64), max_size=8)
+
+    @settings(max_examples=80, deadline=None)
+    @given(st.integers(0, 2**31 * 10**9 - 1), st.lists(st.text(max_size=9), max_size=6), floats, floats, floats)
+    def check(stamp: int, names: list[str], pos: list[float], vel: list[float], eff: list[float]) -> None:
+        names = [n.replace("\x00", "") for n in names]
+        sec, nanosec = divmod(stamp, 10**9)
+        t = TYPESTORE.types
+        generic = t["sensor_msgs/msg/JointState"](
+            header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                                            frame_id=""),
+            name=names, position=np.asarray(pos, float), velocity=np.asarray(vel, float),
+            effort=np.asarray(eff, float))
+        direct = joint_state_cdr(stamp, names, pos, vel, eff)
+        assert direct == bytes(TYPESTORE.serialize_cdr(generic, "sensor_msgs/msg/JointState"))
+        back = deserialize_message(direct, JointState)
+        assert (stamp_to_ns(back.header.stamp), list(back.name), list(back.position), list(back.velocity),
+                list(back.effort)) == (stamp, names, pos, vel, eff)
+
+    check()
