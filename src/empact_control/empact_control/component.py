@@ -15,12 +15,14 @@ from empact_control.estimator import Estimator
 from empact_control.feedforward import TractionCurve
 from empact_control.watchdog import Watchdog
 from empact_msgs_py.types import (
+    STAMP_NS_MAX,
     DiagnosticLevel,
     DiagnosticStatus,
     Measurement,
     PrimaryServoCommand,
     References,
     SecondaryServoCommand,
+    unchecked,
 )
 from empact_plant.params import PlantParams
 
@@ -72,6 +74,11 @@ class ComponentController:
             self.k2.set_clamping_command(u3)  # used in the next sample (as over the topic)
         else:
             u1, u2, u3 = self.k1.safe(t), self.k2.safe(t), self.k3.safe(t)
+        total = u1 + u2 + u3
+        if type(stamp) is int and 0 <= stamp < STAMP_NS_MAX and type(total) is float and total - total == 0.0:
+            # what the constructors' checks accept (an integer stamp in range, finite torques): skip them
+            return (unchecked(PrimaryServoCommand, stamp, (u1,)), unchecked(SecondaryServoCommand, stamp, (u2,)),
+                    unchecked(SecondaryServoCommand, stamp, (u3,)))
         return (PrimaryServoCommand(stamp_ns=stamp, T=u1), SecondaryServoCommand(stamp_ns=stamp, T=u2),
                 SecondaryServoCommand(stamp_ns=stamp, T=u3))
 

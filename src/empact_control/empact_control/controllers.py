@@ -21,7 +21,7 @@ from empact_control.estimator import Estimator
 from empact_control.feedforward import ClampingFeedforward, TractionCurve
 from empact_control.lti import DiscreteController, discretize
 from empact_control.scheduling import GainSchedule
-from empact_control.switching import SlipSwitch, SwitchState
+from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState
 from empact_msgs_py.types import Measurement, References
 from empact_plant.params import PlantParams
 
@@ -230,7 +230,8 @@ class SlipController(_Base):
         self.ff = 0.0
         self.gain = 1.0
         self.nu_hat = 0.0
-        self.state = SwitchState(False, False, "off: not started")
+        self._mode = NOT_STARTED
+        self._state: SwitchState | None = None
         self._fade_from = 0.0
         self._fade_left = 0
         self._leak = 0.0
@@ -250,38 +251,41 @@ class SlipController(_Base):
         """T_ms [N·m] = feedforward + scheduled, switched K3 feedback."""
         self.t = t
         cfg = self.cfg
-        est = self.estimator.estimate(meas.theta_mp, meas.theta_ms, meas.omega_p, meas.omega_s)
-        self.nu_hat = est.nu
-        key = (self.T_p_est, self.nu_ref, self.r_g_ref)
+        omega_s = meas.omega_s
+        nu_hat = self.estimator.nu(meas.theta_mp, meas.theta_ms, meas.omega_p, omega_s)
+        self.nu_hat = nu_hat
+        T_p_est, nu_ref, r_g_ref = self.T_p_est, self.nu_ref, self.r_g_ref
+        key = (T_p_est, nu_ref, r_g_ref)
         if key != self._ff_key:  # both are pure functions of the references, which change at the source's rate
-            self._ff_value = self.feedforward(self.T_p_est, self.nu_ref, self.r_g_ref)
-            self._gain_value = self.schedule(self.nu_ref, self.r_g_ref)
+            self._ff_value = self.feedforward(T_p_est, nu_ref, r_g_ref)
+            self._gain_value = self.schedule(nu_ref, r_g_ref)
             self._ff_key = key
-        self.ff = self._ff_value
-        self.gain = self._gain_value
-        e = abs(est.nu) - abs(self.nu_ref)
+        ff = self.ff = self._ff_value
+        k = self.gain = self._gain_value
+        e = abs(nu_hat) - abs(nu_ref)
         self.e = e
-        state = self.switch(x_p_dot_ref=self.x_p_dot_ref, T_ice=self.T_ice, T_p_est=self.T_p_est,
-                            omega_s=meas.omega_s)
-        k = self.gain
+        mode = self.switch.mode(self.x_p_dot_ref, self.T_ice, T_p_est, omega_s)
+        enabled, integrate = mode[0], mode[1]
         if self.in_safe:
             self.in_safe = False
             self.enabled = False  # re-enter below bumplessly from the safe torque
-        if state.enabled and not self.enabled:
-            self._bumpless(self.u, e, k, offset=self.ff)
+        was_enabled = self.enabled
+        if enabled and not was_enabled:
+            self._bumpless(self.u, e, k, offset=ff)
             self._fade_left = 0
-        if not state.enabled and self.enabled:
-            self._fade_from = self.u - self.ff
+        if not enabled and was_enabled:
+            self._fade_from = self.u - ff
             self._fade_left = max(1, round(cfg.fade_s / cfg.dt))
-        prev = self.state
-        if state.enabled and not state.integrate and (prev.integrate or not prev.enabled):
+        prev = self._mode
+        if enabled and not integrate and (prev[1] or not prev[0]):
             self._leak = abs(self.ctrl.x_i) * cfg.dt / cfg.fade_s
-        self.enabled = state.enabled
-        self.state = state
-        if state.enabled:
-            self.u = self.ctrl.step(e, gain=k, integrate=state.integrate, u_min=self.u_min, u_max=self.u_max,
-                                    offset=self.ff)
-            if not state.integrate and cfg.integrator_reset:
+        self.enabled = enabled
+        self._mode = mode
+        self._state = None
+        if enabled:
+            self.u = self.ctrl.step(e, gain=k, integrate=integrate, u_min=self.u_min, u_max=self.u_max,
+                                    offset=ff)
+            if not integrate and cfg.integrator_reset:
                 x = self.ctrl.x_i
                 self.ctrl.x_i = math.copysign(max(abs(x) - self._leak, 0.0), x)
         else:
@@ -289,8 +293,15 @@ class SlipController(_Base):
             if self._fade_left > 0:
                 self._fade_left -= 1
                 fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
-            self.u = min(max(self.ff + fb, self.u_min), self.u_max)
+            self.u = min(max(ff + fb, self.u_min), self.u_max)
         return self.u
+
+    @property
+    def state(self) -> SwitchState:
+        """The switching mode of the last sample, with its reason (formatted on demand)."""
+        if self._state is None:
+            self._state = self.switch.state_of(self._mode)
+        return self._state
 
     def preset(self, T: float) -> None:
         """Start bumplessly from the clamping torque T_ms [N·m] that holds the plant."""

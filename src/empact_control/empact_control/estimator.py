@@ -55,6 +55,9 @@ class Estimator:
         self._ks = act.s * act.z / (act.r_r * act.r_c)
         self.r_p = act.r_p
         self.r_s = act.r_s
+        g0 = params.geometry
+        self._k_geo = 2.0 * g0.tan_beta  # geometry.radii's k, computed once
+        self._R0 = g0.R0
         # The static reconstruction r_g → x_p and x_p → f(x_p) = dx_s/dx_p are smooth and monotonic;
         # they are tabulated once (Newton solutions of eq. 3.7 on a fine grid) and interpolated, which is
         # accurate to < 1e-8 m and keeps one sample well below 10 µs.
@@ -83,6 +86,16 @@ class Estimator:
         else:
             nu = 1.0 - omega_s / (omega_p * r_g)
         return Estimate(x_p=x_p, x_s=x_s, r_g=r_g, nu=nu)
+
+    def nu(self, theta_mp: float, theta_ms: float, omega_p: float, omega_s: float) -> float:
+        """ν̂ alone, as :meth:`estimate` computes it (the per-sample path of the slip controller)."""
+        x_p = theta_mp * self._kp
+        x_s = x_p - theta_ms * self._ks
+        k, R0 = self._k_geo, self._R0
+        r_g = (x_p / k + R0) / (-x_s / k + R0)  # geometry.ratio, eq. 3.9 + 3.2
+        if abs(omega_p) < self.omega_p_min or r_g <= 0.0:
+            return 0.0
+        return 1.0 - omega_s / (omega_p * r_g)
 
     def theta_mp_ref(self, r_g_ref: float) -> float:
         """θ_mp,ref [rad] from r_g,ref by the same static reconstruction (eq. 3.9 + 4.2, unstretched belt)."""

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import signal
 
+from empact_control import _kernel
 from empact_control.errors import DesignError
 
 __all__ = ["ContinuousDesign", "DiscreteController", "DiscreteRealization", "discretize", "tustin_step"]
@@ -137,10 +138,64 @@ class DiscreteController:
         self._A = realization.A
         self._B = realization.B[:, 0]
         self._C = realization.C[0, :]
-        self.x = np.zeros(self._n)
-        self.x_i = 0.0
-        self.saturated = False
-        self.last_unsaturated = 0.0
+        # Orders 2 and 3 run on scalars in the numba kernel, bit-identical to the numpy products
+        # (:mod:`empact_control._kernel`); the state then lives in the packed vector ``_s``.
+        self._fast = self._n in (2, 3)
+        self._p = _kernel.pack(self._A, self._B, self._C, realization.D, realization.k_i, realization.T_w)
+        self._s = np.zeros(_kernel.S_LEN)
+        self._x = np.zeros(self._n)
+        self._x_i = 0.0
+        self._saturated = False
+        self._last_unsaturated = 0.0
+
+    # The fast path keeps x, x_i, saturated and last_unsaturated in the kernel's state vector.
+    @property
+    def x(self) -> FloatArray:
+        """K_r state vector (a copy on the fast path: assign to change it)."""
+        return self._s[:self._n].copy() if self._fast else self._x
+
+    @x.setter
+    def x(self, value: FloatArray) -> None:
+        if self._fast:
+            self._s[:self._n] = value
+        else:
+            self._x = np.asarray(value, dtype=float)
+
+    @property
+    def x_i(self) -> float:
+        """Integrator state [output units]."""
+        return float(self._s[_kernel.S_XI]) if self._fast else self._x_i
+
+    @x_i.setter
+    def x_i(self, value: float) -> None:
+        if self._fast:
+            self._s[_kernel.S_XI] = value
+        else:
+            self._x_i = value
+
+    @property
+    def saturated(self) -> bool:
+        """Whether the last output was clipped."""
+        return bool(self._s[_kernel.S_SAT]) if self._fast else self._saturated
+
+    @saturated.setter
+    def saturated(self, value: bool) -> None:
+        if self._fast:
+            self._s[_kernel.S_SAT] = 1.0 if value else 0.0
+        else:
+            self._saturated = value
+
+    @property
+    def last_unsaturated(self) -> float:
+        """The last output before clipping."""
+        return float(self._s[_kernel.S_LAST]) if self._fast else self._last_unsaturated
+
+    @last_unsaturated.setter
+    def last_unsaturated(self, value: float) -> None:
+        if self._fast:
+            self._s[_kernel.S_LAST] = value
+        else:
+            self._last_unsaturated = value
 
     def reset(self, x_i: float = 0.0) -> None:
         """Zero the K_r states and set the integrator state to ``x_i`` [output units]."""
@@ -158,6 +213,8 @@ class DiscreteController:
     def step(self, e: float, *, gain: float = 1.0, integrate: bool = True, u_min: float = -math.inf,
              u_max: float = math.inf, offset: float = 0.0) -> float:
         """One sample: output for error ``e`` [input units], then advance the state."""
+        if self._fast:
+            return _kernel.lti_step(self._p, self._s, e, gain, integrate, u_min, u_max, offset)  # type: ignore[no-any-return]
         r = self.realization
         u_r, u_i = self.peek(e, gain)
         u = offset + u_r + u_i

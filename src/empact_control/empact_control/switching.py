@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from empact_control.config import ControllerConfig
 
-__all__ = ["SlipSwitch", "SwitchState"]
+__all__ = ["NOT_STARTED", "SlipSwitch", "SwitchState"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +43,11 @@ class SlipSwitch:
 
     def __call__(self, *, x_p_dot_ref: float, T_ice: float, T_p_est: float, omega_s: float) -> SwitchState:
         """The mode for one sample."""
+        return self.state_of(self.mode(x_p_dot_ref, T_ice, T_p_est, omega_s))
+
+    def mode(self, x_p_dot_ref: float, T_ice: float, T_p_est: float, omega_s: float) -> tuple[bool, bool, int, float]:
+        """The mode for one sample as ``(enabled, integrate, why, value)``, no string formatted (the
+        per-sample path of the slip controller): :meth:`state_of` turns it into the :class:`SwitchState`."""
         cfg = self.cfg
         w = abs(omega_s)
         if self._speed_ok:
@@ -50,17 +55,46 @@ class SlipSwitch:
         else:
             self._speed_ok = w >= cfg.omega_s_off + cfg.omega_s_hysteresis
         if not self._speed_ok:
-            return SwitchState(False, False, f"off: |ω_s| = {w:.1f} rad/s below {cfg.omega_s_off:g} rad/s")
-        if cfg.strategy == "none":
-            return SwitchState(True, True, "on (no switching)")
-        if cfg.strategy in ("off-tp20", "off-tp30"):
-            limit = 20.0 if cfg.strategy == "off-tp20" else 30.0
+            return False, False, _SPEED, w
+        strategy = cfg.strategy
+        if strategy == "none":
+            return True, True, _NONE, 0.0
+        if strategy in ("off-tp20", "off-tp30"):
+            limit = 20.0 if strategy == "off-tp20" else 30.0
             if T_p_est < limit:
-                return SwitchState(False, False, f"off: T_p = {T_p_est:.1f} N·m below {limit:g} N·m")
-            return SwitchState(True, True, "on")
+                return False, False, _TP, T_p_est
+            return True, True, _ON, 0.0
         # integrator switching
         if x_p_dot_ref < cfg.x_p_dot_hold:
-            return SwitchState(True, False, f"integrator held: ẋ_p,ref = {x_p_dot_ref * 1e3:.2f} mm/s")
+            return True, False, _XPDOT, x_p_dot_ref
         if abs(T_ice) < cfg.T_ice_hold:
-            return SwitchState(True, False, f"integrator held: |T_ICE| = {abs(T_ice):.1f} N·m")
-        return SwitchState(True, True, "on")
+            return True, False, _TICE, T_ice
+        return True, True, _ON, 0.0
+
+    def state_of(self, mode: tuple[bool, bool, int, float]) -> SwitchState:
+        """The :class:`SwitchState` (with its reason) of a :meth:`mode` result."""
+        enabled, integrate, why, v = mode
+        cfg = self.cfg
+        if why == _SPEED:
+            reason = f"off: |ω_s| = {v:.1f} rad/s below {cfg.omega_s_off:g} rad/s"
+        elif why == _NONE:
+            reason = "on (no switching)"
+        elif why == _TP:
+            limit = 20.0 if cfg.strategy == "off-tp20" else 30.0
+            reason = f"off: T_p = {v:.1f} N·m below {limit:g} N·m"
+        elif why == _XPDOT:
+            reason = f"integrator held: ẋ_p,ref = {v * 1e3:.2f} mm/s"
+        elif why == _TICE:
+            reason = f"integrator held: |T_ICE| = {abs(v):.1f} N·m"
+        elif why == _ON:
+            reason = "on"
+        else:
+            reason = "off: not started"
+        return SwitchState(enabled, integrate, reason)
+
+
+_NOT_STARTED, _SPEED, _NONE, _TP, _XPDOT, _TICE, _ON = range(7)
+"""Why codes of :meth:`SlipSwitch.mode` (the reason it formats on demand)."""
+
+NOT_STARTED: tuple[bool, bool, int, float] = (False, False, _NOT_STARTED, 0.0)
+"""The mode before the first sample ("off: not started")."""
