@@ -15,6 +15,7 @@ import argparse
 import json
 import math
 import operator
+import struct
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -114,75 +115,79 @@ def load_scenario(name: str) -> dict[str, Any]:
 # Running
 
 
+class _Channel:
+    """One topic's columns: each message packed (stamp as int64, then its values as float64) onto one
+    byte buffer, a row per message (one ``attrgetter`` and one ``struct`` call per message)."""
+
+    __slots__ = ("add", "buffer", "names", "width")
+
+    def __init__(self, cls: type) -> None:
+        names = [f.name for f in fields(cls)]
+        self.names = names
+        values = [n for n in names if n != "stamp_ns"]
+        self.width = len(values)
+        self.buffer = bytearray()
+        extend, pack = self.buffer.extend, struct.Struct(f"<q{len(values)}d").pack
+        getter = operator.attrgetter("stamp_ns", *values)
+
+        def add(m: Any) -> None:
+            extend(pack(*getter(m)))
+
+        self.add: Any = add
+
+    def rows(self) -> np.ndarray:
+        """The rows so far as a structured array view (``stamp``: int64, ``values``: float64 × width)."""
+        dtype = np.dtype([("stamp", "<i8"), ("values", "<f8", (self.width,))])
+        return np.frombuffer(self.buffer, dtype=dtype)
+
+
 class _Recorder:
     """Accumulates messages per topic into columns (the RunLog of api.md §4).
 
-    Each message is taken as one tuple of its fields (one ``attrgetter`` call); every ``CHUNK`` rows
-    the tuples become a float64 block, so a 23-minute cycle costs 8 bytes per value, not a Python
-    float object each. Stamps stay int64; bools and enums become 0/1 and their value as float.
+    Each message is taken as one tuple of its fields (one ``attrgetter`` call) packed onto the topic's
+    byte buffer (:class:`_Channel`), so a 23-minute cycle costs 8 bytes per value, not a Python float
+    object each. Stamps stay int64; bools and enums become 0/1 and their value as float.
+    :meth:`adder` gives a topic's per-message function, for loops that add to a topic every sample.
     """
 
-    CHUNK = 8192
-
     def __init__(self) -> None:
-        self.names: dict[str, list[str]] = {}
-        self._getters: dict[str, Any] = {}
-        self._rows: dict[str, list[tuple[Any, ...]]] = {}
-        self._stamps: dict[str, list[int]] = {}
-        self._blocks: dict[str, list[np.ndarray]] = {}
-        self._stamp_blocks: dict[str, list[np.ndarray]] = {}
+        self._channels: dict[str, _Channel] = {}
+
+    @property
+    def names(self) -> dict[str, list[str]]:
+        """Topic → its message's field names (``stamp_ns`` included), for the topics seen so far."""
+        return {t: ch.names for t, ch in self._channels.items()}
 
     def add(self, topic: str, msg: Any) -> None:
-        rows = self._rows.get(topic)
-        if rows is None:
-            rows = self._start(topic, msg)
-        rows.append(self._getters[topic](msg))
-        self._stamps[topic].append(msg.stamp_ns)
-        if len(rows) >= self.CHUNK:
-            self._flush(topic)
+        """Record ``msg`` on ``topic``."""
+        ch = self._channels.get(topic)
+        if ch is None:
+            ch = self._channels[topic] = _Channel(type(msg))
+        ch.add(msg)
 
-    def _start(self, topic: str, msg: Any) -> list[tuple[Any, ...]]:
-        names = [f.name for f in fields(msg)]
-        self.names[topic] = names
-        values = [n for n in names if n != "stamp_ns"]
-        if len(values) == 1:
-            one = operator.attrgetter(values[0])
-            self._getters[topic] = lambda m: (one(m),)
-        else:
-            self._getters[topic] = operator.attrgetter(*values)
-        self._rows[topic] = []
-        self._stamps[topic] = []
-        self._blocks[topic] = []
-        self._stamp_blocks[topic] = []
-        return self._rows[topic]
-
-    def _flush(self, topic: str) -> None:
-        rows = self._rows[topic]
-        if rows:
-            self._blocks[topic].append(np.array(rows, dtype=np.float64).reshape(len(rows), -1))
-            self._stamp_blocks[topic].append(np.array(self._stamps[topic], dtype=np.int64))
-            rows.clear()
-            self._stamps[topic].clear()
+    def adder(self, topic: str, cls: type) -> Any:
+        """``add(msg)`` for the messages (of class ``cls``) of ``topic``: :meth:`add` without the lookup."""
+        ch = self._channels.get(topic)
+        if ch is None:
+            ch = self._channels[topic] = _Channel(cls)
+        return ch.add
 
     def log(self) -> RunLog:
         out: RunLog = {}
-        for topic, names in self.names.items():
-            self._flush(topic)
-            width = len(names) - 1
-            blocks = self._blocks[topic]
-            table = np.concatenate(blocks) if blocks else np.zeros((0, width))
-            self._blocks[topic] = [table]
-            sb = self._stamp_blocks[topic]
-            stamps = np.concatenate(sb) if sb else np.zeros(0, dtype=np.int64)
-            self._stamp_blocks[topic] = [stamps]
+        for topic, ch in self._channels.items():
+            if not ch.buffer:  # an adder's topic that got no message: not in the log, as before
+                continue
+            rows = ch.rows()
+            values = rows["values"]
             cols: dict[str, np.ndarray] = {}
             i = 0
-            for n in names:
+            for n in ch.names:
                 if n == "stamp_ns":
-                    cols[n] = stamps.copy()
+                    cols[n] = np.array(rows["stamp"], dtype=np.int64)  # copies: the buffer may grow later
                 else:
-                    cols[n] = np.ascontiguousarray(table[:, i])
+                    cols[n] = np.array(values[:, i], dtype=np.float64)
                     i += 1
+            del rows, values
             out[topic] = cols
         return out
 
@@ -243,6 +248,7 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     source's rate), so a batch run and a recorded graph run compare one to one.
     """
     from empact_msgs_py.lockstep import is_due, period_ns
+    from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
     from empact_plant.model import PlantCommand
     from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
@@ -260,22 +266,30 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
 
         bar = tqdm(total=None if n_max == math.inf else int(n_max), desc=label or case["name"], unit="ms",
                    file=sys.stderr, mininterval=0.5, leave=False)
+    add_meas = rec.adder("/empact/measurement", type(meas))
+    add_truth = rec.adder("/empact/ground_truth", type(truth))
+    # the command adders are made after the first source answer: the RunLog keeps the topics' first-message order
+    add_c1 = add_c2 = add_c3 = None
+    update, step, done, answer = controller.update, plant.step, source.done, outputs.answer
     k = 0
-    while k < n_max and not source.done(meas.stamp_ns):
-        rec.add("/empact/measurement", meas)
-        rec.add("/empact/ground_truth", truth)
+    while k < n_max and not done(meas.stamp_ns):
+        add_meas(meas)
+        add_truth(truth)
         if is_due(meas.stamp_ns, src_period):
-            for key, value in outputs.answer(meas).items():
+            for key, value in answer(meas).items():
                 last[key] = value
                 rec.add(OUTPUT_TOPICS[key], value)
-        c1, c2, c3 = controller.update(meas, last["references"])
-        rec.add("/empact/ratio_controller/command", c1)
-        rec.add("/empact/velocity_controller/command", c2)
-        rec.add("/empact/slip_controller/command", c3)
-        motor, dist, tc = last["motor"], last["disturbance"], last["tc"]
-        cmd = PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2, tc_lock=tc.lock,
-                           p1=dist.p1, p2=dist.p2, T_load=dist.T_load)
-        meas, truth = plant.step(cmd)
+            refs, motor, dist, tc = last["references"], last["motor"], last["disturbance"], last["tc"]
+        c1, c2, c3 = update(meas, refs)
+        if add_c1 is None or add_c2 is None or add_c3 is None:
+            add_c1 = rec.adder("/empact/ratio_controller/command", PrimaryServoCommand)
+            add_c2 = rec.adder("/empact/velocity_controller/command", SecondaryServoCommand)
+            add_c3 = rec.adder("/empact/slip_controller/command", SecondaryServoCommand)
+        add_c1(c1)
+        add_c2(c2)
+        add_c3(c3)
+        meas, truth = step(PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2,
+                                        tc_lock=tc.lock, p1=dist.p1, p2=dist.p2, T_load=dist.T_load))
         k += 1
         if bar is not None and k % 250 == 0:
             bar.update(250)

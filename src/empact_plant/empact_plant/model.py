@@ -111,6 +111,7 @@ class Plant:
         self._prev_rg_nu = (1.0, 0.0)
         self._rates = (0.0, 0.0)
         self.counters: dict[str, int] = dict.fromkeys(COUNTERS, 0)
+        self._last_fields: tuple[float, float, float, float, float, float, float] = (0.0,) * 7
         self._last = PlantCommand(0.0, 0.0, 0.0, 0.0)
         self._applied = (0.0, 0.0)
         self.settle(OperatingPoint(r_g=1.0, omega_p=100.0, T_ms=0.2))
@@ -235,22 +236,37 @@ class Plant:
 
     # ------------------------------------------------------------------------------------------
     def _sanitize(self, cmd: PlantCommand) -> tuple[float, float, float, float, bool]:
+        # The held values are the last accepted ones; the previous PlantCommand object is kept as its
+        # field tuple (p1, p2, T_load of a held command are 0.0), no object per step.
+        isfinite = math.isfinite
+        l_mp, l_ms, l_s1, l_s2, l_p1, l_p2, l_load = self._last_fields
+        v = cmd.T_mp + cmd.p1 if isfinite(cmd.p1) else math.nan
+        if isinstance(v, (int, float)) and isfinite(v):
+            T_mp = float(v)
+        else:
+            self.counters["non_finite_T_mp"] += 1
+            T_mp = l_mp + l_p1
+        v = cmd.T_ms + cmd.p2 if isfinite(cmd.p2) else math.nan
+        if isinstance(v, (int, float)) and isfinite(v):
+            T_ms = float(v)
+        else:
+            self.counters["non_finite_T_ms"] += 1
+            T_ms = l_ms + l_p2
+        v = cmd.T_S1
+        if isinstance(v, (int, float)) and isfinite(v):
+            T_S1 = float(v)
+        else:
+            self.counters["non_finite_T_S1"] += 1
+            T_S1 = l_s1
+        v = cmd.T_S2 + cmd.T_load if isfinite(cmd.T_load) else math.nan
+        if isinstance(v, (int, float)) and isfinite(v):
+            T_S2 = float(v)
+        else:
+            self.counters["non_finite_T_S2"] += 1
+            T_S2 = l_s2 + l_load
+        tc_lock = bool(cmd.tc_lock)
+        self._last_fields = (T_mp, T_ms, T_S1, T_S2, 0.0, 0.0, 0.0)
         p = self.params
-        last = self._last
-
-        def finite(name: str, value: float, previous: float) -> float:
-            if isinstance(value, (int, float)) and math.isfinite(value):
-                return float(value)
-            self.counters[f"non_finite_{name}"] += 1
-            return previous
-
-        T_mp = finite("T_mp", cmd.T_mp + cmd.p1 if math.isfinite(cmd.p1) else math.nan, last.T_mp + last.p1)
-        T_ms = finite("T_ms", cmd.T_ms + cmd.p2 if math.isfinite(cmd.p2) else math.nan, last.T_ms + last.p2)
-        T_S1 = finite("T_S1", cmd.T_S1, last.T_S1)
-        T_S2 = finite("T_S2", cmd.T_S2 + cmd.T_load if math.isfinite(cmd.T_load) else math.nan,
-                      last.T_S2 + last.T_load)
-        held = PlantCommand(T_mp=T_mp, T_ms=T_ms, T_S1=T_S1, T_S2=T_S2, tc_lock=bool(cmd.tc_lock))
-        self._last = held
         if abs(T_mp) > p.servo_p.T_max:
             self.counters["saturated_T_mp"] += 1
             T_mp = math.copysign(p.servo_p.T_max, T_mp)
@@ -260,7 +276,17 @@ class Plant:
         if abs(T_S2) > p.driveline.S2_T_max:
             self.counters["saturated_T_S2"] += 1
             T_S2 = math.copysign(p.driveline.S2_T_max, T_S2)
-        return T_mp, T_ms, T_S1, T_S2, bool(cmd.tc_lock)
+        return T_mp, T_ms, T_S1, T_S2, tc_lock
+
+    @property
+    def _last(self) -> PlantCommand:
+        """The last accepted command (what a non-finite component falls back to)."""
+        T_mp, T_ms, T_S1, T_S2, p1, p2, T_load = self._last_fields
+        return PlantCommand(T_mp=T_mp, T_ms=T_ms, T_S1=T_S1, T_S2=T_S2, p1=p1, p2=p2, T_load=T_load)
+
+    @_last.setter
+    def _last(self, cmd: PlantCommand) -> None:
+        self._last_fields = (cmd.T_mp, cmd.T_ms, cmd.T_S1, cmd.T_S2, cmd.p1, cmd.p2, cmd.T_load)
 
     def step(self, cmd: PlantCommand) -> tuple[Measurement, GroundTruth]:
         """Apply ``cmd`` for one step (zero-order hold) and return the sample stamped t_{k+1}."""
