@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from empact_msgs_py.types import DiagnosticLevel
 from empact_ws.bag import RunLog
 from empact_ws.errors import BagError, ConfigError
 
@@ -422,14 +423,27 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
     return summary, series
 
 
+def _mode_of(values: Any, level: Any) -> str:
+    """A component's mode: its ``mode`` value up to the first ':' (the category, not the reason's figures:
+    "off: |ω_s| = 9.1 rad/s below 10 rad/s" is "off"), else its diagnostic level (ok / warn / error / stale)."""
+    mode = values.get("mode") if isinstance(values, dict) else None
+    if mode:
+        return str(mode).split(":", 1)[0].strip()
+    try:
+        return DiagnosticLevel(int(level)).name.lower()
+    except ValueError:
+        return f"level {level!r}"
+
+
 def _modes(log: RunLog, t0_ns: float, t1_ns: float) -> tuple[dict[str, dict[str, float]], list[list[Any]]]:
-    """Share of time per mode and the change list, from /diagnostics (values['mode'] or message) and References."""
+    """Share of time per mode and the change list, from /diagnostics (:func:`_mode_of`) and References."""
     tracks: dict[str, tuple[npt.NDArray[np.int64], list[str]]] = {}
     if DIAG in log and len(log[DIAG]["stamp_ns"]):
         d = log[DIAG]
         per: dict[str, tuple[list[int], list[str]]] = {}
-        for stamp, name, message, values in zip(d["stamp_ns"], d["name"], d["message"], d["values"], strict=True):
-            mode = str(values.get("mode", message)) if isinstance(values, dict) else str(message)
+        levels = d.get("level", np.zeros(len(d["stamp_ns"])))
+        for stamp, name, level, values in zip(d["stamp_ns"], d["name"], levels, d["values"], strict=True):
+            mode = _mode_of(values, level)
             ts, ms = per.setdefault(str(name), ([], []))
             ts.append(int(stamp))
             ms.append(mode)

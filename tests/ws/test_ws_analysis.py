@@ -158,6 +158,24 @@ def test_mode_timeline_from_diagnostics() -> None:
     assert s["mode_changes"] == [[0.0, "slip_controller", "integrator-off"], [0.5, "slip_controller", "integrator-on"]]
 
 
+def test_mode_is_the_category_of_the_reason_else_the_level() -> None:
+    # K3's mode carries its reason with figures; the recorder reports no mode, only a level and a message
+    log = _log()
+    stamps = np.array([0, 250, 500, 750]) * MS
+    log["/diagnostics"] = {
+        "stamp_ns": stamps, "name": np.array(["slip_controller", "recorder", "slip_controller", "recorder"],
+                                             dtype=object),
+        "level": np.array([0.0, 0.0, 0.0, 1.0]),
+        "message": np.array(["", "382 messages, 32384 B", "", "4194 messages, 317982 B"], dtype=object),
+        "hardware_id": np.array([""] * 4, dtype=object),
+        "values": np.array([{"mode": "off: |ω_s| = 9.1 rad/s below 10 rad/s"}, {},
+                            {"mode": "off: |ω_s| = 0.2 rad/s below 10 rad/s"}, {}], dtype=object)}
+    s, _ = analyze(log, _cfg())
+    assert s["mode_fractions"]["slip_controller"] == {"off": pytest.approx(1.0)}
+    assert s["mode_fractions"]["recorder"] == {"ok": pytest.approx(500 / 999), "warn": pytest.approx(249 / 999)}
+    assert s["mode_changes"] == [[0.0, "slip_controller", "off"], [0.25, "recorder", "ok"], [0.75, "recorder", "warn"]]
+
+
 def test_missing_measurement_and_bad_config() -> None:
     with pytest.raises(BagError, match=r"needed topic /empact/measurement is missing"):
         analyze({}, _cfg())
