@@ -163,14 +163,28 @@ def _joint_state_cdr(data: bytes) -> tuple[int, list[str], list[float], list[flo
     return sec * 1_000_000_000 + nanosec, names, columns[0], columns[1], columns[2]
 
 
+_LAST_PARSED: dict[type, tuple[bytes, Any]] = {}
+"""Per message class: (bytes, typed message) of the last :func:`from_cdr` that parsed through the fast path."""
+
+
 def from_cdr(cls: type[T], data: bytes) -> T:
     """Parse the serialized carrier of a raw subscription as ``cls`` — what ``from_msg(cls,
     deserialize_message(data, JointState))`` gives (same checks, same :class:`MessageError`), without
-    building the rclpy message objects first."""
+    building the rclpy message objects first.
+
+    The last message parsed per class is remembered: the graph's nodes in one process (K1, K2, K3, the
+    source) each take the same measurement bytes, and the typed messages are immutable, so the second
+    to fourth parse of the same bytes return the first's object (a failed parse is not remembered).
+    """
     if issubclass(cls, (JointGroup, SignalGroup)):
+        last = _LAST_PARSED.get(cls)
+        if last is not None and last[0] == data:
+            return last[1]  # type: ignore[no-any-return]
         parsed = _joint_state_cdr(data)
         if parsed is not None:
-            return cls.from_arrays(*parsed)  # type: ignore[return-value]
+            obj = cls.from_arrays(*parsed)
+            _LAST_PARSED[cls] = (bytes(data), obj)
+            return obj  # type: ignore[return-value]
     from rclpy.serialization import deserialize_message
 
     try:
