@@ -135,6 +135,15 @@ class _Channel:
 
         self.add: Any = add
 
+    def adder_values(self) -> Any:
+        """``add(stamp_ns, values)``: a message given as its stamp and its non-stamp field values in order."""
+        extend, pack = self.buffer.extend, struct.Struct(f"<q{self.width}d").pack
+
+        def add(stamp_ns: int, values: Any) -> None:
+            extend(pack(stamp_ns, *values))
+
+        return add
+
     def rows(self) -> np.ndarray:
         """The rows so far as a structured array view (``stamp``: int64, ``values``: float64 × width)."""
         dtype = np.dtype([("stamp", "<i8"), ("values", "<f8", (self.width,))])
@@ -171,6 +180,13 @@ class _Recorder:
         if ch is None:
             ch = self._channels[topic] = _Channel(cls)
         return ch.add
+
+    def adder_values(self, topic: str, cls: type) -> Any:
+        """``add(stamp_ns, values)`` for ``topic``: a message of ``cls`` given by its stamp and field values."""
+        ch = self._channels.get(topic)
+        if ch is None:
+            ch = self._channels[topic] = _Channel(cls)
+        return ch.adder_values()
 
     def log(self) -> RunLog:
         out: RunLog = {}
@@ -267,14 +283,15 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
         bar = tqdm(total=None if n_max == math.inf else int(n_max), desc=label or case["name"], unit="ms",
                    file=sys.stderr, mininterval=0.5, leave=False)
     add_meas = rec.adder("/empact/measurement", type(meas))
-    add_truth = rec.adder("/empact/ground_truth", type(truth))
+    add_truth = rec.adder_values("/empact/ground_truth", type(truth))
+    truth_values = plant.truth_values()  # the ground truth is only recorded: no GroundTruth per step
     # the command adders are made after the first source answer: the RunLog keeps the topics' first-message order
     add_c1 = add_c2 = add_c3 = None
-    update, step, done, answer = controller.update, plant.step, source.done, outputs.answer
+    update, step, done, answer = controller.update, plant.step_values, source.done, outputs.answer
     k = 0
     while k < n_max and not done(meas.stamp_ns):
         add_meas(meas)
-        add_truth(truth)
+        add_truth(meas.stamp_ns, truth_values)
         if is_due(meas.stamp_ns, src_period):
             for key, value in answer(meas).items():
                 last[key] = value
@@ -288,7 +305,7 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
         add_c1(c1)
         add_c2(c2)
         add_c3(c3)
-        meas, truth = step(PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2,
+        meas, truth_values = step(PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2,
                                         tc_lock=tc.lock, p1=dist.p1, p2=dist.p2, T_load=dist.T_load))
         k += 1
         if bar is not None and k % 250 == 0:

@@ -335,14 +335,23 @@ class Plant:
 
     def truth(self) -> GroundTruth:
         """Ground truth at the current sample."""
+        return unchecked(GroundTruth, self.t_ns, self.truth_values())
+
+    def step_values(self, cmd: PlantCommand) -> tuple[Measurement, list[float]]:
+        """:meth:`step` with the ground truth as its field values (:meth:`truth_values`), no object built
+        (for a recorder that takes the values alone)."""
+        self.step_arrays(*self._sanitize(cmd))
+        return unchecked(Measurement, self.t_ns, self._meas.tolist()), self.truth_values()
+
+    def truth_values(self) -> list[float]:
+        """The non-stamp fields of :meth:`truth`, in the declaration order of ``GroundTruth``."""
         X, vo, aux = self.X.tolist(), self._vo.tolist(), self._aux.tolist()
         Q, V = kn.X_Q, kn.X_V
         r_g_dot, nu_dot = self._rates
-        values = [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], X[Q + kn.RP],
-                  X[V + kn.RP], vo[VO_T_P_I], X[Q + kn.RS], X[V + kn.RS], vo[VO_T_S_I], X[Q + kn.RARP],
-                  X[V + kn.RARP], aux[kn.AUX_TW], X[Q + kn.RARS], X[V + kn.RARS], aux[kn.AUX_TC], vo[VO_R_G],
-                  float(r_g_dot), aux[kn.AUX_KAPPA], vo[VO_NU], float(nu_dot), vo[VO_MU]]
-        return unchecked(GroundTruth, self.t_ns, values)
+        return [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], X[Q + kn.RP],
+                X[V + kn.RP], vo[VO_T_P_I], X[Q + kn.RS], X[V + kn.RS], vo[VO_T_S_I], X[Q + kn.RARP],
+                X[V + kn.RARP], aux[kn.AUX_TW], X[Q + kn.RARS], X[V + kn.RARS], aux[kn.AUX_TC], vo[VO_R_G],
+                float(r_g_dot), aux[kn.AUX_KAPPA], vo[VO_NU], float(nu_dot), vo[VO_MU]]
 
     # ------------------------------------------------------------------------------------------
     def energy(self) -> dict[str, float]:
