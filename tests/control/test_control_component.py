@@ -120,12 +120,55 @@ def test_k3_off_at_low_speed_fades_bumplessly() -> None:
         m = _meas(k * 1_000_000, omega_p=w / 0.99, omega_s=w * (1 - 0.0) if k >= 300 else 198.0 * 0.99)
         u.append(c.update(m, _refs(k * 1_000_000))[2].T)
     u_arr = np.asarray(u)
-    ff = c.k3.ff
+    safe = c.k3.feedforward.safe(c.k3.T_p_est, c.k3.r_g_ref)
     assert not c.k3.enabled
-    assert u_arr[-1] == pytest.approx(ff)
-    # the feedback part fades linearly over 50 ms: per-sample step ≤ |u_on − ff| / 50
-    jump = abs(u_arr[299] - ff)
-    assert np.max(np.abs(np.diff(u_arr[299:360]))) <= jump / 50 + 1e-9
+    # off: the conventional safety clamping (above the slip-controlled feedforward), reached at safe_rate
+    assert safe > c.k3.ff
+    assert u_arr[-1] == pytest.approx(safe)
+    # the feedback part fades linearly over 50 ms while the floor rises at safe_rate: per-sample step
+    # ≤ |u_on − floor| / 50 + safe_rate·dt
+    jump = abs(u_arr[299] - min(u_arr[299], safe))
+    assert np.max(np.abs(np.diff(u_arr[299:])))  <= jump / 50 + cfg.safe_rate * cfg.dt + 1e-9
+
+
+def test_safety_clamping_is_the_conventional_strategy() -> None:
+    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 30 N·m at low torque."""
+    ff = ClampingFeedforward(P, CFG)
+    for r_g, nu_ref in ((0.5, 0.018), (1.0, 0.008), (2.0, 0.008)):  # §7.2 slip references
+        nus = np.linspace(1e-3, 0.2, 2000)
+        x_p, x_s = geometry.positions_from_ratio(P.geometry, r_g)
+        R_p, _ = geometry.radii(P.geometry, x_p, x_s)
+        mu_peak = max(float(ff.mu(float(n), r_g)) for n in nus)
+        for T_p, T_design in ((200.0, 260.0), (40.0, 70.0), (0.0, 30.0), (-80.0, 110.0)):
+            F = T_design * math.cos(P.geometry.beta) / (2.0 * mu_peak * float(R_p))
+            expected = min(max(F / P.actuation.r_s, CFG.T_ms_ff_min), P.servo_s.T_max)
+            assert ff.safe(T_p, r_g) == pytest.approx(expected, rel=2e-3)
+        # more than the slip-controlled feedforward at the reference slip wherever it is not saturated
+        assert ff.safe(60.0, r_g) > ff(60.0, nu_ref, r_g) or ff.safe(60.0, r_g) == P.servo_s.T_max
+
+
+def test_low_torque_integrator_hold_keeps_the_safety_floor_and_ramps_into_it() -> None:
+    """|T_ICE| < 20 N·m holds K3's integrator: the clamping may not sink below the safety floor, and the
+    floor is entered at safe_rate (no step)."""
+    def refs(stamp: int) -> References:
+        low = stamp >= 0.3e9
+        return _refs(stamp, T_ice=5.0 if low else 80.0, T_p_est=5.0 if low else 80.0)
+
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, 0.2)
+    u = []
+    for k in range(900):
+        # 3 % slip > ν_ref asks for more clamping; at 0.3 s the torque drops and slip with it (0.1 %)
+        nu = 0.03 if k < 300 else 0.001
+        u.append(c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - nu)), refs(k * 1_000_000))[2].T)
+    u_arr = np.asarray(u)
+    safe = c.k3.feedforward.safe(5.0, c.k3.r_g_ref)
+    assert c.k3.enabled
+    assert not c.k3.state.integrate
+    assert np.all(u_arr[310:] >= min(u_arr[299], safe) - 1e-9)
+    assert c.k3.floor == pytest.approx(safe)
+    assert u_arr[-1] >= safe - 1e-9
 
 
 def test_watchdog_puts_the_component_in_its_safe_state() -> None:

@@ -135,6 +135,19 @@ class ControllerConfig:
     """Floor of the clamping feedforward [N·m] (thesis §7.2: minimal actuation torque T_ms = 0.1 N·m)."""
     ff_safety: float = 1.0
     """Factor on the feedforward clamping force [-] (1: the slip loop supplies the rest, §4.3)."""
+    safe_factor: float = 1.3
+    """Conventional clamping where slip is not controlled [-]: while K3 is off (low speed, ``off-tp``
+    strategies) or its integrator is held for low |T_ICE|, the clamping is at least this factor times the
+    force that carries |T_p| at the traction peak (thesis §1.2: the usual safety factor is 1.3–1.5).
+    Without it the belt slipped grossly for 18 s at standstill with the TC open, and K3 chattered at
+    1–15 kN on coast-downs (FTP72 on rig-p2-3rd, ν > 10 % for 4 % of the time with ω_p > 30 rad/s)."""
+    safe_margin: float = 30.0
+    """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger (thesis §1.2:
+    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m)."""
+    safe_rate: float = 2.0
+    """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
+    never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m
+    ≈ 20 kN in 0.2 s)."""
     watchdog_periods: int = 5
     """Safe state when no fresh measurement for this many periods [-] (assumed: 5 ms, half the 10 Hz loops'
     rise time)."""
@@ -153,7 +166,7 @@ class ControllerConfig:
         positive = ("dt", "k1_gain", "k1_integrator_zero_hz", "k1_lead_zero_hz", "k1_lead_pole_hz",
                     "k1_lowpass_hz", "k2_gain", "k2_lag_zero_hz", "k2_lag_pole_hz", "k2_lead_zero_hz",
                     "k2_lead_pole_hz", "k3_gain", "k3_zero_hz", "k3_zero_zeta", "k3_pole_hz", "k3_lowpass_hz",
-                    "k3_lowpass_zeta", "fade_s", "ff_safety", "T_ms_safe")
+                    "k3_lowpass_zeta", "fade_s", "ff_safety", "T_ms_safe", "safe_rate")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ConfigError(name, getattr(self, name), "must be > 0")
@@ -166,6 +179,8 @@ class ControllerConfig:
         if self.T_ice_hold < 0 or self.omega_s_off < 0 or self.omega_s_hysteresis < 0:
             raise ConfigError("T_ice_hold/omega_s_off/omega_s_hysteresis",
                               (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
+        if self.safe_factor < 1.0 or self.safe_margin < 0.0:
+            raise ConfigError("safe_factor/safe_margin", (self.safe_factor, self.safe_margin), "must be >= 1 / >= 0")
         if self.T_ms_min < 0 or self.T_ms_ff_min < 0:
             raise ConfigError("T_ms_min/T_ms_ff_min", (self.T_ms_min, self.T_ms_ff_min), "must be >= 0")
         for name in ("watchdog_periods", "watchdog_recover"):

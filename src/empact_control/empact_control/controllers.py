@@ -21,7 +21,7 @@ from empact_control.estimator import Estimator
 from empact_control.feedforward import ClampingFeedforward, TractionCurve
 from empact_control.lti import DiscreteController, discretize
 from empact_control.scheduling import GainSchedule
-from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState
+from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState, unregulated
 from empact_msgs_py.types import Measurement, References
 from empact_plant.params import PlantParams
 
@@ -237,7 +237,10 @@ class SlipController(_Base):
         self._leak = 0.0
         self._ff_key: tuple[float, float, float] | None = None
         self._ff_value = 0.0
+        self._safe_value = 0.0
         self._gain_value = 1.0
+        self.floor = 0.0
+        self._floored = False
 
     def set_reference(self, refs: References) -> None:
         """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
@@ -258,6 +261,7 @@ class SlipController(_Base):
         key = (T_p_est, nu_ref, r_g_ref)
         if key != self._ff_key:  # both are pure functions of the references, which change at the source's rate
             self._ff_value = self.feedforward(T_p_est, nu_ref, r_g_ref)
+            self._safe_value = self.feedforward.safe(T_p_est, r_g_ref)
             self._gain_value = self.schedule(nu_ref, r_g_ref)
             self._ff_key = key
         ff = self.ff = self._ff_value
@@ -266,6 +270,14 @@ class SlipController(_Base):
         self.e = e
         mode = self.switch.mode(self.x_p_dot_ref, self.T_ice, T_p_est, omega_s)
         enabled, integrate = mode[0], mode[1]
+        # conventional safety floor where slip is not regulated, moving at safe_rate (no torque step)
+        floored = unregulated(mode)
+        if floored and not self._floored:
+            self.floor = min(self.u, self._safe_value)
+        step = cfg.safe_rate * cfg.dt
+        target = self._safe_value if floored else 0.0
+        self.floor = floor = min(max(target, self.floor - step), self.floor + step)
+        self._floored = floored
         if self.in_safe:
             self.in_safe = False
             self.enabled = False  # re-enter below bumplessly from the safe torque
@@ -274,7 +286,7 @@ class SlipController(_Base):
             self._bumpless(self.u, e, k, offset=ff)
             self._fade_left = 0
         if not enabled and was_enabled:
-            self._fade_from = self.u - ff
+            self._fade_from = self.u - max(ff, floor)
             self._fade_left = max(1, round(cfg.fade_s / cfg.dt))
         prev = self._mode
         if enabled and not integrate and (prev[1] or not prev[0]):
@@ -283,8 +295,8 @@ class SlipController(_Base):
         self._mode = mode
         self._state = None
         if enabled:
-            self.u = self.ctrl.step(e, gain=k, integrate=integrate, u_min=self.u_min, u_max=self.u_max,
-                                    offset=ff)
+            self.u = self.ctrl.step(e, gain=k, integrate=integrate, u_min=min(max(self.u_min, floor), self.u_max),
+                                    u_max=self.u_max, offset=ff)
             if not integrate and cfg.integrator_reset:
                 x = self.ctrl.x_i
                 self.ctrl.x_i = math.copysign(max(abs(x) - self._leak, 0.0), x)
@@ -293,7 +305,7 @@ class SlipController(_Base):
             if self._fade_left > 0:
                 self._fade_left -= 1
                 fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
-            self.u = min(max(ff + fb, self.u_min), self.u_max)
+            self.u = min(max(max(ff, floor) + fb, self.u_min), self.u_max)
         return self.u
 
     @property
@@ -318,5 +330,6 @@ class SlipController(_Base):
     def snapshot(self) -> dict[str, Any]:
         """Mode (on/off/integrator held and why), gain, feedforward and state."""
         return {"enabled": self.enabled, "integrate": self.state.integrate, "mode": self.state.reason,
-                "g_K3": self.gain, "T_ms_ff": self.ff, "nu_hat": self.nu_hat, "nu_ref": self.nu_ref,
+                "g_K3": self.gain, "T_ms_ff": self.ff, "T_ms_floor": self.floor, "nu_hat": self.nu_hat,
+                "nu_ref": self.nu_ref,
                 **self._common()}

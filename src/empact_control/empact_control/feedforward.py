@@ -8,6 +8,11 @@ that transmits it at the slip reference is
 
 and, friction-free through the secondary actuation reduction (eq. B.2, F_s = r_s T_ms),
 T_ms,ff = max(F_s,req / r_s, T_ms,ff,min).
+
+Where slip is not controlled (K3 off, or its integrator held at low torque) the clamping follows the
+conventional safety strategy of thesis §1.2 instead (:meth:`ClampingFeedforward.safe`): the force that
+carries max(S |T_p|, |T_p| + ΔT) at the traction *peak* μ_max(r_g), S = ``safe_factor``,
+ΔT = ``safe_margin``.
 """
 
 from __future__ import annotations
@@ -61,12 +66,19 @@ class ClampingFeedforward:
         self._r_grid = np.linspace(g.r_g_min, g.r_g_max, 2001)
         x_p, x_s = geometry.positions_from_ratio(g, self._r_grid)
         self._Rp_grid = np.asarray(geometry.radii(g, x_p, x_s)[0], dtype=float)
+        # traction peak μ_max(r_g) over slip, tabulated on a coarser ratio grid (the curve is smooth in r_g)
+        self._peak_r = np.linspace(g.r_g_min, g.r_g_max, 61)
+        nus = np.linspace(1e-3, 0.2, 400)
+        self._peak_mu = np.array([max(self.mu(float(n), float(r)) for n in nus) for r in self._peak_r])
+
+    def _R_p(self, r_g_ref: float) -> tuple[float, float]:
+        g = self.params.geometry
+        r_g = min(max(float(r_g_ref), g.r_g_min), g.r_g_max)
+        return r_g, float(np.interp(r_g, self._r_grid, self._Rp_grid))
 
     def clamping_force(self, T_p_est: float, nu_ref: float, r_g_ref: float) -> float:
         """Required secondary clamping force F_s,req [N], eq. 3.24–3.25."""
-        g = self.params.geometry
-        r_g = min(max(float(r_g_ref), g.r_g_min), g.r_g_max)
-        R_p = float(np.interp(r_g, self._r_grid, self._Rp_grid))
+        r_g, R_p = self._R_p(r_g_ref)
         mu = float(self.mu(max(abs(nu_ref), 1e-4), r_g))
         if not mu > 0.0:
             return 0.0
@@ -77,3 +89,11 @@ class ClampingFeedforward:
         F = self.cfg.ff_safety * self.clamping_force(T_p_est, nu_ref, r_g_ref)
         T = max(F / self.r_s, self.cfg.T_ms_ff_min)
         return min(T, self.params.servo_s.T_max)
+
+    def safe(self, T_p_est: float, r_g_ref: float) -> float:
+        """Conventional safety clamping T_ms [N·m] (module docstring), ≥ ``T_ms_ff_min``, ≤ the peak torque."""
+        r_g, R_p = self._R_p(r_g_ref)
+        T = abs(float(T_p_est))
+        T_design = max(self.cfg.safe_factor * T, T + self.cfg.safe_margin)
+        F = T_design * self.cos_beta / (2.0 * float(np.interp(r_g, self._peak_r, self._peak_mu)) * R_p)
+        return min(max(F / self.r_s, self.cfg.T_ms_ff_min), self.params.servo_s.T_max)

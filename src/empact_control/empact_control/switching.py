@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from empact_control.config import ControllerConfig
 
-__all__ = ["NOT_STARTED", "SlipSwitch", "SwitchState"]
+__all__ = ["NOT_STARTED", "SlipSwitch", "SwitchState", "unregulated"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,6 +95,13 @@ class SlipSwitch:
 
 _NOT_STARTED, _SPEED, _NONE, _TP, _XPDOT, _TICE, _ON = range(7)
 """Why codes of :meth:`SlipSwitch.mode` (the reason it formats on demand)."""
+
+def unregulated(mode: tuple[bool, bool, int, float]) -> bool:
+    """Slip is not regulated in this :meth:`SlipSwitch.mode`: K3 off (low speed, ``off-tp`` strategies,
+    not started) or its integrator held for low |T_ICE|; the clamping then has the conventional safety
+    floor of :meth:`empact_control.feedforward.ClampingFeedforward.safe`."""
+    return not mode[0] or mode[2] == _TICE
+
 
 NOT_STARTED: tuple[bool, bool, int, float] = (False, False, _NOT_STARTED, 0.0)
 """The mode before the first sample ("off: not started")."""

@@ -1,0 +1,27 @@
+"""The belt does not slip grossly where K3 does not regulate slip (standstill, launch, low-torque coasting)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from empact_plant.params import load_params
+from empact_ws.batch import load_scenario, run_case
+
+
+@pytest.mark.slow
+def test_ftp72_first_450_s_has_no_sustained_gross_slip() -> None:
+    """FTP72 on rig-p2-3rd, 0–450 s (stops with the TC open at 130–430 s, a long idle at 428–447 s):
+    with the conventional safety clamping of ClampingFeedforward.safe the belt slips by more than 10 %
+    (with ω_p > 30 rad/s) for 0.24 s in all; with the bare slip feedforward it was 18.9 s, 18 of them at
+    one standstill with ν = 1 (primary at 64 rad/s, wheels held). Bound: 1 s."""
+    sc = load_scenario("ftp72")
+    case = {**sc["cases"][0], "duration_s": 450.0}
+    log, _ = run_case(load_params(sc["config"]), case, seed=int(sc.get("seed") or 0), progress=False)
+    nu = np.asarray(log["/empact/ground_truth"]["nu"])
+    omega_p = np.asarray(log["/empact/measurement"]["omega_p"])
+    gross = (omega_p > 30.0) & (np.abs(nu) > 0.10)
+    assert gross.sum() * 1e-3 < 1.0
+    # and the clamping is not simply maxed out: the mean secondary force while driving stays ≈ 8 kN
+    F_s = np.asarray(log["/empact/ground_truth"]["F_s"])
+    assert F_s[omega_p > 30.0].mean() < 9000.0
