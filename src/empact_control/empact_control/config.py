@@ -95,6 +95,18 @@ class ControllerConfig:
     k3_lowpass_zeta: float = 1.0
     """Low-pass relative damping [-] (thesis §6.1.1)."""
 
+    # Designs from the toolkit (thesis §6.1.2): replace the manual loop shapes
+    k1_model: str = ""
+    """File of a K1 exported by ``empact design hinf`` (``k1_hinf.yaml`` / ``.npz``; '' = the lead-lag K1
+    above): its continuous (A_c, B_c, C_c, D_c) [N·m/rad on e = θ_mp,ref − θ_mp] is used instead, in the
+    nodes, the batch runner and ``empact control loops`` alike. A relative path is taken from the
+    working directory."""
+    k3_model: str = ""
+    """File of a K3 exported by ``empact design hinf`` (``k3_hinf.yaml``; '' = the K3 above). The toolkit
+    designs on ν in % with e = r − y, so the K3 used is −100 × the exported one (K3 here acts on
+    |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (1 at MED, where the design
+    point lies), ``k3_gain`` does not."""
+
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 2.0)
     """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""

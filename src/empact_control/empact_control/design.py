@@ -13,9 +13,61 @@ import math
 import numpy as np
 
 from empact_control.config import ControllerConfig
+from empact_control.errors import ConfigError
 from empact_control.lti import ContinuousDesign
 
-__all__ = ["k1_design", "k2_design", "k3_design"]
+__all__ = ["exported_design", "k1_design", "k2_design", "k3_design"]
+
+EXPORT_TOLERANCE = 1e-6
+"""Largest relative difference between the exported state-space controller and the transfer function it
+becomes, 0.01–500 Hz; above it the file's controller is refused (reduce its order: design hinf --reduce)."""
+
+
+def exported_design(path: str, *, scale: float = 1.0) -> ContinuousDesign:
+    """``scale`` × the continuous controller of a file written by ``empact design hinf``
+    (:func:`empact_control.ident.design.export_controller`: A_c, B_c, C_c, D_c as YAML lists or NPZ)."""
+    from pathlib import Path
+
+    from scipy import signal
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("model", path, "no such controller file (write one with `empact design hinf`)")
+    try:
+        if p.suffix == ".npz":
+            with np.load(p) as z:
+                mats = [np.asarray(z[n], dtype=float) for n in ("A_c", "B_c", "C_c", "D_c")]
+        else:
+            import yaml
+
+            doc = yaml.safe_load(p.read_text())
+            mats = [np.atleast_2d(np.asarray(doc[n], dtype=float)) for n in ("A_c", "B_c", "C_c", "D_c")]
+    except (KeyError, TypeError, ValueError, OSError) as exc:
+        raise ConfigError("model", path, f"is not a controller exported by `empact design hinf` ({exc})") from None
+    A, B, C, D = mats
+    A = A.reshape(A.shape[0], -1) if A.size else np.zeros((0, 0))
+    if B.shape[1:] != (1,) and B.size:
+        B = B.reshape(-1, 1)
+    if C.size and C.shape[0] != 1:
+        C = C.reshape(1, -1)
+    if D.size != 1 or (A.size and (B.shape[0] != A.shape[0] or C.shape[1] != A.shape[0])):
+        raise ConfigError("model", path, f"must be a SISO controller (A {A.shape}, B {B.shape}, C {C.shape}, "
+                          f"D {D.shape})")
+    if A.size:
+        num2, den = signal.ss2tf(A, B, C, D.reshape(1, 1))
+        num = np.trim_zeros(np.where(np.abs(num2[0]) > 1e-14 * np.max(np.abs(num2[0])), num2[0], 0.0), "f")
+    else:
+        num, den = np.array([float(D.item())]), np.array([1.0])
+    design = _design(scale * num, den)
+    f = np.logspace(-2, np.log10(500.0), 400)
+    s = 2j * np.pi * f
+    ss = np.array([(C @ np.linalg.solve(si * np.eye(A.shape[0]) - A, B)).item() if A.size else 0.0 for si in s])
+    exact = scale * (ss + D.item())
+    err = np.max(np.abs(design.freqresp(f) - exact) / np.maximum(np.abs(exact), 1e-300))
+    if not err <= EXPORT_TOLERANCE:
+        raise ConfigError("model", path, f"order {A.shape[0]}: its transfer function differs from the state-space "
+                          f"model by {err:.1e} (> {EXPORT_TOLERANCE:g}); reduce it (`empact design hinf --reduce`)")
+    return design
 
 
 def _w(f_hz: float) -> float:
@@ -41,8 +93,11 @@ def k1_design(cfg: ControllerConfig) -> ContinuousDesign:
     """K1(s) = g₁ · (s + ω_i)/s · (s/ω_z + 1)/(s/ω_p + 1) · Butterworth₂(30 Hz)  [N·m/rad], §5.4.1.
 
     Lag part with its pole at the origin ("maximal integral control"), lead part for minimum phase loss
-    around 10–15 Hz, 2nd-order Butterworth low-pass at 30 Hz against measurement noise.
+    around 10–15 Hz, 2nd-order Butterworth low-pass at 30 Hz against measurement noise. With
+    ``cfg.k1_model`` set, the exported design of that file instead.
     """
+    if cfg.k1_model:
+        return exported_design(cfg.k1_model)
     lp_n, lp_d = _lowpass(cfg.k1_lowpass_hz, 1.0 / math.sqrt(2.0))
     num = cfg.k1_gain * np.polymul(np.polymul([1.0, _w(cfg.k1_integrator_zero_hz)], _first(cfg.k1_lead_zero_hz)),
                                    lp_n)
@@ -64,8 +119,11 @@ def k3_design(cfg: ControllerConfig) -> ContinuousDesign:
     """K3(s) = g₃ · (s²/ω_z² + 2ζ_z s/ω_z + 1) / (s (s/ω_p + 1)) · ω_f²/(s² + 2ζ_f ω_f s + ω_f²), §6.1.1.
 
     Integrator, complex zero pair at 6.32 Hz with ζ = 0.61, pole at 175 Hz, 2nd-order low-pass ζ = 1 at
-    13 Hz. g₃ = ``k3_gain`` is the integral gain [N·m/s per unit slip]; the schedule multiplies it.
+    13 Hz. g₃ = ``k3_gain`` is the integral gain [N·m/s per unit slip]; the schedule multiplies it. With
+    ``cfg.k3_model`` set, −100 × the exported design of that file instead.
     """
+    if cfg.k3_model:
+        return exported_design(cfg.k3_model, scale=-100.0)  # ν % and e = r − y there (config.k3_model)
     wz = _w(cfg.k3_zero_hz)
     zeros = np.array([1.0 / (wz * wz), 2.0 * cfg.k3_zero_zeta / wz, 1.0])
     lp_n, lp_d = _lowpass(cfg.k3_lowpass_hz, cfg.k3_lowpass_zeta)
