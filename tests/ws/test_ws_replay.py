@@ -24,10 +24,10 @@ SOURCE_TOPICS = ("/empact/references", "/empact/motor_command", "/empact/tc_comm
                  "/empact/driver")
 
 
-def _recording(path: Path, scenario: str, duration_s: float, **custom: str) -> Path:
+def _recording(path: Path, scenario: str, duration_s: float, case_index: int = 0, **custom: str) -> Path:
     """A bag of a batch run (message for message what the graph records, see test_ros_graph)."""
     scen = load_scenario(scenario)
-    case = dict(scen["cases"][0], duration_s=duration_s)
+    case = dict(scen["cases"][case_index], duration_s=duration_s)
     log, _ = run_case(load_params(scen["config"]), case, seed=int(scen.get("seed") or 0), progress=False)
     data = {"empact.config": str(scen["config"]), "empact.scenario": scenario, "empact.case": case["name"]}
     data.update(custom)
@@ -42,7 +42,9 @@ def ftp_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def rig_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return _recording(tmp_path_factory.mktemp("rig") / "rig", "disturbance", 0.3)
+    # r_g = 1 (T_ICE ≈ 50 N·m): K3 regulates the slip; at r_g = 0.5 the rig's 17 N·m holds its integrator
+    # (|T_ICE| < 20 N·m) and the safety clamping floor sets the clamping, whatever K3's gains
+    return _recording(tmp_path_factory.mktemp("rig") / "rig", "disturbance", 0.3, case_index=1)
 
 
 def _same(a: dict[str, Any], b: dict[str, Any], topics: Any = None) -> None:
@@ -169,7 +171,7 @@ def test_a_bag_that_names_no_scenario_asks_for_one(rig_bag: Path, tmp_path: Path
     write_runlog(tmp_path / "anon", read_bag(rig_bag))
     _fails(["replay", str(tmp_path / "anon"), "--rerun", "--batch"], capsys, "empact.scenario", "--scenario")
     # ... and given one, it re-runs that scenario's case from the recording
-    res = rerun(tmp_path / "anon", scenario="disturbance", batch=True, progress=False)
+    res = rerun(tmp_path / "anon", scenario="disturbance", case="r_g-1.0", batch=True, progress=False)
     assert res.log is not None
     _same(read_bag(rig_bag), res.log)
 
