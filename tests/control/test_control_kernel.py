@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -20,7 +22,7 @@ def test_kernel_equals_numpy_path_to_rounding(design: object) -> None:
     rng = np.random.default_rng(3)
     for k in range(3000):
         e = float(rng.normal(0.0, 0.05))
-        kw = {"gain": float(rng.uniform(0.5, 2.0)), "integrate": bool(k % 97 > 10),
+        kw: dict[str, Any] = {"gain": float(rng.uniform(0.5, 2.0)), "integrate": bool(k % 97 > 10),
               "u_min": -0.3, "u_max": 0.3, "offset": float(rng.normal(0.0, 0.05))}
         a, b = fast.step(e, **kw), slow.step(e, **kw)
         # bit-identical where numpy's BLAS fuses multiply-adds in the kernel's order (as on the machine
