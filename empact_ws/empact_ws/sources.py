@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from collections.abc import Mapping
+import operator
+from collections.abc import Callable, Mapping
 from typing import Any
 
-from empact_msgs_py.types import Disturbance, Measurement, MotorCommand, TcCommand, _Base
+from empact_msgs_py.types import STAMP_NS_MAX, Disturbance, Measurement, MotorCommand, TcCommand, _Base, unchecked
 from empact_ws.errors import ScenarioError
 from empact_ws.protocols import Source, SourceOutput
 
@@ -69,7 +70,27 @@ class SourceOutputs:
                     raise ScenarioError(f"the source produced no {name} at t = {meas.stamp_s:.3f} s")
                 continue
             if value.stamp_ns != stamp:
-                value = dataclasses.replace(value, stamp_ns=stamp)
+                value = _restamp(value, stamp)
             self.last[name] = value
             result[name] = value
         return result
+
+
+_VALUES: dict[type, Callable[[Any], tuple[Any, ...]]] = {}
+"""Per message class: the getter of its non-stamp field values in declaration order."""
+
+
+def _restamp(msg: _Base, stamp_ns: int) -> _Base:
+    """``dataclasses.replace(msg, stamp_ns=stamp_ns)``: the message's fields are valid already, so only the
+    new stamp needs the constructor's check (a valid integer stamp skips it)."""
+    if type(stamp_ns) is not int or not 0 <= stamp_ns < STAMP_NS_MAX:
+        return dataclasses.replace(msg, stamp_ns=stamp_ns)  # raises the constructor's MessageError
+    cls = type(msg)
+    getter = _VALUES.get(cls)
+    if getter is None:
+        names = [f.name for f in dataclasses.fields(cls) if f.name != "stamp_ns"]
+        if not names:
+            return dataclasses.replace(msg, stamp_ns=stamp_ns)
+        one = operator.attrgetter(*names)
+        getter = _VALUES[cls] = (lambda m: (one(m),)) if len(names) == 1 else one
+    return unchecked(cls, stamp_ns, getter(msg))

@@ -45,6 +45,8 @@ class ComponentController:
         self.k3 = SlipController(params, self.cfg, mu=mu, estimator=self.estimator)
         self.watchdog = Watchdog(period_ns=round(self.cfg.dt * 1e9), max_periods=self.cfg.watchdog_periods,
                                  recover=self.cfg.watchdog_recover)
+        self._refs: References | None = None
+        """The references the controllers hold (set_reference only reads them; messages are immutable)."""
 
     def reset(self) -> None:
         """All controllers and the watchdog back to their initial state."""
@@ -52,6 +54,7 @@ class ComponentController:
         self.k2.reset()
         self.k3.reset()
         self.watchdog.reset()
+        self._refs = None
 
     def preset(self, T_mp: float, T_ms: float) -> None:
         """Start bumplessly from the torques that hold the plant (e.g. ``Plant.settle``'s hold command):
@@ -66,8 +69,10 @@ class ComponentController:
         t = stamp * 1e-9
         ok = self.watchdog.observe(stamp, now_ns)
         if ok:
-            for k in (self.k1, self.k2, self.k3):
-                k.set_reference(refs)
+            if refs is not self._refs:  # held references (the source's rate) are set once
+                for k in (self.k1, self.k2, self.k3):
+                    k.set_reference(refs)
+                self._refs = refs
             u1 = self.k1.update(t, meas)
             u2 = self.k2.update(t, meas)
             u3 = self.k3.update(t, meas)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from empact_control._interp import table
 from empact_plant import geometry
 from empact_plant.params import PlantParams
 
@@ -66,6 +67,8 @@ class Estimator:
         xp_grid, _ = geometry.positions_from_ratio(g, self._r_grid)
         self._xp_grid = np.asarray(xp_grid, dtype=float)
         self._f_grid = np.asarray(geometry.dxs_dxp(g, self._xp_grid), dtype=float)
+        self._xp_of = table(self._r_grid, self._xp_grid)  # float(np.interp(·, grid)), bit for bit
+        self._f_of = table(self._xp_grid, self._f_grid)
 
     def sheaves(self, theta_mp: float, theta_ms: float) -> tuple[float, float]:
         """(x_p, x_s) [m] from (θ_mp, θ_ms) [rad], eq. 4.2 (θ_ms positive closing)."""
@@ -103,7 +106,7 @@ class Estimator:
         if not self._r_grid[0] <= r <= self._r_grid[-1]:
             x_p, _ = geometry.positions_from_ratio(self.params.geometry, r)
             return float(x_p) * self.r_p
-        return float(np.interp(r, self._r_grid, self._xp_grid)) * self.r_p
+        return self._xp_of(r) * self.r_p
 
     def omega_ms_ref(self, theta_mp_ref: float, x_p_dot_ref: float) -> float:
         """ω_ms,ref [rad/s] that keeps the belt unstretched while shifting (eq. 3.28's f(x_p), eq. 4.2).
@@ -112,6 +115,6 @@ class Estimator:
         ω_ms,ref = r_s (1 − f(x_p)) ẋ_p,ref.
         """
         x_p = theta_mp_ref / self.r_p
-        f = float(np.interp(x_p, self._xp_grid, self._f_grid))
+        f = self._f_of(float(x_p))
         value = self.r_s * (1.0 - f) * x_p_dot_ref
         return value if math.isfinite(value) else 0.0

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
+from empact_control._interp import table
 from empact_control.config import ControllerConfig
 from empact_control.errors import ConfigError
 from empact_plant import geometry
@@ -43,8 +45,17 @@ def plant_traction(params: PlantParams) -> TractionCurve:
     if tp is None:
         raise ConfigError("traction", params.name, "the parameter set has no traction section")
 
+    last: list[Any] = [None, 0.0, 0.0, 0.0]  # r_g and its curve (μ_max, C, B): r_g repeats at a steady ratio
+
     def mu(nu: float, r_g: float) -> float:
-        return float(traction.traction(tp, nu, r_g))
+        if type(nu) is not float or type(r_g) is not float:
+            return float(traction.traction(tp, nu, r_g))
+        # traction.traction for floats, operation for operation (the same numpy ufuncs on the same doubles)
+        if r_g != last[0]:
+            mu_max, nu_pk, C = traction.curve_parameters(tp, r_g)
+            last[:] = [r_g, mu_max, C, float(np.tan(np.pi / (2.0 * np.asarray(C))) / nu_pk)]
+        _, mu_max, C, B = last
+        return float(mu_max * np.sin(C * np.arctan(B * nu)))
 
     return mu
 
@@ -70,11 +81,13 @@ class ClampingFeedforward:
         self._peak_r = np.linspace(g.r_g_min, g.r_g_max, 61)
         nus = np.linspace(1e-3, 0.2, 400)
         self._peak_mu = np.array([max(self.mu(float(n), float(r)) for n in nus) for r in self._peak_r])
+        self._Rp_of = table(self._r_grid, self._Rp_grid)  # float(np.interp(·, grid)), bit for bit
+        self._peak_of = table(self._peak_r, self._peak_mu)
 
     def _R_p(self, r_g_ref: float) -> tuple[float, float]:
         g = self.params.geometry
         r_g = min(max(float(r_g_ref), g.r_g_min), g.r_g_max)
-        return r_g, float(np.interp(r_g, self._r_grid, self._Rp_grid))
+        return r_g, self._Rp_of(r_g)
 
     def clamping_force(self, T_p_est: float, nu_ref: float, r_g_ref: float) -> float:
         """Required secondary clamping force F_s,req [N], eq. 3.24–3.25."""
@@ -95,5 +108,5 @@ class ClampingFeedforward:
         r_g, R_p = self._R_p(r_g_ref)
         T = abs(float(T_p_est))
         T_design = max(self.cfg.safe_factor * T, T + self.cfg.safe_margin)
-        F = T_design * self.cos_beta / (2.0 * float(np.interp(r_g, self._peak_r, self._peak_mu)) * R_p)
+        F = T_design * self.cos_beta / (2.0 * self._peak_of(r_g) * R_p)
         return min(max(F / self.r_s, self.cfg.T_ms_ff_min), self.params.servo_s.T_max)

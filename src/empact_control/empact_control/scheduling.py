@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from empact_control._interp import ascending, interp, table
 from empact_control.config import ControllerConfig
 
 __all__ = ["GainSchedule"]
@@ -21,9 +22,14 @@ class GainSchedule:
         self.ratios = np.asarray(cfg.schedule_ratios, dtype=float)
         self.slip = np.asarray(cfg.schedule_slip, dtype=float)
         self.table = np.array([cfg.schedule_low, cfg.schedule_med, cfg.schedule_od], dtype=float)
+        # np.interp on floats, bit for bit (_interp), where the knots allow it
+        self._rows = [table(self.slip, row) for row in self.table] if self.slip.size >= 2 else None
+        self._ratios = self.ratios.tolist() if ascending(self.ratios) else None
 
     def __call__(self, nu_ref: float, r_g_ref: float) -> float:
         """The scheduled gain factor for |ν_ref| [-] and r_g,ref [-]."""
         nu = abs(float(nu_ref))
-        rows = [float(np.interp(nu, self.slip, row)) for row in self.table]
-        return float(np.interp(float(r_g_ref), self.ratios, rows))
+        if self._rows is None or self._ratios is None:
+            rows = [float(np.interp(nu, self.slip, row)) for row in self.table]
+            return float(np.interp(float(r_g_ref), self.ratios, rows))
+        return interp(float(r_g_ref), self._ratios, [row(nu) for row in self._rows])

@@ -220,6 +220,11 @@ class PulleySpeedReference:
         self.filter = butterworth(self.params.filter_order, self.params.filter_hz, rate_hz)
         self.l1 = self.filter.l1_gain()
         """‖h‖₁ of the filter: the limiter runs at limit / ‖h‖₁."""
+        p = self.params
+        # per mode, computed once: the limiter rate, and the rate above which an input is faster than the mode
+        self._rate_limit = {m: p.limit(m) * (1.0 - LIMIT_MARGIN) / self.l1 for m in ShiftMode}
+        self._fast_above = [(m, p.limit(m) * (1.0 - LIMIT_MARGIN) / self.l1 * (1.0 + 1e-12)) for m in ShiftMode]
+        self._mode_limit = {m: p.limit(m) for m in ShiftMode}
         self.reset(1.0)
 
     def reset(self, r_g: float) -> None:
@@ -243,7 +248,7 @@ class PulleySpeedReference:
             raise ParameterError("reference.dt", dt, f"must equal the design period 1/{self.rate_hz} s")
         p = self.params
         x_target = self.map.x_p_of(r_g_target)
-        limit = p.limit(mode) * (1.0 - LIMIT_MARGIN) / self.l1
+        limit = self._rate_limit[mode]
         rate = min(max((x_target - self._x_lim) / dt, -limit), limit)
         self._x_lim += rate * dt
         # x_p,ref integrates the filtered rate it publishes (trapezoid = the bilinear filter's own rule).
@@ -252,12 +257,14 @@ class PulleySpeedReference:
         self._x_dot = x_dot
         # Published mode: a higher limit stays until the filter has forgotten every input faster than the
         # requested mode allows, i.e. mode_hold_s after the last such limiter rate (tail bound above).
-        for m in ShiftMode:
-            if abs(rate) > p.limit(m) * (1.0 - LIMIT_MARGIN) / self.l1 * (1.0 + 1e-12):
-                self._since_fast[m] = 0.0
+        since_fast = self._since_fast
+        abs_rate = abs(rate)
+        for m, fast_above in self._fast_above:
+            if abs_rate > fast_above:
+                since_fast[m] = 0.0
             else:
-                self._since_fast[m] += dt
-        forgotten = self._since_fast[mode] >= p.mode_hold_s - 1e-9 and abs(x_dot) <= p.limit(mode)
+                since_fast[m] += dt
+        forgotten = since_fast[mode] >= p.mode_hold_s - 1e-9 and abs(x_dot) <= self._mode_limit[mode]
         if mode >= self._mode or forgotten:
             self._mode = mode
         r_g_ref = self.map.r_g_of(self._x_ref)

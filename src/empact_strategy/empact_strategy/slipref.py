@@ -22,7 +22,7 @@ with ν_c = ν_opt / 3 (μ reaches 95 % of its maximum at the optimum slip) and 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -61,6 +61,8 @@ class SlipParams:
     """Lowest secondary actuation torque the reference may require [N·m] — thesis §7.2."""
     mu_max: float = 0.09
     """Peak traction coefficient of the default curve [-] — assumed: typical pushbelt value [9]."""
+    _optimum: Table = field(init=False, repr=False, compare=False)
+    _load: Table = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.ratios[0] < self.ratios[1] < self.ratios[2]:
@@ -73,10 +75,17 @@ class SlipParams:
             raise ParameterError("slip.load_fraction", self.load_fraction, "must rise within [0, 1]")
         if self.T_ms_min <= 0.0 or not 0.0 < self.mu_max < 0.5:
             raise ParameterError("slip.T_ms_min/mu_max", (self.T_ms_min, self.mu_max), "must be > 0 (μ_max < 0.5)")
+        # the tables, built once (the strategy evaluates them every sample)
+        object.__setattr__(self, "_optimum", Table(self.ratios, self.nu_opt))
+        object.__setattr__(self, "_load", Table(self.load_Nm, self.load_fraction))
 
     def optimum(self, r_g: float) -> float:
         """ν_opt(r_g), linear between the LOW, MED and OD values, held outside [-]."""
-        return Table(self.ratios, self.nu_opt)(float(r_g))
+        return self._optimum(float(r_g))
+
+    def load_fraction_at(self, T_p: float) -> float:
+        """ν_table / ν_opt at |T_p| [N·m], linear in ``load_Nm``, held outside [-]."""
+        return self._load(abs(T_p))
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,17 +115,29 @@ class PlantTraction:
 
     params: Any
     """:class:`empact_plant.traction.TractionParams`."""
+    _tables: tuple[Table, Table, Table] = field(init=False, repr=False, compare=False)
+    _last: list[Any] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        tp = self.params
+        nodes = tp.r_g_nodes
+        object.__setattr__(self, "_tables", (Table(nodes, tp.mu_max), Table(nodes, tp.nu_peak), Table(nodes, tp.shape)))
+        object.__setattr__(self, "_last", [None, None])  # [r_g, curve] of the last call (r_g repeats at a steady ratio)
 
     def _curve(self, r_g: float) -> tuple[float, float, float]:
         """(μ_max, C, B) at r_g: the plant's curve μ = μ_max sin(C arctan(B ν)), B = tan(π/2C)/ν_peak,
         parameters linear in r_g between its nodes (``empact_plant.traction.curve_parameters``;
         the test compares this scalar copy with the plant's functions)."""
-        tp = self.params
-        nodes = tp.r_g_nodes
-        mu_max = Table(nodes, tp.mu_max)(r_g)
-        nu_pk = Table(nodes, tp.nu_peak)(r_g)
-        C = Table(nodes, tp.shape)(r_g)
-        return mu_max, C, math.tan(math.pi / (2.0 * C)) / nu_pk
+        last = self._last
+        if r_g == last[0]:
+            return last[1]  # type: ignore[no-any-return]
+        t_mu, t_nu, t_C = self._tables
+        mu_max = t_mu(r_g)
+        nu_pk = t_nu(r_g)
+        C = t_C(r_g)
+        curve = (mu_max, C, math.tan(math.pi / (2.0 * C)) / nu_pk)
+        last[0], last[1] = r_g, curve
+        return curve
 
     def mu(self, nu: float, r_g: float) -> float:
         """μ(ν, r_g) [-] of the plant model."""
@@ -149,7 +170,7 @@ class SlipReference:
     def table(self, r_g: float, T_p: float) -> float:
         """Tabulated slip reference before the floor [-] (LOW/MED/OD tables, linear in r_g and |T_p|)."""
         p = self.params
-        return p.optimum(r_g) * Table(p.load_Nm, p.load_fraction)(abs(T_p))
+        return p.optimum(r_g) * p.load_fraction_at(T_p)
 
     def floor_limit(self, r_g: float, T_p: float) -> float:
         """Largest slip with F_s ≥ F_s,min at this load: μ⁻¹(|T_p| cos β / (2 R_p F_s,min)) [-]."""
