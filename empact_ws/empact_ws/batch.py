@@ -263,9 +263,8 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     RunLog holds exactly the messages the graph would record (references and motor commands at the
     source's rate), so a batch run and a recorded graph run compare one to one.
     """
-    from empact_msgs_py.lockstep import is_due, period_ns
+    from empact_msgs_py.lockstep import period_ns
     from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
-    from empact_plant.model import PlantCommand
     from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
     prep = prepare_case(params, case, seed=seed)
@@ -287,12 +286,12 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     truth_values = plant.truth_values()  # the ground truth is only recorded: no GroundTruth per step
     # the command adders are made after the first source answer: the RunLog keeps the topics' first-message order
     add_c1 = add_c2 = add_c3 = None
-    update, step, done, answer = controller.update, plant.step_values, source.done, outputs.answer
+    update, step, done, answer = controller.update, plant.step_fields, source.done, outputs.answer
     k = 0
     while k < n_max and not done(meas.stamp_ns):
         add_meas(meas)
         add_truth(meas.stamp_ns, truth_values)
-        if is_due(meas.stamp_ns, src_period):
+        if meas.stamp_ns % src_period == 0:  # lockstep.is_due, inlined
             for key, value in answer(meas).items():
                 last[key] = value
                 rec.add(OUTPUT_TOPICS[key], value)
@@ -305,8 +304,8 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
         add_c1(c1)
         add_c2(c2)
         add_c3(c3)
-        meas, truth_values = step(PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2,
-                                        tc_lock=tc.lock, p1=dist.p1, p2=dist.p2, T_load=dist.T_load))
+        # the fields of PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, ...), no object per step
+        meas, truth_values = step(c1.T, c2.T + c3.T, motor.T_S1, motor.T_S2, tc.lock, dist.p1, dist.p2, dist.T_load)
         k += 1
         if bar is not None and k % 250 == 0:
             bar.update(250)

@@ -45,6 +45,8 @@ def plant_traction(params: PlantParams) -> TractionCurve:
     if tp is None:
         raise ConfigError("traction", params.name, "the parameter set has no traction section")
 
+    curve_mu, curve_nu, curve_C = (table(tp.r_g_nodes, tp.mu_max), table(tp.r_g_nodes, tp.nu_peak),
+                                   table(tp.r_g_nodes, tp.shape))
     last: list[Any] = [None, 0.0, 0.0, 0.0]  # r_g and its curve (μ_max, C, B): r_g repeats at a steady ratio
 
     def mu(nu: float, r_g: float) -> float:
@@ -52,7 +54,8 @@ def plant_traction(params: PlantParams) -> TractionCurve:
             return float(traction.traction(tp, nu, r_g))
         # traction.traction for floats, operation for operation (the same numpy ufuncs on the same doubles)
         if r_g != last[0]:
-            mu_max, nu_pk, C = traction.curve_parameters(tp, r_g)
+            # traction.curve_parameters: np.interp on the nodes, bit for bit (_interp)
+            mu_max, nu_pk, C = curve_mu(r_g), curve_nu(r_g), curve_C(r_g)
             last[:] = [r_g, mu_max, C, float(np.tan(np.pi / (2.0 * np.asarray(C))) / nu_pk)]
         _, mu_max, C, B = last
         return float(mu_max * np.sin(C * np.arctan(B * nu)))

@@ -47,8 +47,13 @@ class Watchdog:
 
     def observe(self, stamp_ns: int, now_ns: int | None = None) -> bool:
         """Register a measurement stamped ``stamp_ns`` answered at ``now_ns``; ``True`` if healthy."""
-        now = stamp_ns if now_ns is None else now_ns
         last = self.last_stamp_ns
+        if now_ns is None and not self.tripped and last is not None and \
+                last < stamp_ns <= last + self.max_periods * self.period_ns:
+            # the lockstep case (answered at its own stamp, the next sample within the limit): healthy
+            self.last_stamp_ns = stamp_ns
+            return True
+        now = stamp_ns if now_ns is None else now_ns
         fresh = last is None or stamp_ns > last
         age = now - stamp_ns
         if age > self.limit_ns:

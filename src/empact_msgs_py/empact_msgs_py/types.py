@@ -28,8 +28,10 @@ cores can use them as their I/O types.
 
 from __future__ import annotations
 
+import inspect
 import math
 import operator
+import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
@@ -111,15 +113,29 @@ def unchecked(cls: type[_T], stamp_ns: int, values: Sequence[Any]) -> _T:
 _SETTERS: dict[type, Callable[[int, Sequence[Any]], Any]] = {}
 
 
+def _field_setter(cls: type, name: str) -> Callable[[Any, Any], None]:
+    """Setter of one field that bypasses a frozen class's ``__setattr__``: the slot's own descriptor."""
+    slot = inspect.getattr_static(cls, name, None)
+    if type(slot) is types.MemberDescriptorType:
+        return slot.__set__  # type: ignore[no-any-return]
+
+    def set_field(obj: Any, value: Any) -> None:
+        object.__setattr__(obj, name, value)
+
+    return set_field
+
+
 def _make_setter(cls: type) -> Callable[[int, Sequence[Any]], Any]:
     names = [f.name for f in fields(cls)]
-    body = ["def build(stamp_ns, values):", "    obj = new(cls)", "    set_(obj, 'stamp_ns', stamp_ns)"]
+    # each field's slot descriptor sets it directly (what object.__setattr__ finds by name each time)
+    setters = {n: _field_setter(cls, n) for n in names}
+    body = ["def build(stamp_ns, values):", "    obj = new(cls)", "    set_stamp_ns(obj, stamp_ns)"]
     rest = [n for n in names if n != "stamp_ns"]
     if rest:
         body.append(f"    ({', '.join(f'v{i}' for i in range(len(rest)))},) = values")
-        body += [f"    set_(obj, {n!r}, v{i})" for i, n in enumerate(rest)]
+        body += [f"    set_{n}(obj, v{i})" for i, n in enumerate(rest)]
     body.append("    return obj")
-    scope: dict[str, Any] = {"new": object.__new__, "set_": object.__setattr__, "cls": cls}
+    scope: dict[str, Any] = {"new": object.__new__, "cls": cls, **{f"set_{n}": f for n, f in setters.items()}}
     exec("\n".join(body), scope)
     setter: Callable[[int, Sequence[Any]], Any] = scope["build"]
     _SETTERS[cls] = setter

@@ -236,35 +236,52 @@ class Plant:
 
     # ------------------------------------------------------------------------------------------
     def _sanitize(self, cmd: PlantCommand) -> tuple[float, float, float, float, bool]:
+        return self._sanitize_fields(cmd.T_mp, cmd.T_ms, cmd.T_S1, cmd.T_S2, cmd.tc_lock, cmd.p1, cmd.p2, cmd.T_load)
+
+    def _sanitize_fields(self, cmd_T_mp: float, cmd_T_ms: float, cmd_T_S1: float, cmd_T_S2: float, cmd_tc_lock: bool,
+                         cmd_p1: float, cmd_p2: float, cmd_T_load: float) -> tuple[float, float, float, float, bool]:
         # The held values are the last accepted ones; the previous PlantCommand object is kept as its
         # field tuple (p1, p2, T_load of a held command are 0.0), no object per step.
         isfinite = math.isfinite
+        if type(cmd_T_mp) is float and type(cmd_T_ms) is float and type(cmd_T_S1) is float and \
+                type(cmd_T_S2) is float and type(cmd_p1) is float and type(cmd_p2) is float and \
+                type(cmd_T_load) is float:
+            T_mp, T_ms, T_S2 = cmd_T_mp + cmd_p1, cmd_T_ms + cmd_p2, cmd_T_S2 + cmd_T_load
+            if isfinite(T_mp + T_ms + cmd_T_S1 + T_S2):
+                # all four finite (a sum with a NaN or an infinity is not), and so p1, p2, T_load: the
+                # checks below would accept each as it is
+                return self._saturate(T_mp, T_ms, cmd_T_S1, T_S2, bool(cmd_tc_lock))
         l_mp, l_ms, l_s1, l_s2, l_p1, l_p2, l_load = self._last_fields
-        v = cmd.T_mp + cmd.p1 if isfinite(cmd.p1) else math.nan
+        v = cmd_T_mp + cmd_p1 if isfinite(cmd_p1) else math.nan
         if isinstance(v, (int, float)) and isfinite(v):
             T_mp = float(v)
         else:
             self.counters["non_finite_T_mp"] += 1
             T_mp = l_mp + l_p1
-        v = cmd.T_ms + cmd.p2 if isfinite(cmd.p2) else math.nan
+        v = cmd_T_ms + cmd_p2 if isfinite(cmd_p2) else math.nan
         if isinstance(v, (int, float)) and isfinite(v):
             T_ms = float(v)
         else:
             self.counters["non_finite_T_ms"] += 1
             T_ms = l_ms + l_p2
-        v = cmd.T_S1
+        v = cmd_T_S1
         if isinstance(v, (int, float)) and isfinite(v):
             T_S1 = float(v)
         else:
             self.counters["non_finite_T_S1"] += 1
             T_S1 = l_s1
-        v = cmd.T_S2 + cmd.T_load if isfinite(cmd.T_load) else math.nan
+        v = cmd_T_S2 + cmd_T_load if isfinite(cmd_T_load) else math.nan
         if isinstance(v, (int, float)) and isfinite(v):
             T_S2 = float(v)
         else:
             self.counters["non_finite_T_S2"] += 1
             T_S2 = l_s2 + l_load
-        tc_lock = bool(cmd.tc_lock)
+        return self._saturate(T_mp, T_ms, T_S1, T_S2, bool(cmd_tc_lock))
+
+    def _saturate(self, T_mp: float, T_ms: float, T_S1: float, T_S2: float, tc_lock: bool
+                  ) -> tuple[float, float, float, float, bool]:
+        """Hold the accepted (finite) values for the next non-finite one, then saturate the servo and
+        load-motor torques at their limits (counted)."""
         self._last_fields = (T_mp, T_ms, T_S1, T_S2, 0.0, 0.0, 0.0)
         p = self.params
         if abs(T_mp) > p.servo_p.T_max:
@@ -341,6 +358,13 @@ class Plant:
         """:meth:`step` with the ground truth as its field values (:meth:`truth_values`), no object built
         (for a recorder that takes the values alone)."""
         self.step_arrays(*self._sanitize(cmd))
+        return unchecked(Measurement, self.t_ns, self._meas.tolist()), self.truth_values()
+
+    def step_fields(self, T_mp: float, T_ms: float, T_S1: float, T_S2: float, tc_lock: bool = True, p1: float = 0.0,
+                    p2: float = 0.0, T_load: float = 0.0) -> tuple[Measurement, list[float]]:
+        """:meth:`step_values` for a command given by its fields (those of :class:`PlantCommand`), no
+        command object built (the batch runner's loop)."""
+        self.step_arrays(*self._sanitize_fields(T_mp, T_ms, T_S1, T_S2, tc_lock, p1, p2, T_load))
         return unchecked(Measurement, self.t_ns, self._meas.tolist()), self.truth_values()
 
     def truth_values(self) -> list[float]:
