@@ -1,0 +1,82 @@
+"""The SPEC §9 rows of issue 4 on the whole shipped scenarios, with the issue's tolerances.
+
+Rows the simulated rig does not meet are strict xfails carrying the figures measured on 2026-12-16
+(`empact batch <name> --json`), so a change that meets them shows up as an XPASS to be promoted.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from empact_plant.params import load_params
+from empact_ws.batch import load_scenario, run_case, summarize
+
+P = load_params("rig-p2")
+AMPLIFIERS_W = 2 * P.servo_p.amp_loss if P.servo_p.amp_loss == P.servo_s.amp_loss else None
+
+
+def _scenario(name: str) -> dict[str, dict[str, Any]]:
+    sc = load_scenario(name)
+    out = {}
+    for case in sc["cases"]:
+        log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
+        out[case["name"]] = summarize(log, P, src.phases())
+    return out
+
+
+@pytest.fixture(scope="module")
+def disturbance() -> dict[str, dict[str, Any]]:
+    return _scenario("disturbance")
+
+
+def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
+    return next(p for p in summary["phases"] if p["label"] == label)
+
+
+@pytest.mark.slow
+def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
+    for case, s in disturbance.items():  # measured 0.103 / 0.087 / 0.128 s at r_g 0.5 / 1 / 2
+        assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured −100 N·m pulse peaks 29.4 / 10.4 / 9.7 % at r_g 0.5 / 1 / 2 "
+                   "(issue: ≤ 10 %; thesis ≤ 8 % / 5 %): the slip reference sits at 95–98 % of the plant's "
+                   "traction peak, so the pulse crosses the peak before K3 acts; at r_g 0.5 the rig's "
+                   "17 N·m input holds K3's integrator (|T_ICE| < 20 N·m) and only the safety floor clamps")
+def test_minus_100_pulse_peak_at_most_10pct(disturbance: dict[str, dict[str, Any]]) -> None:
+    for case, s in disturbance.items():
+        assert _phase(s, "pulse-100")["slip_peak"] <= 0.10, case
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.7 / 6.9 / 6.0 %, step 10.8 / 7.1 / "
+                   "5.9 % at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after "
+                   "never / 0.66 / 1.19 s (pulse, ≤ 0.5 s) and 0.43 / 0.44 / 1.82 s (step, ≤ 0.2 s)")
+def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[str, Any]]) -> None:
+    for case, s in disturbance.items():
+        pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
+        assert 0.01 <= pulse["slip_peak"] <= 0.04, case
+        assert 0.01 <= step["slip_peak"] <= 0.04, case
+        assert pulse["time_back_0p5pct_s"] <= 0.5, case
+        assert step["time_back_0p5pct_s"] <= 0.2, case
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured max |e_θmp| 1.61 rad on the +4 mm/s upshift (thesis < 1 rad)")
+def test_shift_ratio_error_below_1_rad() -> None:
+    s = _scenario("shift")["shift"]
+    assert s["max_abs_e_theta_mp_rad"] < 1.0
+
+
+@pytest.mark.slow
+def test_shift_rig_ratio_error_and_servo_power() -> None:
+    """§6.4.2: |e_θmp| < 2 rad (measured 1.00); servo power < 20 W stationary (measured 50.9 W with the two
+    amplifiers' 2 × 25 W, i.e. 0.9 W in the servos) and ≤ 500 W while shifting (measured peak 266 W)."""
+    s = _scenario("shift-rig")["shift-rig"]
+    assert s["max_abs_e_theta_mp_rad"] < 2.0
+    assert AMPLIFIERS_W is not None
+    assert s["P_servo_stationary_W"] - AMPLIFIERS_W < 20.0
+    assert s["P_servo_peak_W"] <= 500.0
