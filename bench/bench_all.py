@@ -81,6 +81,7 @@ def bench_batch(duration_s: float | None = None, scenario: str = "ftp72") -> dic
         case["duration_s"] = float(duration_s)
     params = load_params(sc["config"])
     seed = int(sc.get("seed") or 0)
+    run_case(params, {**case, "duration_s": 0.002}, seed=seed, progress=False)  # imports and JIT warm-up
     w0 = time.perf_counter()
     run_case(params, {**case, "duration_s": 0.002}, seed=seed, progress=False)  # setup alone (settle, tables)
     setup = time.perf_counter() - w0
