@@ -61,3 +61,25 @@ def test_bad_model_files_are_named(tmp_path: Path) -> None:
                              tmp_path / "mimo.yaml")
     with pytest.raises(ConfigError, match="must be a SISO controller"):
         k3_design(dataclasses.replace(ControllerConfig(), k3_model=str(mimo)))
+
+
+def test_a_higher_order_exported_controller_runs_in_the_component(tmp_path: Path) -> None:
+    """An order-6 K1 (above the numba kernel's orders 2–3) runs on the numpy path, in the batch runner's
+    ComponentController as in the nodes."""
+    from empact_control.component import ComponentController
+
+    s = control.tf("s")
+    k = control.ss(0.2 * (s / 30 + 1) ** 2 / (s * (s / 200 + 1) * (s / 300 + 1) * (s / 400 + 1) * (s / 500 + 1)
+                                               * (s / 600 + 1)))
+    assert k.nstates == 6
+    path = export_controller(k, tmp_path / "k1.yaml")
+    cfg = dataclasses.replace(ControllerConfig(), k1_model=str(path))
+    c = ComponentController(load_params("rig-p2"), cfg)
+    assert not c.k1.ctrl._fast
+    from test_control_component import _meas, _refs
+
+    c.reset()
+    c.preset(0.0, 0.2)
+    u = [c.update(_meas(i * 1_000_000), _refs(i * 1_000_000, theta_mp_ref=0.1))[0].T for i in range(50)]
+    assert all(np.isfinite(u))
+    assert u[-1] > 0.0  # a positive ratio error asks for positive primary torque

@@ -141,7 +141,8 @@ class DiscreteController:
         # Orders 2 and 3 run on scalars in the numba kernel, bit-identical to the numpy products
         # (:mod:`empact_control._kernel`); the state then lives in the packed vector ``_s``.
         self._fast = self._n in (2, 3)
-        self._p = _kernel.pack(self._A, self._B, self._C, realization.D, realization.k_i, realization.T_w)
+        self._p = (_kernel.pack(self._A, self._B, self._C, realization.D, realization.k_i, realization.T_w)
+                   if self._fast else np.zeros(0))  # the kernel's packed layout holds orders up to 3
         self._s = np.zeros(_kernel.S_LEN)
         self._x = np.zeros(self._n)
         self._x_i = 0.0
