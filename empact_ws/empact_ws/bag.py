@@ -42,6 +42,7 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, W
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.typesys import Stores, get_typestore
 
+from empact_msgs_py import cdr
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.topics import TOPICS, QosKind, TopicSpec
 from empact_msgs_py.types import Diagnostics, JointGroup, SignalGroup, _Base
@@ -108,42 +109,9 @@ def serialize(obj: _Base) -> bytes:
     if not isinstance(obj, (JointGroup, SignalGroup)):
         raise TypeError(f"{type(obj).__name__} has no carrier")
     names, pos, vel, eff = obj.to_arrays()
-    return joint_state_cdr(obj.stamp_ns, names, pos, vel, eff)
+    return cdr.encode_joint_state(obj.stamp_ns, names, pos, vel, eff)
 
 
-_CDR_LE = b"\x00\x01\x00\x00"
-"""Encapsulation header of little-endian plain CDR (XCDR1), what ROS 2 publishers send."""
-
-
-def joint_state_cdr(stamp_ns: int, names: Sequence[str], position: Sequence[float], velocity: Sequence[float],
-                    effort: Sequence[float]) -> bytes:
-    """CDR bytes of a ``sensor_msgs/JointState`` with an empty frame_id, built directly (rosbags'
-    generic serializer gives the same bytes ~20× slower; tests/ws/test_ws_bag.py checks both agree).
-
-    Layout after the 4-byte encapsulation header, alignment relative to it: stamp (int32 sec, uint32
-    nanosec), frame_id (uint32 length 1, NUL), name (uint32 count; per string: align 4, uint32 length
-    incl. NUL, bytes, NUL), then position, velocity, effort (align 4, uint32 count; align 8 if non-empty,
-    float64 values).
-    """
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    out = bytearray(_CDR_LE)
-    out += struct.pack("<iII", sec, nanosec, 1)
-    out += b"\x00"
-    out += bytes(-(len(out) - 4) % 4)
-    out += struct.pack("<I", len(names))
-    for name in names:
-        raw = name.encode()
-        out += bytes(-(len(out) - 4) % 4)
-        out += struct.pack("<I", len(raw) + 1)
-        out += raw
-        out += b"\x00"
-    for column in (position, velocity, effort):
-        out += bytes(-(len(out) - 4) % 4)
-        out += struct.pack("<I", len(column))
-        if len(column):
-            out += bytes(-(len(out) - 4) % 8)
-            out += struct.pack(f"<{len(column)}d", *column)
-    return bytes(out)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -100,3 +100,18 @@ def test_raw_cdr_parse_equals_deserialize_then_from_msg(cls: typing.Any) -> None
         assert ros.from_cdr(cls, data) == obj
 
     check()
+
+
+def test_header_stamp_and_due_parse_from_raw_bytes() -> None:
+    """cdr.header_stamp_ns reads the stamp of any little-endian carrier; ros.due_from_cdr parses only due samples."""
+    from rclpy.serialization import serialize_message
+
+    from empact_msgs_py import cdr
+
+    cmd = m.TcCommand(stamp_ns=30_000_000, lock=True)
+    data = serialize_message(cmd.to_msg())
+    assert cdr.header_stamp_ns(data) == 30_000_000
+    assert cdr.header_stamp_ns(b"\x01\x00" + data[2:]) is None  # big-endian encapsulation: not read
+    assert cdr.header_stamp_ns(data[:8]) is None
+    assert ros.due_from_cdr(m.TcCommand, data, 10_000_000) == cmd
+    assert ros.due_from_cdr(m.TcCommand, data, 20_000_000) is None

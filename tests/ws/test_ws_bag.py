@@ -274,15 +274,16 @@ def test_write_runlog_round_trip(tmp_path: Path) -> None:
 
 
 def test_direct_joint_state_cdr_equals_the_generic_serializers() -> None:
-    """bag.joint_state_cdr (the fast path of serialize) gives rosbags' bytes, and rclpy reads them back
+    """cdr.encode_joint_state (the fast path of bag.serialize) gives rosbags' bytes, and rclpy reads them back
     (rclpy's own bytes differ only in padding it leaves uninitialized)."""
     from hypothesis import given, settings
     from hypothesis import strategies as st
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
+    from empact_msgs_py.cdr import encode_joint_state as joint_state_cdr
     from empact_msgs_py.ros import stamp_to_ns
-    from empact_ws.bag import TYPESTORE, joint_state_cdr
+    from empact_ws.bag import TYPESTORE
 
     floats = st.lists(st.floats(allow_nan=False, width=64), max_size=8)
 

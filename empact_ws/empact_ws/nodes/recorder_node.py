@@ -13,7 +13,6 @@ payload bytes, file size. On close it logs the same per-topic table.
 from __future__ import annotations
 
 import importlib
-import struct
 import sys
 from collections.abc import Sequence
 from datetime import UTC, datetime
@@ -26,15 +25,13 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from empact_msgs_py import ros
+from empact_msgs_py.cdr import header_stamp_ns
 from empact_msgs_py.topics import TOPICS, QosKind, spec_for_topic
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
 from empact_ws.errors import ConfigError
 
 __all__ = ["RecorderNode", "main"]
-
-_STAMP = struct.Struct("<iI")
-
 
 def _message_class(msgtype: str) -> Any:
     """The rclpy message class of ``pkg/msg/Type``."""
@@ -117,9 +114,11 @@ class RecorderNode(Node):
         write = self._bag.write
         if _has_header(msgtype):
             def on_message(data: bytes) -> None:
-                sec, nanosec = _STAMP.unpack_from(data, 4)
-                stamp = sec * 1_000_000_000 + nanosec
-                self._last_stamp_ns = max(self._last_stamp_ns, stamp)
+                stamp = header_stamp_ns(data)
+                if stamp is None:  # not little-endian CDR: log it at receive time
+                    stamp = self.get_clock().now().nanoseconds
+                else:
+                    self._last_stamp_ns = max(self._last_stamp_ns, stamp)
                 write(topic, data, stamp)
         else:
             def on_message(data: bytes) -> None:

@@ -12,16 +12,11 @@ the plant's topics.
 
 from __future__ import annotations
 
-import struct
-from typing import Any
-
 from rclpy.context import Context
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import JointState
 
 from empact_msgs_py import ros
-from empact_msgs_py.lockstep import is_due, period_ns
+from empact_msgs_py.lockstep import period_ns
 from empact_msgs_py.types import Measurement
 from empact_ws.errors import ScenarioError
 from empact_ws.protocols import Source
@@ -29,8 +24,6 @@ from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["SourceNode", "main", "make_node"]
 
-_STAMP = struct.Struct("<iI")
-"""header.stamp (sec, nanosec) of a ``JointState`` in little-endian CDR: right after the 4-byte encapsulation."""
 
 
 class SourceNode(Node):
@@ -42,23 +35,14 @@ class SourceNode(Node):
         self.outputs = SourceOutputs(source, tc_lock_initial=tc_lock_initial)
         self.period_ns = period_ns(source.rate_hz, control_period_ns)
         self.pubs = {name: ros.create_publisher(self, topic) for name, topic in OUTPUT_TOPICS.items()}
-        # Raw: the source is due at its own rate (100 Hz for a drive cycle), so the stamp is read from the
-        # CDR header and the 1 kHz measurement is deserialized only on the samples it answers.
+        # Raw: a source due at 100 Hz parses the 1 kHz measurement only on the samples it answers.
         ros.create_subscription(self, "/empact/measurement", self._on_raw_measurement, raw=True)
         self.answered = 0
         self.finished = False
 
     def _on_raw_measurement(self, data: bytes) -> None:
-        if len(data) < 12 or data[1] != 1:  # not little-endian CDR (or truncated): parse it all
-            self._on_measurement(deserialize_message(data, JointState))
-            return
-        sec, nanosec = _STAMP.unpack_from(data, 4)
-        if is_due(sec * 1_000_000_000 + nanosec, self.period_ns):
-            self._on_measurement(deserialize_message(data, JointState))
-
-    def _on_measurement(self, msg: Any) -> None:
-        meas = Measurement.from_msg(msg)
-        if not is_due(meas.stamp_ns, self.period_ns):
+        meas = ros.due_from_cdr(Measurement, data, self.period_ns)
+        if meas is None:
             return
         for name, value in self.outputs.answer(meas).items():
             self.pubs[name].publish(value.to_msg())

@@ -6,7 +6,6 @@ This is the only module of :mod:`empact_msgs_py` that imports ROS message packag
 from __future__ import annotations
 
 import os
-import struct
 from array import array as _array
 from typing import Any, TypeVar
 
@@ -16,7 +15,9 @@ from diagnostic_msgs.msg import DiagnosticStatus as RosDiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from empact_msgs_py import cdr
 from empact_msgs_py.errors import MessageError
+from empact_msgs_py.lockstep import is_due
 from empact_msgs_py.topics import QosKind
 from empact_msgs_py.types import (
     DiagnosticLevel,
@@ -27,7 +28,8 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["carrier_type", "from_cdr", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns", "to_msg"]
+__all__ = ["carrier_type", "due_from_cdr", "from_cdr", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns",
+           "to_msg"]
 
 T = TypeVar("T", bound=_Base)
 _new = object.__new__
@@ -112,57 +114,6 @@ def from_msg(cls: type[T], msg: Any) -> T:
     )
 
 
-_U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<iI")
-
-
-def _joint_state_cdr(data: bytes) -> tuple[int, list[str], list[float], list[float], list[float]] | None:
-    """(stamp_ns, name, position, velocity, effort) of a little-endian CDR ``sensor_msgs/JointState``, or
-    ``None`` if ``data`` is anything else (then rclpy's deserializer decides what it is).
-
-    Layout (XCDR1, offsets aligned relative to the payload after the 4-byte encapsulation header):
-    header.stamp (int32 sec, uint32 nanosec), header.frame_id (uint32 length incl. NUL, bytes), then
-    name (uint32 count, per string: align 4, uint32 length incl. NUL, bytes), then position, velocity,
-    effort (align 4, uint32 count, align 8 if non-empty, count doubles).
-    """
-    if len(data) < 20 or data[0] != 0 or data[1] != 1:
-        return None
-    try:
-        sec, nanosec = _STAMP.unpack_from(data, 4)
-        (length,) = _U32.unpack_from(data, 12)
-        o = 16 + length
-        o += -(o - 4) % 4
-        (count,) = _U32.unpack_from(data, o)
-        o += 4
-        if count > len(data):
-            return None
-        names = []
-        for _ in range(count):
-            o += -(o - 4) % 4
-            (length,) = _U32.unpack_from(data, o)
-            end = o + 4 + length
-            if length < 1 or end > len(data) or data[end - 1] != 0:
-                return None
-            names.append(data[o + 4:end - 1].decode())
-            o = end
-        columns = []
-        for _ in range(3):
-            o += -(o - 4) % 4
-            (count,) = _U32.unpack_from(data, o)
-            o += 4
-            if count:
-                o += -(o - 4) % 8
-                if o + 8 * count > len(data):
-                    return None
-                columns.append(list(struct.unpack_from(f"<{count}d", data, o)))
-                o += 8 * count
-            else:
-                columns.append([])
-    except (struct.error, UnicodeDecodeError):
-        return None
-    return sec * 1_000_000_000 + nanosec, names, columns[0], columns[1], columns[2]
-
-
 _LAST_PARSED: dict[type, tuple[bytes, Any]] = {}
 """Per message class: (bytes, typed message) of the last :func:`from_cdr` that parsed through the fast path."""
 
@@ -180,7 +131,7 @@ def from_cdr(cls: type[T], data: bytes) -> T:
         last = _LAST_PARSED.get(cls)
         if last is not None and last[0] == data:
             return last[1]  # type: ignore[no-any-return]
-        parsed = _joint_state_cdr(data)
+        parsed = cdr.decode_joint_state(data)
         if parsed is not None:
             obj = cls.from_arrays(*parsed)
             _LAST_PARSED[cls] = (bytes(data), obj)
@@ -193,6 +144,17 @@ def from_cdr(cls: type[T], data: bytes) -> T:
         raise MessageError(cls.__name__, "<serialized>", f"{len(data)} bytes",
                            f"is not a serialized {carrier_type(cls).__name__} ({exc})") from None
     return from_msg(cls, msg)
+
+
+def due_from_cdr(cls: type[T], data: bytes, period_ns: int) -> T | None:
+    """The message in a raw subscription's bytes if its sample is due every ``period_ns``
+    (:func:`empact_msgs_py.lockstep.is_due`), else ``None``. The stamp is read from the CDR header first,
+    so a node answering every tenth 1 kHz sample parses only those (:func:`from_cdr`, its checks)."""
+    stamp = cdr.header_stamp_ns(data)
+    if stamp is not None and not is_due(stamp, period_ns):
+        return None
+    msg = from_cdr(cls, data)
+    return msg if is_due(msg.stamp_ns, period_ns) else None
 
 
 def _diagnostics_to_msg(obj: Diagnostics) -> DiagnosticArray:

@@ -1,38 +1,22 @@
-"""What the ``driver`` and ``strategy`` nodes share: the raw 1 kHz measurement and the cycle from ROS parameters."""
+"""What the ``driver`` and ``strategy`` nodes share: the node frame and the cycle from ROS parameters."""
 
 from __future__ import annotations
 
-import struct
+import time
 from typing import Any, TypeVar
 
+from rclpy.context import Context
 from rclpy.node import Node
 
 from empact_msgs_py import ros
-from empact_msgs_py.lockstep import is_due
-from empact_msgs_py.types import Measurement
+from empact_msgs_py.lockstep import period_ns
+from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_strategy.config import CycleConfig
 from empact_strategy.errors import ParameterError
 
-__all__ = ["core_from_parameters", "due_measurement"]
-
-_STAMP = struct.Struct("<iI")
-"""header.stamp (sec, nanosec) of a ``JointState`` in little-endian CDR: right after the 4-byte encapsulation."""
+__all__ = ["WAIT_WARN_S", "CycleNode", "core_from_parameters"]
 
 C = TypeVar("C")
-
-
-def due_measurement(data: bytes, period_ns: int) -> Measurement | None:
-    """The measurement in a raw subscription's bytes if its sample is due at ``period_ns``, else ``None``.
-
-    The stamp is read from the CDR header, so the 1 kHz measurement is parsed (:func:`empact_msgs_py.ros.from_cdr`,
-    the checks of ``from_msg``) only on the samples a 100 Hz node answers.
-    """
-    if len(data) >= 12 and data[1] == 1:  # little-endian CDR: the stamp without parsing the rest
-        sec, nanosec = _STAMP.unpack_from(data, 4)
-        if not is_due(sec * 1_000_000_000 + nanosec, period_ns):
-            return None
-    meas = ros.from_cdr(Measurement, data)
-    return meas if is_due(meas.stamp_ns, period_ns) else None
 
 
 def core_from_parameters(node: Node, cls: type[C]) -> C:
@@ -56,3 +40,63 @@ def core_from_parameters(node: Node, cls: type[C]) -> C:
                              f"scenario {scenario['name']} has cases {sorted(cases)}")
     params = load_params(config or scenario["config"])
     return cls(params, CycleConfig.from_config(params, case["source"]))  # type: ignore[call-arg]
+
+
+WAIT_WARN_S = 1.0
+"""A due measurement waiting longer than this for its partner message [s of wall time] is a WARN."""
+
+
+class CycleNode(Node):
+    """What the ``driver`` and ``strategy`` nodes share: a drive-cycle core answering the due 1 kHz
+    measurements (raw subscription, parsed only when due) once ``self.sync`` pairs them with the partner
+    message; counters and a once-a-second ``/diagnostics`` that warns while a due sample waits.
+
+    A subclass sets ``self.sync`` and its publishers, and implements :meth:`publish_answer`,
+    :meth:`diagnostic_values` and :attr:`WAITING`.
+    """
+
+    WAITING = ""
+    """The WARN message while a due sample waits for its partner."""
+
+    def __init__(self, name: str, context: Context | None, core: Any, core_cls: type,
+                 control_period_ns: int) -> None:
+        super().__init__(name, context=context)
+        self.core = core if core is not None else core_from_parameters(self, core_cls)
+        self.period_ns = period_ns(self.core.rate_hz, control_period_ns)
+        self.sync: Any = None
+        self.pub_diag = ros.create_publisher(self, "/diagnostics")
+        ros.create_subscription(self, "/empact/measurement", self._on_raw_measurement, raw=True)
+        self.answered = 0
+        self.finished = False
+        self._last_stamp = -1
+        self._waiting_since: float | None = None
+        self.create_timer(1.0, self._publish_diagnostics)
+
+    def publish_answer(self, meas: Measurement, partner: Any) -> None:
+        """Run the core on one ready sample and publish its messages."""
+        raise NotImplementedError
+
+    def diagnostic_values(self) -> dict[str, str]:
+        """The node's own ``/diagnostics`` values."""
+        raise NotImplementedError
+
+    def _on_raw_measurement(self, data: bytes) -> None:
+        meas = ros.due_from_cdr(Measurement, data, self.period_ns)
+        if meas is not None:
+            self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
+
+    def _answer(self, ready: list[tuple[Measurement, Any]]) -> None:
+        for meas, partner in ready:
+            self.publish_answer(meas, partner)
+            self.answered += 1
+            self._last_stamp = meas.stamp_ns
+        self._waiting_since = (self._waiting_since or time.monotonic()) if self.sync.pending() else None
+
+    def _publish_diagnostics(self) -> None:
+        values = self.diagnostic_values()
+        values.update(answered=str(self.answered), waiting=str(self.sync.pending()))
+        level, message = DiagnosticLevel.OK, "ok"
+        if self._waiting_since is not None and time.monotonic() - self._waiting_since > WAIT_WARN_S:
+            level, message = DiagnosticLevel.WARN, self.WAITING
+        status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
+        self.pub_diag.publish(Diagnostics(stamp_ns=max(self._last_stamp, 0), status=(status,)).to_msg())

@@ -1,0 +1,99 @@
+"""Little-endian plain CDR (XCDR1) of the graph's ``sensor_msgs/JointState`` carrier, without ROS.
+
+The one place that knows the byte layout: the raw subscriptions read the stamp (:func:`header_stamp_ns`)
+and parse the message (:func:`decode_joint_state`, behind :func:`empact_msgs_py.ros.from_cdr`), and the
+batch runner's bags are written from it (:func:`encode_joint_state`, behind ``empact_ws.bag.serialize``).
+
+Layout after the 4-byte encapsulation header, alignment relative to it: header.stamp (int32 sec, uint32
+nanosec), header.frame_id (uint32 length incl. NUL, bytes), name (uint32 count; per string: align 4,
+uint32 length incl. NUL, bytes), then position, velocity, effort (align 4, uint32 count; align 8 if
+non-empty, float64 values).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+
+__all__ = ["decode_joint_state", "encode_joint_state", "header_stamp_ns"]
+
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+_CDR_LE = b"\x00\x01\x00\x00"
+"""Encapsulation header of little-endian plain CDR (XCDR1), what ROS 2 publishers send."""
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """``header.stamp`` [ns] of a little-endian CDR message with a ``std_msgs/Header`` first, read without
+    parsing the rest; ``None`` if ``data`` is not little-endian CDR (or too short to hold a stamp)."""
+    if len(data) < 12 or data[0] != 0 or data[1] != 1:
+        return None
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return int(sec * 1_000_000_000 + nanosec)
+
+
+def decode_joint_state(data: bytes) -> tuple[int, list[str], list[float], list[float], list[float]] | None:
+    """(stamp_ns, name, position, velocity, effort) of a little-endian CDR ``sensor_msgs/JointState``, or
+    ``None`` if ``data`` is anything else (then rclpy's deserializer decides what it is)."""
+    if len(data) < 20 or data[0] != 0 or data[1] != 1:
+        return None
+    try:
+        sec, nanosec = _STAMP.unpack_from(data, 4)
+        (length,) = _U32.unpack_from(data, 12)
+        o = 16 + length
+        o += -(o - 4) % 4
+        (count,) = _U32.unpack_from(data, o)
+        o += 4
+        if count > len(data):
+            return None
+        names = []
+        for _ in range(count):
+            o += -(o - 4) % 4
+            (length,) = _U32.unpack_from(data, o)
+            end = o + 4 + length
+            if length < 1 or end > len(data) or data[end - 1] != 0:
+                return None
+            names.append(data[o + 4:end - 1].decode())
+            o = end
+        columns = []
+        for _ in range(3):
+            o += -(o - 4) % 4
+            (count,) = _U32.unpack_from(data, o)
+            o += 4
+            if count:
+                o += -(o - 4) % 8
+                if o + 8 * count > len(data):
+                    return None
+                columns.append(list(struct.unpack_from(f"<{count}d", data, o)))
+                o += 8 * count
+            else:
+                columns.append([])
+    except (struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nanosec, names, columns[0], columns[1], columns[2]
+
+
+def encode_joint_state(stamp_ns: int, names: Sequence[str], position: Sequence[float],
+                       velocity: Sequence[float], effort: Sequence[float]) -> bytes:
+    """CDR bytes of a ``sensor_msgs/JointState`` with an empty frame_id: rosbags' generic serializer's
+    bytes, 2× faster (tests/ws/test_ws_bag.py checks both agree; rclpy's own differ only in the padding
+    it leaves uninitialized)."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    out = bytearray(_CDR_LE)
+    out += struct.pack("<iII", sec, nanosec, 1)  # stamp, frame_id length 1 (the NUL alone)
+    out += b"\x00"
+    out += bytes(-(len(out) - 4) % 4)
+    out += struct.pack("<I", len(names))
+    for name in names:
+        raw = name.encode()
+        out += bytes(-(len(out) - 4) % 4)
+        out += struct.pack("<I", len(raw) + 1)
+        out += raw
+        out += b"\x00"
+    for column in (position, velocity, effort):
+        out += bytes(-(len(out) - 4) % 4)
+        out += struct.pack("<I", len(column))
+        if len(column):
+            out += bytes(-(len(out) - 4) % 8)
+            out += struct.pack(f"<{len(column)}d", *column)
+    return bytes(out)
