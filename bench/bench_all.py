@@ -11,8 +11,9 @@ In order (each can be skipped or shortened):
    source and recorder on the lean executor in one process, bag written): real-time factor of the whole
    run (bring-up included) and of the stepping alone (first to last sample), its mean tick, and the ratio
    graph tick / floor tick; ``--graph-full`` adds the whole cycle;
-5. free-run: a 1 kHz steady-clock timer under the lean executor (``bench_freerun.py``), achieved period
-   p50 / p99 / max and p99 period error over ``--freerun-duration`` s (default 60).
+5. free-run: a 1 kHz steady-clock timer under the lean executor with ``empact run --realtime``'s busy-wait
+   margin, publishing the graph's messages (``bench_freerun.py``): period p50 / p99 / max and p99 period
+   error over ``--freerun-duration`` s (default 60), beside a bare sleep loop's (the machine's floor).
 
 Prints a table with the targets and one JSON line (``--json-only`` prints just the JSON line).
 
@@ -144,10 +145,18 @@ def bench_graph(duration_s: float, scenario: str = "ftp72") -> dict[str, float]:
 
 
 def bench_freerun(duration_s: float = 60.0) -> dict[str, float]:
-    """Free-run 1 kHz timer under the lean executor: period p50/p99/max, p99 error [ms]."""
-    from bench_freerun import run, summarize
+    """Free-run 1 kHz timer under the lean executor with ``empact run --realtime``'s busy-wait margin,
+    publishing the graph's per-tick messages: period p50/p99/max, p99 error [ms]; and the same figures of
+    a bare sleep loop (the machine's floor) as ``floor_*``."""
+    from bench_freerun import run, sleep_floor, summarize
 
-    return summarize(run(duration_s, executor_kind="lean", graph=False, domain_id=_domain()))
+    from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
+
+    out = summarize(run(duration_s, executor_kind="lean", graph=True, domain_id=_domain(),
+                        timer_spin_us=FREE_RUN_TIMER_SPIN_US))
+    out["timer_spin_us"] = FREE_RUN_TIMER_SPIN_US
+    out.update({f"floor_{k}": v for k, v in summarize(sleep_floor(duration_s)).items()})
+    return out
 
 
 def _row(name: str, value: str, target: str, ok: bool | None) -> str:
@@ -234,6 +243,7 @@ def main(argv: list[str] | None = None) -> int:
             print(_row("free-run 1 kHz period p50 / p99 / max",
                        f"{r['p50_ms']:.3f} / {r['p99_ms']:.3f} / {r['max_ms']:.2f} ms", "", None))
             print(_row("  p99 period error", f"{r['err_p99_ms']:.3f} ms", "≤ 0.2 ms", r["err_p99_ms"] <= 0.2))
+            print(_row("  floor (bare sleep loop) p99 error", f"{r['floor_err_p99_ms']:.3f} ms", "", None))
     print(json.dumps(out, default=float))
     return 0
 

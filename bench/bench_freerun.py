@@ -10,7 +10,10 @@ as the plant does in free-run (it uses the latest command and never waits for th
 ``--timerslack-us`` sets the thread's Linux timer slack (``prctl(PR_SET_TIMERSLACK)``, default 50 µs)
 before spinning: every timed wait may end late by up to the slack, so it bounds the jitter floor.
 
-    .venv/bin/python bench/bench_freerun.py [--duration 60] [--graph] [--timerslack-us 50] [--json]
+``--timer-spin-us`` is the lean executor's busy-wait margin (default: ``empact run --realtime``'s 600 µs):
+the wait blocks until that long before the deadline and polls the rest.
+
+    .venv/bin/python bench/bench_freerun.py [--duration 60] [--graph] [--timer-spin-us 600] [--json]
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_messaging import GraphPattern
 
 from empact_ws.executor import EXECUTOR_KINDS, make_executor
+from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
 
 __all__ = ["main", "run", "summarize"]
 
@@ -69,7 +73,8 @@ def sleep_floor(duration_s: float) -> list[int]:
     return stamps
 
 
-def run(duration_s: float, *, executor_kind: str, graph: bool, domain_id: int) -> list[int]:
+def run(duration_s: float, *, executor_kind: str, graph: bool, domain_id: int, timer_spin_us: float = 0.0
+        ) -> list[int]:
     """Spin a 1 kHz steady timer for ``duration_s``; return the callback times [ns]."""
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -77,7 +82,7 @@ def run(duration_s: float, *, executor_kind: str, graph: bool, domain_id: int) -
     node = Node("freerun", context=context)
     stamps: list[int] = []
     n_ticks = round(duration_s * 1e9 / PERIOD_NS)
-    executor = make_executor(executor_kind, context)
+    executor = make_executor(executor_kind, context, timer_spin_us=timer_spin_us)
 
     def tick() -> None:
         stamps.append(time.monotonic_ns())
@@ -125,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of free-run (default 60)")
     ap.add_argument("--executor", choices=EXECUTOR_KINDS, default="lean", help="executor kind (default lean)")
+    ap.add_argument("--timer-spin-us", type=float, default=None, metavar="US",
+                    help="lean executor's busy-wait margin before the timer is due (default: empact run "
+                    f"--realtime's {FREE_RUN_TIMER_SPIN_US:g} µs with the lean executor; 0 = block in rcl_wait)")
     ap.add_argument("--graph", action="store_true", help="publish the graph's per-tick messages each tick")
     ap.add_argument("--timerslack-us", type=float, default=None, help="set the timer slack [µs] first")
     ap.add_argument("--fifo", type=int, default=None, metavar="PRIO",
@@ -143,19 +151,23 @@ def main(argv: list[str] | None = None) -> int:
         set_timerslack(round(args.timerslack_us * 1e3))
     if args.fifo is not None:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.fifo))
+    spin_us = args.timer_spin_us
+    if spin_us is None:
+        spin_us = FREE_RUN_TIMER_SPIN_US if args.executor == "lean" else 0.0
     results: dict[str, dict[str, float]] = {}
     results[args.executor] = summarize(run(args.duration, executor_kind=args.executor, graph=args.graph,
-                                           domain_id=domain))
+                                           domain_id=domain, timer_spin_us=spin_us))
     if not args.no_floor:
         results["sleep-floor"] = summarize(sleep_floor(args.duration))
-    settings = {"executor": args.executor, "graph": args.graph, "duration_s": args.duration,
+    settings = {"executor": args.executor, "timer_spin_us": spin_us, "graph": args.graph, "duration_s": args.duration,
                 "timerslack_us": args.timerslack_us, "fifo": args.fifo}
     if args.json:
         print(json.dumps({"settings": settings, "results": results}))
         return 0
     slack = "default" if args.timerslack_us is None else f"{args.timerslack_us:g} µs"
     sched = "SCHED_OTHER" if args.fifo is None else f"SCHED_FIFO {args.fifo}"
-    print(f"free-run 1 kHz, {args.duration:g} s each, graph messages {args.graph}, timer slack {slack}, {sched}")
+    print(f"free-run 1 kHz, {args.duration:g} s each, graph messages {args.graph}, timer slack {slack}, {sched}, "
+          f"timer spin {spin_us:g} µs")
     print(f"{'loop':<12} {'period p50':>10} {'p99':>8} {'max':>8} {'err p99':>8} {'err max':>8} {'drift':>8}  [ms]")
     for name, r in results.items():
         print(f"{name:<12} {r['p50_ms']:>10.4f} {r['p99_ms']:>8.4f} {r['max_ms']:>8.3f} {r['err_p99_ms']:>8.4f} "

@@ -43,6 +43,7 @@ Use :func:`make_executor` to choose between ``"lean"`` (default for ``empact run
 from __future__ import annotations
 
 import inspect
+import math
 import threading
 import time
 import warnings
@@ -75,10 +76,16 @@ EXECUTOR_KINDS: tuple[str, ...] = ("lean", "single")
 """Executor kinds :func:`make_executor` knows: ``lean`` (:class:`LeanExecutor`), ``single`` (rclpy's)."""
 
 
-def make_executor(kind: str, context: Context | None = None) -> Executor:
-    """An executor of ``kind`` (see :data:`EXECUTOR_KINDS`) on ``context`` (default: rclpy's global)."""
+def make_executor(kind: str, context: Context | None = None, *, timer_spin_us: float = 0.0) -> Executor:
+    """An executor of ``kind`` (see :data:`EXECUTOR_KINDS`) on ``context`` (default: rclpy's global).
+
+    ``timer_spin_us`` is the lean executor's busy-wait margin before a timer is due (see
+    :class:`LeanExecutor`); the stock executor has none, so it must be 0 there.
+    """
     if kind == "lean":
-        return LeanExecutor(context=context)
+        return LeanExecutor(context=context, timer_spin_us=timer_spin_us)
+    if timer_spin_us:
+        raise ConfigError(f"timer_spin_us={timer_spin_us:g} needs the lean executor, not {kind!r}")
     if kind == "single":
         return SingleThreadedExecutor(context=context)
     raise ConfigError(f"executor kind {kind!r} is unknown; choose one of {', '.join(EXECUTOR_KINDS)}")
@@ -317,11 +324,21 @@ class LeanExecutor(Executor):
     Construct it like rclpy's executors: ``LeanExecutor(context=ctx)``. ``max_take_per_pass`` bounds the
     messages taken from one subscription in one pass (the rest are taken in the next pass), so one
     flooded topic cannot starve timers.
+
+    ``timer_spin_us`` > 0 makes timers punctual at the cost of CPU: the blocking wait ends that many
+    microseconds before the next timer is due, and the rest is polled (``rcl_wait`` with a zero timeout),
+    so a timer fires within a poll (~10 µs) of its deadline instead of within the OS's wake-up latency
+    (on the 2-core CI machine the p99 lateness of a bare 1 ms sleep is ~0.18 ms). Free-run mode uses it;
+    it costs about ``timer_spin_us`` of busy CPU per timer period.
     """
 
-    def __init__(self, *, context: Context | None = None, max_take_per_pass: int = 1000) -> None:
+    def __init__(self, *, context: Context | None = None, max_take_per_pass: int = 1000,
+                 timer_spin_us: float = 0.0) -> None:
         if max_take_per_pass < 1:
             raise ConfigError(f"LeanExecutor max_take_per_pass must be >= 1, got {max_take_per_pass}")
+        if not (math.isfinite(timer_spin_us) and 0.0 <= timer_spin_us <= 1e6):
+            raise ConfigError(f"LeanExecutor timer_spin_us must be in [0, 1e6] µs, got {timer_spin_us}")
+        self._timer_spin_ns = round(timer_spin_us * 1e3)
         self._plan: _Plan | None = None
         self._dirty = True
         self._spin_lock = threading.Lock()
@@ -450,6 +467,8 @@ class LeanExecutor(Executor):
                 self._release()
                 self._dirty = False  # before gathering: a change during the build re-dirties
                 plan = self._plan = _Plan(self)
+            if self._timer_spin_ns and timeout_ns != 0 and plan.timer_handles:
+                timeout_ns = self._spin_timeout(plan, timeout_ns)
             plan.arm()
             plan.ws.wait(timeout_ns)
             if self._is_shutdown:
@@ -465,6 +484,20 @@ class LeanExecutor(Executor):
             if self._finish_shutdown:
                 self._finish_shutdown = False
                 Executor.shutdown(self, timeout_sec=0)
+
+    def _spin_timeout(self, plan: _Plan, timeout_ns: int) -> int:
+        """The wait's timeout with the busy-wait margin: block until ``timer_spin_us`` before the next
+        timer is due, poll (0) inside that margin; ``timeout_ns`` (< 0: forever) still bounds it."""
+        until: int | None = None
+        for tmr in plan.timers.values():
+            with suppress(InvalidHandle):
+                t = tmr.handle.time_until_next_call()
+                if t is not None and (until is None or t < until):
+                    until = t
+        if until is None:
+            return timeout_ns
+        block = max(0, until - self._timer_spin_ns)
+        return block if timeout_ns < 0 else min(timeout_ns, block)
 
     # -- dispatch ------------------------------------------------------------------------------------
 

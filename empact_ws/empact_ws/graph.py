@@ -38,6 +38,19 @@ SPLIT_SOURCE = ("driver", "strategy")
 """The nodes that run a drive cycle's source (``empact_strategy.nodes.<name>_node``)."""
 
 
+FREE_RUN_TIMER_SPIN_US = 600.0
+"""Free-run default of :attr:`GraphOptions.timer_spin_us` [µs] (measured, bench/bench_freerun.py: the p99
+lateness of a bare 1 ms sleep on the 2-core CI machine is ~0.18 ms, so the blocking wait must end
+earlier than that; costs ~30 % of one core)."""
+
+
+def timer_spin_us(opts: GraphOptions) -> float:
+    """The executor's busy-wait margin [µs] for ``opts``."""
+    if opts.timer_spin_us is not None:
+        return float(opts.timer_spin_us)
+    return 0.0 if opts.lockstep else FREE_RUN_TIMER_SPIN_US
+
+
 @dataclass(frozen=True, slots=True)
 class GraphOptions:
     """What ``empact run`` was asked for."""
@@ -51,6 +64,9 @@ class GraphOptions:
     lockstep: bool = True
     processes: bool = False
     executor: str = "lean"
+    timer_spin_us: float | None = None
+    """Busy-wait margin of the lean executor before a timer is due [µs] (see ``LeanExecutor``); ``None``:
+    :data:`FREE_RUN_TIMER_SPIN_US` in free-run, 0 in lockstep (no timer is on the lockstep path)."""
     domain_id: int | None = None
     discovery: str = "localhost"
     progress: bool = True
@@ -245,7 +261,8 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
                                     tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
         plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
         nodes.append(plant)
-        executor = make_executor(opts.executor, context)
+        executor = make_executor(opts.executor, context,
+                                 timer_spin_us=timer_spin_us(opts) if opts.executor == "lean" else 0.0)
         for n in nodes:
             executor.add_node(n)
         try:
@@ -336,7 +353,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     failed: list[str] = []
     try:
         for name, cmd in specs:
-            procs[name] = subprocess.Popen(cmd, env=dict(os.environ))
+            procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))})
         while procs["plant"].poll() is None:
             executor.spin_once(timeout_sec=0.1)
             progress.update(last["t"])

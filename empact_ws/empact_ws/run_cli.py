@@ -17,6 +17,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,
         seed=args.seed, lockstep=not args.realtime, processes=args.processes, executor=args.executor,
+        timer_spin_us=args.timer_spin_us,
         domain_id=args.domain, discovery=args.discovery, progress=not args.no_progress,
         lockstep_timeout_s=args.lockstep_timeout,
     )
@@ -56,6 +57,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--processes", action="store_true", help="one process per node over DDS (default: one process)")
     p.add_argument("--executor", choices=("lean", "single"), default="lean",
                    help="executor of the in-process graph (default: lean)")
+    p.add_argument("--timer-spin-us", type=float, metavar="US",
+                   help="lean executor: busy-wait this long before a timer is due, for punctual 1 kHz ticks "
+                   "(default: 600 with --realtime, 0 in lockstep)")
     p.add_argument("--domain", type=int, help="ROS domain id (default: $ROS_DOMAIN_ID or 0)")
     p.add_argument("--discovery", choices=("localhost", "subnet"), default="localhost",
                    help="DDS discovery range (default: localhost)")

@@ -112,6 +112,50 @@ def test_make_executor_kinds(context: Any) -> None:
         single.shutdown()
 
 
+def test_timer_spin_margin_is_validated(context: Any) -> None:
+    with pytest.raises(ConfigError, match="timer_spin_us"):
+        LeanExecutor(context=context, timer_spin_us=-1.0)
+    with pytest.raises(ConfigError, match="timer_spin_us"):
+        LeanExecutor(context=context, timer_spin_us=float("nan"))
+    with pytest.raises(ConfigError, match="needs the lean executor"):
+        make_executor("single", context, timer_spin_us=100.0)
+
+
+def test_timer_spin_margin_ends_the_wait_early_then_polls(context: Any) -> None:
+    """With a margin the blocking wait ends that long before the timer is due; the timer still fires once
+    per period, from the polling that follows."""
+    ex = LeanExecutor(context=context, timer_spin_us=100_000.0)  # 100 ms margin on a 200 ms timer
+    node = Node("spin_margin", context=context)
+    fired: list[float] = []
+    try:
+        ex.add_node(node)
+        node.create_timer(0.2, lambda: fired.append(time.monotonic()))
+        start = time.monotonic()
+        ex.spin_once(timeout_sec=5.0)
+        first_return = time.monotonic() - start
+        assert not fired, "the timer fired before it was due"
+        assert first_return < 0.15  # without the margin this wait would block the full 200 ms
+        polls = 1
+        while len(fired) < 3:
+            assert time.monotonic() - start < 5.0, "timer did not fire"
+            ex.spin_once(timeout_sec=5.0)
+            polls += 1
+        assert polls > 10  # the last 100 ms of each period were polled, not blocked
+        periods = [b - a for a, b in itertools.pairwise(fired)]
+        assert all(0.19 <= p <= 0.3 for p in periods), periods
+    finally:
+        ex.shutdown(timeout_sec=2.0)
+        node.destroy_node()
+
+
+def test_graph_timer_spin_default_follows_the_mode() -> None:
+    from empact_ws.graph import FREE_RUN_TIMER_SPIN_US, GraphOptions, timer_spin_us
+
+    assert timer_spin_us(GraphOptions(scenario="shift")) == 0.0
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False)) == FREE_RUN_TIMER_SPIN_US
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, timer_spin_us=50.0)) == 50.0
+
+
 def test_wall_timer_fires_at_its_period(env: Env) -> None:
     node = env.node("timed")
     stamps: list[float] = []

@@ -257,7 +257,9 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
         try:
             from empact_ws.executor import LeanExecutor
 
-            executor: Any = LeanExecutor(context=context)
+            # free-run graphs ask for punctual timers (empact_ws.graph.timer_spin_us)
+            spin_us = float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0)
+            executor: Any = LeanExecutor(context=context, timer_spin_us=spin_us)
         except ImportError:
             executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
