@@ -192,3 +192,29 @@ def test_watchdog_puts_the_component_in_its_safe_state() -> None:
     assert safe[:2] == (0.0, 0.0)
     assert safe[2] == pytest.approx(CFG.T_ms_safe)
     assert math.isfinite(c.snapshot()["k3"]["u"])
+
+
+def test_k1_velocity_feedforward_is_asymmetric_and_continuous() -> None:
+    """Up-shifts (ẋ_p,ref > 0) take ``k1_velocity_ff_up``, down-shifts ``k1_velocity_ff``; no step at 0."""
+    from empact_control.controllers import RatioController
+
+    k1 = RatioController(P, CFG)
+    r_p = P.actuation.r_p
+
+    def ff(v: float) -> float:
+        k1.set_reference(_refs(0, x_p_dot_ref=v))
+        return k1.ff
+
+    assert ff(0.004) == pytest.approx(CFG.k1_velocity_ff_up * r_p * 0.004)
+    assert ff(-0.002) == pytest.approx(CFG.k1_velocity_ff * r_p * -0.002)
+    assert CFG.k1_velocity_ff_up > CFG.k1_velocity_ff
+    assert abs(ff(1e-9)) < 1e-5 and abs(ff(-1e-9)) < 1e-5 and ff(0.0) == 0.0
+    sym = RatioController(P, dataclasses.replace(CFG, k1_velocity_ff_up=0.0))
+    sym.set_reference(_refs(0, x_p_dot_ref=0.004))
+    assert sym.ff == pytest.approx(CFG.k1_velocity_ff * r_p * 0.004)
+    with pytest.raises(Exception, match="k1_velocity_ff"):
+        ControllerConfig(k1_velocity_ff_up=-1.0)
+    # the feedforward is the whole output at zero error with an empty integrator
+    k1.reset()
+    k1.set_reference(_refs(0, x_p_dot_ref=0.004, theta_mp_ref=0.0))
+    assert k1.update(0.0, _meas(0, theta_mp=0.0)) == pytest.approx(k1.ff, abs=1e-12)

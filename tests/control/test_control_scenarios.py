@@ -65,10 +65,20 @@ def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured max |e_θmp| 1.61 rad on the +4 mm/s upshift (thesis < 1 rad)")
 def test_shift_ratio_error_below_1_rad() -> None:
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.80 rad with the up-shift velocity feedforward, 1.61 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
+
+
+@pytest.mark.slow
+def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
+    """Without ``k1_velocity_ff_up`` (0 = the symmetric feedforward) the same run misses the row."""
+    sc = load_scenario("shift")
+    case = dict(sc["cases"][0])
+    case["controller"] = {**case["controller"], "k1_velocity_ff_up": 0.0}
+    log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
+    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.2  # measured 1.61 rad
 
 
 @pytest.mark.slow

@@ -54,7 +54,15 @@ class ControllerConfig:
     """Velocity feedforward on K1 [N·m·s/rad]: T_mp += this · ω_mp,ref with ω_mp,ref = r_p ẋ_p,ref (assumed
     extension, not in the thesis; derived: the Shafai damping reflected to the primary servo through the
     worm, b_s / (r_p² η_worm) = 2e6 N·s/m / ((2e4 1/m)² · 0.75) = 6.7e-3, eq. 3.26 with rig-p2's closing
-    b_s and worm efficiency). In the ``shift`` run it lowers max |e_θmp| from 3.4 to 1.7 rad."""
+    b_s and worm efficiency). In the ``shift`` run it lowers max |e_θmp| from 3.4 to 1.7 rad. Used for
+    ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
+    k1_velocity_ff_up: float = 0.012
+    """Velocity feedforward for up-shifts (ẋ_p,ref > 0) [N·m·s/rad], 0 = ``k1_velocity_ff`` (assumed
+    extension: closing the primary sheave drives the worm against the belt's clamping force, opening it is
+    helped by it, so the torque per servo speed is not symmetric). Derived from the ``shift`` run on
+    rig-p2: T_mp settles at ≈ 1.0–1.2 N·m at the start of the +4 mm/s up-shift (ω_mp,ref = 80 rad/s) but at
+    −0.25 N·m in the −2 mm/s down-shift (−40 rad/s, which 0.0067 matches); of 0.012 / 0.015 / 0.018, 0.012
+    gives the smallest max |e_θmp| there (1.61 → 0.80 rad)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.01814
@@ -193,6 +201,9 @@ class ControllerConfig:
                               (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
         if self.safe_factor < 1.0 or self.safe_margin < 0.0:
             raise ConfigError("safe_factor/safe_margin", (self.safe_factor, self.safe_margin), "must be >= 1 / >= 0")
+        if self.k1_velocity_ff < 0 or self.k1_velocity_ff_up < 0:
+            raise ConfigError("k1_velocity_ff/k1_velocity_ff_up", (self.k1_velocity_ff, self.k1_velocity_ff_up),
+                              "must be >= 0")
         if self.T_ms_min < 0 or self.T_ms_ff_min < 0:
             raise ConfigError("T_ms_min/T_ms_ff_min", (self.T_ms_min, self.T_ms_ff_min), "must be >= 0")
         for name in ("watchdog_periods", "watchdog_recover"):

@@ -58,7 +58,8 @@ class RatioController(_Base):
     """K1: primary servo angle θ_mp → primary servo torque T_mp (§5.4.1, §6.1.1).
 
     Reads: References.theta_mp_ref, x_p_dot_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
-    Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``) + K1(e), saturated
+    Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``, ``k1_velocity_ff_up``
+    for up-shifts) + K1(e), saturated
     at ±T_max of the primary servo with conditional-integration anti-windup.
     """
 
@@ -71,6 +72,7 @@ class RatioController(_Base):
         super().__init__(DiscreteController(self.realization), -limit, limit)
         self.theta_mp_ref = math.nan
         self.ff_gain = cfg.k1_velocity_ff * params.actuation.r_p
+        self.ff_gain_up = (cfg.k1_velocity_ff_up or cfg.k1_velocity_ff) * params.actuation.r_p
         self.ff = 0.0
 
     def reset(self) -> None:
@@ -83,7 +85,8 @@ class RatioController(_Base):
     def set_reference(self, refs: References) -> None:
         """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command")."""
         self.theta_mp_ref = float(refs.theta_mp_ref)
-        self.ff = self.ff_gain * float(refs.x_p_dot_ref) if math.isfinite(refs.x_p_dot_ref) else 0.0
+        v = float(refs.x_p_dot_ref)
+        self.ff = (self.ff_gain_up if v > 0.0 else self.ff_gain) * v if math.isfinite(v) else 0.0
 
     def update(self, t: float, meas: Measurement) -> float:
         """T_mp [N·m] for the measurement answered at time ``t`` [s]."""
