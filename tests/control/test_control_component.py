@@ -208,7 +208,9 @@ def test_k1_velocity_feedforward_is_asymmetric_and_continuous() -> None:
     assert ff(0.004) == pytest.approx(CFG.k1_velocity_ff_up * r_p * 0.004)
     assert ff(-0.002) == pytest.approx(CFG.k1_velocity_ff * r_p * -0.002)
     assert CFG.k1_velocity_ff_up > CFG.k1_velocity_ff
-    assert abs(ff(1e-9)) < 1e-5 and abs(ff(-1e-9)) < 1e-5 and ff(0.0) == 0.0
+    assert abs(ff(1e-9)) < 1e-5
+    assert abs(ff(-1e-9)) < 1e-5
+    assert ff(0.0) == 0.0
     sym = RatioController(P, dataclasses.replace(CFG, k1_velocity_ff_up=0.0))
     sym.set_reference(_refs(0, x_p_dot_ref=0.004))
     assert sym.ff == pytest.approx(CFG.k1_velocity_ff * r_p * 0.004)
