@@ -102,3 +102,34 @@ def test_pulse_then_realize_pipeline(tmp_path: Path, capsys: pytest.CaptureFixtu
     y = np.asarray(control.forced_response(sysd, T=np.arange(300) * 1e-3, U=u).outputs).T
     ref = data["pulse_response"]
     assert np.all(np.sqrt(np.mean((y - ref) ** 2, axis=0)) <= 1e-3 * np.abs(ref).max(axis=0) + 1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("compliance", [None, 0.0])
+def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], compliance: float | None
+) -> None:
+    """§6.1.2 designs checked by `control loops`: a K3 designed on P_ω with the controllers' K3 → K2
+    clamping-rate path (the default) gives stable slip loops at LOW, MED and OD; designed on the thesis' P_ω
+    (c = 0), the same synthesis is unstable once that path is in the loop (measured: unstable at LOW/MED)."""
+    import dataclasses
+
+    from empact_control.config import ControllerConfig
+    from empact_control.loops import loop_figures
+    from empact_plant.params import load_params
+
+    argv = ["design", "hinf", "--linearized", "1.0", "--reduce", "6", "6", "--no-mimo", "--json", "--out", str(tmp_path)]
+    if compliance is not None:
+        argv += ["--k2-compliance", str(compliance)]
+    args = _parse(argv)
+    assert args.func(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["gamma"]["K3"] < 1.2
+    cfg = dataclasses.replace(ControllerConfig(), k3_model=str(tmp_path / "k3_hinf.yaml"))
+    params = load_params("rig-p2")
+    stable = [loop_figures(params, cfg, r_g)["slip"]["stable"] for r_g in (0.5, 1.0, 2.0)]
+    if compliance is None:
+        assert "c = 6 rad/(N·m)" in summary["plant"]
+        assert all(stable), stable
+    else:
+        assert not all(stable), stable

@@ -92,3 +92,28 @@ def test_plant_pulse_runner_on_the_nonlinear_core() -> None:
     assert np.allclose(r[:, 1], 0.0)  # step 1: K2 = 0, no pulse on p2 → T_ms constant
     assert r[run.n_pre + 20, 2] > 0.01  # θ_mp moves with the positive pulse [rad]
     assert np.allclose(r[: run.n_pre], 0.0, atol=1e-9)  # steady before the pulse
+
+
+def test_p_omega_with_the_clamping_rate_path() -> None:
+    """compliance c: input 2 passes F(z) = 1 + c K2(z) (z − 1)/(z² T) first; input 1 is untouched."""
+    import control
+
+    from empact_control.config import ControllerConfig
+    from empact_control.design import k2_design
+    from empact_control.ident.interaction import frequency_response
+    from empact_control.ident.rig import p_omega
+
+    params = load_params("rig-p2")
+    f = np.array([0.5, 2.0, 8.0, 20.0, 60.0])
+    base = frequency_response(p_omega(params, 1.0), f)
+    c = ControllerConfig().k2_clamping_compliance
+    impl = frequency_response(p_omega(params, 1.0, compliance=c), f)
+    d = k2_design(ControllerConfig())
+    k2 = control.sample_system(control.tf(list(d.num), list(d.den)), 1e-3, method="tustin")
+    z = np.exp(2j * np.pi * f * 1e-3)
+    F = 1.0 + c * np.array([complex(k2(zi)) for zi in z]) * (z - 1.0) / (z * z * 1e-3)
+    np.testing.assert_allclose(impl[:, :, 0], base[:, :, 0], rtol=1e-6)
+    np.testing.assert_allclose(impl[:, :, 1], base[:, :, 1] * F[:, None], rtol=1e-6)
+    assert np.max(np.abs(F - 1.0)) > 0.1  # the path matters in this band
+    with pytest.raises(DataError, match="compliance"):
+        p_omega(params, 1.0, compliance=-1.0)

@@ -133,6 +133,9 @@ def register(subparsers: Any) -> None:
     src.add_argument("--linearized", type=float, default=None, metavar="R_G",
                      help="P_ω of §5.4.2 from the linearized rig at this ratio (K2 closed; slow: order ~20)")
     hi.add_argument("--config", default="rig-p2", help="parameter set for --linearized (default rig-p2)")
+    hi.add_argument("--k2-compliance", type=float, default=None, metavar="C",
+                    help="--linearized: K3's path through K2's reference, as the controllers run it "
+                    "(default: ControllerConfig's k2_clamping_compliance; 0 = the thesis' P_ω)")
     hi.add_argument("--nu", type=float, default=0.01,
                     help="slip ν [-] of the --linearized operating point (default 0.01: the §6 nominal plant)")
     src.add_argument("--reference", action="store_true",
@@ -361,6 +364,10 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         reference_plant,
     )
 
+    if args.k2_compliance is None:
+        from empact_control.config import ControllerConfig
+
+        args.k2_compliance = ControllerConfig().k2_clamping_compliance
     if args.plant is not None:
         plant, source = _load_plant(args.plant), str(args.plant)
     elif args.linearized is not None:
@@ -368,14 +375,15 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         from empact_control.ident.rig import p_omega
         from empact_plant.params import load_params
 
-        pw = p_omega(load_params(args.config), args.linearized, nu=args.nu)
+        pw = p_omega(load_params(args.config), args.linearized, nu=args.nu, compliance=args.k2_compliance)
         a, b, c, d = (np.asarray(m, dtype=float) for m in (pw.A, pw.B, pw.C, pw.D))
         c, d = c.copy(), d.copy()
         c[1] *= 100.0  # ν in % (the unit of the thesis' slip plots and, assumed, of its weights)
         d[1] *= 100.0
         plant = d2c_tustin(a, b, c, d, float(pw.dt))
         source = (f"P_ω of the linearized rig ({args.config}) at r_g = {args.linearized:g}, "
-                  f"ν = {100 * args.nu:g} %, outputs [θ_mp rad, ν %]")
+                  f"ν = {100 * args.nu:g} %, K2 clamping-rate path c = {args.k2_compliance:g} rad/(N·m), "
+                  "outputs [θ_mp rad, ν %]")
     elif args.reference:
         plant, source = reference_plant(), "reference P_ω-shaped plant (assumed gains)"
     else:

@@ -162,9 +162,16 @@ class LinearRigRunner:
 
 
 def p_omega(
-    params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float = -50.0, nu: float | None = STABLE_SLIP
+    params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float = -50.0, nu: float | None = STABLE_SLIP,
+    compliance: float = 0.0,
 ) -> control.StateSpace:
-    """P_ω of §5.4.2 from the linearization: [T_mp, v_2] → [θ_mp, ν] with T_ms = v_2 − K2 ω_ms (discrete)."""
+    """P_ω of §5.4.2 from the linearization: [T_mp, v_2] → [θ_mp, ν] with T_ms = v_2 − K2 ω_ms (discrete).
+
+    ``compliance`` > 0 adds the implementation's clamping-rate path (``k2_clamping_compliance`` of
+    :class:`empact_control.config.ControllerConfig`): K2's reference then carries c times the rate of the
+    previous v_2, so T_ms = F(z) v_2 − K2 ω_ms with F(z) = 1 + c K2(z) (z − 1)/(z² T), the path
+    :mod:`empact_control.loops` closes K3 through. 0 (default) is the thesis' P_ω.
+    """
     from empact_control.config import ControllerConfig
     from empact_control.design import k2_design
     from empact_control.loops import plant_at
@@ -178,7 +185,14 @@ def p_omega(
     a = np.block([[ap - b2 @ dk @ cp[[1]], -b2 @ ck], [bk @ cp[[1]], ak]])
     b = np.vstack([bp, np.zeros((m, 2))])
     c = np.hstack([cp[[0, 2]], np.zeros((2, m))])
-    return control.ss(a, b, c, np.zeros((2, 2)), DT)
+    pw = control.ss(a, b, c, np.zeros((2, 2)), DT)
+    if not compliance:
+        return pw
+    if compliance < 0.0:
+        raise DataError("compliance", compliance, "must be >= 0 rad/(N m)")
+    rate = control.tf([1.0, -1.0], [DT, 0.0, 0.0], DT)
+    f = control.ss(1.0 + compliance * control.series(rate, k2))
+    return control.series(control.append(control.ss([], [], [], [[1.0]], DT), f), pw)
 
 
 def bode_features(f_hz: Array, g: NDArray[np.complex128], *, prominence_db: float = 2.0) -> dict[str, Any]:
