@@ -118,7 +118,8 @@ def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
     from empact_control.loops import loop_figures
     from empact_plant.params import load_params
 
-    argv = ["design", "hinf", "--linearized", "1.0", "--reduce", "6", "6", "--no-mimo", "--json", "--out", str(tmp_path)]
+    argv = ["design", "hinf", "--linearized", "1.0", "--reduce", "6", "6", "--no-mimo", "--json",
+            "--out", str(tmp_path)]
     if compliance is not None:
         argv += ["--k2-compliance", str(compliance)]
     args = _parse(argv)
