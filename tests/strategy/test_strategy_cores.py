@@ -9,6 +9,7 @@ here, not a plant) driven by the composed source; both sides see the very same m
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import pytest
@@ -18,7 +19,7 @@ from empact_msgs_py.types import DriverSignals, Measurement, References, _Base
 from empact_plant.params import load_params
 from empact_strategy.config import CycleConfig
 from empact_strategy.driver_core import DriverAnswer, DriverCore
-from empact_strategy.errors import StampError
+from empact_strategy.errors import ParameterError, StampError
 from empact_strategy.source import DriveCycleSource
 from empact_strategy.strategy_core import StrategyAnswer, StrategyCore
 
@@ -133,3 +134,28 @@ def test_cores_refuse_inputs_of_another_sample() -> None:
     later = driver.update(_measurement(10 * MS), refs)
     assert isinstance(later.signals, DriverSignals)
     assert later.signals.stamp_ns == later.motor.stamp_ns == 10 * MS
+
+
+@pytest.mark.parametrize("f_hz", [0.0, 1.0])
+def test_variogram_throttle_filter(f_hz: float) -> None:
+    """``variogram.throttle_filter_hz``: the variogram reads a first-order filtered throttle (0: the raw one).
+    A throttle step from 0.2 to 0.8 at t = 1 s: with 1 Hz, after 0.1 s the variogram reads 0.2 + 0.6·(1 −
+    e^(−2π·0.1)) and the ratio target follows that throttle, not the raw one."""
+    rig = load_params("rig-p2")
+    config = CycleConfig.from_config(rig, {"cycle": "ftp72", "variogram": {"throttle_filter_hz": f_hz}})
+    strategy = StrategyCore(rig, config)
+    vals = dict.fromkeys(FIELDS, 0.0)
+    vals.update(omega_d=200.0, omega_p=200.0, omega_s=200.0, omega_l=600.0)
+
+    def signals(k: int, phi: float) -> DriverSignals:
+        return DriverSignals(stamp_ns=k * 10 * MS, v_ref=10.0, v=10.0, throttle=phi, T_e_demand=50.0, T_brake=0.0,
+                             T_e=50.0, omega_e=200.0, a_brake=0.0)
+
+    for k in range(110):
+        phi = 0.2 if k < 100 else 0.8
+        strategy.update(Measurement(stamp_ns=k * 10 * MS, **vals), signals(k, phi))
+    read = strategy._phi
+    expected = 0.8 if f_hz == 0.0 else 0.2 + 0.6 * (1.0 - math.exp(-2 * math.pi * f_hz * 0.1))
+    assert read == pytest.approx(expected, abs=1e-9)
+    with pytest.raises(ParameterError, match="throttle_filter_hz"):
+        CycleConfig.from_config(rig, {"cycle": "ftp72", "variogram": {"throttle_filter_hz": -1.0}})

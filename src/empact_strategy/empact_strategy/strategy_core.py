@@ -10,7 +10,8 @@ Reads the :class:`Measurement` of sample k (ground truth is not used) and the dr
   turbine speed min(ω_p, ω_s / r_g) (a slipping belt — ω_p up, ω_s not — does not close the clutch),
   or the pedal script's schedule;
 * shift mode from the driver's throttle φ and braking deceleration a_b (kickdown, emergency braking);
-* variogram(φ, ω_s) → r_g target → pulley-speed reference (rate limit per shift mode, 5 Hz
+* variogram(φ, ω_s) (φ through ``variogram.throttle_filter_hz``'s low-pass, none by default) → r_g target
+  → pulley-speed reference (rate limit per shift mode, 5 Hz
   Butterworth) → r_g,ref, ẋ_p,ref, θ_mp,ref;
 * T_p estimate = α_tc(ω_p/ω_e)·T_e with the driver's commanded engine torque T_e (TC torque
   amplification from the plant's ``driveline.tc_alpha`` table when open, 1 when locked); ν_ref from the
@@ -81,6 +82,8 @@ class StrategyCore:
         dl = getattr(params, "driveline", None)
         self._tc_table = (np.asarray(dl.tc_r), np.asarray(dl.tc_alpha)) if dl is not None else None
         self._a_ws = lowpass_alpha(F_WS_HZ, self.dt)
+        f_phi = config.variogram.throttle_filter_hz
+        self._a_phi = lowpass_alpha(f_phi, self.dt) if f_phi > 0.0 else 1.0
         self.reset()
 
     def reset(self) -> None:
@@ -89,6 +92,7 @@ class StrategyCore:
         self.shift_mode.reset()
         self.tc.reset(False)
         self._w_s = 0.0
+        self._phi = 0.0
         self._r_g = 1.0
         self._answer: References | None = None
         self.last_stamp_ns = -1
@@ -96,6 +100,7 @@ class StrategyCore:
 
     def _start(self, m: Measurement) -> None:
         self._w_s = m.omega_s
+        self._phi = -1.0  # not yet: the first driver sample initializes the throttle filter
         r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
         self.reference.reset(r_g)
         self._r_g = r_g
@@ -134,7 +139,8 @@ class StrategyCore:
         self._w_s += self._a_ws * (m.omega_s - self._w_s)
         tc_locked = self._tc_state(t, driver.omega_e, m)
         mode = self.shift_mode.update(self.dt, driver.throttle, driver.a_brake)
-        r_target = float(self.variogram.ratio_reference(driver.throttle, self._w_s))
+        self._phi = driver.throttle if self._phi < 0.0 else self._phi + self._a_phi * (driver.throttle - self._phi)
+        r_target = float(self.variogram.ratio_reference(self._phi, self._w_s))
         ref = self.reference.update(self.dt, r_target, mode)
         self._r_g = ref.r_g_ref
         T_p = self._T_p_estimate(driver.T_e, m, tc_locked)

@@ -62,6 +62,13 @@ class VariogramParams:
     """Engine-braking speed rise at 0 % throttle over the 7.5 % line [rpm] — assumed."""
     throttle_low: float = 0.5
     """Throttle above which the ratio moves towards LOW [-] — thesis §7.1."""
+    throttle_filter_hz: float = 0.0
+    """Cut-off of a first-order low-pass on the throttle the variogram reads [Hz], 0 = none — assumed
+    extension: the throttle is estimated back from the commanded engine torque (§7.3), so it carries the
+    driver PI's answer to speed-sensor noise and to the driveline's own response to each ratio change.
+    Measured (``empact batch``, rig-p2-3rd): 1 Hz lowers FTP72's p99 |e_θmp| 1.28 → 1.13 rad and mean P_mp
+    36.3 → 34.1 W over the first 700 s, but raises the Audi cycle's p99 1.20 → 1.36 rad and peak P_mp 466 →
+    502 W (the kickdowns' targets lag), so it is off by default."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.r_g_low < 1.0 < self.r_g_od_limit:
@@ -69,6 +76,8 @@ class VariogramParams:
                                  "must satisfy 0 < LOW < 1 < OD limit")
         if not 0.0 < self.n_floor_rpm < self.n_ceiling_rpm:
             raise ParameterError("variogram.n_floor_rpm", self.n_floor_rpm, "must lie in (0, n_ceiling_rpm)")
+        if not (self.throttle_filter_hz >= 0.0 and self.throttle_filter_hz < 1e6):
+            raise ParameterError("variogram.throttle_filter_hz", self.throttle_filter_hz, "must be >= 0 Hz")
         if not 0.0 < self.throttle_brake < self.throttle_low < 1.0:
             raise ParameterError("variogram.throttle_brake/throttle_low", (self.throttle_brake, self.throttle_low),
                                  "must satisfy 0 < brake < low < 1")
