@@ -48,6 +48,26 @@ def test_slip_first_crossover_is_faster_than_before(figures: dict[str, Any]) -> 
         assert figures[r]["slip"]["gain_margin_db"] >= 6.0
 
 
+@pytest.mark.slow
+def test_all_loops_stable_between_the_schedule_ratios() -> None:
+    """The schedule interpolates g_K3 between its rows: the slip loop must stay stable with margins at the
+    ratios in between too, at the scenarios' slip references (1.8 % at 0.5, 0.8 % from 1 to 2). With the
+    MED row tuned at r_g = 1 instead of 1.1 it was unstable at r_g 1.1-1.2; with the earlier traction curves
+    the rig itself was unstable for 1.03 < r_g < 1.9 (the reference lay beyond the traction peak)."""
+    import numpy as np
+
+    from empact_control.loops import loop_figures
+
+    params, cfg = load_params("rig-p2"), ControllerConfig()
+    for r_g in (0.7, 0.9, 1.05, 1.1, 1.2, 1.35, 1.5, 1.75, 2.2):
+        nu = float(np.interp(r_g, [0.5, 1.0, 2.0], [0.018, 0.008, 0.008]))
+        f = loop_figures(params, cfg, r_g, nu=nu)
+        assert f["stable_K1"], r_g
+        assert f["stable_all"], r_g
+        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 34.7° (r_g 1.1)
+        assert f["slip"]["gain_margin_db"] >= 6.0, r_g
+
+
 @pytest.mark.xfail(strict=True, reason="slip crossovers 8.3 / 7.3 / 3.2 Hz (first) with a second 0 dB crossing at the "
                    "22–23 Hz drive-line modes at LOW and MED; OD held low (see config.schedule_od)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:

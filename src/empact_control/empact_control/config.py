@@ -87,11 +87,11 @@ class ControllerConfig:
     ≥ 30° / 6 dB margins at MED (0, 2, 4, 6, 8 compared))."""
 
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 126.5
-    """K3 integral gain at MED, ν = 0.8 % [N·m/s per unit slip] (derived: ``empact control tune`` on rig-p2:
-    the largest gain with ≥ 30° phase and ≥ 6 dB gain margin at every crossing and first crossover
-    ≤ 9.5 Hz on the equivalent plant with K1, K2 and the K3 → K2 clamping-rate path closed; the thesis'
-    K3 corners give ≈ 6 Hz first crossover there, a second crossing sits at the 20–25 Hz drive-line modes)."""
+    k3_gain: float = 300.0
+    """K3 integral gain that the schedule g_K3 multiplies [N·m/s per unit slip] (derived: ``empact control
+    tune`` on rig-p2: the largest gain with ≥ 30° phase and ≥ 6 dB gain margin at every crossing and first
+    crossover ≤ 9.5 Hz on the equivalent plant with K1, K2 and the K3 → K2 clamping-rate path closed, at
+    r_g = 1, ν = 0.8 %; the schedule rows are the same rule's ratio to it elsewhere)."""
     k3_zero_hz: float = 6.32
     """Complex zero pair [Hz] (thesis §6.1.1)."""
     k3_zero_zeta: float = 0.61
@@ -116,20 +116,24 @@ class ControllerConfig:
     point lies), ``k3_gain`` does not."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
-    schedule_ratios: tuple[float, ...] = (0.5, 1.0, 2.0)
-    """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2)."""
+    schedule_ratios: tuple[float, ...] = (0.5, 1.1, 2.0)
+    """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2; MED assumed at 1.1, the
+    ratio of the MED traction curve (Figure 3.6), where its peak lies closest to the 0.8 % slip reference:
+    a MED row tuned at r_g = 1 left the slip loop unstable at r_g 1.1–1.2, ``empact control loops`` swept
+    over the ratios)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (10.0, 4.217, 2.371, 1.334, 0.5623)
+    schedule_low: tuple[float, ...] = (4.217, 1.7783, 1.0, 0.5623, 0.2371)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
-    ``k3_gain`` at each point; beyond the traction peak the nearest feasible entry is held)."""
-    schedule_med: tuple[float, ...] = (4.217, 2.371, 1.0, 1.0, 1.0)
-    """g_K3 at MED over ``schedule_slip`` [-] (derived)."""
-    schedule_od: tuple[float, ...] = (10.0, 5.623, 0.75, 0.75, 0.75)
+    ``k3_gain`` at each point)."""
+    schedule_med: tuple[float, ...] = (2.3714, 1.0, 0.4217, 0.4217, 0.4217)
+    """g_K3 at MED (r_g 1.1) over ``schedule_slip`` [-] (derived: ``empact control tune``; the 0.95 % traction
+    peak there admits 0.42 from 0.8 % on)."""
+    schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.5, 0.5, 0.5)
     """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
-    gives 1.78, but on the nonlinear plant that gain lets the slip run to 28 % while ``shift-rig`` shifts
-    through OD (in OD the belt torque follows min(F_p, F_s), the linear analysis F_s only), 0.75 keeps
-    it at 5 % (0.24 before: 5.9 %))."""
+    gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only; on the
+    nonlinear plant 1.0 and 0.75 let the slip burst to 9.8 % while ``shift`` down-shifts out of OD, 0.5 keeps
+    it at 5.1 % (``disturbance`` at r_g 2: −50 N·m peaks 5.2 / 5.4 % with 0.5, 4.9 / 4.8 % with 1.0))."""
 
     # Switching (§6.3, §7 intro)
     strategy: str = "integrator"
