@@ -37,24 +37,39 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():  # measured 0.103 / 0.087 / 0.128 s at r_g 0.5 / 1 / 2
+    for case, s in disturbance.items():  # measured 0.103 / 0.087 / 0.122 s at r_g 0.5 / 1 / 2
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −100 N·m pulse peaks 29.4 / 10.4 / 9.7 % at r_g 0.5 / 1 / 2 "
-                   "(issue: ≤ 10 %; thesis ≤ 8 % / 5 %): the slip reference sits at 95–98 % of the plant's "
-                   "traction peak, so the pulse crosses the peak before K3 acts; at r_g 0.5 the rig's "
-                   "17 N·m input holds K3's integrator (|T_ICE| < 20 N·m) and only the safety floor clamps")
-def test_minus_100_pulse_peak_at_most_10pct(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():
-        assert _phase(s, "pulse-100")["slip_peak"] <= 0.10, case
+def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 9.8 / 8.5 %."""
+    for case in ("r_g-1.0", "r_g-2.0"):
+        assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.7 / 6.9 / 6.0 %, step 10.8 / 7.1 / "
-                   "5.9 % at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after "
-                   "never / 0.66 / 1.19 s (pulse, ≤ 0.5 s) and 0.43 / 0.44 / 1.82 s (step, ≤ 0.2 s)")
+@pytest.mark.xfail(strict=True, reason="measured −100 N·m pulse peak 28.8 % at r_g 0.5 (issue ≤ 10 %, thesis ≤ 8 %): "
+                   "the rig's 17 N·m input there holds K3's integrator (|T_ICE| < 20 N·m, §7) and only the "
+                   "conventional safety floor (|T_p| + 30 N·m at the traction peak) clamps")
+def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
+    assert _phase(disturbance["r_g-0.5"], "pulse-100")["slip_peak"] <= 0.10
+
+
+@pytest.mark.slow
+def test_minus_50_recovery_at_r_g_1(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Back within 0.5 % of ν_ref ≤ 0.5 s after the pulse (measured 0.34 s); after the step 0.34 s (issue
+    ≤ 0.2 s, not met: bounded here at 0.5 s so a regression shows)."""
+    s = disturbance["r_g-1.0"]
+    assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
+    assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.6 / 5.4 / 5.2 %, step 10.6 / 5.6 / 5.4 % at "
+                   "r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.34 / "
+                   "0.51 s (pulse, ≤ 0.5 s) and 0.43 / 0.34 / 0.41 s (step, ≤ 0.2 s); at r_g 0.5 K3's integrator is "
+                   "held (|T_ICE| 17 N·m) and the safety floor keeps the slip at 0.5 % below the 1.8 % reference")
 def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[str, Any]]) -> None:
     for case, s in disturbance.items():
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
@@ -66,9 +81,12 @@ def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[
 
 @pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
-    """§6.4.1: |e_θmp| < 1 rad (measured 0.80 rad with the up-shift velocity feedforward, 1.61 without)."""
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.81 rad with the up-shift velocity feedforward, 1.6 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
+    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 6.3 % (at the up-shift's
+    # start); 11.9 % (a 23 Hz burst) when the slip reference lay beyond the traction peak there
+    assert s["slip_peak"] < 0.08
 
 
 @pytest.mark.slow
@@ -83,8 +101,8 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 1.00); servo power < 20 W stationary (measured 50.9 W with the two
-    amplifiers' 2 × 25 W, i.e. 0.9 W in the servos) and ≤ 500 W while shifting (measured peak 266 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.96); servo power < 20 W stationary (measured 51.1 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.1 W in the servos) and ≤ 500 W while shifting (measured peak 266 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
