@@ -39,9 +39,10 @@ SPLIT_SOURCE = ("driver", "strategy")
 
 
 FREE_RUN_TIMER_SPIN_US = 600.0
-"""Free-run default of :attr:`GraphOptions.timer_spin_us` [µs] (measured, bench/bench_freerun.py: the p99
-lateness of a bare 1 ms sleep on the 2-core CI machine is ~0.18 ms, so the blocking wait must end
-earlier than that; costs ~30 % of one core)."""
+"""Free-run default of :attr:`GraphOptions.timer_spin_us` [µs] (measured, bench/bench_freerun.py --graph on
+the 2-core CI machine: the p99 lateness of a bare 1 ms sleep is ~0.18-0.2 ms, so the blocking wait must end
+earlier than that; p99 period error 0.30 ms with 0, 0.23 with 300, 0.17-0.23 with 600, 0.16-0.22 with 1000 µs
+(run-to-run noise of the VM); the spinning thread polls for the last 0.6 ms of each idle millisecond)."""
 
 
 def timer_spin_us(opts: GraphOptions) -> float:
