@@ -66,8 +66,8 @@ def test_minus_50_recovery_at_r_g_1(disturbance: dict[str, dict[str, Any]]) -> N
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.6 / 5.4 / 5.2 %, step 10.6 / 5.6 / 5.4 % at "
-                   "r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.34 / "
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.6 / 5.4 / 5.2 %, step 10.6 / 5.6 / 5.4 % "
+                   "at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.34 / "
                    "0.51 s (pulse, ≤ 0.5 s) and 0.43 / 0.34 / 0.41 s (step, ≤ 0.2 s); at r_g 0.5 K3's integrator is "
                    "held (|T_ICE| 17 N·m) and the safety floor keeps the slip at 0.5 % below the 1.8 % reference")
 def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[str, Any]]) -> None:
