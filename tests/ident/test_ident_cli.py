@@ -134,3 +134,20 @@ def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
         assert all(stable), stable
     else:
         assert not all(stable), stable
+
+
+def test_pulse_on_the_nonlinear_plant_core(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`ident pulse --nonlinear`: the same experiment on the batch runner's plant core; its averaged θ_mp
+    response to the p1 pulse follows the linearization's (measured: correlation 0.85, peak ratio 0.61; the core
+    has LuGre actuation friction where the linearization has viscous friction)."""
+    out = {}
+    for name, extra in (("nonlinear", ["--nonlinear"]), ("linear", ["--noise", "0", "0"])):
+        npz = tmp_path / f"{name}.npz"
+        args = _parse(["ident", "pulse", "--repetitions", "5", "--samples", "300", "--out", str(npz), *extra])
+        assert args.func(args) == 0
+        assert name.startswith("nonlinear") == ("nonlinear plant core" in capsys.readouterr().out)
+        out[name] = np.load(npz)
+    assert out["nonlinear"]["raw"].shape == (5, 350, 4)
+    a, b = out["nonlinear"]["pulse_response"][:, 2], out["linear"]["pulse_response"][:, 2]
+    assert np.corrcoef(a, b)[0, 1] > 0.75
+    assert 0.5 < np.max(np.abs(a)) / np.max(np.abs(b)) < 2.0

@@ -86,6 +86,9 @@ def register(subparsers: Any) -> None:
     pu.add_argument("--lowpass", type=float, default=None, help="zero-phase 8th-order Butterworth cut-off [Hz]")
     pu.add_argument("--trend", action="store_true", help="trend correction on the pre-pulse and tail windows")
     pu.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    pu.add_argument("--nonlinear", action="store_true",
+                    help="pulse the nonlinear plant core (the batch runner's empact_plant.model, with its own "
+                    "sensor noise; --noise is then not used) instead of the linearization")
     pu.add_argument("--out", type=Path, default=Path("out/ident/pulse.npz"), help="NPZ to write")
     pu.set_defaults(func=_cmd_pulse)
 
@@ -282,15 +285,24 @@ def _cmd_pulse(args: argparse.Namespace) -> int:
     from empact_plant.params import load_params
 
     n_pre = 50
-    runner = LinearRigRunner(load_params(args.config), step=args.step, n_samples=args.samples + n_pre,
-                             n_pre=n_pre, noise_std=(args.noise[0], args.noise[1]), seed=args.seed)
+    runner: Any
+    if args.nonlinear:
+        from empact_control.ident.rig import PlantPulseRunner
+
+        runner = PlantPulseRunner(load_params(args.config), step=args.step, n_samples=args.samples + n_pre,
+                                  n_pre=n_pre, seed=args.seed)
+    else:
+        runner = LinearRigRunner(load_params(args.config), step=args.step, n_samples=args.samples + n_pre,
+                                 n_pre=n_pre, noise_std=(args.noise[0], args.noise[1]), seed=args.seed)
     rec = runner(args.r_g, args.input - 1, args.pulse_length, args.amplitude, args.repetitions)
     cfg = PretreatConfig(cutoff_hz=args.lowpass, tail_fraction=0.2 if args.trend else None, n_pre=n_pre)
     res = pretreat(rec.responses, dt=rec.dt, config=cfg)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     np.savez(args.out, pulse_response=res.mean[n_pre:], dt=rec.dt, pulse_length=args.pulse_length,
              amplitude=args.amplitude, raw=rec.responses, kept=res.kept, names=np.array(rec.names))
-    print(f"{args.out}: {int(res.kept.sum())}/{args.repetitions} repetitions kept, outputs {', '.join(rec.names)}")
+    where = "nonlinear plant core" if args.nonlinear else "linearized rig"
+    print(f"{args.out}: {int(res.kept.sum())}/{args.repetitions} repetitions kept ({where}), "
+          f"outputs {', '.join(rec.names)}")
     return 0
 
 
