@@ -73,6 +73,22 @@ def to_msg(obj: _Base) -> Any:
     return msg
 
 
+def to_cdr(obj: JointGroup | SignalGroup) -> bytes:
+    """The serialized carrier of ``obj`` — what ``serialize_message(to_msg(obj))`` gives, up to the padding
+    bytes rclpy leaves uninitialized — for ``Publisher.publish(bytes)``: the 1 kHz publishers skip building
+    a ``JointState`` that rclpy would convert and serialize (one fixed-layout ``struct`` per message class,
+    :class:`empact_msgs_py.cdr.JointStateEncoder`)."""
+    names, position, velocity, effort = obj.to_arrays()
+    key = (type(obj), len(position), len(velocity), len(effort))
+    enc = _ENCODERS.get(key)
+    if enc is None:
+        enc = _ENCODERS[key] = cdr.JointStateEncoder(names, len(position), len(velocity), len(effort))
+    return enc.encode(obj.stamp_ns, position, velocity, effort)
+
+
+_ENCODERS: dict[tuple[type, int, int, int], cdr.JointStateEncoder] = {}
+
+
 # The generated message classes' constructors import, build and copy defaults on every call (≈ 5 µs
 # for a JointState, several per 1 ms tick). With field checks off (ROS_PYTHON_CHECK_FIELDS unset, the
 # default) their setters store the value as is, so a carrier can be filled slot by slot instead; the

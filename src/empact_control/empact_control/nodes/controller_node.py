@@ -133,7 +133,7 @@ class ControllerNode(Node):
                 torque = self.core.update(t, meas)
                 self.safe_reason = ""
             self._last_stamp = meas.stamp_ns
-            self.pub.publish(self.out_cls(stamp_ns=meas.stamp_ns, T=torque).to_msg())
+            self.pub.publish(ros.to_cdr(self.out_cls(stamp_ns=meas.stamp_ns, T=torque)))
             self.answered += 1
 
     def _watch(self) -> None:

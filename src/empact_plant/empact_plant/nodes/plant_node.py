@@ -92,7 +92,7 @@ class PlantNode(Node):
         self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         for topic, cls in INPUT_TOPICS.items():
-            ros.create_subscription(self, topic, self._make_callback(topic, cls))
+            ros.create_subscription(self, topic, self._make_callback(topic, cls), raw=True)
         self.started = False
         self.finished = False
         self.error: LockstepError | None = None
@@ -106,15 +106,15 @@ class PlantNode(Node):
         def callback(msg: Any) -> None:
             if self.finished:
                 return  # the run is over: late answers (or a controller's safe command) change nothing
-            typed = cls.from_msg(msg)  # type: ignore[attr-defined]
+            typed: Any = ros.from_cdr(cls, msg)
             if self.runner.offer(topic, typed, lockstep=self.mode == "lockstep") and self.started:
                 self._step()
 
         return callback
 
     def _publish(self, meas: Any, truth: Any) -> None:
-        self.pub_meas.publish(meas.to_msg())
-        self.pub_truth.publish(truth.to_msg())
+        self.pub_meas.publish(ros.to_cdr(meas))  # serialized here: no JointState for rclpy to convert
+        self.pub_truth.publish(ros.to_cdr(truth))
         self._last_progress = time.monotonic()
 
     def _step(self) -> None:
