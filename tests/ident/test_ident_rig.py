@@ -78,6 +78,22 @@ def test_rga_study_summary_and_figure(tmp_path) -> None:
     assert s["max_abs_lambda11_minus_1_Fp-kFs_Fs"] < 0.01  # Figure 5.22b
     assert s["kappa"] == pytest.approx(1.0, abs=1e-3)
     assert (tmp_path / "rga.png").stat().st_size > 10_000
+    # at MED P_ω is diagonally dominant (Figure 5.21); measured |λ11| 1.00-1.02 below 10 Hz at ν_ref 0.8 %
+    assert s["nu"] == pytest.approx(0.008)
+    assert 0.95 < s["abs_lambda11_P_omega_below_10hz_min"] <= s["abs_lambda11_P_omega_below_10hz_max"] < 1.1
+
+
+@pytest.mark.xfail(strict=True, reason="measured |λ11| of P_ω below 10 Hz at the slip references: 0.53-1.15 at r_g 0.5 "
+                   "(ν 1.8 %), 0.58-1.17 at r_g 2 (ν 0.8 %); the thesis' Figure 5.21 is close to 1 at all three. "
+                   "The interaction grows with |κ − 1| (κ 0.76 / 1.32): the mechanism combines F_p − F_s, the "
+                   "variator decouples for F_p − κF_s (|λ11 − 1| < 0.004, Figure 5.22b here)")
+def test_rga_lambda11_close_to_1_at_low_and_od() -> None:
+    from empact_control.ident.rig import rga_study
+
+    out = rga_study(load_params("rig-p2"), (0.5, 2.0))
+    for key in ("r_g=0.5", "r_g=2"):
+        assert out[key]["abs_lambda11_P_omega_below_10hz_min"] > 0.8, key
+        assert out[key]["abs_lambda11_P_omega_below_10hz_max"] < 1.25, key
 
 
 def test_plant_pulse_runner_on_the_nonlinear_core() -> None:

@@ -48,7 +48,7 @@ Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
 
 
-def _slip_ref(r_g: float) -> float:
+def slip_reference(r_g: float) -> float:
     """The §6.3 / §6.4.1 slip reference: 1.8 % at 0.5, 0.8 % at 1 and 2, linear in between."""
     return float(np.interp(r_g, [0.5, 1.0, 2.0], [0.018, 0.008, 0.008]))
 
@@ -70,7 +70,7 @@ def plant_at(params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float =
              nu: float | None = None, dt: float = 1e-3) -> ct.StateSpace:
     """Discrete (ZOH, ``dt``) plant [T_mp, T_ms] → [θ_mp, ω_ms, ν] with the drive-speed PI closed."""
     return _plant_cached(params, float(r_g), float(omega_p), float(T_load),
-                         _slip_ref(r_g) if nu is None else float(nu), float(dt))
+                         slip_reference(r_g) if nu is None else float(nu), float(dt))
 
 
 @functools.lru_cache(maxsize=64)
@@ -283,7 +283,7 @@ def _closed_loop_stable(G: ct.StateSpace, Ks: list[tuple[int, int, DiscreteReali
 def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | None = None,
                  omega_p: float = 200.0, T_load: float = -50.0, at_hz: float | None = None) -> dict[str, Any]:
     """Per-loop figures at one ratio (see the module docstring)."""
-    nu = _slip_ref(r_g) if nu is None else nu
+    nu = slip_reference(r_g) if nu is None else nu
     G = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=cfg.dt)
     f = F_GRID
     P = _plant_freq(G)  # (3, 2, n_f)
@@ -376,7 +376,7 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
     """
     n = len(cfg.schedule_slip)
     c = dataclasses.replace(cfg, schedule_low=(1.0,) * n, schedule_med=(1.0,) * n, schedule_od=(1.0,) * n)
-    r_med, nu_nom = RATIOS["MED"], _slip_ref(RATIOS["MED"])
+    r_med, nu_nom = RATIOS["MED"], slip_reference(RATIOS["MED"])
     c = dataclasses.replace(c, k1_gain=c.k1_gain / _loop_gain_at(params, c, "ratio", r_med, nu_nom, ratio_hz))
     c = dataclasses.replace(c, k2_gain=c.k2_gain / _loop_gain_at(params, c, "velocity", r_med, nu_nom,
                                                                  velocity_hz))

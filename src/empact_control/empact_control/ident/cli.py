@@ -113,7 +113,9 @@ def register(subparsers: Any) -> None:
     )
     ra.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
     ra.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0], help="r_g values")
-    ra.add_argument("--nu", type=float, default=0.01, help="slip of P_ω [-] (default 0.01)")
+    ra.add_argument("--nu", type=float, default=None,
+                    help="slip of P_ω [-] (default: each ratio's slip reference, 1.8 %% at 0.5, 0.8 %% at 1 and 2 — "
+                    "the 'optimal efficiency slip values' of Figures 5.21-5.22)")
     ra.add_argument("--out", type=Path, default=None, help="directory for the figure")
     ra.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     ra.set_defaults(func=_cmd_rga)

@@ -299,10 +299,12 @@ def plot_step1(results: dict[float, dict[str, Any]], path: Any) -> Any:
 
 
 def rga_study(
-    params: Any, ratios: tuple[float, ...] = (0.5, 1.0, 2.0), *, nu: float = 0.01, path: Any = None
+    params: Any, ratios: tuple[float, ...] = (0.5, 1.0, 2.0), *, nu: float | None = None, path: Any = None
 ) -> dict[str, dict[str, float]]:
-    """Figures 5.21–5.23 on the linearized rig: |λ11| of P_ω (ν = ``nu``, the §5.5 optimal-efficiency
-    slip level, assumed 1 %), the bound |κ|^(−1/2) (eq. 5.25), and |λ11| of the direct-actuation
+    """Figures 5.21–5.23 on the linearized rig: |λ11| of P_ω (at slip ``nu``; ``None``: at each ratio's
+    "optimal efficiency slip value" as the captions of Figures 5.21–5.22 say, i.e. the §6.3 / §6.4.1
+    slip references, :func:`empact_control.loops.slip_reference`: 1.8 % at 0.5, 0.8 % at 1 and 2), the
+    bound |κ|^(−1/2) (eq. 5.25), and |λ11| of the direct-actuation
     variator for u = [F_p,act, F_s,act], [F_p,act − F_s,act, F_s,act] and [F_p,act − κ F_s,act, F_s,act]
     (κ the static force ratio). Returns per ratio max |λ11 − 1| over 0.1–100 Hz for each; draws the
     figure when ``path`` is given.
@@ -313,8 +315,11 @@ def rga_study(
     f = np.logspace(-1.0, 2.0, 400)
     curves: dict[float, dict[str, Any]] = {}
     summary: dict[str, dict[str, float]] = {}
+    from empact_control.loops import slip_reference
+
     for r_g in ratios:
-        g_w = frequency_response(p_omega(params, r_g, nu=nu), f)
+        nu_r = slip_reference(r_g) if nu is None else nu
+        g_w = frequency_response(p_omega(params, r_g, nu=nu_r), f)
         v = variator_model(params, OperatingPoint(r_g=r_g, omega_p=200.0, T_ms=0.3, T_load=-50.0))
         g_v = frequency_response(control.ss(v.A, v.B, v.C, v.D), f)
         kappa = float(np.real(-g_v[0, 0, 1] / g_v[0, 0, 0]))
@@ -326,8 +331,12 @@ def rga_study(
             "Fp-kFs_Fs": rga_lambda11(input_combination(g_v, kappa)),
         }
         curves[r_g] = c
+        low = f <= 10.0
         summary[f"r_g={r_g:g}"] = {
+            "nu": nu_r,
             "kappa": kappa,
+            "abs_lambda11_P_omega_below_10hz_min": float(np.min(np.abs(c["P_omega"][low]))),
+            "abs_lambda11_P_omega_below_10hz_max": float(np.max(np.abs(c["P_omega"][low]))),
             **{f"max_abs_lambda11_minus_1_{k}": float(np.max(np.abs(c[k] - 1.0)))
                for k in ("P_omega", "Fp_Fs", "Fp-Fs_Fs", "Fp-kFs_Fs")},
             "min_bound_db_P_omega": float(20.0 * np.log10(np.min(np.abs(c["bound"])))),
@@ -339,7 +348,8 @@ def rga_study(
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(1, 4, figsize=(18, 4.2))
-        titles = {"P_omega": f"Fig. 5.21: |λ11| of P_ω (ν = {100 * nu:g} %)", "Fp_Fs": "Fig. 5.22a: u = [F_p, F_s]",
+        nu_text = "slip references" if nu is None else f"ν = {100 * nu:g} %"
+        titles = {"P_omega": f"Fig. 5.21: |λ11| of P_ω ({nu_text})", "Fp_Fs": "Fig. 5.22a: u = [F_p, F_s]",
                   "Fp-kFs_Fs": "Fig. 5.22b: u = [F_p − κF_s, F_s]"}
         for r_g, c in curves.items():
             for a, key in zip(ax[:3], ("P_omega", "Fp_Fs", "Fp-kFs_Fs"), strict=True):
