@@ -58,3 +58,13 @@ def test_to_cdr_is_what_rclpy_deserializes_back(cls: type) -> None:
     assert ros.from_cdr(cls, data) == obj
     # rclpy's own bytes differ only in padding (left uninitialized, and trailing alignment): same content
     assert cdr.decode_joint_state(serialize_message(obj.to_msg())) == cdr.decode_joint_state(data)
+
+
+@pytest.mark.ros
+def test_to_cdr_of_diagnostics_goes_through_rclpy() -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    diag = types.Diagnostics(stamp_ns=5_000_000, status=(types.DiagnosticStatus(
+        name="plant", level=types.DiagnosticLevel.OK, message="lockstep", values={"k": "v"}),))
+    assert ros.from_msg(types.Diagnostics, deserialize_message(ros.to_cdr(diag), DiagnosticArray)) == diag

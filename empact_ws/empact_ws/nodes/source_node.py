@@ -45,7 +45,7 @@ class SourceNode(Node):
         if meas is None:
             return
         for name, value in self.outputs.answer(meas).items():
-            self.pubs[name].publish(value.to_msg())
+            self.pubs[name].publish(ros.to_cdr(value))
         self.answered += 1
         self.finished = self.outputs.source.done(meas.stamp_ns)
 

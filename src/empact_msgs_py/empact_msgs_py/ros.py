@@ -73,11 +73,16 @@ def to_msg(obj: _Base) -> Any:
     return msg
 
 
-def to_cdr(obj: JointGroup | SignalGroup) -> bytes:
+def to_cdr(obj: _Base) -> bytes:
     """The serialized carrier of ``obj`` — what ``serialize_message(to_msg(obj))`` gives, up to the padding
     bytes rclpy leaves uninitialized — for ``Publisher.publish(bytes)``: the 1 kHz publishers skip building
     a ``JointState`` that rclpy would convert and serialize (one fixed-layout ``struct`` per message class,
-    :class:`empact_msgs_py.cdr.JointStateEncoder`)."""
+    :class:`empact_msgs_py.cdr.JointStateEncoder`). Other carriers (``Diagnostics``) go through rclpy's
+    serializer."""
+    if not isinstance(obj, (JointGroup, SignalGroup)):
+        from rclpy.serialization import serialize_message
+
+        return bytes(serialize_message(to_msg(obj)))
     names, position, velocity, effort = obj.to_arrays()
     key = (type(obj), len(position), len(velocity), len(effort))
     enc = _ENCODERS.get(key)

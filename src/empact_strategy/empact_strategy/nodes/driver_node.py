@@ -38,18 +38,18 @@ class DriverNode(CycleNode):
         self.pub_motor = ros.create_publisher(self, "/empact/motor_command")
         self.pub_driver = ros.create_publisher(self, "/empact/driver")
         self.pub_dist = ros.create_publisher(self, "/empact/disturbance")
-        ros.create_subscription(self, "/empact/references", self._on_references)
+        ros.create_subscription(self, "/empact/references", self._on_references, raw=True)
 
-    def _on_references(self, msg: object) -> None:
-        refs = References.from_msg(msg)
+    def _on_references(self, msg: bytes) -> None:
+        refs = ros.from_cdr(References, msg)
         self._answer(self.sync.offer_feedback(refs.stamp_ns, refs))
 
     def publish_answer(self, meas: Measurement, refs: References | None) -> None:
         """The driver's answer to one sample."""
         out = self.core.update(meas, refs)
-        self.pub_motor.publish(out.motor.to_msg())
-        self.pub_driver.publish(out.signals.to_msg())
-        self.pub_dist.publish(Disturbance(stamp_ns=meas.stamp_ns).to_msg())
+        self.pub_motor.publish(ros.to_cdr(out.motor))
+        self.pub_driver.publish(ros.to_cdr(out.signals))
+        self.pub_dist.publish(ros.to_cdr(Disturbance(stamp_ns=meas.stamp_ns)))
         self.finished = self.core.done(meas.stamp_ns)
 
     def diagnostic_values(self) -> dict[str, str]:

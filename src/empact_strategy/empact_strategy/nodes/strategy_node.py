@@ -37,18 +37,18 @@ class StrategyNode(CycleNode):
         self.sync: SampleSynchronizer[Measurement, DriverSignals] = SampleSynchronizer(self.period_ns)
         self.pub_refs = ros.create_publisher(self, "/empact/references")
         self.pub_tc = ros.create_publisher(self, "/empact/tc_command")
-        ros.create_subscription(self, "/empact/driver", self._on_driver)
+        ros.create_subscription(self, "/empact/driver", self._on_driver, raw=True)
 
-    def _on_driver(self, msg: object) -> None:
-        signals = DriverSignals.from_msg(msg)
+    def _on_driver(self, msg: bytes) -> None:
+        signals = ros.from_cdr(DriverSignals, msg)
         self._answer(self.sync.offer_references(signals.stamp_ns, signals))
 
     def publish_answer(self, meas: Measurement, signals: DriverSignals | None) -> None:
         """The strategy's answer to one sample."""
         assert signals is not None  # every offered measurement is due: it waits for its own signals
         out = self.core.update(meas, signals)  # StampError if the stamps differ
-        self.pub_refs.publish(out.references.to_msg())
-        self.pub_tc.publish(out.tc.to_msg())
+        self.pub_refs.publish(ros.to_cdr(out.references))
+        self.pub_tc.publish(ros.to_cdr(out.tc))
 
     def diagnostic_values(self) -> dict[str, str]:
         """The core's modes and state."""
