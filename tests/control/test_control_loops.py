@@ -83,3 +83,13 @@ def test_cli_json_has_the_fields() -> None:
     for r in data.values():
         for loop in ("ratio", "velocity", "slip"):
             assert {"bandwidth_hz", "gain_margin_db", "phase_margin_deg", "stable"} <= set(r[loop])
+
+
+def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
+    out = subprocess.run([sys.executable, "-m", "empact_ws.cli", "control", "loops", "--ratios", "1.2", "0.7",
+                          "--json"], capture_output=True, text=True, timeout=120, check=True)
+    data = json.loads(out.stdout)
+    assert set(data) == {"r_g=1.2", "r_g=0.7"}
+    assert data["r_g=1.2"]["nu"] == pytest.approx(0.008)
+    assert data["r_g=0.7"]["nu"] == pytest.approx(0.014)
+    assert all(d["stable_all"] for d in data.values())

@@ -35,9 +35,14 @@ def _clean(obj: Any) -> Any:
 
 
 def _cmd_loops(args: argparse.Namespace) -> int:
-    from empact_control.loops import analyse
+    from empact_control.loops import analyse, loop_figures
 
-    result = _clean(analyse(_params(args), _config(args)))
+    ratios = getattr(args, "ratios", None)
+    if ratios:
+        params, cfg = _params(args), _config(args)
+        result = _clean({f"r_g={r:g}": loop_figures(params, cfg, r) for r in ratios})
+    else:
+        result = _clean(analyse(_params(args), _config(args)))
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -74,4 +79,8 @@ def register(subparsers: Any) -> None:
         q.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
         q.add_argument("--controller", help="controller parameter YAML (default: built-in defaults)")
         q.add_argument("--json", action="store_true", help="JSON on stdout")
+        if name == "loops":
+            q.add_argument("--ratios", type=float, nargs="+", metavar="R_G",
+                           help="analyse at these ratios instead of LOW/MED/OD, each at its slip reference (1.8 %% at "
+                           "0.5, 0.8 %% from 1 to 2): checks the g_K3 schedule between its rows")
         q.set_defaults(func=func)
