@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from abc import ABCMeta, abstractmethod
 from typing import Any, TypeVar
 
 from rclpy.context import Context
@@ -46,13 +47,13 @@ WAIT_WARN_S = 1.0
 """A due measurement waiting longer than this for its partner message [s of wall time] is a WARN."""
 
 
-class CycleNode(Node):
+class CycleNode(Node, metaclass=ABCMeta):
     """What the ``driver`` and ``strategy`` nodes share: a drive-cycle core answering the due 1 kHz
     measurements (raw subscription, parsed only when due) once ``self.sync`` pairs them with the partner
     message; counters and a once-a-second ``/diagnostics`` that warns while a due sample waits.
 
-    A subclass sets ``self.sync`` and its publishers, and implements :meth:`publish_answer`,
-    :meth:`diagnostic_values` and :attr:`WAITING`.
+    A subclass sets ``self.sync`` and its publishers, and implements the abstract :meth:`publish_answer`
+    and :meth:`diagnostic_values` and sets :attr:`WAITING`.
     """
 
     WAITING = ""
@@ -72,13 +73,13 @@ class CycleNode(Node):
         self._waiting_since: float | None = None
         self.create_timer(1.0, self._publish_diagnostics)
 
+    @abstractmethod
     def publish_answer(self, meas: Measurement, partner: Any) -> None:
         """Run the core on one ready sample and publish its messages."""
-        raise NotImplementedError
 
+    @abstractmethod
     def diagnostic_values(self) -> dict[str, str]:
         """The node's own ``/diagnostics`` values."""
-        raise NotImplementedError
 
     def _on_raw_measurement(self, data: bytes) -> None:
         meas = ros.due_from_cdr(Measurement, data, self.period_ns)
