@@ -234,13 +234,13 @@ def _bandwidth_T(L: CArray, f: Array) -> float:
     return float(f[i] + a * (f[i + 1] - f[i]))
 
 
-def _clamping_path(r2: DiscreteRealization, compliance: float, dt: float) -> ct.StateSpace:
-    """F(z) = 1 + c K2(z) (z − 1)/(z² T): how K3's command reaches T_ms through K2's reference.
+def clamping_path(k2: ct.StateSpace, compliance: float, dt: float) -> ct.StateSpace:
+    """F(z) = 1 + c K2(z) (z − 1)/(z² T): how K3's command reaches T_ms through K2's reference, for a
+    discrete K2 of sample time ``dt``.
 
     :class:`empact_control.controllers.VelocityController` adds ``k2_clamping_compliance`` times the rate
     of K3's previous answer, c (u₃[k−1] − u₃[k−2]) / T, to ω_ms,ref, so T_ms = u₃ + K2(c Δu₃/T − ω_ms).
     """
-    k2 = ct.ss(*_controller_ss(r2), dt)
     rate = ct.tf([1.0, -1.0], [dt, 0.0, 0.0], dt)
     return ct.ss(1.0 + compliance * ct.series(rate, k2))
 
@@ -294,7 +294,8 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
     K = np.zeros((2, 3, f.size), dtype=np.complex128)
     k1, k2, k3 = _kd_resp(r1, f), _kd_resp(r2, f), -g3 * _kd_resp(r3, f)
     z = np.exp(2j * math.pi * f * cfg.dt)
-    clamp = _clamping_path(r2, cfg.k2_clamping_compliance, cfg.dt) if cfg.k2_clamping_compliance else None
+    clamp = (clamping_path(ct.ss(*_controller_ss(r2), cfg.dt), cfg.k2_clamping_compliance, cfg.dt)
+             if cfg.k2_clamping_compliance else None)
     k3 = k3 * (1.0 + cfg.k2_clamping_compliance * k2 * (z - 1.0) / (z * z * cfg.dt))
     out: dict[str, Any] = {"r_g": r_g, "nu": nu, "omega_p": omega_p, "T_load": T_load, "g_K3": g3}
 

@@ -378,10 +378,11 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         reference_plant,
     )
 
-    if args.k2_compliance is None:
+    compliance = args.k2_compliance
+    if compliance is None:
         from empact_control.config import ControllerConfig
 
-        args.k2_compliance = ControllerConfig().k2_clamping_compliance
+        compliance = ControllerConfig().k2_clamping_compliance
     if args.plant is not None:
         plant, source = _load_plant(args.plant), str(args.plant)
     elif args.linearized is not None:
@@ -389,14 +390,14 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         from empact_control.ident.rig import p_omega
         from empact_plant.params import load_params
 
-        pw = p_omega(load_params(args.config), args.linearized, nu=args.nu, compliance=args.k2_compliance)
+        pw = p_omega(load_params(args.config), args.linearized, nu=args.nu, compliance=compliance)
         a, b, c, d = (np.asarray(m, dtype=float) for m in (pw.A, pw.B, pw.C, pw.D))
         c, d = c.copy(), d.copy()
         c[1] *= 100.0  # ν in % (the unit of the thesis' slip plots and, assumed, of its weights)
         d[1] *= 100.0
         plant = d2c_tustin(a, b, c, d, float(pw.dt))
         source = (f"P_ω of the linearized rig ({args.config}) at r_g = {args.linearized:g}, "
-                  f"ν = {100 * args.nu:g} %, K2 clamping-rate path c = {args.k2_compliance:g} rad/(N·m), "
+                  f"ν = {100 * args.nu:g} %, K2 clamping-rate path c = {compliance:g} rad/(N·m), "
                   "outputs [θ_mp rad, ν %]")
     elif args.reference:
         plant, source = reference_plant(), "reference P_ω-shaped plant (assumed gains)"

@@ -174,7 +174,7 @@ def p_omega(
     """
     from empact_control.config import ControllerConfig
     from empact_control.design import k2_design
-    from empact_control.loops import plant_at
+    from empact_control.loops import clamping_path, plant_at
 
     plant = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=DT)
     k2 = _k_ss(k2_design(ControllerConfig()), DT)
@@ -190,8 +190,7 @@ def p_omega(
         return pw
     if compliance < 0.0:
         raise DataError("compliance", compliance, "must be >= 0 rad/(N m)")
-    rate = control.tf([1.0, -1.0], [DT, 0.0, 0.0], DT)
-    f = control.ss(1.0 + compliance * control.series(rate, k2))
+    f = clamping_path(k2, compliance, DT)
     return control.series(control.append(control.ss([], [], [], [[1.0]], DT), f), pw)
 
 
