@@ -84,14 +84,13 @@ def to_cdr(obj: _Base) -> bytes:
 
         return bytes(serialize_message(to_msg(obj)))
     names, position, velocity, effort = obj.to_arrays()
-    key = (type(obj), len(position), len(velocity), len(effort))
-    enc = _ENCODERS.get(key)
+    enc = _ENCODERS.get(type(obj))  # a class's names and column lengths are fixed (encode checks the lengths)
     if enc is None:
-        enc = _ENCODERS[key] = cdr.JointStateEncoder(names, len(position), len(velocity), len(effort))
+        enc = _ENCODERS[type(obj)] = cdr.JointStateEncoder(names, len(position), len(velocity), len(effort))
     return enc.encode(obj.stamp_ns, position, velocity, effort)
 
 
-_ENCODERS: dict[tuple[type, int, int, int], cdr.JointStateEncoder] = {}
+_ENCODERS: dict[type, cdr.JointStateEncoder] = {}
 
 
 # The generated message classes' constructors import, build and copy defaults on every call (≈ 5 µs

@@ -92,7 +92,7 @@ class StrategyCore:
         self.shift_mode.reset()
         self.tc.reset(False)
         self._w_s = 0.0
-        self._phi = 0.0
+        self._phi: float | None = None  # the variogram's throttle; the first driver sample starts the filter
         self._r_g = 1.0
         self._answer: References | None = None
         self.last_stamp_ns = -1
@@ -100,7 +100,6 @@ class StrategyCore:
 
     def _start(self, m: Measurement) -> None:
         self._w_s = m.omega_s
-        self._phi = -1.0  # not yet: the first driver sample initializes the throttle filter
         r_g = self.reference.map.r_g_of(m.theta_mp / self.params.actuation.r_p)
         self.reference.reset(r_g)
         self._r_g = r_g
@@ -139,8 +138,9 @@ class StrategyCore:
         self._w_s += self._a_ws * (m.omega_s - self._w_s)
         tc_locked = self._tc_state(t, driver.omega_e, m)
         mode = self.shift_mode.update(self.dt, driver.throttle, driver.a_brake)
-        self._phi = driver.throttle if self._phi < 0.0 else self._phi + self._a_phi * (driver.throttle - self._phi)
-        r_target = float(self.variogram.ratio_reference(self._phi, self._w_s))
+        phi = driver.throttle if self._phi is None else self._phi + self._a_phi * (driver.throttle - self._phi)
+        self._phi = phi
+        r_target = float(self.variogram.ratio_reference(phi, self._w_s))
         ref = self.reference.update(self.dt, r_target, mode)
         self._r_g = ref.r_g_ref
         T_p = self._T_p_estimate(driver.T_e, m, tc_locked)
