@@ -425,7 +425,8 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
 
 def _mode_of(values: Any, level: Any) -> str:
     """A component's mode: its ``mode`` value up to the first ':' (the category, not the reason's figures:
-    "off: |ω_s| = 9.1 rad/s below 10 rad/s" is "off"), else its diagnostic level (ok / warn / error / stale)."""
+    "off: variator speed max(|ω_s|, r_g|ω_p|) = 9.1 rad/s below 10 rad/s" is "off"), else its diagnostic
+    level (ok / warn / error / stale)."""
     mode = values.get("mode") if isinstance(values, dict) else None
     if mode:
         return str(mode).split(":", 1)[0].strip()

@@ -132,14 +132,17 @@ def test_k3_off_at_low_speed_fades_bumplessly() -> None:
 
 
 def test_safety_clamping_is_the_conventional_strategy() -> None:
-    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 30 N·m at low torque."""
+    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 50 N·m at low torque (the thesis' 30 or
+    50 N·m; the default's 50)."""
     ff = ClampingFeedforward(P, CFG)
     for r_g, nu_ref in ((0.5, 0.018), (1.0, 0.008), (2.0, 0.008)):  # §7.2 slip references
         nus = np.linspace(1e-3, 0.2, 2000)
         x_p, x_s = geometry.positions_from_ratio(P.geometry, r_g)
         R_p, _ = geometry.radii(P.geometry, x_p, x_s)
         mu_peak = max(float(ff.mu(float(n), r_g)) for n in nus)
-        for T_p, T_design in ((200.0, 260.0), (40.0, 70.0), (0.0, 30.0), (-80.0, 110.0)):
+        assert CFG.safe_margin == 50.0
+        assert CFG.safe_factor == 1.3
+        for T_p, T_design in ((200.0, 260.0), (40.0, 90.0), (0.0, 50.0), (-80.0, 130.0)):
             F = T_design * math.cos(P.geometry.beta) / (2.0 * mu_peak * float(R_p))
             expected = min(max(F / P.actuation.r_s, CFG.T_ms_ff_min), P.servo_s.T_max)
             assert ff.safe(T_p, r_g) == pytest.approx(expected, rel=2e-3)
@@ -169,6 +172,47 @@ def test_low_torque_integrator_hold_keeps_the_safety_floor_and_ramps_into_it() -
     assert np.all(u_arr[310:] >= min(u_arr[299], safe) - 1e-9)
     assert c.k3.floor == pytest.approx(safe)
     assert u_arr[-1] >= safe - 1e-9
+
+
+def test_leaving_the_safety_floor_k3_goes_on_from_the_clamping_it_holds() -> None:
+    """Below 20 N·m the floor holds the clamping above what K3 asks (the slip sits under its reference);
+    when |T_ICE| rises past 20 N·m with the slip now above the reference, K3 integrates up from the
+    clamping it holds instead of dropping towards its own lower output as the floor ramps away."""
+    def refs(stamp: int) -> References:
+        low = stamp < 0.5e9
+        return _refs(stamp, T_ice=15.0 if low else 25.0, T_p_est=15.0 if low else 25.0)
+
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, 0.05)
+    u = []
+    for k in range(700):
+        nu = 0.002 if k < 500 else 0.012  # under the 0.8 % reference while floored, above it after
+        u.append(c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - nu)), refs(k * 1_000_000))[2].T)
+    u_arr = np.asarray(u)
+    held = u_arr[499]
+    assert held == pytest.approx(c.k3.feedforward.safe(15.0, 1.0), rel=1e-6)  # on the floor
+    assert c.k3.state.integrate
+    # more slip than the reference: the clamping only rises from there (the floor alone would fall at
+    # safe_rate, 2 mN·m per sample)
+    assert np.all(u_arr[500:] >= held - 1e-9)
+    assert u_arr[-1] > held
+
+
+def test_k3_stays_on_while_the_belt_slips_grossly_at_a_stopped_secondary() -> None:
+    """K3's low-speed switch-off looks at the variator, max(|ω_s|, r_g,ref |ω_p|): a secondary stopped
+    under a turning primary is gross slip, which K3 clamps against; both pulleys slow: K3 off."""
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, 0.2)
+    for k in range(200):
+        c.update(_meas(k * 1_000_000, omega_p=40.0, omega_s=2.0), _refs(k * 1_000_000))
+    assert c.k3.enabled
+    assert c.k3.u > 0.2  # |ν̂| ≈ 95 %: more clamping
+    for k in range(200, 400):
+        c.update(_meas(k * 1_000_000, omega_p=5.0, omega_s=4.9), _refs(k * 1_000_000))
+    assert not c.k3.enabled
+    assert c.k3.state.reason.startswith("off: variator speed")
 
 
 def test_watchdog_puts_the_component_in_its_safe_state() -> None:

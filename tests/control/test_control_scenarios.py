@@ -37,7 +37,7 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():  # measured 0.103 / 0.087 / 0.122 s at r_g 0.5 / 1 / 2
+    for case, s in disturbance.items():  # measured 0.06 / 0.09 / 0.12 s at r_g 0.5 / 1 / 2
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
@@ -49,11 +49,25 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −100 N·m pulse peak 28.8 % at r_g 0.5 (issue ≤ 10 %, thesis ≤ 8 %): "
-                   "the rig's 17 N·m input there holds K3's integrator (|T_ICE| < 20 N·m, §7) and only the "
-                   "conventional safety floor (|T_p| + 30 N·m at the traction peak) clamps")
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Issue ≤ 10 % (thesis ≤ 8 %); measured 9.1 %. The rig's 17 N·m input holds K3's integrator there
+    (|T_ICE| < 20 N·m, §7), so the conventional floor (|T_p| + 50 N·m at the traction peak) clamps until the
+    pulse lifts T_ICE past 20 N·m, and K3 then integrates on from the floor (28.8 % when it dropped to its
+    own lower output as the floor ramped away, 15.6 % with a 30 N·m margin)."""
     assert _phase(disturbance["r_g-0.5"], "pulse-100")["slip_peak"] <= 0.10
+
+
+@pytest.mark.slow
+def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Measured pulse 1.8 %, step 3.7 %, below 3 % again at once / within 0.27 s of the step's start. The
+    step lifts |T_ICE| past 20 N·m, so K3 integrates the slip to its 1.8 % reference: back within 0.5 % of it
+    after 0.27 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip goes back to the 0.3 %
+    the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref" is never reached."""
+    s = disturbance["r_g-0.5"]
+    pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
+    assert 0.01 <= pulse["slip_peak"] <= 0.04
+    assert 0.01 <= step["slip_peak"] <= 0.04
+    assert step["time_back_0p5pct_s"] <= 0.5
 
 
 @pytest.mark.slow
@@ -66,10 +80,12 @@ def test_minus_50_recovery_at_r_g_1(disturbance: dict[str, dict[str, Any]]) -> N
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 3.6 / 5.4 / 5.2 %, step 10.6 / 5.6 / 5.4 % "
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 1.8 / 5.4 / 5.2 %, step 3.7 / 5.6 / 5.4 % "
                    "at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.34 / "
-                   "0.51 s (pulse, ≤ 0.5 s) and 0.43 / 0.34 / 0.41 s (step, ≤ 0.2 s); at r_g 0.5 K3's integrator is "
-                   "held (|T_ICE| 17 N·m) and the safety floor keeps the slip at 0.5 % below the 1.8 % reference")
+                   "0.51 s (pulse, ≤ 0.5 s) and 0.27 / 0.34 / 0.41 s (step, ≤ 0.2 s). At r_g 1 and 2 the belt, at its "
+                   "traction limit, lets the secondary decelerate by 1 % slip per ~10 ms, faster than K3 raises the "
+                   "force; at r_g 0.5 K3's integrator is held (|T_ICE| 17 N·m) and the safety floor keeps the slip at "
+                   "0.3 % below the 1.8 % reference")
 def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[str, Any]]) -> None:
     for case, s in disturbance.items():
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")

@@ -168,8 +168,9 @@ def test_mode_is_the_category_of_the_reason_else_the_level() -> None:
         "level": np.array([0.0, 0.0, 0.0, 1.0]),
         "message": np.array(["", "382 messages, 32384 B", "", "4194 messages, 317982 B"], dtype=object),
         "hardware_id": np.array([""] * 4, dtype=object),
-        "values": np.array([{"mode": "off: |ω_s| = 9.1 rad/s below 10 rad/s"}, {},
-                            {"mode": "off: |ω_s| = 0.2 rad/s below 10 rad/s"}, {}], dtype=object)}
+        "values": np.array([{"mode": "off: variator speed max(|ω_s|, r_g|ω_p|) = 9.1 rad/s below 10 rad/s"},
+                            {}, {"mode": "off: variator speed max(|ω_s|, r_g|ω_p|) = 0.2 rad/s below 10 rad/s"},
+                            {}], dtype=object)}
     s, _ = analyze(log, _cfg())
     assert s["mode_fractions"]["slip_controller"] == {"off": pytest.approx(1.0)}
     assert s["mode_fractions"]["recorder"] == {"ok": pytest.approx(500 / 999), "warn": pytest.approx(249 / 999)}

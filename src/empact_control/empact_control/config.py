@@ -143,7 +143,9 @@ class ControllerConfig:
     T_ice_hold: float = 20.0
     """K3 integrator held when |T_ICE| is below this [N·m] (thesis §7 intro: 20 N·m)."""
     omega_s_off: float = 10.0
-    """K3 off below this secondary speed ω_s [rad/s] (thesis §7 intro: 10 rad/s ≈ 2 km/h)."""
+    """K3 off below this secondary speed ω_s [rad/s] (thesis §7 intro: 10 rad/s ≈ 2 km/h); compared with
+    max(|ω_s|, r_g,ref |ω_p|), so that a secondary stopped by gross slip does not switch K3 off
+    (:mod:`empact_control.switching`)."""
     omega_s_hysteresis: float = 1.0
     """K3 back on above ω_s,off + this [rad/s] (assumed: avoids chattering at the threshold)."""
     integrator_reset: bool = False
@@ -165,9 +167,13 @@ class ControllerConfig:
     force that carries |T_p| at the traction peak (thesis §1.2: the usual safety factor is 1.3–1.5).
     Without it the belt slipped grossly for 18 s at standstill with the TC open, and K3 chattered at
     1–15 kN on coast-downs (FTP72 on rig-p2-3rd, ν > 10 % for 4 % of the time with ω_p > 30 rad/s)."""
-    safe_margin: float = 30.0
+    safe_margin: float = 50.0
     """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger (thesis §1.2:
-    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m)."""
+    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m). 50
+    measured against 30 (``empact batch disturbance``, r_g 0.5, where the rig's 17 N·m holds K3's
+    integrator): −100 N·m pulse peak 15.6 → 9.1 %, −50 N·m pulse 2.5 → 1.8 %, step 4.1 → 3.7 % but back
+    within 0.5 % of ν_ref after 0.19 → 0.27 s; FTP72 (``empact batch ftp72 --bag``, ``empact analyze``):
+    η_Empact 81.7 → 81.5 %, servo power +1.5 W, |ν| > 3 % for 0.24 → 0.21 % of the driving time."""
     safe_rate: float = 2.0
     """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
     never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m

@@ -244,6 +244,7 @@ class SlipController(_Base):
         self._gain_value = 1.0
         self.floor = 0.0
         self._floored = False
+        self._floored_prev = False
 
     def set_reference(self, refs: References) -> None:
         """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
@@ -271,7 +272,9 @@ class SlipController(_Base):
         k = self.gain = self._gain_value
         e = abs(nu_hat) - abs(nu_ref)
         self.e = e
-        mode = self.switch.mode(self.x_p_dot_ref, self.T_ice, T_p_est, omega_s)
+        # the variator's speed: a stopped secondary under a turning primary is gross slip, not standstill
+        w_variator = max(abs(omega_s), abs(meas.omega_p) * r_g_ref)
+        mode = self.switch.mode(self.x_p_dot_ref, self.T_ice, T_p_est, w_variator)
         enabled, integrate = mode[0], mode[1]
         # conventional safety floor where slip is not regulated, moving at safe_rate (no torque step)
         floored = unregulated(mode)
@@ -280,6 +283,7 @@ class SlipController(_Base):
         step = cfg.safe_rate * cfg.dt
         target = self._safe_value if floored else 0.0
         self.floor = floor = min(max(target, self.floor - step), self.floor + step)
+        self._floored_prev = self._floored
         self._floored = floored
         if self.in_safe:
             self.in_safe = False
@@ -297,6 +301,13 @@ class SlipController(_Base):
         self.enabled = enabled
         self._mode = mode
         self._state = None
+        if enabled and self._floored_prev and not floored and integrate:
+            # leaving the safety floor with the integrator free: move the integrator so that K3 goes on from
+            # the clamping it holds (its own output lay below the floor), instead of dropping to it
+            u_r, u_i = self.ctrl.peek(e, k)
+            below = self.u - (ff + u_r + u_i)
+            if below > 0.0:
+                self.ctrl.x_i += below
         if enabled:
             self.u = self.ctrl.step(e, gain=k, integrate=integrate, u_min=min(max(self.u_min, floor), self.u_max),
                                     u_max=self.u_max, offset=ff)

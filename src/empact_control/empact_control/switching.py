@@ -3,7 +3,10 @@
 Four strategies (§6.3): ``none`` (never switched), ``off-tp20`` / ``off-tp30`` (whole K3 off for
 T_p < 20 / 30 N·m), ``integrator`` (only the integrator state is held, when ẋ_p,ref < −2 mm/s or
 |T_ICE| < 20 N·m). Whatever the strategy, K3 is off below ω_s = 10 rad/s (slip is undefined near
-standstill, App. B.2), with a small hysteresis.
+standstill, App. B.2), with a small hysteresis. The speed the slip controller passes is the variator's,
+max(|ω_s|, r_g,ref |ω_p|): while both pulleys turn the two are equal up to the slip, but a secondary
+stopped under a turning primary (the vehicle braked to a stop, the TC still driving) is gross slip, which
+K3 must clamp away rather than switch off for (FTP72 at 504 s: 1.4 s at ν ≈ 99 % once it had).
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ class SwitchState:
 class SlipSwitch:
     """Decides K3's mode from the references and the measured ω_s.
 
-    Reads: References.x_p_dot_ref, T_ice, T_p_est; Measurement.omega_s. Writes: :class:`SwitchState`.
+    Reads: References.x_p_dot_ref, T_ice, T_p_est; the variator speed [rad/s] (module docstring; the
+    measured ω_s in a plain call). Writes: :class:`SwitchState`.
     """
 
     def __init__(self, cfg: ControllerConfig) -> None:
@@ -76,7 +80,7 @@ class SlipSwitch:
         enabled, integrate, why, v = mode
         cfg = self.cfg
         if why == _SPEED:
-            reason = f"off: |ω_s| = {v:.1f} rad/s below {cfg.omega_s_off:g} rad/s"
+            reason = f"off: variator speed max(|ω_s|, r_g|ω_p|) = {v:.1f} rad/s below {cfg.omega_s_off:g} rad/s"
         elif why == _NONE:
             reason = "on (no switching)"
         elif why == _TP:
