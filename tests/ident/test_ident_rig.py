@@ -83,17 +83,34 @@ def test_rga_study_summary_and_figure(tmp_path) -> None:
     assert 0.95 < s["abs_lambda11_P_omega_below_10hz_min"] <= s["abs_lambda11_P_omega_below_10hz_max"] < 1.1
 
 
-@pytest.mark.xfail(strict=True, reason="measured |λ11| of P_ω below 10 Hz at the slip references: 0.53-1.15 at r_g 0.5 "
-                   "(ν 1.8 %), 0.58-1.17 at r_g 2 (ν 0.8 %); the thesis' Figure 5.21 is close to 1 at all three. "
-                   "The interaction grows with |κ − 1| (κ 0.76 / 1.32): the mechanism combines F_p − F_s, the "
-                   "variator decouples for F_p − κF_s (|λ11 − 1| < 0.004, Figure 5.22b here)")
-def test_rga_lambda11_close_to_1_at_low_and_od() -> None:
+@pytest.fixture(scope="module")
+def rga_low_od() -> dict[str, dict[str, float]]:
     from empact_control.ident.rig import rga_study
 
-    out = rga_study(load_params("rig-p2"), (0.5, 2.0))
+    return rga_study(load_params("rig-p2"), (0.5, 2.0))
+
+
+def test_rga_lambda11_close_to_1_with_the_thesis_linear_model(rga_low_od: dict[str, dict[str, float]]) -> None:
+    """Figure 5.21 (|λ11| ≈ 1 at all ratios) and Figure 5.22b ([F_p − F_s, F_s] decouples the variator) with
+    the thesis' App. B.4 simplification Δ_x = 0; measured |λ11| of P_ω below 10 Hz 1.005–1.025 at r_g 0.5,
+    0.97–1.06 at 2 (1.00–1.02 at MED, test above); |λ11 − 1| of [F_p − F_s, F_s] ≤ 0.004."""
     for key in ("r_g=0.5", "r_g=2"):
-        assert out[key]["abs_lambda11_P_omega_below_10hz_min"] > 0.8, key
-        assert out[key]["abs_lambda11_P_omega_below_10hz_max"] < 1.25, key
+        s = rga_low_od[key]
+        assert s["abs_lambda11_P_omega_B4_below_10hz_min"] > 0.95, key
+        assert s["abs_lambda11_P_omega_B4_below_10hz_max"] < 1.1, key
+        assert s["max_abs_lambda11_minus_1_Fp-Fs_Fs_B4"] < 0.01, key
+
+
+def test_rga_interaction_away_from_med_is_the_belt_length_change(rga_low_od: dict[str, dict[str, float]]) -> None:
+    """With the true belt gradients (6.96 / −9.20 at r_g 0.5) the primary servo, which translates both sheaves
+    equally (App. B.3), changes the belt length, so the clamping force and the slip; the clamping, with the
+    belt's κ ≠ 1, shifts the ratio. Measured |λ11| below 10 Hz 0.53–1.15 (r_g 0.5) and 0.58–1.17 (r_g 2), and
+    [F_p − F_s, F_s] far from decoupling (|λ11 − 1| up to 648 / 307): the interaction the B.4 model leaves out."""
+    for key in ("r_g=0.5", "r_g=2"):
+        s = rga_low_od[key]
+        assert s["abs_lambda11_P_omega_below_10hz_min"] < 0.7, key
+        assert s["max_abs_lambda11_minus_1_Fp-Fs_Fs"] > 100.0, key
+        assert s["max_abs_lambda11_minus_1_Fp-kFs_Fs"] < 0.01, key
 
 
 def test_plant_pulse_runner_on_the_nonlinear_core() -> None:

@@ -67,14 +67,16 @@ def _controller_ss(r: DiscreteRealization) -> tuple[Array, Array, Array, Array]:
 
 
 def plant_at(params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float = -50.0,
-             nu: float | None = None, dt: float = 1e-3) -> ct.StateSpace:
-    """Discrete (ZOH, ``dt``) plant [T_mp, T_ms] → [θ_mp, ω_ms, ν] with the drive-speed PI closed."""
+             nu: float | None = None, dt: float = 1e-3, length_neutral_shift: bool = False) -> ct.StateSpace:
+    """Discrete (ZOH, ``dt``) plant [T_mp, T_ms] → [θ_mp, ω_ms, ν] with the drive-speed PI closed
+    (``length_neutral_shift``: the thesis' B.4 simplification, :func:`empact_plant.linear.belt_gradient`)."""
     return _plant_cached(params, float(r_g), float(omega_p), float(T_load),
-                         slip_reference(r_g) if nu is None else float(nu), float(dt))
+                         slip_reference(r_g) if nu is None else float(nu), float(dt), bool(length_neutral_shift))
 
 
 @functools.lru_cache(maxsize=64)
-def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: float, dt: float) -> ct.StateSpace:
+def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: float, dt: float,
+                  length_neutral_shift: bool = False) -> ct.StateSpace:
     from empact_control.scripts import speed_pi_gains
     from empact_plant import geometry
     from empact_plant.linear import OperatingPoint, linearize
@@ -86,9 +88,10 @@ def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: fl
     T_s = -T_load * params.driveline.r_GB * params.driveline.i_FDR
     F_s = abs(T_s) * math.cos(g.beta) / (2.0 * float(traction(params.traction, nu, r_g)) * float(R_s))
     T_ms = F_s / params.actuation.r_s
-    lm = linearize(params, OperatingPoint(r_g=r_g, omega_p=omega_p, T_ms=T_ms, T_load=T_load, nu=nu))
+    lm = linearize(params, OperatingPoint(r_g=r_g, omega_p=omega_p, T_ms=T_ms, T_load=T_load, nu=nu),
+                   length_neutral_shift=length_neutral_shift)
     ss = lm.ss
-    A_full = _with_clamping_traction(params, lm, r_g, nu, float(R_s))
+    A_full = _with_clamping_traction(params, lm, r_g, nu, float(R_s), length_neutral_shift)
     ins = (*_IN, "T_S1")
     outs = (*_OUT, "omega_p")
     i_idx = [ss.inputs.index(n) for n in ins]
@@ -105,7 +108,8 @@ def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: fl
     return _close_pi(sysd, pi, ins, outs)
 
 
-def _with_clamping_traction(params: Any, lm: Any, r_g: float, nu: float, R_s: float) -> Array:
+def _with_clamping_traction(params: Any, lm: Any, r_g: float, nu: float, R_s: float,
+                            length_neutral_shift: bool = False) -> Array:
     """State matrix with the clamping-force term of the belt torque added (eq. 3.24).
 
     :func:`empact_plant.linear.linearize` linearizes T_s,i = 2 μ(ν) F R_s / cos β with respect to the
@@ -120,7 +124,7 @@ def _with_clamping_traction(params: Any, lm: Any, r_g: float, nu: float, R_s: fl
 
     n = act.N_Q
     x_p, x_s = sheave_positions(params, r_g, lm.F_s, r_g * 0.0, 200.0)
-    g_p, g_s = belt_gradient(params, x_p, x_s)
+    g_p, g_s = belt_gradient(params, x_p, x_s, length_neutral_shift=length_neutral_shift)
     row = np.zeros(n)
     row[act.I_XP], row[act.I_XS] = g_p, g_s
     c_F = 2.0 * float(traction(params.traction, nu, r_g)) * R_s / math.cos(params.geometry.beta)

@@ -125,11 +125,22 @@ class LinearModel:
     """Slip at the operating point [-]."""
 
 
-def belt_gradient(p: PlantParams, x_p: float, x_s: float, h: float = 1e-7) -> tuple[float, float]:
-    """(∂ΔL/∂x_p, ∂ΔL/∂x_s) [-] of eq. 3.10 (central differences)."""
+def belt_gradient(p: PlantParams, x_p: float, x_s: float, h: float = 1e-7, *,
+                  length_neutral_shift: bool = False) -> tuple[float, float]:
+    """(∂ΔL/∂x_p, ∂ΔL/∂x_s) [-] of eq. 3.10 (central differences).
+
+    ``length_neutral_shift``: the thesis' simplification in App. B.4 ("the inverse response behavior is
+    neglected in this model, because Δ_x = 0"): both components get their mean magnitude, so an equal
+    translation of both sheaves (the primary servo shifting alone, App. B.3) leaves the belt length, and
+    with it the clamping force, unchanged. The true gradients differ away from r_g = 1 (e.g. 6.96 / −9.20
+    at r_g 0.5), which couples the primary servo into the slip (:func:`empact_control.ident.rig.rga_study`).
+    """
     g = p.geometry
     d_p = (belt_elongation(g, x_p + h, x_s) - belt_elongation(g, x_p - h, x_s)) / (2 * h)
     d_s = (belt_elongation(g, x_p, x_s + h) - belt_elongation(g, x_p, x_s - h)) / (2 * h)
+    if length_neutral_shift:
+        m = 0.5 * (abs(float(d_p)) + abs(float(d_s)))
+        return math.copysign(m, float(d_p)), math.copysign(m, float(d_s))
     return float(d_p), float(d_s)
 
 
@@ -177,13 +188,13 @@ def _operating_state(p: PlantParams, op: OperatingPoint) -> tuple[float, float, 
     return x_p, x_s, F_s, nu, T_s_i
 
 
-def _matrices(p: PlantParams, x_p: float, x_s: float, T_p_i: float, omega_p: float
-              ) -> tuple[Array, Array, float, tuple[float, float]]:
+def _matrices(p: PlantParams, x_p: float, x_s: float, T_p_i: float, omega_p: float,
+              length_neutral_shift: bool = False) -> tuple[Array, Array, float, tuple[float, float]]:
     M = act.mass_matrix(p)
     K_act = np.zeros_like(M)
     for spring in act.springs(p):
         K_act += spring.k * np.outer(spring.row, spring.row)
-    grad = belt_gradient(p, x_p, x_s)
+    grad = belt_gradient(p, x_p, x_s, length_neutral_shift=length_neutral_shift)
     jac = axial_stiffness(p.geometry, p.belt, x_p, x_s, T_p_i, omega_p)
     # Generalized belt forces: −F_p on x_p, +F_s on x_s; project the stiffness on ∇ΔL.
     K_b = np.array([[jac[0, 0], jac[0, 1]], [-jac[1, 0], -jac[1, 1]]])
@@ -262,21 +273,23 @@ def _belt_damper(p: PlantParams, nu: float, r_g: float, F: float, R_s: float, om
     return 2.0 * mu_slope * F * R_s / (math.cos(p.geometry.beta) * omega_p * r_g)
 
 
-def linearize(p: PlantParams, op: OperatingPoint, *, x_p_dot: float = 0.0) -> LinearModel:
+def linearize(p: PlantParams, op: OperatingPoint, *, x_p_dot: float = 0.0,
+              length_neutral_shift: bool = False) -> LinearModel:
     """Linear model at an operating point (eq. B.8–B.11) and its state space.
 
     State x = [q, q̇] (20), inputs ``INPUTS`` = [T_mp, T_ms, T_S1, T_S2] [N·m] (F_ext of eq. B.10 with
     the load torque signed as on the driveline), outputs ``OUTPUTS`` = [θ_mp, ω_ms, ν, ω_p, ω_s, x_p,
     θ_ms, r_g] as perturbations from the operating point. ν is linearized from ν = 1 − ω_s/(ω_p r_g) with
     r_g(x_p, x_s) of eq. 3.2/3.9. The Shafai damper takes b_s of the sign of ``x_p_dot`` (the mean of the
-    two values at 0).
+    two values at 0). ``length_neutral_shift``: the thesis' B.4 simplification Δ_x = 0
+    (:func:`belt_gradient`).
     """
     x_p, x_s, F_s, nu, T_s_i = _operating_state(p, op)
     g = p.geometry
     R_p, R_s = (float(v) for v in radii(g, x_p, x_s))
     r_g = R_p / R_s
     r_s = r_g * (1.0 - nu)
-    M, K, k_bt, _ = _matrices(p, x_p, x_s, r_g * T_s_i, op.omega_p)
+    M, K, k_bt, _ = _matrices(p, x_p, x_s, r_g * T_s_i, op.omega_p, length_neutral_shift)
     F = F_s if (r_g <= 1.0 and nu >= 0.0) else min(F_s, F_s * _kappa(p, x_p, x_s, r_g * T_s_i, op.omega_p))
     c_br = _belt_damper(p, nu, r_g, F, R_s, op.omega_p)
     D = _damping(p, M, c_br, r_g, r_s, x_p_dot)
@@ -318,15 +331,17 @@ def _kappa(p: PlantParams, x_p: float, x_s: float, T_p_i: float, omega_p: float)
     return clamping_fast(p.geometry, p.belt, x_p, x_s, T_p_i, omega_p).kappa
 
 
-def variator_model(p: PlantParams, op: OperatingPoint, *, x_p_dot: float = 0.0) -> StateSpace:
+def variator_model(p: PlantParams, op: OperatingPoint, *, x_p_dot: float = 0.0,
+                   length_neutral_shift: bool = False) -> StateSpace:
     """The variator on the rig without the Empact mechanism: forces applied directly at the sheaves.
 
     Coordinates [θ_p, x_p, θ_s, x_s, θ_d, θ_l] (the rig shafts as in :func:`linearize`, the sheaves
     held only by the belt spring, Shafai damping on x_p and the belt damper c_br). Inputs
     ``VARIATOR_INPUTS`` = [F_p,act, F_s,act] [N] (closing forces, Figure 2.5: +x_p and −x_s),
     outputs ``VARIATOR_OUTPUTS`` = [x_p, ν]. Used for the variator-only identification (Figure 5.22).
+    ``length_neutral_shift``: the thesis' B.4 simplification Δ_x = 0 (:func:`belt_gradient`).
     """
-    lm = linearize(p, op, x_p_dot=x_p_dot)
+    lm = linearize(p, op, x_p_dot=x_p_dot, length_neutral_shift=length_neutral_shift)
     keep = [act.I_P, act.I_XP, act.I_S, act.I_XS, act.I_D, act.I_L]
     # Remove the actuation: drop its bodies and springs (rebuild M, K, D on the kept coordinates).
     actuation_springs = {"worm", "chain", "primary thrust bearing", "secondary thrust bearing"}

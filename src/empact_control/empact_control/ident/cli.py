@@ -109,7 +109,10 @@ def register(subparsers: Any) -> None:
     ra = isub.add_parser(
         "rga", help="RGA and interaction bound of P_ω and of the direct-actuation variator (Fig. 5.21–5.23)",
         description="|λ11| (eq. 5.23) of the linearized rig's P_ω, its bound |κ|^(−1/2) (eq. 5.25), and |λ11| of "
-        "the variator without the Empact mechanism for u = [F_p,act, F_s,act] and [F_p,act − κF_s,act, F_s,act].",
+        "the variator without the Empact mechanism for u = [F_p,act, F_s,act] and [F_p,act − κF_s,act, F_s,act]. "
+        "P_ω is given twice: with the true belt gradients, and (keys *_B4_*, dashed) with the thesis' App. B.4 "
+        "simplification Δ_x = 0, under which shifting with the primary servo alone leaves the belt length "
+        "and clamping force unchanged.",
     )
     ra.add_argument("--config", default="rig-p2", help="plant parameter set (default rig-p2)")
     ra.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0], help="r_g values")

@@ -163,7 +163,7 @@ class LinearRigRunner:
 
 def p_omega(
     params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float = -50.0, nu: float | None = STABLE_SLIP,
-    compliance: float = 0.0,
+    compliance: float = 0.0, length_neutral_shift: bool = False,
 ) -> control.StateSpace:
     """P_ω of §5.4.2 from the linearization: [T_mp, v_2] → [θ_mp, ν] with T_ms = v_2 − K2 ω_ms (discrete).
 
@@ -171,12 +171,15 @@ def p_omega(
     :class:`empact_control.config.ControllerConfig`): K2's reference then carries c times the rate of the
     previous v_2, so T_ms = F(z) v_2 − K2 ω_ms with F(z) = 1 + c K2(z) (z − 1)/(z² T), the path
     :mod:`empact_control.loops` closes K3 through. 0 (default) is the thesis' P_ω.
+    ``length_neutral_shift``: linearize with the thesis' B.4 simplification Δ_x = 0
+    (:func:`empact_plant.linear.belt_gradient`).
     """
     from empact_control.config import ControllerConfig
     from empact_control.design import k2_design
     from empact_control.loops import clamping_path, plant_at
 
-    plant = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=DT)
+    plant = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=DT,
+                     length_neutral_shift=length_neutral_shift)
     k2 = _k_ss(k2_design(ControllerConfig()), DT)
     ap, bp, cp = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
     ak, bk, ck, dk = (np.asarray(m, dtype=float) for m in (k2.A, k2.B, k2.C, k2.D))
@@ -307,6 +310,13 @@ def rga_study(
     variator for u = [F_p,act, F_s,act], [F_p,act − F_s,act, F_s,act] and [F_p,act − κ F_s,act, F_s,act]
     (κ the static force ratio). Returns per ratio max |λ11 − 1| over 0.1–100 Hz for each; draws the
     figure when ``path`` is given.
+
+    P_ω is also taken with the thesis' App. B.4 simplification Δ_x = 0 (``..._B4_...``, dashed in the
+    figure; :func:`empact_plant.linear.belt_gradient`): an equal translation of both sheaves then leaves
+    the belt length unchanged. With the true belt gradients the primary servo, which moves both sheaves
+    equally (App. B.3), changes the belt length and so the clamping force and the slip away from r_g = 1,
+    and the clamping, with κ ≠ 1, shifts the ratio: |λ11| below 10 Hz 0.53–1.14 at r_g 0.5 and 0.58–1.16 at
+    2, against 1.005–1.025 and 0.97–1.06 with Δ_x = 0 (measured 2026-12-16), which is Figure 5.21.
     """
     from empact_control.ident.interaction import frequency_response, input_combination, interaction_bound, rga_lambda11
     from empact_plant.linear import OperatingPoint, variator_model
@@ -319,14 +329,20 @@ def rga_study(
     for r_g in ratios:
         nu_r = slip_reference(r_g) if nu is None else nu
         g_w = frequency_response(p_omega(params, r_g, nu=nu_r), f)
+        g_b4 = frequency_response(p_omega(params, r_g, nu=nu_r, length_neutral_shift=True), f)
         v = variator_model(params, OperatingPoint(r_g=r_g, omega_p=200.0, T_ms=0.3, T_load=-50.0))
         g_v = frequency_response(control.ss(v.A, v.B, v.C, v.D), f)
+        v4 = variator_model(params, OperatingPoint(r_g=r_g, omega_p=200.0, T_ms=0.3, T_load=-50.0),
+                            length_neutral_shift=True)
+        g_v4 = frequency_response(control.ss(v4.A, v4.B, v4.C, v4.D), f)
         kappa = float(np.real(-g_v[0, 0, 1] / g_v[0, 0, 0]))
         c: dict[str, Any] = {
             "P_omega": rga_lambda11(g_w),
+            "P_omega_B4": rga_lambda11(g_b4),
             "bound": interaction_bound(g_w),
             "Fp_Fs": rga_lambda11(g_v),
             "Fp-Fs_Fs": rga_lambda11(input_combination(g_v, 1.0)),
+            "Fp-Fs_Fs_B4": rga_lambda11(input_combination(g_v4, 1.0)),
             "Fp-kFs_Fs": rga_lambda11(input_combination(g_v, kappa)),
         }
         curves[r_g] = c
@@ -336,8 +352,10 @@ def rga_study(
             "kappa": kappa,
             "abs_lambda11_P_omega_below_10hz_min": float(np.min(np.abs(c["P_omega"][low]))),
             "abs_lambda11_P_omega_below_10hz_max": float(np.max(np.abs(c["P_omega"][low]))),
+            "abs_lambda11_P_omega_B4_below_10hz_min": float(np.min(np.abs(c["P_omega_B4"][low]))),
+            "abs_lambda11_P_omega_B4_below_10hz_max": float(np.max(np.abs(c["P_omega_B4"][low]))),
             **{f"max_abs_lambda11_minus_1_{k}": float(np.max(np.abs(c[k] - 1.0)))
-               for k in ("P_omega", "Fp_Fs", "Fp-Fs_Fs", "Fp-kFs_Fs")},
+               for k in ("P_omega", "Fp_Fs", "Fp-Fs_Fs", "Fp-kFs_Fs", "Fp-Fs_Fs_B4")},
             "min_bound_db_P_omega": float(20.0 * np.log10(np.min(np.abs(c["bound"])))),
         }
     if path is not None:
@@ -352,8 +370,10 @@ def rga_study(
                   "Fp-kFs_Fs": "Fig. 5.22b: u = [F_p − κF_s, F_s]"}
         for r_g, c in curves.items():
             for a, key in zip(ax[:3], ("P_omega", "Fp_Fs", "Fp-kFs_Fs"), strict=True):
-                a.semilogx(f, np.abs(c[key]), label=f"r_g = {r_g:g}")
+                line = a.semilogx(f, np.abs(c[key]), label=f"r_g = {r_g:g}")[0]
                 a.set(title=titles[key], xlabel="f [Hz]", ylabel="|λ11|")
+            ax[0].semilogx(f, np.abs(c["P_omega_B4"]), "--", color=line.get_color(),
+                           label=f"r_g = {r_g:g}, Δ_x = 0 (B.4)")
             ax[3].semilogx(f, 20 * np.log10(np.abs(c["bound"])), label=f"r_g = {r_g:g}")
         ax[2].set_ylim(0.0, 2.0)
         ax[2].ticklabel_format(axis="y", useOffset=False)
