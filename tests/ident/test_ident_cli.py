@@ -151,3 +151,17 @@ def test_pulse_on_the_nonlinear_plant_core(tmp_path: Path, capsys: pytest.Captur
     a, b = out["nonlinear"]["pulse_response"][:, 2], out["linear"]["pulse_response"][:, 2]
     assert np.corrcoef(a, b)[0, 1] > 0.75
     assert 0.5 < np.max(np.abs(a)) / np.max(np.abs(b)) < 2.0
+
+
+def test_rig_b4_is_for_the_linearization_only(capsys: pytest.CaptureFixture[str]) -> None:
+    args = _parse(["ident", "rig", "--b4", "--nonlinear", "--ratios", "1.0"])
+    assert args.func(args) == 2
+    assert "--b4" in capsys.readouterr().err
+
+
+def test_rga_json_reports_the_b4_linearization_too(capsys: pytest.CaptureFixture[str]) -> None:
+    args = _parse(["ident", "rga", "--json", "--ratios", "2.0"])
+    assert args.func(args) == 0
+    s = json.loads(capsys.readouterr().out)["r_g=2"]
+    # measured 0.58 with the true belt gradients, 0.97 with Δ_x = 0
+    assert s["abs_lambda11_P_omega_B4_below_10hz_min"] > 0.9 > s["abs_lambda11_P_omega_below_10hz_min"]

@@ -102,6 +102,9 @@ def register(subparsers: Any) -> None:
     rg.add_argument("--nonlinear", action="store_true",
                     help="pulse the nonlinear plant core (empact_plant.model) instead of the linearization "
                     "(10 repetitions of 1.5 N·m, order from a −40 dB singular-value threshold)")
+    rg.add_argument("--b4", action="store_true",
+                    help="linearize with the thesis' App. B.4 simplification Δ_x = 0: shifting with the primary "
+                    "servo alone keeps the belt length (then P22 has its +1 slope at every ratio)")
     rg.add_argument("--out", type=Path, default=None, help="directory for the Bode figure and models")
     rg.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rg.set_defaults(func=_cmd_rig)
@@ -330,11 +333,14 @@ def _cmd_rig(args: argparse.Namespace) -> int:
     from empact_control.ident.rig import identify_step1, plot_step1
     from empact_plant.params import load_params
 
+    if args.nonlinear and args.b4:
+        print("empact ident rig: --b4 applies to the linearized rig, not with --nonlinear", file=sys.stderr)
+        return 2
     if args.nonlinear:
         res = identify_step1(load_params(args.config), tuple(args.ratios), nonlinear=True, n_samples=1000,
                              hankel_size=300, repetitions=10, threshold_db=-40.0, max_order=30)
     else:
-        res = identify_step1(load_params(args.config), tuple(args.ratios))
+        res = identify_step1(load_params(args.config), tuple(args.ratios), length_neutral_shift=args.b4)
     summary: dict[str, Any] = {}
     for r_g, r in res.items():
         summary[f"r_g={r_g:g}"] = {k: v for k, v in r.items() if k != "model"}

@@ -101,7 +101,9 @@ class LinearRigRunner:
     ``step``: "step1" (K1 closed, K2 = K3 = 0) or "step2" (K1, K2 closed, slip output). ``noise_std``:
     white noise [θ_mp rad, ω_ms rad/s or ν −] added to the recorded plant outputs per repetition.
     In step 2 the recorded u_2 is the signal entering the K2 loop, so P = PS·S⁻¹ is P_ω of §5.4.2
-    ([T_mp, v_2] → [θ_mp, ν] with the ω_ms loop inside), see :func:`p_omega`.
+    ([T_mp, v_2] → [θ_mp, ν] with the ω_ms loop inside), see :func:`p_omega`. ``length_neutral_shift``:
+    the rig linearized with the thesis' App. B.4 simplification Δ_x = 0
+    (:func:`empact_plant.linear.belt_gradient`).
     """
 
     params: Any
@@ -113,6 +115,7 @@ class LinearRigRunner:
     omega_p: float = 200.0
     T_load: float = -50.0
     nu: float | None = STABLE_SLIP
+    length_neutral_shift: bool = False
 
     def __post_init__(self) -> None:
         if self.step not in ("step1", "step2"):
@@ -131,7 +134,8 @@ class LinearRigRunner:
             from empact_control.loops import plant_at
 
             cfg = ControllerConfig()
-            plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, nu=self.nu, dt=DT)
+            plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, nu=self.nu, dt=DT,
+                             length_neutral_shift=self.length_neutral_shift)
             k1 = _k_ss(k1_design(cfg), DT)
             k2 = _k_ss(k2_design(cfg), DT) if self.step == "step2" else None
             cl = closed_loop_pulse_system(plant, k1, k2, slip_output=self.step == "step2")
@@ -234,9 +238,12 @@ def identify_step1(
     nonlinear: bool = False,
     threshold_db: float = -120.0,
     max_order: int = 60,
+    length_neutral_shift: bool = False,
 ) -> dict[float, dict[str, Any]]:
     """Identification step 1 of §5.3 at each ratio (10-sample pulses; unit on the linearization,
-    1.5 N·m as in §5.4.1 on the nonlinear plant with ``nonlinear=True``).
+    1.5 N·m as in §5.4.1 on the nonlinear plant with ``nonlinear=True``). ``length_neutral_shift``: on the
+    rig linearized with the thesis' App. B.4 simplification Δ_x = 0 (linear runner only); P22's low-frequency
+    +1 slope (§5.4.1) then shows at every ratio, not only near r_g = 1, where the sheave gradients are equal.
 
     Per ratio: the identified model (``model``), the max relative error of P11 / P22 against the
     linearization over 0.5–100 Hz, the Bode features of P11 and P22, and max |λ11 − 1| (eq. 5.23).
@@ -244,7 +251,10 @@ def identify_step1(
     from empact_control.ident.closedloop import PulseRunner, identify_operating_point
     from empact_control.ident.interaction import frequency_response, rga_lambda11
 
-    lin = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu)
+    if nonlinear and length_neutral_shift:
+        raise DataError("length_neutral_shift", True, "applies to the linearized rig only, not with nonlinear=True")
+    lin = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu,
+                          length_neutral_shift=length_neutral_shift)
     runner: PulseRunner = PlantPulseRunner(params, n_samples=n_samples, seed=seed) if nonlinear else lin
     amplitude = 1.5 if nonlinear else 1.0
     f_err = np.logspace(np.log10(0.5), 2.0, 60)
