@@ -150,22 +150,26 @@ def test_safety_clamping_is_the_conventional_strategy() -> None:
         assert ff.safe(60.0, r_g) > ff(60.0, nu_ref, r_g) or ff.safe(60.0, r_g) == P.servo_s.T_max
 
 
+def _slip_run(T_ms0: float, n: int, k_switch: int, nu: tuple[float, float], T_ice: tuple[float, float]
+              ) -> tuple[ComponentController, np.ndarray]:
+    """K3's command over ``n`` 1 ms samples at r_g 1: slip ``nu[0]`` and |T_ICE| = T_p,est = ``T_ice[0]``
+    before sample ``k_switch``, ``nu[1]`` and ``T_ice[1]`` from it on, starting from T_ms = ``T_ms0``."""
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, T_ms0)
+    u = []
+    for k in range(n):
+        j = int(k >= k_switch)
+        refs = _refs(k * 1_000_000, T_ice=T_ice[j], T_p_est=T_ice[j])
+        u.append(c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - nu[j])), refs)[2].T)
+    return c, np.asarray(u)
+
+
 def test_low_torque_integrator_hold_keeps_the_safety_floor_and_ramps_into_it() -> None:
     """|T_ICE| < 20 N·m holds K3's integrator: the clamping may not sink below the safety floor, and the
     floor is entered at safe_rate (no step)."""
-    def refs(stamp: int) -> References:
-        low = stamp >= 0.3e9
-        return _refs(stamp, T_ice=5.0 if low else 80.0, T_p_est=5.0 if low else 80.0)
-
-    c = ComponentController(P, CFG)
-    c.reset()
-    c.preset(0.0, 0.2)
-    u = []
-    for k in range(900):
-        # 3 % slip > ν_ref asks for more clamping; at 0.3 s the torque drops and slip with it (0.1 %)
-        nu = 0.03 if k < 300 else 0.001
-        u.append(c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - nu)), refs(k * 1_000_000))[2].T)
-    u_arr = np.asarray(u)
+    # 3 % slip > ν_ref asks for more clamping; at 0.3 s the torque drops and slip with it (0.1 %)
+    c, u_arr = _slip_run(0.2, 900, 300, (0.03, 0.001), (80.0, 5.0))
     safe = c.k3.feedforward.safe(5.0, c.k3.r_g_ref)
     assert c.k3.enabled
     assert not c.k3.state.integrate
@@ -178,18 +182,8 @@ def test_leaving_the_safety_floor_k3_goes_on_from_the_clamping_it_holds() -> Non
     """Below 20 N·m the floor holds the clamping above what K3 asks (the slip sits under its reference);
     when |T_ICE| rises past 20 N·m with the slip now above the reference, K3 integrates up from the
     clamping it holds instead of dropping towards its own lower output as the floor ramps away."""
-    def refs(stamp: int) -> References:
-        low = stamp < 0.5e9
-        return _refs(stamp, T_ice=15.0 if low else 25.0, T_p_est=15.0 if low else 25.0)
-
-    c = ComponentController(P, CFG)
-    c.reset()
-    c.preset(0.0, 0.05)
-    u = []
-    for k in range(700):
-        nu = 0.002 if k < 500 else 0.012  # under the 0.8 % reference while floored, above it after
-        u.append(c.update(_meas(k * 1_000_000, omega_s=200.0 * (1 - nu)), refs(k * 1_000_000))[2].T)
-    u_arr = np.asarray(u)
+    # under the 0.8 % reference while floored (15 N·m), above it once |T_ICE| = 25 N·m
+    c, u_arr = _slip_run(0.05, 700, 500, (0.002, 0.012), (15.0, 25.0))
     held = u_arr[499]
     assert held == pytest.approx(c.k3.feedforward.safe(15.0, 1.0), rel=1e-6)  # on the floor
     assert c.k3.state.integrate
