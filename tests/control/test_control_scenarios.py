@@ -100,7 +100,7 @@ def test_shift_ratio_error_below_1_rad() -> None:
     """§6.4.1: |e_θmp| < 1 rad (measured 0.81 rad with the up-shift velocity feedforward, 1.6 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
-    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 6.3 % (at the up-shift's
+    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 6.4 % (at the up-shift's
     # start); 11.9 % (a 23 Hz burst) when the slip reference lay beyond the traction peak there
     assert s["slip_peak"] < 0.08
 
@@ -117,8 +117,8 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.96); servo power < 20 W stationary (measured 51.1 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.1 W in the servos) and ≤ 500 W while shifting (measured peak 266 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.96); servo power < 20 W stationary (measured 51.9 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.9 W in the servos) and ≤ 500 W while shifting (measured peak 268 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
