@@ -44,11 +44,11 @@ def test_runlog_has_every_topic_at_1khz(pulse_med: dict[str, Any]) -> None:
 
 def test_pulse_50_recovers_below_3pct_quickly(pulse_med: dict[str, Any]) -> None:
     ph = pulse_med["summary"]["phases"][0]
-    assert ph["time_below_3pct_s"] <= 0.15  # measured 0.09 s at r_g = 1
+    assert ph["time_below_3pct_s"] <= 0.15  # measured 0.04 s at r_g = 1
     assert ph["time_back_0p5pct_s"] <= 1.5
 
 
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m pulse peak at r_g = 1: 5.4 % (thesis 2.5 %, spec 1–4 %): "
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m pulse peak at r_g = 1: 5.2 % (thesis 2.5 %, spec 1–4 %): "
                    "at ν_ref = 0.8 % the traction is at 97 % of its peak (ν_peak 1.29 %), and the slip reaches 3 % "
                    "within ~15 ms of the pulse, before the 13 Hz-filtered K3 can raise the clamping force")
 def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:

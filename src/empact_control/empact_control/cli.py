@@ -7,7 +7,7 @@ import json
 import math
 from typing import Any
 
-from empact_control.config import ControllerConfig
+from empact_control.config import SCHEDULE_ROWS, ControllerConfig
 from empact_control.errors import ConfigError
 
 __all__ = ["register"]
@@ -63,7 +63,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from empact_control.loops import tune
 
     cfg = tune(_params(args), _config(args))
-    keys = ("k1_gain", "k2_gain", "k3_gain", "schedule_slip", "schedule_low", "schedule_med", "schedule_od")
+    keys = ("k1_gain", "k2_gain", "k3_gain", "schedule_slip", *SCHEDULE_ROWS)
     out = {k: v for k, v in cfg.to_mapping().items() if k in keys}
     print(json.dumps(out, indent=2) if args.json else yaml.safe_dump(out, sort_keys=False), end="")
     return 0

@@ -8,6 +8,7 @@ mapping and as ROS parameters of the three controller nodes.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -18,11 +19,14 @@ import yaml
 
 from empact_control.errors import ConfigError
 
-__all__ = ["STRATEGIES", "ControllerConfig"]
+__all__ = ["SCHEDULE_ROWS", "STRATEGIES", "ControllerConfig"]
 
 STRATEGIES = ("none", "off-tp20", "off-tp30", "integrator")
 """The four K3 switching strategies of §6.3: no switching; K3 off for T_p < 20 N·m; off for T_p < 30 N·m;
 integrator switching (held when ẋ_p,ref < −2 mm/s or |T_ICE| < 20 N·m)."""
+
+SCHEDULE_ROWS = ("schedule_low", "schedule_med", "schedule_med_curve", "schedule_od")
+"""The g_K3 rows, in the order of ``schedule_ratios``."""
 
 
 @dataclass(frozen=True)
@@ -116,24 +120,36 @@ class ControllerConfig:
     point lies), ``k3_gain`` does not."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
-    schedule_ratios: tuple[float, ...] = (0.5, 1.1, 2.0)
-    """LOW, MED, OD ratios of the schedule rows [-] (thesis §6.3–6.4 use 0.5, 1, 2; MED assumed at 1.1, the
-    ratio of the MED traction curve (Figure 3.6), where its peak lies closest to the 0.8 % slip reference:
-    a MED row tuned at r_g = 1 left the slip loop unstable at r_g 1.1–1.2, ``empact control loops`` swept
-    over the ratios)."""
+    schedule_ratios: tuple[float, ...] = (0.5, 1.0, 1.1, 2.0)
+    """Ratios of the schedule rows ``schedule_low``, ``schedule_med``, ``schedule_med_curve``,
+    ``schedule_od`` [-] (thesis §6.3–6.4: LOW, MED, OD at 0.5, 1, 2; a fourth row at 1.1, the ratio of the
+    MED traction curve (Figure 3.6), where its peak lies closest to the 0.8 % slip reference: a MED row
+    tuned at r_g = 1 alone left the slip loop unstable at r_g 1.1–1.2, ``empact control loops`` swept over
+    the ratios)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
     schedule_low: tuple[float, ...] = (4.217, 1.7783, 1.0, 0.5623, 0.2371)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
     ``k3_gain`` at each point)."""
-    schedule_med: tuple[float, ...] = (2.3714, 1.0, 0.4217, 0.4217, 0.4217)
-    """g_K3 at MED (r_g 1.1) over ``schedule_slip`` [-] (derived: ``empact control tune``; the 0.95 % traction
-    peak there admits 0.42 from 0.8 % on)."""
+    schedule_med: tuple[float, ...] = (3.6166, 1.5251, 0.6994, 0.6009, 0.5278)
+    """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: 1.35 × what the LOW and 1.1 rows
+    interpolate to at r_g 1. The traction peak at r_g 1 (1.29 %) leaves more room than at 1.1 (0.95 %):
+    slip crossover 6.7 → 8.3 Hz at r_g 1 with PM 52° / GM 10.8 dB, ≥ 31° / 9 dB from 0.7 to 1.3
+    (``empact control loops --ratios``); ``disturbance`` at r_g 1: back within 0.5 % of ν_ref 0.34 → 0.23 s
+    after the −50 N·m pulse and 0.34 → 0.21 s after the step, ``shift`` slip peak 6.4 → 7.4 %, FTP72's
+    slip and servo power unchanged (|ν| > 3 % for 0.21 % of the driving time, mean P_ms 28.9 W). The tune
+    rule's 1.0 at 0.8 % leaves 24° at r_g 0.7, between this row and LOW's)."""
+    schedule_med_curve: tuple[float, ...] = (2.3714, 1.0, 0.4217, 0.4217, 0.4217)
+    """g_K3 at the MED traction curve's ratio r_g 1.1 over ``schedule_slip`` [-] (derived: ``empact control
+    tune``; the 0.95 % traction peak there admits 0.42 from 0.8 % on)."""
     schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.5, 0.5, 0.5)
     """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
     gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only; on the
     nonlinear plant 1.0 and 0.75 let the slip burst to 9.8 % while ``shift`` down-shifts out of OD, 0.5 keeps
-    it at 5.1 % (``disturbance`` at r_g 2: −50 N·m peaks 5.2 / 5.4 % with 0.5, 4.9 / 4.8 % with 1.0))."""
+    it at 5.1 % (``disturbance`` at r_g 2: −50 N·m peaks 5.2 / 5.4 % with 0.5, 4.9 / 4.8 % with 1.0)). Measured
+    again after the K3 floor change (2026-12-16): 1.0 no longer bursts in ``shift`` (2.8 %), recovers faster
+    at r_g 2 (step 0.41 → 0.26 s) and halves the Audi cycle's time above 3 % slip, but raises FTP72's time
+    above 10 % slip from 0.030 to 0.056 % (FTP72 runs r_g 1.1–1.84, between this row and MED's), so 0.5 stays."""
 
     # Switching (§6.3, §7 intro)
     strategy: str = "integrator"
@@ -225,10 +241,11 @@ class ControllerConfig:
         n = len(self.schedule_slip)
         if n < 1 or any(b <= a for a, b in zip(self.schedule_slip, self.schedule_slip[1:], strict=False)):
             raise ConfigError("schedule_slip", self.schedule_slip, "must be a strictly increasing list")
-        if len(self.schedule_ratios) != 3 or not (0 < self.schedule_ratios[0] < self.schedule_ratios[1]
-                                                    < self.schedule_ratios[2]):
-            raise ConfigError("schedule_ratios", self.schedule_ratios, "must be three increasing ratios > 0")
-        for name in ("schedule_low", "schedule_med", "schedule_od"):
+        sr = self.schedule_ratios
+        if len(sr) != len(SCHEDULE_ROWS) or not (sr[0] > 0 and all(a < b for a, b in itertools.pairwise(sr))):
+            raise ConfigError("schedule_ratios", sr, f"must be {len(SCHEDULE_ROWS)} increasing ratios > 0, one per row "
+                              f"{', '.join(SCHEDULE_ROWS)}")
+        for name in SCHEDULE_ROWS:
             row = getattr(self, name)
             if len(row) != n or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in row):
                 raise ConfigError(name, row, f"must be {n} finite gains > 0 (one per schedule_slip entry)")

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 import numpy.typing as npt
 
-from empact_control.config import ControllerConfig
+from empact_control.config import SCHEDULE_ROWS, ControllerConfig
 from empact_control.design import k1_design, k2_design, k3_design
 from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
@@ -380,7 +380,8 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
     MED traction peak, where the slip plant is open-loop unstable).
     """
     n = len(cfg.schedule_slip)
-    c = dataclasses.replace(cfg, schedule_low=(1.0,) * n, schedule_med=(1.0,) * n, schedule_od=(1.0,) * n)
+    ones: dict[str, Any] = dict.fromkeys(SCHEDULE_ROWS, (1.0,) * n)
+    c = dataclasses.replace(cfg, **ones)
     r_med, nu_nom = RATIOS["MED"], slip_reference(RATIOS["MED"])
     c = dataclasses.replace(c, k1_gain=c.k1_gain / _loop_gain_at(params, c, "ratio", r_med, nu_nom, ratio_hz))
     c = dataclasses.replace(c, k2_gain=c.k2_gain / _loop_gain_at(params, c, "velocity", r_med, nu_nom,
@@ -401,4 +402,5 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
                 j = min((k for k, w in enumerate(row) if math.isfinite(w)), key=lambda k: abs(k - i))
                 row[i] = row[j]
         rows.append(tuple(round(v, 4) for v in row))
-    return dataclasses.replace(c, schedule_low=rows[0], schedule_med=rows[1], schedule_od=rows[2])
+    tuned: dict[str, Any] = dict(zip(SCHEDULE_ROWS, rows, strict=True))
+    return dataclasses.replace(c, **tuned)

@@ -1,6 +1,7 @@
 """Gain scheduling of the slip controller, g_K3 = f(ν_ref, r_g,ref), thesis §6.2 (Figure 6.7a).
 
-A table of gains over slip for the LOW, MED and OD rows; between rows and grid points the gain is
+A table of gains over slip for the LOW, MED and OD rows (and one at the MED traction curve's ratio,
+:data:`empact_control.config.SCHEDULE_ROWS`); between rows and grid points the gain is
 interpolated linearly (in slip, and in r_g between the rows, as the slip reference of §6.3/§7.2 is),
 and held constant beyond the table's edges.
 """
@@ -10,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from empact_control._interp import ascending, interp, table
-from empact_control.config import ControllerConfig
+from empact_control.config import SCHEDULE_ROWS, ControllerConfig
 
 __all__ = ["GainSchedule"]
 
@@ -21,7 +22,7 @@ class GainSchedule:
     def __init__(self, cfg: ControllerConfig) -> None:
         self.ratios = np.asarray(cfg.schedule_ratios, dtype=float)
         self.slip = np.asarray(cfg.schedule_slip, dtype=float)
-        self.table = np.array([cfg.schedule_low, cfg.schedule_med, cfg.schedule_od], dtype=float)
+        self.table = np.array([getattr(cfg, name) for name in SCHEDULE_ROWS], dtype=float)
         # np.interp on floats, bit for bit (_interp), where the knots allow it
         self._rows = [table(self.slip, row) for row in self.table] if self.slip.size >= 2 else None
         self._ratios = self.ratios.tolist() if ascending(self.ratios) else None
