@@ -40,7 +40,7 @@ def test_k1_alone_is_stable(figures: dict[str, Any]) -> None:
 
 
 def test_slip_first_crossover_is_faster_than_before(figures: dict[str, Any]) -> None:
-    """The slip loop's first crossover (measured 8.3 / 8.3 / 3.9 Hz) with ≥ 30° / 6 dB margins; MED (r_g 1) is in
+    """The slip loop's first crossover (measured 8.3 / 8.3 / 4.8 Hz) with ≥ 30° / 6 dB margins; MED (r_g 1) is in
     the 8–10 Hz band since its own schedule row (``schedule_med``; 6.7 Hz interpolated from the 0.5 and 1.1 rows)."""
     assert figures["LOW"]["slip"]["first_crossover_hz"] >= 7.0
     assert 8.0 <= figures["MED"]["slip"]["first_crossover_hz"] <= 10.0
@@ -69,9 +69,9 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
         assert f["slip"]["gain_margin_db"] >= 6.0, r_g
 
 
-@pytest.mark.xfail(strict=True, reason="slip crossovers 23.1 / 8.3 / 3.9 Hz (LOW / MED / OD): at LOW the first is "
+@pytest.mark.xfail(strict=True, reason="slip crossovers 23.1 / 8.3 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
                    "8.3 Hz but |L| comes back above 0 dB at the 23 Hz drive-line modes; OD held low "
-                   "(config.schedule_od: twice its gain, 6.1 Hz, raised FTP72's time above 10 % slip from 0.030 to "
+                   "(config.schedule_od: 1.0 from 0.8 % on, 6.1 Hz, raised FTP72's time above 10 % slip from 0.030 to "
                    "0.056 %)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))

@@ -37,13 +37,13 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():  # measured 0.06 / 0.05 / 0.12 s at r_g 0.5 / 1 / 2
+    for case, s in disturbance.items():  # measured 0.06 / 0.05 / 0.09 s at r_g 0.5 / 1 / 2
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 9.1 / 8.5 %."""
+    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 9.1 / 7.6 %."""
     for case in ("r_g-1.0", "r_g-2.0"):
         assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
 
@@ -71,18 +71,20 @@ def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[
 
 
 @pytest.mark.slow
-def test_minus_50_recovery_at_r_g_1(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Back within 0.5 % of ν_ref ≤ 0.5 s after the pulse (measured 0.23 s); after the step 0.21 s (issue
-    ≤ 0.2 s, not met: bounded here at 0.3 s so a regression shows; 0.34 s before r_g 1 had its own g_K3 row)."""
-    s = disturbance["r_g-1.0"]
-    assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
-    assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.3
+def test_minus_50_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Back within 0.5 % of ν_ref ≤ 0.5 s after the pulse (measured 0.23 / 0.35 s at r_g 1 / 2); after the step
+    0.21 / 0.27 s (issue ≤ 0.2 s, not met: bounded here at 0.3 s so a regression shows; 0.34 / 0.41 s before
+    r_g 1 had its own g_K3 row and the OD row went 0.5 → 0.7)."""
+    for case in ("r_g-1.0", "r_g-2.0"):
+        s = disturbance[case]
+        assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5, case
+        assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.3, case
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 1.8 / 5.1 / 5.2 %, step 3.7 / 5.3 / 5.4 % "
+@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 1.8 / 5.1 / 5.1 %, step 3.7 / 5.3 / 5.2 % "
                    "at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.23 / "
-                   "0.51 s (pulse, ≤ 0.5 s) and 0.27 / 0.21 / 0.41 s (step, ≤ 0.2 s). At r_g 1 and 2 the belt, at its "
+                   "0.35 s (pulse, ≤ 0.5 s) and 0.27 / 0.21 / 0.27 s (step, ≤ 0.2 s). At r_g 1 and 2 the belt, at its "
                    "traction limit, lets the secondary decelerate by 1 % slip per ~10 ms, faster than K3 raises the "
                    "force; at r_g 0.5 K3's integrator is held (|T_ICE| 17 N·m) and the safety floor keeps the slip at "
                    "0.3 % below the 1.8 % reference")
@@ -97,12 +99,13 @@ def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[
 
 @pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
-    """§6.4.1: |e_θmp| < 1 rad (measured 0.81 rad with the up-shift velocity feedforward, 1.6 without)."""
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.83 rad with the up-shift velocity feedforward, 1.6 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
-    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 7.3 % (at the up-shift's
-    # start); 11.9 % (a 23 Hz burst) when the slip reference lay beyond the traction peak there
-    assert s["slip_peak"] < 0.08
+    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 3.4 % (at r_g 1.14 on the
+    # way down; 6.4 % with the OD row at 0.5); 11.9 % (a 23 Hz burst) when the slip reference lay beyond the
+    # traction peak there
+    assert s["slip_peak"] < 0.05
 
 
 @pytest.mark.slow
@@ -118,7 +121,7 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
     """§6.4.2: |e_θmp| < 2 rad (measured 0.96); servo power < 20 W stationary (measured 51.9 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.9 W in the servos) and ≤ 500 W while shifting (measured peak 267 W)."""
+    amplifiers' 2 × 25 W, i.e. 1.9 W in the servos) and ≤ 500 W while shifting (measured peak 269 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None

@@ -142,14 +142,15 @@ class ControllerConfig:
     schedule_med_curve: tuple[float, ...] = (2.3714, 1.0, 0.4217, 0.4217, 0.4217)
     """g_K3 at the MED traction curve's ratio r_g 1.1 over ``schedule_slip`` [-] (derived: ``empact control
     tune``; the 0.95 % traction peak there admits 0.42 from 0.8 % on)."""
-    schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.5, 0.5, 0.5)
+    schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.7, 0.7, 0.7)
     """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
-    gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only; on the
-    nonlinear plant 1.0 and 0.75 let the slip burst to 9.8 % while ``shift`` down-shifts out of OD, 0.5 keeps
-    it at 5.1 % (``disturbance`` at r_g 2: −50 N·m peaks 5.2 / 5.4 % with 0.5, 4.9 / 4.8 % with 1.0)). Measured
-    again after the K3 floor change (2026-12-16): 1.0 no longer bursts in ``shift`` (2.8 %), recovers faster
-    at r_g 2 (step 0.41 → 0.26 s) and halves the Audi cycle's time above 3 % slip, but raises FTP72's time
-    above 10 % slip from 0.030 to 0.056 % (FTP72 runs r_g 1.1–1.84, between this row and MED's), so 0.5 stays."""
+    gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only). Measured on
+    the nonlinear plant after the K3 floor change (2026-12-16; 0.5 and 0.7 with the r_g 1 row, 1.0 before
+    it was added), 0.5 / 0.7 / 1.0 from 0.8 % on: ``disturbance`` at r_g 2 back within 0.5 % of ν_ref after
+    the −50 N·m pulse 0.51 / 0.35 / 0.34 s, after the step 0.41 / 0.27 / 0.26 s; ``shift`` slip peak
+    7.3 / 3.4 / 2.8 %; ``shift-rig`` 4.0 / 5.3 / 6.3 %; FTP72 (r_g 1.1–1.84, between this row and the 1.1
+    row) |ν| > 10 % for 0.030 / 0.026 / 0.056 % of the driving time. Earlier, before those changes, 1.0 and
+    0.75 let ``shift`` burst to 9.8 % slip."""
 
     # Switching (§6.3, §7 intro)
     strategy: str = "integrator"
