@@ -116,8 +116,8 @@ class ControllerConfig:
     k3_model: str = ""
     """File of a K3 exported by ``empact design hinf`` (``k3_hinf.yaml``; '' = the K3 above). The toolkit
     designs on ν in % with e = r − y, so the K3 used is −100 × the exported one (K3 here acts on
-    |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (1 at MED, where the design
-    point lies), ``k3_gain`` does not."""
+    |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (0.70 at r_g 1, ν_ref 0.8 %
+    with the default rows), ``k3_gain`` does not."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 1.1, 2.0)
