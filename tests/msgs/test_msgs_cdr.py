@@ -15,13 +15,30 @@ FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
 NAMES = st.lists(st.text(min_size=0, max_size=12), max_size=6)
 
 
+def _generic_cdr(stamp: int, names: list[str], cols: list[list[float]]) -> bytes:
+    """rosbags' generic serializer: an encoder written independently of :mod:`empact_msgs_py.cdr`."""
+    import numpy as np
+    from rosbags.typesys import Stores, get_typestore
+
+    t = get_typestore(Stores.ROS2_JAZZY)
+    sec, nanosec = divmod(stamp, 10**9)
+    msg = t.types["sensor_msgs/msg/JointState"](
+        header=t.types["std_msgs/msg/Header"](stamp=t.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                                              frame_id=""),
+        name=names, position=np.asarray(cols[0], float), velocity=np.asarray(cols[1], float),
+        effort=np.asarray(cols[2], float))
+    return bytes(t.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
 @settings(max_examples=200, deadline=None)
 @given(names=NAMES, stamp=st.integers(0, 2**31 * 10**9 - 1), data=st.data())
 def test_encoder_equals_the_generic_encoder(names: list[str], stamp: int, data: Any) -> None:
+    names = [n.replace("\x00", "") for n in names]  # a NUL inside a CDR string has no meaning
     lens = [data.draw(st.integers(0, 6)) for _ in range(3)]
     cols = [data.draw(st.lists(FINITE, min_size=n, max_size=n)) for n in lens]
     enc = cdr.JointStateEncoder(names, *lens)
-    assert enc.encode(stamp, *cols) == cdr.encode_joint_state(stamp, names, *cols)
+    assert enc.encode(stamp, *cols) == _generic_cdr(stamp, names, cols)
+    assert cdr.encode_joint_state(stamp, names, *cols) == enc.encode(stamp, *cols)
 
 
 def test_encoder_refuses_other_column_lengths() -> None:

@@ -12,6 +12,7 @@ non-empty, float64 values).
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Sequence
 
@@ -76,27 +77,10 @@ def decode_joint_state(data: bytes) -> tuple[int, list[str], list[float], list[f
 def encode_joint_state(stamp_ns: int, names: Sequence[str], position: Sequence[float],
                        velocity: Sequence[float], effort: Sequence[float]) -> bytes:
     """CDR bytes of a ``sensor_msgs/JointState`` with an empty frame_id: rosbags' generic serializer's
-    bytes, 2× faster (tests/ws/test_ws_bag.py checks both agree; rclpy's own differ only in the padding
-    it leaves uninitialized)."""
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    out = bytearray(_CDR_LE)
-    out += struct.pack("<iII", sec, nanosec, 1)  # stamp, frame_id length 1 (the NUL alone)
-    out += b"\x00"
-    out += bytes(-(len(out) - 4) % 4)
-    out += struct.pack("<I", len(names))
-    for name in names:
-        raw = name.encode()
-        out += bytes(-(len(out) - 4) % 4)
-        out += struct.pack("<I", len(raw) + 1)
-        out += raw
-        out += b"\x00"
-    for column in (position, velocity, effort):
-        out += bytes(-(len(out) - 4) % 4)
-        out += struct.pack("<I", len(column))
-        if len(column):
-            out += bytes(-(len(out) - 4) % 8)
-            out += struct.pack(f"<{len(column)}d", *column)
-    return bytes(out)
+    bytes, faster (tests/ws/test_ws_bag.py checks both agree; rclpy's own differ only in the padding it
+    leaves uninitialized). The layout is :class:`JointStateEncoder`'s, one per names and column lengths."""
+    enc = _encoder(tuple(names), len(position), len(velocity), len(effort))
+    return enc.encode(stamp_ns, position, velocity, effort)
 
 
 class JointStateEncoder:
@@ -163,9 +147,14 @@ class JointStateEncoder:
         args: list[object] = [c[0], sec, nanosec]
         i = 1
         for column in (position, velocity, effort):
-            if column:
+            if len(column):
                 args.append(c[i])
                 args.extend(column)
                 i += 1
         args.append(c[i])
         return self._struct.pack(*args)
+
+
+@functools.lru_cache(maxsize=256)
+def _encoder(names: tuple[str, ...], n_position: int, n_velocity: int, n_effort: int) -> JointStateEncoder:
+    return JointStateEncoder(names, n_position, n_velocity, n_effort)
