@@ -83,7 +83,7 @@ class StrategyCore:
         self._tc_table = (np.asarray(dl.tc_r), np.asarray(dl.tc_alpha)) if dl is not None else None
         self._a_ws = lowpass_alpha(F_WS_HZ, self.dt)
         f_phi = config.variogram.throttle_filter_hz
-        self._a_phi = lowpass_alpha(f_phi, self.dt) if f_phi > 0.0 else 1.0
+        self._a_phi = lowpass_alpha(f_phi, self.dt) if f_phi > 0.0 else None  # None: the throttle as is
         self.reset()
 
     def reset(self) -> None:
@@ -138,7 +138,9 @@ class StrategyCore:
         self._w_s += self._a_ws * (m.omega_s - self._w_s)
         tc_locked = self._tc_state(t, driver.omega_e, m)
         mode = self.shift_mode.update(self.dt, driver.throttle, driver.a_brake)
-        phi = driver.throttle if self._phi is None else self._phi + self._a_phi * (driver.throttle - self._phi)
+        phi = driver.throttle
+        if self._a_phi is not None and self._phi is not None:
+            phi = self._phi + self._a_phi * (phi - self._phi)
         self._phi = phi
         r_target = float(self.variogram.ratio_reference(phi, self._w_s))
         ref = self.reference.update(self.dt, r_target, mode)

@@ -19,6 +19,7 @@ throttle estimate from the engine and vehicle speeds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,8 +77,9 @@ class VariogramParams:
                                  "must satisfy 0 < LOW < 1 < OD limit")
         if not 0.0 < self.n_floor_rpm < self.n_ceiling_rpm:
             raise ParameterError("variogram.n_floor_rpm", self.n_floor_rpm, "must lie in (0, n_ceiling_rpm)")
-        if not (self.throttle_filter_hz >= 0.0 and self.throttle_filter_hz < 1e6):
-            raise ParameterError("variogram.throttle_filter_hz", self.throttle_filter_hz, "must be >= 0 Hz")
+        if not (math.isfinite(self.throttle_filter_hz) and self.throttle_filter_hz >= 0.0):
+            raise ParameterError("variogram.throttle_filter_hz", self.throttle_filter_hz,
+                                 "must be a finite cut-off >= 0 Hz")
         if not 0.0 < self.throttle_brake < self.throttle_low < 1.0:
             raise ParameterError("variogram.throttle_brake/throttle_low", (self.throttle_brake, self.throttle_low),
                                  "must satisfy 0 < brake < low < 1")
