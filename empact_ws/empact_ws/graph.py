@@ -46,10 +46,16 @@ earlier than that; p99 period error 0.30 ms with 0, 0.23 with 300, 0.17-0.23 wit
 
 
 def timer_spin_us(opts: GraphOptions) -> float:
-    """The executor's busy-wait margin [µs] for ``opts``."""
+    """The executor's busy-wait margin [µs] for ``opts``: the one asked for, else
+    :data:`FREE_RUN_TIMER_SPIN_US` in free-run on the lean executor (always that of the node processes of
+    ``--processes``) and 0 otherwise (the stock executor has no margin:
+    :func:`empact_ws.executor.make_executor` refuses one for it)."""
+    lean = opts.processes or opts.executor == "lean"
     if opts.timer_spin_us is not None:
+        if opts.timer_spin_us and not lean:
+            raise ConfigError(f"--timer-spin-us {opts.timer_spin_us:g}: needs the lean executor, not {opts.executor!r}")
         return float(opts.timer_spin_us)
-    return 0.0 if opts.lockstep else FREE_RUN_TIMER_SPIN_US
+    return FREE_RUN_TIMER_SPIN_US if lean and not opts.lockstep else 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +113,7 @@ def _case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
 
 
 def _environment(opts: GraphOptions) -> None:
+    timer_spin_us(opts)  # refuse a margin the executor cannot have before anything is brought up
     if opts.discovery not in ("localhost", "subnet"):
         raise ConfigError(f"--discovery {opts.discovery!r}: must be 'localhost' or 'subnet'")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = opts.discovery.upper()
@@ -262,8 +269,7 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
                                     tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
         plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
         nodes.append(plant)
-        executor = make_executor(opts.executor, context,
-                                 timer_spin_us=timer_spin_us(opts) if opts.executor == "lean" else 0.0)
+        executor = make_executor(opts.executor, context, timer_spin_us=timer_spin_us(opts))
         for n in nodes:
             executor.add_node(n)
         try:

@@ -154,6 +154,12 @@ def test_graph_timer_spin_default_follows_the_mode() -> None:
     assert timer_spin_us(GraphOptions(scenario="shift")) == 0.0
     assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False)) == FREE_RUN_TIMER_SPIN_US
     assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, timer_spin_us=50.0)) == 50.0
+    # the stock executor has no margin: none by default, a clear error (before bring-up) when asked for one
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single")) == 0.0
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single",
+                                      processes=True)) == FREE_RUN_TIMER_SPIN_US  # the node processes are lean
+    with pytest.raises(ConfigError, match="--timer-spin-us 50: needs the lean executor"):
+        timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single", timer_spin_us=50.0))
 
 
 def test_wall_timer_fires_at_its_period(env: Env) -> None:
