@@ -99,7 +99,8 @@ def test_rerun_with_new_controller_parameters_keeps_the_inputs_and_changes_the_l
     _same(original, res.log, topics=SOURCE_TOPICS[:4])  # the recorded inputs, replayed as they were
     k3 = "/empact/slip_controller/command"
     assert not np.array_equal(original[k3]["T"], res.log[k3]["T"])  # a different K3 answers differently
-    dm = np.abs(original["/empact/measurement"]["theta_mp"] - res.log["/empact/measurement"]["theta_mp"])
+    # the plant answers the new clamping (the run starts settled, with no ratio error for K1 to act on)
+    dm = np.abs(original["/empact/measurement"]["theta_ms"] - res.log["/empact/measurement"]["theta_ms"])
     assert dm[0] == 0.0
     assert dm.max() > 0.0
 

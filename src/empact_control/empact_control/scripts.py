@@ -211,8 +211,12 @@ class RigScriptSource:
         dt = 1.0 / self.rate_hz
         if not self._started:
             self._started = True
-            r0 = self.estimator.ratio(measurement.theta_mp, measurement.theta_ms)
-            self._x_p_ref = self._xp_of(r0)
+            # start from the sheave position the servo holds, x_p = θ_mp / r_p (eq. 4.2), so K1 starts
+            # without error: the ratio reconstructed from both servos (eq. 3.9) includes the belt's and the
+            # actuation's compliance, which θ_mp,ref (unstretched belt) does not, and starting from it made
+            # K1 move the sheave by up to 0.5 rad of θ_mp at OD before any scripted event
+            self._x_p_ref = self.estimator.sheaves(measurement.theta_mp, measurement.theta_ms)[0]
+            r0 = self._ratio_of(self._x_p_ref)
             self._ramp = self._x_p_ref
             self._zi = signal.lfilter_zi(self._b, self._a) * self._x_p_ref
             self._zi = np.asarray(self._zi, dtype=float)
