@@ -68,11 +68,12 @@ class SlipSwitch:
             if T_p_est < limit:
                 return False, False, _TP, T_p_est
             return True, True, _ON, 0.0
-        # integrator switching
-        if x_p_dot_ref < cfg.x_p_dot_hold:
-            return True, False, _XPDOT, x_p_dot_ref
+        # integrator switching; low torque first: it also brings the conventional safety floor
+        # (:func:`unregulated`), which a fast down-shift at low torque needs as much as a steady one
         if abs(T_ice) < cfg.T_ice_hold:
             return True, False, _TICE, T_ice
+        if x_p_dot_ref < cfg.x_p_dot_hold:
+            return True, False, _XPDOT, x_p_dot_ref
         return True, True, _ON, 0.0
 
     def state_of(self, mode: tuple[bool, bool, int, float]) -> SwitchState:
