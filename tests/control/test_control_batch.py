@@ -48,13 +48,21 @@ def test_pulse_50_recovers_below_3pct_quickly(pulse_med: dict[str, Any]) -> None
     assert ph["time_back_0p5pct_s"] <= 1.5
 
 
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m pulse peak at r_g = 1: 5.2 % (thesis 2.5 %, spec 1–4 %): "
-                   "at ν_ref = 0.8 % the traction is at 97 % of its peak (ν_peak 1.29 %), and the slip reaches 3 % "
-                   "within ~15 ms of the pulse, before the 13 Hz-filtered K3 can raise the clamping force")
 def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
+    """§6.4.1 / SPEC §9 at r_g = 1 (measured 3.9 %, back after 0.19 s; 5.1 % without the slip guard)."""
     ph = pulse_med["summary"]["phases"][0]
     assert 0.01 <= ph["slip_peak"] <= 0.04
     assert ph["time_back_0p5pct_s"] <= 0.5
+
+
+def test_pulse_50_peak_above_4pct_without_the_slip_guard() -> None:
+    """The linear K3 alone misses the row: the guard is what meets it (measured 5.1 % without)."""
+    c = copy.deepcopy(load_scenario("disturbance")["cases"][1])
+    c["duration_s"] = 0.8
+    c["source"]["load"] = [{"t": 0.5, "duration": 0.1, "T": -50.0, "label": "pulse-50"}]
+    c["controller"] = {**(c.get("controller") or {}), "slip_guard_gain": 0.0, "slip_guard_integral": 0.0}
+    log, src = run_case(P, c, progress=False)
+    assert summarize(log, P, src.phases())["phases"][0]["slip_peak"] > 0.045
 
 
 def test_integrator_switching_has_the_smallest_slip_peak() -> None:

@@ -43,7 +43,7 @@ def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 9.1 / 7.6 %."""
+    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 6.8 / 4.6 % (9.1 / 7.6 % without the slip guard)."""
     for case in ("r_g-1.0", "r_g-2.0"):
         assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
 
@@ -59,10 +59,11 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, di
 
 @pytest.mark.slow
 def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Measured pulse 1.8 %, step 3.7 %, below 3 % again at once / within 0.27 s of the step's start. The
-    step lifts |T_ICE| past 20 N·m, so K3 integrates the slip to its 1.8 % reference: back within 0.5 % of it
-    after 0.27 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip goes back to the 0.3 %
-    the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref" is never reached."""
+    """Measured pulse 2.0 %, step 3.1 % (at the step's release), below 3 % throughout the step. The step
+    lifts |T_ICE| past 20 N·m, so K3 integrates the slip up to its 1.8 % reference from the floor's 0.3 %:
+    back within 0.5 % of it after 0.27 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
+    goes back to the 0.3 % the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref"
+    is never reached (the strict xfail below)."""
     s = disturbance["r_g-0.5"]
     pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
     assert 0.01 <= pulse["slip_peak"] <= 0.04
@@ -71,25 +72,13 @@ def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[
 
 
 @pytest.mark.slow
-def test_minus_50_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Back within 0.5 % of ν_ref ≤ 0.5 s after the pulse (measured 0.23 / 0.35 s at r_g 1 / 2); after the step
-    0.21 / 0.27 s (issue ≤ 0.2 s, not met: bounded here at 0.3 s so a regression shows; 0.34 / 0.41 s before
-    r_g 1 had its own g_K3 row and the OD row went 0.5 → 0.7)."""
+def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
+    """The §9 row at r_g 1 and 2 (issue: peaks 1–4 %, back within 0.5 % of ν_ref ≤ 0.5 s after the pulse and
+    ≤ 0.2 s after the step). Measured pulse 3.9 / 2.9 %, back after 0.19 / 0.14 s; step 3.7 / 3.0 %, back
+    after 0.19 / 0.12 s (without the slip guard: 5.1 / 5.1 % and 5.3 / 5.2 %, back after 0.23 / 0.35 s and
+    0.21 / 0.27 s)."""
     for case in ("r_g-1.0", "r_g-2.0"):
         s = disturbance[case]
-        assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5, case
-        assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.3, case
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured −50 N·m slip peaks: pulse 1.8 / 5.1 / 5.1 %, step 3.7 / 5.3 / 5.2 % "
-                   "at r_g 0.5 / 1 / 2 (issue: 1–4 %; thesis ≈ 2.5 %), back within 0.5 % of ν_ref after never / 0.23 / "
-                   "0.35 s (pulse, ≤ 0.5 s) and 0.27 / 0.21 / 0.27 s (step, ≤ 0.2 s). At r_g 1 and 2 the belt, at its "
-                   "traction limit, lets the secondary decelerate by 1 % slip per ~10 ms, faster than K3 raises the "
-                   "force; at r_g 0.5 K3's integrator is held (|T_ICE| 17 N·m) and the safety floor keeps the slip at "
-                   "0.3 % below the 1.8 % reference")
-def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
         assert 0.01 <= pulse["slip_peak"] <= 0.04, case
         assert 0.01 <= step["slip_peak"] <= 0.04, case
@@ -98,13 +87,26 @@ def test_minus_50_pulse_and_step_peaks_and_recovery(disturbance: dict[str, dict[
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured at r_g 0.5: back within 0.5 % of ν_ref never after the −50 N·m pulse "
+                   "and 0.27 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
+                   "(|T_ICE| < 20 N·m, §7) and the conventional safety floor (|T_p| + 50 N·m at the traction peak) "
+                   "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
+                   "then unclamps from the floor at its own pace. Without the floor in that mode the −50 N·m pulse "
+                   "peaks at 18.6 %")
+def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
+    s = disturbance["r_g-0.5"]
+    assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
+    assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.2
+
+
+@pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
     """§6.4.1: |e_θmp| < 1 rad (measured 0.83 rad with the up-shift velocity feedforward, 1.6 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
-    # no slip limit cycle while down-shifting through r_g ≈ 0.9-1.2: measured peak 3.4 % (at r_g 1.14 on the
-    # way down; 6.4 % with the OD row at 0.5); 11.9 % (a 23 Hz burst) when the slip reference lay beyond the
-    # traction peak there
+    # no slip limit cycle while down-shifting: measured peak 4.9 % (at r_g 1.9 on the way down, where K3 has
+    # unclamped to T_ms 0 and the guard catches the burst; 3.6 % without the guard); 11.9 % (a 23 Hz burst)
+    # when the slip reference lay beyond the traction peak at r_g 1.03-1.9
     assert s["slip_peak"] < 0.05
 
 
@@ -120,8 +122,8 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.96); servo power < 20 W stationary (measured 51.9 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.9 W in the servos) and ≤ 500 W while shifting (measured peak 269 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 1.00); servo power < 20 W stationary (measured 51.8 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.8 W in the servos) and ≤ 500 W while shifting (measured peak 276 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None

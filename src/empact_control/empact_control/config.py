@@ -19,11 +19,15 @@ import yaml
 
 from empact_control.errors import ConfigError
 
-__all__ = ["SCHEDULE_ROWS", "STRATEGIES", "ControllerConfig"]
+__all__ = ["NODE_PARAMETERS", "SCHEDULE_ROWS", "STRATEGIES", "ControllerConfig"]
 
 STRATEGIES = ("none", "off-tp20", "off-tp30", "integrator")
 """The four K3 switching strategies of §6.3: no switching; K3 off for T_p < 20 N·m; off for T_p < 30 N·m;
 integrator switching (held when ẋ_p,ref < −2 mm/s or |T_ICE| < 20 N·m)."""
+
+NODE_PARAMETERS = ("config", "controller_params", "references_rate_hz", "stale_after_s", "preset_T", "use_sim_time")
+"""ROS parameters of the controller nodes that are not controller parameters: a node's ``--params-file``
+may carry them beside the controller's, and :meth:`ControllerConfig.from_yaml` skips them there."""
 
 SCHEDULE_ROWS = ("schedule_low", "schedule_med", "schedule_med_curve", "schedule_od")
 """The g_K3 rows, in the order of ``schedule_ratios``."""
@@ -106,6 +110,37 @@ class ControllerConfig:
     """2nd-order low-pass [Hz] (thesis §6.1.1)."""
     k3_lowpass_zeta: float = 1.0
     """Low-pass relative damping [-] (thesis §6.1.1)."""
+
+    # K3 slip guard (assumed extension, not in the thesis: the linear K3 above is untouched below the band)
+    slip_guard_band: float = 0.004
+    """Slip above ν_ref [-] beyond which the guard acts on |ν̂| − ν_ref − band (assumed: twice the ±0.2 %
+    slip-estimate error of §4.1, so estimate noise never triggers it and the loop figures of
+    :mod:`empact_control.loops`, which are small-signal, stay those of the linear K3)."""
+    slip_guard_gain: float = 50.0
+    """Unfiltered proportional clamping torque per unit slip above the band [N·m] (0 = off). With the belt at
+    its traction limit a doubled load lets the slip grow about 1 % per 5 ms; the linear K3 answers through
+    its 13 Hz low-pass and peaks at 5.1 % (``empact batch disturbance``, −50 N·m at r_g 1 and 2). Measured
+    with ``slip_guard_integral`` 500 on ``disturbance`` r_g 1 / 2 (2026-12-16), 0 / 50 / 70: −50 N·m pulse
+    peak 5.1 / 3.5 / 3.5 % and 5.1 / 2.9 / 2.9 %; 30 with 800: 3.6 / 2.9 % but the pulse back after 0.27 s at
+    r_g 1. As the only guard term (no integral) it released the clamping as soon as the slip fell under
+    the band and the slip burst again 0.1 s later."""
+    slip_guard_integral: float = 300.0
+    """Rate at which the guard charges K3's integrator per unit slip above the band [N·m/s] (0 = off; only
+    while the integrator runs), so the clamping the guard raised is kept after the burst and K3 unwinds it
+    at its own pace. Measured (2026-12-16, gain 50, r_g 1 / 2): 150 / 300 / 400 / 500: −50 N·m step back
+    within 0.5 % of ν_ref after 0.21 / 0.15 / 0.19 / 0.20 s and 0.16 / 0.16 / 0.12 / 0.12 s, pulse
+    0.11 / 0.18 / 0.19 / 0.22 s and 0.04 / 0.13 / 0.14 / 0.20 s; 1000 and more over-clamp (step back 0.4–0.5 s)."""
+    slip_guard_shift_rate: float = 0.5e-3
+    """The guard charges the integrator only while |ẋ_p,ref| is at most this [m/s] (assumed: 0.5 mm/s, a
+    ratio at rest). Measured on ``shift`` (2026-12-16): charging during the −2 mm/s down-shift kept the
+    clamping at 28 kN after a burst at r_g 0.72 and the primary servo fell 1.84 rad behind (0.83 without);
+    a cap at the conventional safety clamping instead kept ``shift`` at 0.83 rad but let the −50 N·m step at
+    r_g 1 burst a second time (back after 0.21 s)."""
+    slip_guard_min_omega_p: float = 120.0
+    """The guard acts only above this |ω_p| [rad/s] (measured: without the limit FTP72's time with
+    |ν| > 10 % rose 0.026 → 0.073 %: at 40 rad/s the Hall-based ν̂ is coarse and the slip dynamics are
+    5× faster (∝ 1/ω_p, App. B.2), so the unfiltered term chattered the servo between its limits through
+    K2's clamping-rate path; 120 and 160 gave 0.014 and 0.024 % with gain 50, integral 500)."""
 
     # Designs from the toolkit (thesis §6.1.2): replace the manual loop shapes
     k1_model: str = ""
@@ -231,6 +266,10 @@ class ControllerConfig:
         if self.k1_velocity_ff < 0 or self.k1_velocity_ff_up < 0:
             raise ConfigError("k1_velocity_ff/k1_velocity_ff_up", (self.k1_velocity_ff, self.k1_velocity_ff_up),
                               "must be >= 0")
+        for name in ("slip_guard_band", "slip_guard_gain", "slip_guard_integral", "slip_guard_shift_rate",
+                     "slip_guard_min_omega_p"):
+            if getattr(self, name) < 0.0:
+                raise ConfigError(name, getattr(self, name), "must be >= 0")
         if self.T_ms_min < 0 or self.T_ms_ff_min < 0:
             raise ConfigError("T_ms_min/T_ms_ff_min", (self.T_ms_min, self.T_ms_ff_min), "must be >= 0")
         for name in ("watchdog_periods", "watchdog_recover"):
@@ -275,7 +314,10 @@ class ControllerConfig:
             if "tuple" in str(kind):
                 if not isinstance(value, (list, tuple)):
                     raise ConfigError(key, value, "must be a list of numbers")
-                value = tuple(float(v) for v in value)
+                try:
+                    value = tuple(float(v) for v in value)
+                except (TypeError, ValueError):
+                    raise ConfigError(key, value, "must be a list of numbers") from None
             elif kind in ("float", float) and isinstance(value, int) and not isinstance(value, bool):
                 value = float(value)
             changes[key] = value
@@ -298,7 +340,16 @@ class ControllerConfig:
         merged: dict[str, Any] = {}
         for key, value in data.items():
             if isinstance(value, dict) and "ros__parameters" in value:
-                merged.update(value["ros__parameters"] or {})
+                section = value["ros__parameters"] or {}
+                if not isinstance(section, dict):
+                    raise ConfigError(f"{key}.ros__parameters", section, "must be a mapping")
+                for name, v in section.items():
+                    if name in NODE_PARAMETERS:
+                        continue
+                    if name in merged and merged[name] != v:
+                        raise ConfigError(str(name), (merged[name], v),
+                                          f"given twice with different values in {path} (one value per file)")
+                    merged[name] = v
             else:
                 merged[key] = value
         return cls.from_mapping(merged)

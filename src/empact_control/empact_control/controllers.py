@@ -201,7 +201,8 @@ class SlipController(_Base):
     Reads: References.nu_ref, r_g_ref, x_p_dot_ref, T_p_est, T_ice; Measurement.theta_mp, theta_ms,
     omega_p, omega_s (→ ν̂, §4.1). Writes: SecondaryServoCommand.T [N·m] = T_ms,ff + K3 feedback,
     saturated at [T_ms,min, T_max]. Error e = |ν̂| − ν_ref [-] (more slip asks for more clamping).
-    Scheduled gain g_K3(ν_ref, r_g,ref) (§6.2); switching per :class:`SlipSwitch` (§6.3).
+    Scheduled gain g_K3(ν_ref, r_g,ref) (§6.2); switching per :class:`SlipSwitch` (§6.3). Above
+    ν_ref + ``slip_guard_band`` a slip guard adds to the linear K3 (:meth:`_guard`; not in the thesis).
     """
 
     name = "slip_controller"
@@ -243,6 +244,7 @@ class SlipController(_Base):
         self._safe_value = 0.0
         self._gain_value = 1.0
         self.floor = 0.0
+        self.guard = 0.0
         self._floored = False
         self._floored_prev = False
 
@@ -314,13 +316,32 @@ class SlipController(_Base):
             if not integrate and cfg.integrator_reset:
                 x = self.ctrl.x_i
                 self.ctrl.x_i = math.copysign(max(abs(x) - self._leak, 0.0), x)
+            self.guard = self._guard(e, meas.omega_p, integrate)
         else:
+            self.guard = 0.0
             fb = 0.0
             if self._fade_left > 0:
                 self._fade_left -= 1
                 fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
             self.u = min(max(max(ff, floor) + fb, self.u_min), self.u_max)
         return self.u
+
+    def _guard(self, e: float, omega_p: float, integrate: bool) -> float:
+        """Slip guard (``slip_guard_*`` of :class:`ControllerConfig`): above ν_ref + band, an unfiltered
+        proportional clamping torque on the excess slip, and K3's integrator charged with it (while it
+        runs) so the clamping raised is kept after the burst. Adds to ``self.u``; returns what it added."""
+        cfg = self.cfg
+        excess = e - cfg.slip_guard_band
+        if excess <= 0.0 or abs(omega_p) < cfg.slip_guard_min_omega_p:
+            return 0.0
+        charge = 0.0
+        if integrate and cfg.slip_guard_integral > 0.0 and abs(self.x_p_dot_ref) <= cfg.slip_guard_shift_rate:
+            charge = min(cfg.slip_guard_integral * excess * cfg.dt, max(self.u_max - self.u, 0.0))
+            self.ctrl.x_i += charge
+        u = min(self.u + charge + cfg.slip_guard_gain * excess, self.u_max)
+        added = u - self.u
+        self.u = u
+        return added
 
     @property
     def state(self) -> SwitchState:
@@ -344,6 +365,7 @@ class SlipController(_Base):
     def snapshot(self) -> dict[str, Any]:
         """Mode (on/off/integrator held and why), gain, feedforward and state."""
         return {"enabled": self.enabled, "integrate": self.state.integrate, "mode": self.state.reason,
-                "g_K3": self.gain, "T_ms_ff": self.ff, "T_ms_floor": self.floor, "nu_hat": self.nu_hat,
+                "g_K3": self.gain, "T_ms_ff": self.ff, "T_ms_floor": self.floor, "T_ms_guard": self.guard,
+                "nu_hat": self.nu_hat,
                 "nu_ref": self.nu_ref,
                 **self._common()}
