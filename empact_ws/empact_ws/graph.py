@@ -13,6 +13,7 @@ the plant drives the clock: in lockstep it publishes sample k, waits for every d
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -25,9 +26,10 @@ from typing import Any
 
 import yaml
 
-from empact_ws.errors import ConfigError, EmpactError, ScenarioError
+from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
 
-__all__ = ["GraphOptions", "GraphResult", "run_graph"]
+__all__ = ["MAX_DURATION_S", "SAMPLE_PERIOD_S", "GraphOptions", "GraphResult", "check_duration", "run_graph",
+           "scenario_case"]
 
 CONTROLLERS = {
     "ratio_controller": ("empact_control.nodes.ratio_controller", "/empact/ratio_controller/command"),
@@ -36,6 +38,10 @@ CONTROLLERS = {
 }
 SPLIT_SOURCE = ("driver", "strategy")
 """The nodes that run a drive cycle's source (``empact_strategy.nodes.<name>_node``)."""
+SAMPLE_PERIOD_S = 1e-3
+"""The graph's sample period [s] (the plant publishes, and the controllers answer, at 1 kHz)."""
+MAX_DURATION_S = 1e6
+"""Longest run [s]: the range of the plant node's ``duration_s`` parameter."""
 
 
 FREE_RUN_TIMER_SPIN_US = 600.0
@@ -94,6 +100,9 @@ class GraphResult:
     wall_s: float
     samples: int
     recorded: dict[str, int] = field(default_factory=dict)
+    """Messages recorded per topic."""
+    interrupted: bool = False
+    """Whether Ctrl-C stopped the run before its duration (the bag is valid, but shorter)."""
 
     @property
     def real_time_factor(self) -> float:
@@ -101,7 +110,8 @@ class GraphResult:
         return self.sim_s / self.wall_s if self.wall_s > 0 else float("inf")
 
 
-def _case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
+def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The scenario (as :func:`empact_ws.batch.load_scenario` expands it) and the case ``opts`` select."""
     from empact_ws.batch import load_scenario
 
     scenario = load_scenario(opts.scenario)
@@ -110,6 +120,34 @@ def _case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
     if name not in cases:
         raise ScenarioError(f"scenario {scenario['name']}: no case {name!r}; cases: {sorted(cases)}")
     return scenario, cases[name]
+
+
+def check_duration(value: Any, what: str, *, error: type[EmpactError] = ConfigError) -> float:
+    """``value`` as a run duration [s], rounded to whole samples of :data:`SAMPLE_PERIOD_S` as the batch
+    runner counts them (``round(duration_s / dt)`` samples).
+
+    Raises ``error`` (naming ``what`` and the value) unless ``value`` is a finite number of seconds from
+    one sample (:data:`SAMPLE_PERIOD_S`) to :data:`MAX_DURATION_S`.
+    """
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or not SAMPLE_PERIOD_S <= value <= MAX_DURATION_S:
+        raise error(f"{what} {value!r}: must be a finite number of seconds, at least one "
+                    f"{SAMPLE_PERIOD_S * 1e3:g} ms sample and at most {MAX_DURATION_S:g}")
+    return float(round(value / SAMPLE_PERIOD_S) * SAMPLE_PERIOD_S)
+
+
+def _durations(opts: GraphOptions, scenario: dict[str, Any], case: dict[str, Any]) -> float | None:
+    """The run's duration [s] if the command line or the scenario file gives one (both checked)."""
+    where = f"scenario file {scenario['path']}"
+    if scenario.get("duration_s") is not None:
+        check_duration(scenario["duration_s"], f"{where}: duration_s", error=ScenarioError)
+    duration = None
+    if case.get("duration_s") is not None:
+        duration = check_duration(case["duration_s"], f"{where}: case {case['name']}: duration_s",
+                                  error=ScenarioError)
+    if opts.duration_s is not None:
+        duration = check_duration(opts.duration_s, "--duration")
+    return duration
 
 
 def _environment(opts: GraphOptions) -> None:
@@ -129,7 +167,9 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     from empact_plant.params import load_params
     from empact_ws.batch import prepare_case
 
-    scenario, case = _case(opts)
+    scenario, case = scenario_case(opts)
+    duration = _durations(opts, scenario, case)
+    case = {**case, "duration_s": duration}  # checked, rounded to whole samples (as the batch runner counts)
     if opts.controller:  # replay hook
         case = {**case, "controller": {**(case.get("controller") or {}), **opts.controller}}
     if opts.source is not None and opts.processes:  # replay hook
@@ -139,7 +179,6 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
     prep = prepare_case(params, case, seed=seed)
     source = prep.source if opts.source is None else opts.source  # replay hook
-    duration = opts.duration_s if opts.duration_s is not None else prep.duration_s
     if duration is None:
         duration = getattr(source, "duration", None)
     if duration is None or not duration > 0:
@@ -243,6 +282,7 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
     start = time.monotonic()
     plant = None
+    interrupted = False
     try:
         cfg_file = _controller_params_file(plan, workdir)
         recorder = RecorderNode(bag=bag, context=context,
@@ -278,6 +318,7 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
                 progress.update(plant.runner.plant.t_ns * 1e-9)
             _drain(executor, recorder, plant.runner.samples_published)
         except KeyboardInterrupt:
+            interrupted = True
             print("empact run: interrupted; closing the bag", file=sys.stderr)
         finally:
             executor.shutdown(timeout_sec=1.0)
@@ -292,7 +333,7 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         rclpy.try_shutdown(context=context)
     sim = plant.runner.plant.t_ns * 1e-9 if plant is not None else 0.0
     return GraphResult(bag=bag, sim_s=sim, wall_s=wall, samples=plant.runner.samples_published if plant else 0,
-                       recorded=recorded)
+                       recorded=recorded, interrupted=interrupted)
 
 
 def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
@@ -358,6 +399,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
     start = time.monotonic()
     failed: list[str] = []
+    interrupted = False
     try:
         for name, cmd in specs:
             procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))})
@@ -370,6 +412,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         if procs["plant"].returncode:
             failed.append(f"plant exited with status {procs['plant'].returncode}")
     except KeyboardInterrupt:
+        interrupted = True
         print("empact run: interrupted; closing the bag", file=sys.stderr)
     finally:
         progress.close()
@@ -387,4 +430,15 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         rclpy.try_shutdown(context=context)
     if failed:
         raise EmpactError("; ".join(failed))
-    return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"])
+    return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"], recorded=_recorded(bag),
+                       interrupted=interrupted)
+
+
+def _recorded(bag: Path) -> dict[str, int]:
+    """Messages per topic of the recorder process's bag, from its metadata (empty if it was not closed)."""
+    from empact_ws.bag import bag_info
+
+    try:
+        return {topic: count for topic, (_, count) in bag_info(bag).topics.items()}
+    except BagError:
+        return {}

@@ -1,18 +1,32 @@
-"""``empact run``: a scenario through the full ROS graph, recorded to an MCAP bag."""
+"""``empact run``: a scenario through the full ROS graph, recorded to an MCAP bag.
+
+A rig-script scenario (disturbance, shift, shift-rig, switching) is then read back from the bag and
+summarized as ``empact batch`` summarizes it (:mod:`empact_ws.scenario_summary`): ``summary.json`` and
+``<case>.png`` in ``--out`` (default ``<bag>-summary`` beside the bag).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 __all__ = ["register"]
 
 
+def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
+    """Where the summary goes: ``--out``, else ``<bag>-summary`` beside the bag."""
+    return Path(args.out) if args.out is not None else bag.with_name(f"{bag.name}-summary")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from empact_ws.graph import GraphOptions, run_graph
+    from empact_ws.analysis import json_safe
+    from empact_ws.errors import ConfigError
+    from empact_ws.graph import GraphOptions, run_graph, scenario_case
+    from empact_ws.scenario_summary import RIG_SCRIPT, format_case, summarize_bag
 
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,
@@ -21,34 +35,77 @@ def _cmd_run(args: argparse.Namespace) -> int:
         domain_id=args.domain, discovery=args.discovery, progress=not args.no_progress,
         lockstep_timeout_s=args.lockstep_timeout,
     )
+    # what to summarize is known before the run, so a bad --out fails before anything is recorded
+    scenario, case = scenario_case(opts)
+    kind = case["source"].get("kind")
+    if args.out is not None and kind != RIG_SCRIPT:
+        raise ConfigError(f"--out {args.out}: summaries are written for {RIG_SCRIPT} scenarios; scenario "
+                          f"{scenario['name']} is a {kind}: use `empact analyze BAG --report DIR`")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise ConfigError(f"--out {args.out}: exists and is not a directory")
     result = run_graph(opts)
+    if result.bag is None:  # a graph run always records; this keeps the types honest
+        raise ConfigError(f"scenario {scenario['name']}: the run recorded no bag")
+    summary: dict[str, Any] | None = None
+    out: Path | None = None
+    note = ""
+    if kind != RIG_SCRIPT:
+        note = f"drive cycle: its figures come from `empact analyze {result.bag}` (--report DIR for the panels)"
+    elif result.interrupted or not result.samples:
+        note = f"interrupted: no summary written (the bag is valid: `empact analyze {result.bag}`)"
+    else:
+        out = _summary_dir(args, result.bag)
+        summary = summarize_bag(result.bag, scenario, case, config=str(opts.config or scenario["config"]),
+                                out_dir=out, wall_s=result.wall_s)
     figures = {"bag": str(result.bag), "sim_s": round(result.sim_s, 6), "wall_s": round(result.wall_s, 3),
                "real_time_factor": round(result.real_time_factor, 3), "samples": result.samples,
-               "recorded_messages": result.recorded}
+               "recorded_messages": result.recorded, "out": None if out is None else str(out),
+               "summary": summary}
     if args.json:
-        print(json.dumps(figures, indent=2))
-    else:
-        print(f"{args.scenario}: {result.sim_s:.3f} s sim in {result.wall_s:.1f} s wall "
-              f"(real-time factor {result.real_time_factor:.2f}); bag {result.bag}", file=sys.stderr)
+        print(json.dumps(json_safe(figures), indent=2, allow_nan=False))
+        return 0
+    print(f"{args.scenario}: {result.sim_s:.3f} s sim in {result.wall_s:.1f} s wall "
+          f"(real-time factor {result.real_time_factor:.2f}); bag {result.bag}", file=sys.stderr)
+    if summary is not None:
+        print(f"summary.json and {case['name']}.png written to {out}", file=sys.stderr)
+        for line in format_case(case["name"], summary["cases"][case["name"]]):
+            print(line, file=sys.stderr)
+    if note:
+        print(note, file=sys.stderr)
     return 0
+
+
+def _scenario_names() -> list[str]:
+    """The scenarios shipped in ``empact_ws/scenarios``."""
+    folder = resources.files("empact_ws").joinpath("scenarios")
+    return sorted(q.name.removesuffix(".yaml") for q in folder.iterdir() if q.name.endswith(".yaml"))
 
 
 def register(subparsers: Any) -> None:
     """Add ``run``."""
+    from empact_plant.params import PARAMETER_SETS
+
     p = subparsers.add_parser(
         "run", help="run a scenario through the ROS graph and record a bag",
         description="Bring up plant, K1, K2, K3, the scenario's source (scenario script, or strategy + driver "
         "of a drive cycle) and the recorder; run in lockstep (deterministic, as fast as the graph allows) or "
         "free-run at 1 kHz wall clock; record every topic to a rosbag2/MCAP bag. Ctrl-C stops cleanly and "
-        "leaves a valid bag.",
-        epilog="Scenarios: the names shipped in empact_ws/scenarios (ftp72, audi-a3, disturbance, shift, "
-        "shift-rig, switching) or a YAML file of the same format. The open-loop validation run of §3.5 commands "
-        "the servo torques directly, without K1-K3, so it runs on the plant core: empact plant validate.")
+        "leaves a valid bag. A rig-script scenario is then read back from the bag and summarized as "
+        "`empact batch` summarizes it: summary.json and <case>.png in --out.",
+        epilog=f"Scenarios: the names shipped in empact_ws/scenarios ({', '.join(_scenario_names())}) or a YAML "
+        "file of the same format. Drive cycles (source.kind drive-cycle) get no summary here: "
+        "empact analyze BAG [--report DIR]. The open-loop validation run of §3.5 commands the servo torques "
+        "directly, without K1-K3, so it runs on the plant core: empact plant validate.")
     p.add_argument("scenario", help="scenario name or YAML file")
-    p.add_argument("--case", help="case of a multi-case scenario (default: the first)")
-    p.add_argument("--config", help="plant parameter set (rig-p2, rig-p1, audi-a3) or YAML; default: the scenario's")
+    p.add_argument("--case", help="case of a multi-case scenario (default: the first); the summary is of this case")
+    p.add_argument("--config", help=f"plant parameter set ({', '.join(PARAMETER_SETS)}) or YAML; "
+                   "default: the scenario's")
     p.add_argument("--bag", type=Path, help="bag directory to create (default: bags/<scenario>_<time>)")
-    p.add_argument("--duration", type=float, metavar="S", help="sim time to run [s] (default: the scenario's)")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="rig-script scenarios: directory for summary.json and <case>.png, the figures of "
+                   "`empact batch` (default: <bag>-summary, beside the bag)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="sim time to run [s], finite, at least 1 ms (default: the scenario's)")
     p.add_argument("--seed", type=int, help="sensor-noise seed (default: the scenario's)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", default=True,
@@ -66,5 +123,5 @@ def register(subparsers: Any) -> None:
     p.add_argument("--lockstep-timeout", type=float, default=30.0, metavar="S",
                    help="wall time an answer may take before the run fails (default: 30)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print the run's figures as JSON")
+    p.add_argument("--json", action="store_true", help="print the run's figures, and the summary, as JSON")
     p.set_defaults(func=_cmd_run)
