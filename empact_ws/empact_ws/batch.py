@@ -29,7 +29,7 @@ import yaml
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
 
 __all__ = ["SOURCE_KINDS", "PreparedCase", "load_scenario", "prepare_case", "register", "run_case",
-           "run_scenario", "summarize"]
+           "run_scenario", "summarize", "to_json"]
 
 SOURCE_KINDS = {
     "rig-script": "empact_control.scripts:RigScriptSource",
@@ -72,38 +72,99 @@ def scenario_path(name: str) -> Path:
     return Path(str(shipped))
 
 
+_SECTIONS = ("initial", "source", "controller")
+"""The sections a case overrides key by key (each a mapping)."""
+
+_MIN_DURATION_S = 1e-3
+"""The shortest run [s]: one sample of the 1 kHz lockstep."""
+
+
+def _check_duration(value: Any, what: str, error: type[Exception] = ScenarioError) -> float | None:
+    """``value`` as a run duration [s] (``None`` stays ``None``: the source decides); raises ``error``
+    naming ``what`` unless it is a finite number of at least one 1 ms sample."""
+    if value is None:
+        return None
+    given = f"{what} {value!r}" if what.startswith("--") else f"{what} = {value!r}"  # a flag, or a key
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise error(f"{given}: must be a number of seconds")
+    if not math.isfinite(value) or value < _MIN_DURATION_S:
+        raise error(f"{given}: must be finite and at least {_MIN_DURATION_S:g} s (one 1 ms sample)")
+    return float(value)
+
+
+def _yaml_problem(path: Path, exc: yaml.YAMLError) -> str:
+    """A PyYAML error as one line, ``<path>:<line>: not valid YAML: <problem> (column c)`` (PyYAML's own
+    message spans several lines)."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+    if mark is None:
+        return f"{path}: not valid YAML: {problem}"
+    return f"{path}:{mark.line + 1}: not valid YAML: {problem} (column {mark.column + 1})"
+
+
+def _check_sections(path: Path, where: str, data: Mapping[str, Any]) -> None:
+    for key in _SECTIONS:
+        if data.get(key) is not None and not isinstance(data[key], dict):
+            raise ScenarioError(f"scenario file {path}: {where}{key} must be a mapping, got {data[key]!r}")
+
+
 def load_scenario(name: str) -> dict[str, Any]:
     """Read and check a scenario; returns the mapping with ``cases`` expanded (at least one case)."""
     path = scenario_path(name)
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+        raise ScenarioError(f"scenario file {_yaml_problem(path, exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"scenario file {path}: cannot be read: {exc}") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario file {path}: must be a mapping")
-    unknown = sorted(set(data) - set(_TOP_KEYS))
+    unknown = sorted(set(data) - set(_TOP_KEYS), key=str)
     if unknown:
         raise ScenarioError(f"scenario file {path}: unknown key {unknown[0]!r}; known: {list(_TOP_KEYS)}")
     for key in ("name", "config", "initial", "source"):
         if key not in data:
             raise ScenarioError(f"scenario file {path}: missing key {key!r}")
-    if not isinstance(data["source"], dict) or data["source"].get("kind") not in SOURCE_KINDS:
+    for key in ("name", "config"):
+        if not isinstance(data[key], str) or not data[key]:
+            raise ScenarioError(f"scenario file {path}: {key} must be a non-empty string, got {data[key]!r}")
+    if data.get("description") is not None and not isinstance(data["description"], str):
+        raise ScenarioError(f"scenario file {path}: description must be a string, got {data['description']!r}")
+    seed = data.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise ScenarioError(f"scenario file {path}: seed = {seed!r}: must be an integer >= 0")
+    for key in ("initial", "source"):
+        if not isinstance(data[key], dict):
+            raise ScenarioError(f"scenario file {path}: {key} must be a mapping, got {data[key]!r}")
+    _check_sections(path, "", data)
+    if data["source"].get("kind") not in SOURCE_KINDS:
         raise ScenarioError(f"scenario file {path}: source.kind must be one of {sorted(SOURCE_KINDS)}, "
-                            f"got {data['source'].get('kind') if isinstance(data['source'], dict) else None!r}")
-    base = {k: data.get(k) for k in ("initial", "source", "controller")}
+                            f"got {data['source'].get('kind')!r}")
+    _check_duration(data.get("duration_s"), f"scenario file {path}: duration_s")
+    base = {k: data.get(k) for k in _SECTIONS}
     cases_in = data.get("cases") or [{"name": data["name"]}]
+    if not isinstance(cases_in, list):
+        raise ScenarioError(f"scenario file {path}: cases must be a list of mappings, got {cases_in!r}")
     cases = []
     for i, c in enumerate(cases_in):
         if not isinstance(c, dict) or "name" not in c:
             raise ScenarioError(f"scenario file {path}: cases[{i}] must be a mapping with a name")
-        extra = sorted(set(c) - {"name", "initial", "source", "controller", "duration_s"})
+        extra = sorted(set(c) - {"name", *_SECTIONS, "duration_s"}, key=str)
         if extra:
             raise ScenarioError(f"scenario file {path}: cases[{i}] has unknown key {extra[0]!r}")
-        case: dict[str, Any] = {"name": str(c["name"]), "duration_s": c.get("duration_s", data.get("duration_s"))}
-        for key in ("initial", "source", "controller"):
+        _check_sections(path, f"cases[{i}].", c)
+        duration = c.get("duration_s", data.get("duration_s"))
+        _check_duration(duration, f"scenario file {path}: cases[{i}].duration_s")
+        case: dict[str, Any] = {"name": str(c["name"]), "duration_s": duration}
+        for key in _SECTIONS:
             merged = dict(base[key] or {})
             merged.update(c.get(key) or {})
             case[key] = merged
+        if case["source"].get("kind") not in SOURCE_KINDS:
+            raise ScenarioError(f"scenario file {path}: cases[{i}].source.kind must be one of "
+                                f"{sorted(SOURCE_KINDS)}, got {case['source'].get('kind')!r}")
+        where = f"cases[{i}].source" if "duration_s" in (c.get("source") or {}) else "source"
+        _check_duration(case["source"].get("duration_s"), f"scenario file {path}: {where}.duration_s")
         cases.append(case)
     out = dict(data)
     out["cases"] = cases
@@ -233,8 +294,17 @@ def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> Prep
     from empact_plant.model import OperatingPoint, Plant
     from empact_ws.sources import make_source
 
-    cfg = ControllerConfig.from_mapping(case.get("controller") or {})
-    source = make_source(params, case)
+    name = case["name"]
+    try:
+        cfg = ControllerConfig.from_mapping(case.get("controller") or {})
+    except (TypeError, ValueError) as exc:  # the control package's ConfigError is a ValueError
+        raise ScenarioError(f"case {name}: {_keyed(exc, 'controller')}") from None
+    try:
+        source = make_source(params, case)
+    except EmpactError:
+        raise
+    except (TypeError, ValueError, KeyError) as exc:  # the packages' parameter errors are ValueErrors
+        raise ScenarioError(f"case {name}: {_keyed(exc, 'source')}") from None
     controller = ComponentController(params, cfg)
     plant = Plant(params, seed=seed)
     init = dict(case["initial"])
@@ -253,6 +323,31 @@ def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> Prep
                         duration_s=None if duration is None else float(duration))
 
 
+def _keyed(exc: BaseException, section: str) -> str:
+    """The message of an error about a key of scenario section ``section`` as ``<key> = <value>: <problem>``,
+    the key written as the scenario spells it (``controller.k1_gain``, ``source.ratio[0]``).
+
+    The packages' parameter errors carry ``name`` and ``value`` and prefix their message with what they
+    are about ("controller parameter", "strategy parameter"): in a scenario the key says that already.
+    """
+    name, value, text = getattr(exc, "name", None), getattr(exc, "value", None), str(exc)
+    if not isinstance(name, str):
+        return f"{section}: {text}" if text else f"{section}: {type(exc).__name__}"
+    head = f"{name} = {value!r}: "
+    problem = text[text.index(head) + len(head):] if head in text else text
+    key = name if name == section or name.startswith((f"{section}.", f"{section}[")) else f"{section}.{name}"
+    return f"{key} = {value!r}: {problem}"
+
+
+def _governed(case: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``case`` with its ``duration_s`` (if any) also as its source's: the run length decides, as in the
+    graph runner, and a source whose own ``duration_s`` is shorter keeps producing until the end."""
+    duration = case.get("duration_s")
+    if duration is None:
+        return case
+    return {**case, "duration_s": float(duration), "source": {**case["source"], "duration_s": float(duration)}}
+
+
 def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
              label: str = "") -> tuple[RunLog, Any]:
     """Run one case; returns (RunLog, the source object).
@@ -262,11 +357,16 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     answer with the references of that sample, the plant applies everything for one period. The
     RunLog holds exactly the messages the graph would record (references and motor commands at the
     source's rate), so a batch run and a recorded graph run compare one to one.
+
+    The case's ``duration_s`` is the run length, as in the graph runner: the source gets it as its own
+    ``duration_s`` too, so a source written for a shorter run keeps producing. Without one the run ends
+    when the source is done.
     """
     from empact_msgs_py.lockstep import period_ns
     from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
     from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
+    case = _governed(case)
     prep = prepare_case(params, case, seed=seed)
     plant, source, controller = prep.plant, prep.source, prep.controller
     n_max = math.inf if prep.duration_s is None else round(prep.duration_s / plant.dt)
@@ -311,6 +411,9 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
             bar.update(250)
     if bar is not None:
         bar.close()
+    if k == 0:
+        raise ScenarioError(f"case {case['name']}: the source is done at t = 0 s, nothing ran "
+                            "(give the case a duration_s)")
     return rec.log(), source
 
 
@@ -356,7 +459,7 @@ def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
     x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)
     R_p, _ = geometry.radii(params.geometry, x_p, x_s)
     F = required_clamping(params.traction, r_g * T_s, nu, r_g, float(R_p), params.geometry.beta)
-    return max(F / params.actuation.r_s, 0.05)
+    return max(float(F / params.actuation.r_s), 0.05)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -491,33 +594,44 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
 
     Drive cycles are summarized by :func:`empact_strategy.summary.summarize` (speed tracking, engine
     torque, servo powers, …), rig scripts by :func:`summarize` (slip peaks, recovery, tracking, power).
-    ``duration_s`` shortens every case; ``bag`` also writes each case's RunLog as a bag
-    (``<bag>`` for one case, ``<bag>/<case>`` for several) that ``empact analyze`` reads like a graph run's.
+    ``duration_s`` is every case's run length (its own ``duration_s`` and its source's are replaced, as
+    ``empact run --duration`` does); ``bag`` also writes each case's RunLog as a bag (``<bag>`` for one
+    case, ``<bag>/<case>`` for several) that ``empact analyze`` reads like a graph run's; an existing bag
+    is refused before anything runs.
     """
     import time
 
     from empact_plant.params import load_params
 
+    duration_s = _check_duration(duration_s, "duration_s", ConfigError)
     scenario = load_scenario(name)
     try:
         params = load_params(scenario["config"])
     except EmpactError:
         raise
     except Exception as exc:  # the plant's ParameterError is not an EmpactError
-        raise ConfigError(f"scenario {scenario['name']}: parameter set {scenario['config']!r}: {exc}") from None
+        raise ConfigError(f"scenario file {scenario['path']}: config = {scenario['config']!r}: "
+                          f"{_params_problem(exc, scenario['config'])}") from None
     result: dict[str, Any] = {"scenario": scenario["name"], "description": scenario.get("description", ""),
                               "config": scenario["config"], "cases": {}}
     selected = [c for c in scenario["cases"] if not cases or c["name"] in cases]
     if cases and not selected:
         raise ScenarioError(f"scenario {scenario['name']}: no case {cases}; cases: "
                             f"{[c['name'] for c in scenario['cases']]}")
+    bags = {c["name"]: bag if len(selected) == 1 else bag / c["name"] for c in selected} if bag is not None else {}
+    for target in bags.values():
+        if target.exists():
+            raise ConfigError(f"bag {target}: already exists (choose another --bag or remove it)")
     for case in selected:
         case = dict(case)
         if duration_s is not None:
-            case["duration_s"] = float(duration_s)
+            case["duration_s"] = duration_s
         start = time.monotonic()
-        log, source = run_case(params, case, seed=int(scenario.get("seed") or 0), progress=progress,
-                               label=f"{scenario['name']}/{case['name']}")
+        try:
+            log, source = run_case(params, case, seed=int(scenario.get("seed") or 0), progress=progress,
+                                   label=f"{scenario['name']}/{case['name']}")
+        except ScenarioError as exc:
+            raise ScenarioError(f"scenario file {scenario['path']}: {exc}") from None
         wall = time.monotonic() - start
         drive_cycle = case["source"].get("kind") == "drive-cycle"
         summary: dict[str, Any]
@@ -541,19 +655,44 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         if bag is not None:
             from empact_ws.bag import write_runlog
 
-            target = bag if len(selected) == 1 else bag / case["name"]
-            write_runlog(target, log, custom_data={"empact.config": str(scenario["config"]),
-                                                   "empact.scenario": scenario["name"], "empact.case": case["name"]})
+            write_runlog(bags[case["name"]], log,
+                         custom_data={"empact.config": str(scenario["config"]), "empact.scenario": scenario["name"],
+                                      "empact.case": case["name"]})
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "summary.json").write_text(json.dumps(result, indent=2, default=_json_default))
+        (out_dir / "summary.json").write_text(to_json(result))
     return result
 
 
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    raise TypeError(f"not JSON serializable: {obj!r}")
+def _params_problem(exc: BaseException, config: str) -> str:
+    """What :func:`empact_plant.params.load_params` found wrong with parameter set ``config``, on one line
+    and without its own ``parameter config = ...`` prefix (the caller names the key)."""
+    ctx = exc.__context__
+    if isinstance(ctx, yaml.YAMLError):
+        return _yaml_problem(Path(config), ctx)
+    text = str(exc)
+    head = f"parameter config = {config!r}: "
+    return " ".join((text[len(head):] if text.startswith(head) else text).split())
+
+
+def _jsonable(obj: Any) -> Any:
+    """``obj`` with every non-finite float as ``None`` and numpy scalars as Python numbers (``json.dumps``
+    never asks its ``default`` about a float, so this is done before)."""
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    return obj
+
+
+def to_json(result: Mapping[str, Any]) -> str:
+    """A batch result as strict JSON text: a non-finite figure (a recovery that never came: ``inf``) is
+    ``null``; ``allow_nan=False`` makes a figure that slips past :func:`_jsonable` fail loudly."""
+    return json.dumps(_jsonable(result), indent=2, allow_nan=False)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -561,11 +700,12 @@ def _json_default(obj: Any) -> Any:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
+    duration = _check_duration(args.duration, "--duration", ConfigError)
     out = Path(args.out) if args.out else Path("out") / "batch" / Path(args.scenario).stem
     result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None,
-                          duration_s=args.duration, bag=Path(args.bag) if args.bag else None)
+                          duration_s=duration, bag=Path(args.bag) if args.bag else None)
     if args.json:
-        print(json.dumps(result, indent=2, default=_json_default))
+        print(to_json(result))
         return 0
     print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
     for name, s in result["cases"].items():
@@ -579,8 +719,10 @@ def _cmd_batch(args: argparse.Namespace) -> int:
               f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W")
         for p in s["phases"]:
             if p["kind"] == "load":
-                print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % in "
-                      f"{p['time_back_0p5pct_s']:.3f} s, below 3 % after {p['time_below_3pct_s']:.3f} s")
+                back = p["time_back_0p5pct_s"]
+                back_text = f"in {back:.3f} s" if math.isfinite(back) else "not by the end of its window"
+                print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % {back_text}, "
+                      f"below 3 % after {p['time_below_3pct_s']:.3f} s")
             else:
                 print(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
                       f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
@@ -588,13 +730,20 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    """Add ``batch <name|file> [--json] [--out DIR]``."""
-    p = subparsers.add_parser("batch", help="run a scenario with the plant core and controllers (no ROS)")
+    """Add ``batch <name|file> [--json] [--out DIR] [--case C] [--duration S] [--bag B]``."""
+    p = subparsers.add_parser(
+        "batch", help="run a scenario with the plant core and controllers (no ROS)",
+        description="Run every case of a scenario at 1 kHz with the plant core, K1, K2, K3 and the scenario's "
+        "source, in the graph's lockstep order but without ROS; write summary.json (the figures of every case) "
+        "and one PNG figure per case to --out.")
     p.add_argument("scenario", help="scenario name (disturbance, shift, shift-rig, switching, ...) or YAML file")
     p.add_argument("--json", action="store_true", help="print the JSON summary on stdout")
-    p.add_argument("--out", help="output directory (default out/batch/<name>)")
+    p.add_argument("--out", metavar="DIR", help="output directory: summary.json (every case's figures) and one "
+                   "PNG figure per case, <case>.png (default out/batch/<name>)")
     p.add_argument("--case", action="append", help="run only this case (repeatable)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--duration", type=float, metavar="S", help="shorten every case to S seconds of sim time")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="run every case for S seconds of sim time, as `empact run --duration` does (default: the "
+                   "scenario's duration_s, or until its source is done)")
     p.add_argument("--bag", help="also write the run as a bag (one per case under it if several)")
     p.set_defaults(func=_cmd_batch)

@@ -8,43 +8,81 @@ import math
 from typing import Any
 
 from empact_control.config import SCHEDULE_ROWS, ControllerConfig
-from empact_control.errors import ConfigError
+from empact_control.errors import ConfigError, OptionError
 
 __all__ = ["register"]
 
 
+def _problem(exc: BaseException, problem: str) -> str:
+    """``problem`` on one line: a YAML syntax error (the context of ``exc``) as ``line N: not valid YAML: ...``
+    instead of PyYAML's several lines."""
+    import yaml
+
+    ctx = exc.__context__
+    mark = getattr(ctx, "problem_mark", None)
+    if isinstance(ctx, yaml.YAMLError) and mark is not None:
+        text = " ".join(str(getattr(ctx, "problem", None) or "syntax error").split())
+        return f"line {mark.line + 1}: not valid YAML: {text} (column {mark.column + 1})"
+    return " ".join(problem.split())
+
+
 def _config(args: argparse.Namespace) -> ControllerConfig:
-    return ControllerConfig.from_yaml(args.controller) if args.controller else ControllerConfig()
+    """The ``--controller`` file's parameters (defaults without one); errors name the flag and the file."""
+    if not args.controller:
+        return ControllerConfig()
+    try:
+        return ControllerConfig.from_yaml(args.controller)
+    except ConfigError as exc:
+        if exc.name == "config" and exc.value == str(args.controller):  # about the file itself
+            raise OptionError("--controller", args.controller, _problem(exc, exc.problem)) from None
+        raise OptionError("--controller", args.controller, f"{exc.name} = {exc.value!r}: {exc.problem}") from None
 
 
 def _params(args: argparse.Namespace) -> Any:
+    """The ``--config`` plant parameter set; errors name the flag and the set."""
     from empact_plant.params import load_params
 
     try:
         return load_params(args.config)
-    except ValueError as exc:
-        raise ConfigError("config", args.config, str(exc)) from None
+    except (TypeError, ValueError) as exc:  # the plant's ParameterError is a ValueError
+        text = str(exc)
+        head = f"parameter config = {str(args.config)!r}: "
+        raise OptionError("--config", args.config,
+                          _problem(exc, text[len(head):] if text.startswith(head) else text)) from None
+
+
+def _ratios(args: argparse.Namespace, params: Any) -> list[float]:
+    """The ``--ratios``, each finite and within the plant's ratio range r_g,min..r_g,max [-]."""
+    g = params.geometry
+    for r in args.ratios:
+        if not (math.isfinite(r) and g.r_g_min <= r <= g.r_g_max):
+            raise OptionError("--ratios", r, f"must be a ratio r_g within {g.r_g_min:g}..{g.r_g_max:g} "
+                              f"(the end stops of {args.config})")
+    return list(args.ratios)
 
 
 def _clean(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    """``obj`` for strict JSON: every non-finite float (an infinite gain margin: no crossing) as ``None``."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
         return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
     return obj
 
 
 def _cmd_loops(args: argparse.Namespace) -> int:
     from empact_control.loops import analyse, loop_figures
 
-    ratios = getattr(args, "ratios", None)
-    if ratios:
-        params, cfg = _params(args), _config(args)
-        result = _clean({f"r_g={r:g}": loop_figures(params, cfg, r) for r in ratios})
+    params, cfg = _params(args), _config(args)
+    result: dict[str, Any]
+    if getattr(args, "ratios", None):
+        result = {f"r_g={r:g}": loop_figures(params, cfg, r) for r in _ratios(args, params)}
     else:
-        result = _clean(analyse(_params(args), _config(args)))
+        result = analyse(params, cfg)
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(json.dumps(_clean(result), indent=2, allow_nan=False))
         return 0
     for ratio, figs in result.items():
         print(f"{ratio} (r_g = {figs['r_g']}, ν = {figs['nu'] * 100:.2f} %, g_K3 = {figs['g_K3']:.3g}):")
