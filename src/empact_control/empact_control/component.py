@@ -2,7 +2,9 @@
 and a measurement watchdog, closed in the sequential order K1 → K2 → K3.
 
 This is the ROS-free core the batch runner uses; the three ROS nodes each wrap one of
-:attr:`ComponentController.k1`, :attr:`k2`, :attr:`k3` with their own :class:`Watchdog`.
+:attr:`ComponentController.k1`, :attr:`k2`, :attr:`k3` with their own :class:`Watchdog` of the same
+``watchdog_periods`` and ``watchdog_recover``, which a node also trips after ``stale_after_s`` of wall time
+without a measurement (:mod:`empact_control.nodes.controller_node`).
 """
 
 from __future__ import annotations

@@ -25,9 +25,10 @@ STRATEGIES = ("none", "off-tp20", "off-tp30", "integrator")
 """The four K3 switching strategies of §6.3: no switching; K3 off for T_p < 20 N·m; off for T_p < 30 N·m;
 integrator switching (held when ẋ_p,ref < −2 mm/s or |T_ICE| < 20 N·m)."""
 
-NODE_PARAMETERS = ("config", "controller_params", "references_rate_hz", "stale_after_s", "preset_T", "use_sim_time")
-"""ROS parameters of the controller nodes that are not controller parameters: a node's ``--params-file``
-may carry them beside the controller's, and :meth:`ControllerConfig.from_yaml` skips them there."""
+NODE_PARAMETERS = ("config", "controller_params", "references_rate_hz", "stale_after_s", "preset_T")
+"""ROS parameters of the controller nodes that are not controller parameters (:mod:`empact_control.nodes`):
+a node's ``--params-file`` may carry them, and ROS' own ``use_sim_time``, beside the controller's, and
+:meth:`ControllerConfig.from_yaml` skips them there."""
 
 SCHEDULE_ROWS = ("schedule_low", "schedule_med", "schedule_med_curve", "schedule_od")
 """The g_K3 rows, in the order of ``schedule_ratios``."""
@@ -344,7 +345,7 @@ class ControllerConfig:
                 if not isinstance(section, dict):
                     raise ConfigError(f"{key}.ros__parameters", section, "must be a mapping")
                 for name, v in section.items():
-                    if name in NODE_PARAMETERS:
+                    if name in NODE_PARAMETERS or name == "use_sim_time":
                         continue
                     if name in merged and merged[name] != v:
                         raise ConfigError(str(name), (merged[name], v),

@@ -4,26 +4,43 @@ Shared by ``ratio_controller`` (K1), ``velocity_controller`` (K2) and ``slip_con
 node pairs each measurement with the references of its sample (:class:`SampleSynchronizer`: when the
 strategy is due at a sample, the measurement waits for that sample's references), calls the core's
 ``set_reference`` / ``update`` and publishes. Before the first references arrive and while the
-watchdog is tripped the core's ``safe`` torque goes out instead.
+watchdog is tripped the core's ``safe`` torque goes out instead — always as the answer to a
+measurement: the node publishes exactly one command per measurement, stamped with it, and nothing
+else, so a lockstep consumer (the plant's :class:`~empact_msgs_py.lockstep.AnswerBarrier`, which
+refuses a second answer to a sample or an answer to another sample) never sees an extra command.
 
-Watchdog: a wall-clock timer checks that measurements keep coming; after ``stale_after_s`` without one
-(the plant died or stalled) the controller publishes its safe torque and reports it on /diagnostics.
+Watchdog: the core's :class:`~empact_control.watchdog.Watchdog` with ``watchdog_periods`` and
+``watchdog_recover`` of the controller's parameters, as in the batch runner
+(:class:`~empact_control.component.ComponentController`). It looks at the stamps of the measurements
+that arrive (a gap of more than ``watchdog_periods`` samples trips it) and, because a stopped input
+brings no new stamps, at the wall time since the last one: after ``stale_after_s`` without a
+measurement (and at least ``watchdog_periods`` · ``dt``) the input counts as stopped. A tripped node
+says so on /diagnostics (WARN) and answers the next ``watchdog_recover`` measurements with the safe
+torque, then resumes bumplessly.
 
-Parameters: ``config`` (plant parameter set), ``controller_params`` (YAML of ControllerConfig keys, or
-empty for defaults), ``references_rate_hz`` (rate of /empact/references), ``stale_after_s``,
-``preset_T`` (bumpless start from the settled plant's holding torque).
+/diagnostics (once a second and when the watchdog trips): level OK, or WARN in a safe state; the
+message is the mode — ``on``, ``saturated``, K3's switching reason, ``safe: <why>`` — and the values
+carry the mode, the controller's gains (configured and scheduled), the core's snapshot and the
+watchdog's counters.
+
+Parameters: every field of :class:`~empact_control.config.ControllerConfig` (read-only), and
+``config`` (plant parameter set), ``controller_params`` (YAML of ControllerConfig keys under the node's
+own parameters, or empty), ``references_rate_hz``, ``stale_after_s``, ``preset_T``
+(:mod:`empact_control.nodes.parameters`).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
 from rclpy.context import Context
 from rclpy.node import Node
 
 from empact_control.config import ControllerConfig
+from empact_control.nodes import parameters
+from empact_control.watchdog import Watchdog
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import SampleSynchronizer, period_ns
 from empact_msgs_py.types import (
@@ -36,9 +53,24 @@ from empact_msgs_py.types import (
 )
 from empact_plant.params import load_params
 
-__all__ = ["ControllerNode"]
+__all__ = ["WATCH_PERIOD_S", "ControllerNode", "Gains"]
 
 _M = TypeVar("_M")
+
+Gains = Callable[[Any, ControllerConfig], Mapping[str, Any]]
+"""``gains(core, cfg)``: a node's gains for /diagnostics (configured, and scheduled where they are)."""
+
+WATCH_PERIOD_S = 0.05
+"""How often the node checks the wall time since the last measurement [s]."""
+
+_STALE_AFTER_S = (
+    "wall time without a new measurement after which the input counts as stopped [s]: the watchdog trips "
+    "(WARN on /diagnostics) and the next watchdog_recover measurements are answered with the safe torque. "
+    "The stamps of the measurements that do arrive are checked against watchdog_periods samples; wall time "
+    "is used here because a stopped input brings no new stamps. The timeout is max(stale_after_s, "
+    "watchdog_periods * dt), checked every 50 ms. In lockstep a sample can take far longer than dt of wall "
+    "time: make it longer than the slowest sample (the graph uses 2 x the plant's lockstep_timeout_s); in "
+    "free-run, where samples come every dt, watchdog_periods * dt (0.005 s with the defaults)")
 
 
 def _parse(cls: type[_M], msg: Any) -> _M:
@@ -48,34 +80,54 @@ def _parse(cls: type[_M], msg: Any) -> _M:
     return cls.from_msg(msg)  # type: ignore[attr-defined, no-any-return]
 
 
+def _text(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
 class ControllerNode(Node):
-    """Generic K-node: ``make(params, cfg)`` builds the core controller object."""
+    """Generic K-node: ``make(params, cfg)`` builds the core controller object, ``gains(core, cfg)`` names
+    its gains for /diagnostics."""
 
     def __init__(self, name: str, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
-                 context: Context | None = None, *, previous_slip_command: bool = False, **overrides: Any) -> None:
+                 context: Context | None = None, *, gains: Gains | None = None, previous_slip_command: bool = False,
+                 **overrides: Any) -> None:
         from rclpy.parameter import Parameter
 
         super().__init__(name, context=context,
                          parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
-        config = ros.declare(self, "config", "rig-p2", "plant parameter set name or YAML file", read_only=True)
-        cfg_file = ros.declare(self, "controller_params", "", "YAML file of controller parameters ('' = defaults)",
-                               read_only=True)
-        rate = float(ros.declare(self, "references_rate_hz", 100.0, "rate of /empact/references [Hz]",
-                                 read_only=True))
-        self.stale_after_s = float(ros.declare(self, "stale_after_s", 2.0,
-                                               "wall time without a measurement before the safe state [s]",
-                                               floating_range=(0.001, 3600.0)))
+        try:
+            self._setup(out_topic, out_cls, make, gains, previous_slip_command)
+        except BaseException:
+            self.destroy_node()  # a node that failed to start leaves nothing in the graph
+            raise
+
+    def _setup(self, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
+               gains: Gains | None, previous_slip_command: bool) -> None:
+        parameters.check_overrides(self, (*parameters.NODE_PARAMETERS, *parameters.field_kinds()))
+        config = parameters.declare(self, "config", "rig-p2", str, "plant parameter set name or YAML file")
+        cfg_file = parameters.declare(
+            self, "controller_params", "", str,
+            "YAML file of ControllerConfig keys (a flat mapping or a ROS params file) over the defaults; the "
+            "node's own parameters of the same names override it ('' = none)")
+        rate = parameters.declare(self, "references_rate_hz", 100.0, float, "rate of /empact/references [Hz]",
+                                  floating_range=(1e-3, 1e6))
+        self.stale_after_s: float = parameters.declare(self, "stale_after_s", 2.0, float, _STALE_AFTER_S,
+                                                       read_only=False, floating_range=(0.001, 3600.0))
+        preset = parameters.declare(self, "preset_T", 0.0, float,
+                                    "torque the controller starts from (the settled plant's holding torque) "
+                                    "[N·m]; 0 = none")
         self.params = load_params(config)
-        self.cfg = ControllerConfig.from_yaml(cfg_file) if cfg_file else ControllerConfig()
+        self.cfg = parameters.controller_config(self, cfg_file)
         self.core = make(self.params, self.cfg)
-        preset = float(ros.declare(self, "preset_T", 0.0,
-                                   "torque the controller starts from (the settled plant's holding torque) [N·m]",
-                                   read_only=True))
+        self.gains: Gains = gains if gains is not None else (lambda core, cfg: {})
         if preset:
             self.core.preset(preset)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
         self.out_cls = out_cls
-        self.sync: SampleSynchronizer[Measurement, References] = SampleSynchronizer(
-            period_ns(rate, round(self.cfg.dt * 1e9)))
+        self.period_ns = round(self.cfg.dt * 1e9)
+        self.sync: SampleSynchronizer[Measurement, References] = SampleSynchronizer(period_ns(rate, self.period_ns))
+        self.watchdog = Watchdog(period_ns=self.period_ns, max_periods=self.cfg.watchdog_periods,
+                                 recover=self.cfg.watchdog_recover)
         self.pub = ros.create_publisher(self, out_topic)
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         # Raw subscriptions: the node parses the CDR itself (ros.from_cdr, same checks as from_msg) instead of
@@ -92,10 +144,18 @@ class ControllerNode(Node):
             ros.create_subscription(self, "/empact/slip_controller/command", self._on_slip_command, raw=True)
         self.answered = 0
         self.safe_reason = ""
+        """Why the node answers with the safe torque when the watchdog does not ('' = it does not)."""
         self._last_wall = time.monotonic()
         self._last_stamp = -1
-        self.create_timer(0.05, self._watch)
+        self._trips = 0
+        self._tripped = False
+        self.create_timer(WATCH_PERIOD_S, self._watch)
         self.create_timer(1.0, self._publish_diagnostics)
+
+    def _on_parameters_set(self, changed: list[Any]) -> None:
+        for p in changed:
+            if p.name == "stale_after_s":  # the only writable one (range-checked by its descriptor)
+                self.stale_after_s = float(p.value)
 
     def _on_measurement(self, msg: Any) -> None:
         meas = _parse(Measurement, msg)
@@ -119,13 +179,17 @@ class ControllerNode(Node):
             if self._first_stamp is None:
                 self._first_stamp = meas.stamp_ns
             if self._k3 is not None and meas.stamp_ns != self._first_stamp:
-                previous = meas.stamp_ns - round(self.cfg.dt * 1e9)
+                previous = meas.stamp_ns - self.period_ns
                 if previous not in self._k3:
                     return  # K3's answer to the previous sample is still on its way
                 self.core.set_clamping_command(self._k3.pop(previous))
             self._queue.pop(0)
             t = meas.stamp_s
-            if refs is None:
+            healthy = self.watchdog.observe(meas.stamp_ns)  # answered at its own stamp, as in lockstep
+            self._report_watchdog()
+            if not healthy:
+                torque = self.core.safe(t)
+            elif refs is None:
                 torque = self.core.safe(t)
                 self.safe_reason = "no references yet"
             else:
@@ -137,19 +201,62 @@ class ControllerNode(Node):
             self.answered += 1
 
     def _watch(self) -> None:
-        if self._last_stamp < 0 or time.monotonic() - self._last_wall < self.stale_after_s:
+        """No measurement for ``stale_after_s`` of wall time: trip the watchdog (nothing is published)."""
+        last = self.watchdog.last_stamp_ns
+        if last is None or self.watchdog.tripped:
             return
-        if self.safe_reason.startswith("stale"):
+        waited = time.monotonic() - self._last_wall
+        if waited < self.stale_after_s:
             return
-        self.safe_reason = f"stale measurement: none for {self.stale_after_s:g} s of wall time"
-        torque = self.core.safe(self._last_stamp * 1e-9)
-        self.pub.publish(self.out_cls(stamp_ns=self._last_stamp, T=torque).to_msg())
-        self.get_logger().warning(f"{self.safe_reason}; safe torque {torque:.3f} N·m")
-        self._publish_diagnostics()
+        # the node's clock while nothing arrives: the last stamp plus the wall time since it came
+        if not self.watchdog.check(last + round(waited * 1e9)):
+            self.watchdog.reason = (f"stale measurement: none for {waited:.3g} s of wall time "
+                                    f"(stale_after_s {self.stale_after_s:g} s)")
+            self._report_watchdog()
+
+    def _report_watchdog(self) -> None:
+        """Log a trip (and publish /diagnostics) and the recovery, once each."""
+        wd = self.watchdog
+        if wd.trips != self._trips:
+            self._trips = wd.trips
+            self.get_logger().warning(f"{wd.reason}; the next {wd.recover} fresh measurements are answered "
+                                      f"with the safe torque")
+            self._publish_diagnostics()
+        elif self._tripped and not wd.tripped:
+            self.get_logger().info(f"{wd.recover} fresh measurements in a row: safe state left")
+        self._tripped = wd.tripped
+
+    def mode(self, snap: Mapping[str, Any] | None = None) -> tuple[DiagnosticLevel, str]:
+        """Level and mode: ``safe: <why>`` (WARN), ``on``, ``saturated`` or K3's switching reason (OK)."""
+        snap = self.core.snapshot() if snap is None else snap
+        if self.watchdog.tripped:
+            return DiagnosticLevel.WARN, f"safe: {self.watchdog.reason}"
+        if self.safe_reason:
+            return DiagnosticLevel.WARN, f"safe: {self.safe_reason}"
+        if snap.get("safe"):
+            return DiagnosticLevel.WARN, "safe: no command (non-finite reference)"
+        if not self.answered:
+            return DiagnosticLevel.OK, "waiting for the first measurement"
+        mode = str(snap.get("mode", "on"))
+        if snap.get("saturated"):
+            mode = "saturated" if mode == "on" else f"{mode}; saturated"
+        return DiagnosticLevel.OK, mode
+
+    def diagnostic_status(self) -> DiagnosticStatus:
+        """The node's /diagnostics status: mode as the message; mode, gains, state and watchdog as values."""
+        snap = dict(self.core.snapshot())
+        level, mode = self.mode(snap)
+        values = {"mode": mode}
+        values.update({k: _text(v) for k, v in self.gains(self.core, self.cfg).items()})
+        if "mode" in snap:
+            values["switching"] = str(snap.pop("mode"))
+        values.update({k: _text(v) for k, v in snap.items()})
+        wd = self.watchdog
+        values.update(answered=str(self.answered), watchdog_trips=str(wd.trips),
+                      watchdog_periods=str(wd.max_periods), watchdog_recover=str(wd.recover),
+                      stale_after_s=_text(self.stale_after_s))
+        return DiagnosticStatus(name=self.get_name(), level=level, message=mode, values=values)
 
     def _publish_diagnostics(self) -> None:
-        snap = {k: str(v) for k, v in self.core.snapshot().items()}
-        snap["answered"] = str(self.answered)
-        level = DiagnosticLevel.WARN if self.safe_reason else DiagnosticLevel.OK
-        status = DiagnosticStatus(name=self.get_name(), level=level, message=self.safe_reason or "ok", values=snap)
+        status = self.diagnostic_status()
         self.pub_diag.publish(Diagnostics(stamp_ns=max(self._last_stamp, 0), status=(status,)).to_msg())

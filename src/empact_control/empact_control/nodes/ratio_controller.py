@@ -6,18 +6,26 @@ from typing import Any
 
 from rclpy.context import Context
 
+from empact_control.config import ControllerConfig
 from empact_control.controllers import RatioController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
 from empact_msgs_py.types import PrimaryServoCommand
 
-__all__ = ["main", "make_node"]
+__all__ = ["gains", "main", "make_node"]
+
+
+def gains(core: RatioController, cfg: ControllerConfig) -> dict[str, Any]:
+    """K1's gains for /diagnostics: not scheduled, so the configured ones are the ones in use."""
+    del core
+    return {"k1_gain": cfg.k1_gain, "k1_velocity_ff": cfg.k1_velocity_ff,
+            "k1_velocity_ff_up": cfg.k1_velocity_ff_up or cfg.k1_velocity_ff, "k1_model": cfg.k1_model}
 
 
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
     """The K1 node on ``/empact/ratio_controller/command``."""
     return ControllerNode("ratio_controller", "/empact/ratio_controller/command", PrimaryServoCommand,
-                          RatioController, context, **overrides)
+                          RatioController, context, gains=gains, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -6,18 +6,29 @@ from typing import Any
 
 from rclpy.context import Context
 
+from empact_control.config import ControllerConfig
 from empact_control.controllers import SlipController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
 from empact_msgs_py.types import SecondaryServoCommand
 
-__all__ = ["main", "make_node"]
+__all__ = ["gains", "main", "make_node"]
+
+
+def gains(core: SlipController, cfg: ControllerConfig) -> dict[str, Any]:
+    """K3's gains for /diagnostics: ``k3_gain`` and the schedule's g_K3 of the last sample (§6.2), their
+    product (the integral gain in use, unless ``k3_model`` replaces the manual K3) and the strategy."""
+    out: dict[str, Any] = {"k3_gain": cfg.k3_gain, "g_K3": core.gain}
+    if not cfg.k3_model:
+        out["k3_gain_scheduled"] = cfg.k3_gain * core.gain
+    out.update(k3_model=cfg.k3_model, strategy=cfg.strategy)
+    return out
 
 
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
     """The K3 node on ``/empact/slip_controller/command``."""
     return ControllerNode("slip_controller", "/empact/slip_controller/command", SecondaryServoCommand,
-                          SlipController, context, **overrides)
+                          SlipController, context, gains=gains, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

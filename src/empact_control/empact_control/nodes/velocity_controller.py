@@ -6,18 +6,25 @@ from typing import Any
 
 from rclpy.context import Context
 
+from empact_control.config import ControllerConfig
 from empact_control.controllers import VelocityController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
 from empact_msgs_py.types import SecondaryServoCommand
 
-__all__ = ["main", "make_node"]
+__all__ = ["gains", "main", "make_node"]
+
+
+def gains(core: VelocityController, cfg: ControllerConfig) -> dict[str, Any]:
+    """K2's gains for /diagnostics: not scheduled, so the configured ones are the ones in use."""
+    del core
+    return {"k2_gain": cfg.k2_gain, "k2_clamping_compliance": cfg.k2_clamping_compliance}
 
 
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
     """The K2 node on ``/empact/velocity_controller/command``."""
     return ControllerNode("velocity_controller", "/empact/velocity_controller/command", SecondaryServoCommand,
-                          VelocityController, context, previous_slip_command=True, **overrides)
+                          VelocityController, context, gains=gains, previous_slip_command=True, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:
