@@ -269,7 +269,11 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     from empact_msgs_py.errors import ContractError
 
     context = rclpy.Context()
-    rclpy.init(args=args if args is not None else sys.argv, context=context)
+    try:
+        rclpy.init(args=args if args is not None else sys.argv, context=context)
+    except RuntimeError as exc:  # rclpy's RCLError: a missing or malformed --params-file, a bad -p value
+        print(str(exc).strip().splitlines()[0], file=sys.stderr)
+        sys.exit(1)
     node = None
     status = 0
     try:
@@ -290,7 +294,8 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     except Exception as exc:
         if not isinstance(exc, ContractError) and not type(exc).__module__.startswith("empact"):
             raise  # not a project error: a bug, keep the traceback
-        print(f"{getattr(node, 'get_name', lambda: 'node')()}: {exc}", file=sys.stderr)
+        # the messages of a failed start name the node already (the node does not exist yet)
+        print(f"{node.get_name()}: {exc}" if node is not None else str(exc), file=sys.stderr)
         status = 1
     finally:
         if node is not None:
