@@ -528,11 +528,16 @@ def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[st
         if p["kind"] == "load":
             t0, dur = p["t"], p["duration"]
             pulse = dur < 0.5
+            # a pulse is one event (its removal within the window); a step's onset and its release are two,
+            # and the peak, the time back and the time below 3 % are all of the onset
             win_end = t0 + (1.5 if pulse else dur)
-            sel = (t >= t0) & (t < t0 + dur + (0.5 if pulse else 0.2))
+            sel = (t >= t0) & (t < (t0 + dur + 0.5 if pulse else win_end))
             entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
             entry["slip_peak_est"] = float(np.max(np.abs(nu_hat[sel])))
             entry["nu_ref"] = float(np.mean(nu_ref[sel]))
+            if not pulse:
+                release = (t >= t0 + dur) & (t < t0 + dur + 0.2)
+                entry["release_slip_peak"] = float(np.max(np.abs(nu[release]))) if np.any(release) else math.nan
             entry["time_back_0p5pct_s"] = _settle_time(t, np.abs(nu) - nu_ref, 0.005, t0, win_end)
             below = (t >= t0) & (t < win_end) & (np.abs(nu) >= 0.03)
             entry["time_below_3pct_s"] = float(t[below][-1] + 1e-3 - t0) if np.any(below) else 0.0

@@ -59,7 +59,7 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, di
 
 @pytest.mark.slow
 def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Measured pulse 2.0 %, step 3.1 % (at the step's release), below 3 % throughout the step. The step
+    """Measured pulse 2.0 %, step 1.9 % (3.1 % when it is released), below 3 % throughout the step. The step
     lifts |T_ICE| past 20 N·m, so K3 integrates the slip up to its 1.8 % reference from the floor's 0.3 %:
     back within 0.5 % of it after 0.27 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
     goes back to the 0.3 % the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref"
