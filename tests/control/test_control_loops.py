@@ -70,9 +70,9 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="slip crossovers 23.1 / 8.3 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
-                   "8.3 Hz but |L| comes back above 0 dB at the 23 Hz drive-line modes; OD held low "
-                   "(config.schedule_od: 1.0 from 0.8 % on, 6.1 Hz, raised FTP72's time above 10 % slip from 0.030 to "
-                   "0.056 %)")
+                   "8.3 Hz but |L| comes back above 0 dB at the 23 Hz drive-line modes; at OD 8 Hz needs the OD row at "
+                   "1.6 from 0.8 % on, where a 26-30 Hz resonance crosses 0 dB too and leaves PM 16° (1.0: 6.1 Hz, "
+                   "PM 51°, but FTP72's time above 10 % slip rose from 0.030 to 0.056 %; 0.7 kept)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 
