@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from empact_msgs_py.types import DiagnosticLevel
+from empact_strategy.summary import servo_power
 from empact_ws.bag import RunLog
 from empact_ws.errors import BagError, ConfigError
 
@@ -233,11 +234,6 @@ class AnalysisConfig:
         except PlantError as exc:
             raise ConfigError(f"config {name}: {exc}") from None
         return cls.from_params(params, **overrides)
-
-
-def servo_power(omega: Array, torque: Array, k: float, R: float, amp_loss: float) -> Array:
-    """Servo power P_m = max(ω T, 0) + (T/k)² R + P_amp [W], eq. 2.3–2.4 (no regeneration credited)."""
-    return np.maximum(omega * torque, 0.0) + (torque / k) ** 2 * R + amp_loss
 
 
 @dataclass(frozen=True, slots=True)

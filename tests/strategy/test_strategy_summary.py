@@ -44,7 +44,8 @@ def test_summary_figures() -> None:
     assert s["engine_torque_p95_Nm"] == pytest.approx(95.0, abs=0.1)
     sp, ss = PARAMS.servo_p, PARAMS.servo_s
     assert s["mean_P_mp_W"] == pytest.approx(10.0 + (1.0 / sp.k) ** 2 * sp.R + sp.amp_loss)
-    assert s["mean_P_ms_W"] == pytest.approx(max(0.0, -10.0 + (0.2 / ss.k) ** 2 * ss.R) + ss.amp_loss)
+    # back-driven (ω T = −10 W): no regeneration credited, the copper loss still counts
+    assert s["mean_P_ms_W"] == pytest.approx((0.2 / ss.k) ** 2 * ss.R + ss.amp_loss)
     assert s["max_abs_e_theta_mp_rad"] == pytest.approx(0.5)
     assert s["x_p_dot_limits_held"] is True
     assert s["kickdown_s"] == pytest.approx(0.5, abs=0.002)

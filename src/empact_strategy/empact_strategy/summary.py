@@ -50,8 +50,10 @@ def _topic(log: RunLog, name: str) -> dict[str, FloatArray]:
 
 
 def servo_power(omega: FloatArray, T: FloatArray, k: float, R: float, amp_loss: float) -> FloatArray:
-    """Servo supply power max(0, ωT + (T/k)² R) + amplifier loss [W] (eq. 2.3–2.4, no regeneration)."""
-    return np.maximum(0.0, omega * T + (T / k) ** 2 * R) + amp_loss
+    """Servo power max(ω T, 0) + (T/k)² R + amplifier loss [W] (eq. 2.3–2.4; no regeneration credited: a
+    back-driven servo still dissipates its copper loss), as :func:`empact_plant.servo.servo_power_kernel`
+    and ``empact analyze`` count it."""
+    return np.maximum(omega * T, 0.0) + (T / k) ** 2 * R + amp_loss
 
 
 def _hold(stamps_ref: FloatArray, values: FloatArray, stamps: FloatArray) -> FloatArray:
