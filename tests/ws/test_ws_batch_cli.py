@@ -159,7 +159,7 @@ def test_bad_duration_in_the_scenario_is_one_line(changes: dict[str, Any], needl
     ({"seed": "abc"}, ("seed = 'abc'",)),
     ({"name": ["x"]}, ("name must be a non-empty string",)),
     ({"source": {**SCENARIO["source"], "slip_ref": {"r_g": [0.5, "a", 2.0], "nu": [0.018, 0.008, 0.008]}}},
-     ("case short: source", "could not convert string to float: 'a'")),
+     ("case short: source.slip_ref = ", "r_g and nu must be lists of numbers")),
     ({"source": {**SCENARIO["source"], "ratio": [{"t": 0.1, "r_g": 9.0, "x_p_dot": 0.004}]}},
      ("case short: source.ratio[0] = ", "r_g outside the end stops")),
     ({"source": {**SCENARIO["source"], "omega_p": "fast"}}, ("source.omega_p = 'fast': must be a finite number",)),

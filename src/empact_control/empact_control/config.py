@@ -333,7 +333,7 @@ class ControllerConfig:
         try:
             data = yaml.safe_load(p.read_text())
         except yaml.YAMLError as exc:
-            raise ConfigError("config", str(path), f"is not valid YAML: {exc}") from None
+            raise ConfigError("config", str(path), f"is not valid YAML: {str(exc).splitlines()[0]}") from None
         if data is None:
             return cls()
         if not isinstance(data, dict):

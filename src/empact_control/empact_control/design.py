@@ -23,16 +23,17 @@ EXPORT_TOLERANCE = 1e-6
 becomes, 0.01–500 Hz; above it the file's controller is refused (reduce its order: design hinf --reduce)."""
 
 
-def exported_design(path: str, *, scale: float = 1.0) -> ContinuousDesign:
+def exported_design(path: str, *, scale: float = 1.0, key: str = "model") -> ContinuousDesign:
     """``scale`` × the continuous controller of a file written by ``empact design hinf``
-    (:func:`empact_control.ident.design.export_controller`: A_c, B_c, C_c, D_c as YAML lists or NPZ)."""
+    (:func:`empact_control.ident.design.export_controller`: A_c, B_c, C_c, D_c as YAML lists or NPZ);
+    ``key`` is the parameter that named the file, for the error messages."""
     from pathlib import Path
 
     from scipy import signal
 
     p = Path(path)
     if not p.is_file():
-        raise ConfigError("model", path, "no such controller file (write one with `empact design hinf`)")
+        raise ConfigError(key, path, "no such controller file (write one with `empact design hinf`)")
     try:
         if p.suffix == ".npz":
             with np.load(p) as z:
@@ -43,7 +44,7 @@ def exported_design(path: str, *, scale: float = 1.0) -> ContinuousDesign:
             doc = yaml.safe_load(p.read_text())
             mats = [np.atleast_2d(np.asarray(doc[n], dtype=float)) for n in ("A_c", "B_c", "C_c", "D_c")]
     except (KeyError, TypeError, ValueError, OSError) as exc:
-        raise ConfigError("model", path, f"is not a controller exported by `empact design hinf` ({exc})") from None
+        raise ConfigError(key, path, f"is not a controller exported by `empact design hinf` ({exc})") from None
     A, B, C, D = mats
     A = A.reshape(A.shape[0], -1) if A.size else np.zeros((0, 0))
     if B.shape[1:] != (1,) and B.size:
@@ -51,7 +52,7 @@ def exported_design(path: str, *, scale: float = 1.0) -> ContinuousDesign:
     if C.size and C.shape[0] != 1:
         C = C.reshape(1, -1)
     if D.size != 1 or (A.size and (B.shape[0] != A.shape[0] or C.shape[1] != A.shape[0])):
-        raise ConfigError("model", path, f"must be a SISO controller (A {A.shape}, B {B.shape}, C {C.shape}, "
+        raise ConfigError(key, path, f"must be a SISO controller (A {A.shape}, B {B.shape}, C {C.shape}, "
                           f"D {D.shape})")
     if A.size:
         num2, den = signal.ss2tf(A, B, C, D.reshape(1, 1))
@@ -65,7 +66,7 @@ def exported_design(path: str, *, scale: float = 1.0) -> ContinuousDesign:
     exact = scale * (ss + D.item())
     err = np.max(np.abs(design.freqresp(f) - exact) / np.maximum(np.abs(exact), 1e-300))
     if not err <= EXPORT_TOLERANCE:
-        raise ConfigError("model", path, f"order {A.shape[0]}: its transfer function differs from the state-space "
+        raise ConfigError(key, path, f"order {A.shape[0]}: its transfer function differs from the state-space "
                           f"model by {err:.1e} (> {EXPORT_TOLERANCE:g}); reduce it (`empact design hinf --reduce`)")
     return design
 
@@ -97,7 +98,7 @@ def k1_design(cfg: ControllerConfig) -> ContinuousDesign:
     ``cfg.k1_model`` set, the exported design of that file instead.
     """
     if cfg.k1_model:
-        return exported_design(cfg.k1_model)
+        return exported_design(cfg.k1_model, key="k1_model")
     lp_n, lp_d = _lowpass(cfg.k1_lowpass_hz, 1.0 / math.sqrt(2.0))
     num = cfg.k1_gain * np.polymul(np.polymul([1.0, _w(cfg.k1_integrator_zero_hz)], _first(cfg.k1_lead_zero_hz)),
                                    lp_n)
@@ -123,7 +124,7 @@ def k3_design(cfg: ControllerConfig) -> ContinuousDesign:
     ``cfg.k3_model`` set, −100 × the exported design of that file instead.
     """
     if cfg.k3_model:
-        return exported_design(cfg.k3_model, scale=-100.0)  # ν % and e = r − y there (config.k3_model)
+        return exported_design(cfg.k3_model, scale=-100.0, key="k3_model")  # ν % and e = r − y there (config.k3_model)
     wz = _w(cfg.k3_zero_hz)
     zeros = np.array([1.0 / (wz * wz), 2.0 * cfg.k3_zero_zeta / wz, 1.0])
     lp_n, lp_d = _lowpass(cfg.k3_lowpass_hz, cfg.k3_lowpass_zeta)

@@ -147,8 +147,11 @@ class RigScriptSource:
         slip = cfg.get("slip_ref", {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]})
         if not isinstance(slip, Mapping) or "r_g" not in slip or "nu" not in slip:
             raise ConfigError("source.slip_ref", slip, "must be {r_g: [...], nu: [...]}")
-        r_g = tuple(float(v) for v in slip["r_g"])
-        nu = tuple(float(v) for v in slip["nu"])
+        try:
+            r_g = tuple(float(v) for v in slip["r_g"])
+            nu = tuple(float(v) for v in slip["nu"])
+        except (TypeError, ValueError):
+            raise ConfigError("source.slip_ref", slip, "r_g and nu must be lists of numbers") from None
         if len(r_g) != len(nu) or not r_g or any(b <= a for a, b in itertools.pairwise(r_g)):
             raise ConfigError("source.slip_ref", slip, "r_g must increase and match nu in length")
         moves = []
