@@ -122,3 +122,45 @@ def test_a_rig_script_starts_settled(r_g: float) -> None:
     e = refs["theta_mp_ref"] - meas["theta_mp"]
     assert np.max(np.abs(e)) < 0.05  # measured 0.026 rad at LOW (K1 settling the worm), < 1 µrad at OD
     assert abs(gt["r_g"][-1] - r_g) < 1e-3 * r_g
+
+
+def _k3_torque_step(cfg: ControllerConfig, n: int, k_on: int, nu: float) -> tuple[ComponentController, np.ndarray]:
+    """K3's integrator over ``n`` samples at slip ``nu``: |T_ICE| 15 N·m (held, floored) before ``k_on``,
+    25 N·m (integrating) from it on."""
+    c = ComponentController(P, cfg)
+    c.reset()
+    c.preset(0.0, 0.05)
+    x_i = []
+    for k in range(n):
+        T = 15.0 if k < k_on else 25.0
+        refs = References(stamp_ns=k * 1_000_000, r_g_ref=1.0, x_p_dot_ref=0.0, theta_mp_ref=0.0, nu_ref=0.008,
+                          T_p_est=T, T_ice=T, tc_locked=True, shift_mode=ShiftMode.NORMAL)
+        c.update(_meas(k, nu, 200.0), refs)
+        x_i.append(c.k3.ctrl.x_i)
+    return c, np.asarray(x_i)
+
+
+def test_leaving_the_floor_does_not_turn_the_guard_term_into_integrator_charge() -> None:
+    """K3 goes on from the clamping the floor held, without the guard's proportional term of that sample
+    (a review found the integrator jump 0.08 → 0.47 N·m in one sample when it was counted)."""
+    nu = 0.02  # 0.8 % above the band, held by |T_ICE| < 20 N·m, then integrating
+    _, x_on = _k3_torque_step(CFG, 400, 300, nu)
+    _, x_off = _k3_torque_step(OFF, 400, 300, nu)
+    assert np.array_equal(x_on[:300], x_off[:300])  # held: no charge
+    one_sample = CFG.slip_guard_integral * (nu - 0.008 - CFG.slip_guard_band) * CFG.dt
+    assert abs(x_on[300] - x_off[300]) <= one_sample + 1e-12
+
+
+def test_safe_state_clears_the_guard_and_a_guard_at_the_limit_is_saturation() -> None:
+    c = ComponentController(P, CFG)
+    c.reset()
+    c.preset(0.0, 0.2)
+    rows = []
+    for k in range(20):
+        c.update(_meas(k, 0.2, 200.0), _refs(k))  # 20 % slip: the guard drives the servo to its limit
+        rows.append((c.k3.guard, c.k3.u, c.k3.ctrl.saturated))
+    at_limit = [r for r in rows if r[1] >= P.servo_s.T_max]
+    assert any(g > 0.0 for g, _, _ in at_limit)  # the guard put it there
+    assert all(sat for _, _, sat in at_limit)
+    c.k3.safe(0.02)
+    assert c.k3.snapshot()["T_ms_guard"] == 0.0

@@ -307,7 +307,7 @@ class SlipController(_Base):
             # leaving the safety floor with the integrator free: move the integrator so that K3 goes on from
             # the clamping it holds (its own output lay below the floor), instead of dropping to it
             u_r, u_i = self.ctrl.peek(e, k)
-            below = self.u - (ff + u_r + u_i)
+            below = (self.u - self.guard) - (ff + u_r + u_i)  # the clamping held, without the guard's term
             if below > 0.0:
                 self.ctrl.x_i += below
         if enabled:
@@ -339,6 +339,8 @@ class SlipController(_Base):
             charge = min(cfg.slip_guard_integral * excess * cfg.dt, max(self.u_max - self.u, 0.0))
             self.ctrl.x_i += charge
         u = min(self.u + charge + cfg.slip_guard_gain * excess, self.u_max)
+        if u >= self.u_max:
+            self.ctrl.saturated = True
         added = u - self.u
         self.u = u
         return added
@@ -353,12 +355,14 @@ class SlipController(_Base):
     def preset(self, T: float) -> None:
         """Start bumplessly from the clamping torque T_ms [N·m] that holds the plant."""
         self.u = float(T)
+        self.guard = 0.0
 
     def safe(self, t: float) -> float:
         """Safe state: hold the clamping at ``T_ms_safe``."""
         self.t = t
         self.in_safe = True
         self.enabled = False
+        self.guard = 0.0
         self.u = min(self.cfg.T_ms_safe, self.u_max)
         return self.u
 
