@@ -28,8 +28,13 @@ import yaml
 
 from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
 
-__all__ = ["MAX_DURATION_S", "SAMPLE_PERIOD_S", "GraphOptions", "GraphResult", "check_duration", "run_graph",
+__all__ = ["GraphOptions", "GraphResult", "run_graph",
            "scenario_case"]
+
+FREE_RUN_STALE_S = 0.1
+"""Wall time without a measurement after which a free-running controller node goes safe [s]."""
+MAX_LOCKSTEP_TIMEOUT_S = 1800.0
+"""Longest ``--lockstep-timeout`` [s]: the controllers' ``stale_after_s`` (2 × it in lockstep) is at most 3600 s."""
 
 CONTROLLERS = {
     "ratio_controller": ("empact_control.nodes.ratio_controller", "/empact/ratio_controller/command"),
@@ -38,10 +43,6 @@ CONTROLLERS = {
 }
 SPLIT_SOURCE = ("driver", "strategy")
 """The nodes that run a drive cycle's source (``empact_strategy.nodes.<name>_node``)."""
-SAMPLE_PERIOD_S = 1e-3
-"""The graph's sample period [s] (the plant publishes, and the controllers answer, at 1 kHz)."""
-MAX_DURATION_S = 1e6
-"""Longest run [s]: the range of the plant node's ``duration_s`` parameter."""
 
 
 FREE_RUN_TIMER_SPIN_US = 600.0
@@ -122,32 +123,14 @@ def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
     return scenario, cases[name]
 
 
-def check_duration(value: Any, what: str, *, error: type[EmpactError] = ConfigError) -> float:
-    """``value`` as a run duration [s], rounded to whole samples of :data:`SAMPLE_PERIOD_S` as the batch
-    runner counts them (``round(duration_s / dt)`` samples).
+def _durations(opts: GraphOptions, case: dict[str, Any]) -> float | None:
+    """The run's duration [s] if the command line or the scenario gives one, as the batch runner takes it
+    (:func:`empact_ws.batch.check_duration`; the scenario file's were checked when it was loaded)."""
+    from empact_ws.batch import check_duration
 
-    Raises ``error`` (naming ``what`` and the value) unless ``value`` is a finite number of seconds from
-    one sample (:data:`SAMPLE_PERIOD_S`) to :data:`MAX_DURATION_S`.
-    """
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or not SAMPLE_PERIOD_S <= value <= MAX_DURATION_S:
-        raise error(f"{what} {value!r}: must be a finite number of seconds, at least one "
-                    f"{SAMPLE_PERIOD_S * 1e3:g} ms sample and at most {MAX_DURATION_S:g}")
-    return float(round(value / SAMPLE_PERIOD_S) * SAMPLE_PERIOD_S)
-
-
-def _durations(opts: GraphOptions, scenario: dict[str, Any], case: dict[str, Any]) -> float | None:
-    """The run's duration [s] if the command line or the scenario file gives one (both checked)."""
-    where = f"scenario file {scenario['path']}"
-    if scenario.get("duration_s") is not None:
-        check_duration(scenario["duration_s"], f"{where}: duration_s", error=ScenarioError)
-    duration = None
-    if case.get("duration_s") is not None:
-        duration = check_duration(case["duration_s"], f"{where}: case {case['name']}: duration_s",
-                                  error=ScenarioError)
     if opts.duration_s is not None:
-        duration = check_duration(opts.duration_s, "--duration")
-    return duration
+        return check_duration(opts.duration_s, "--duration", ConfigError)
+    return check_duration(case.get("duration_s"), f"case {case['name']}: duration_s")
 
 
 def _environment(opts: GraphOptions) -> None:
@@ -168,7 +151,11 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     from empact_ws.batch import prepare_case
 
     scenario, case = scenario_case(opts)
-    duration = _durations(opts, scenario, case)
+    timeout = opts.lockstep_timeout_s
+    if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and 0.0 < timeout <= MAX_LOCKSTEP_TIMEOUT_S):
+        raise ConfigError(f"--lockstep-timeout {timeout!r}: must be more than 0 and at most "
+                          f"{MAX_LOCKSTEP_TIMEOUT_S:g} s (the controllers go safe after twice it, at most 3600 s)")
+    duration = _durations(opts, case)
     case = {**case, "duration_s": duration}  # checked, rounded to whole samples (as the batch runner counts)
     if opts.controller:  # replay hook
         case = {**case, "controller": {**(case.get("controller") or {}), **opts.controller}}
@@ -179,8 +166,8 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
     prep = prepare_case(params, case, seed=seed)
     source = prep.source if opts.source is None else opts.source  # replay hook
-    if duration is None:
-        duration = getattr(source, "duration", None)
+    if duration is None:  # a rig script's own duration (source.duration_s), as the batch runner falls back to
+        duration = getattr(source, "duration_s", None) or getattr(source, "duration", None)
     if duration is None or not duration > 0:
         raise ScenarioError(f"scenario {scenario['name']}: no duration (give --duration)")
     answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]
@@ -205,7 +192,9 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     return {"scenario": scenario, "case": case, "config": str(config), "params": params, "source": source,
             "prepared": prep, "plant": plant, "presets": presets, "duration": float(duration),
             # In lockstep the plant's own timeout catches a stall; the controllers go safe only when it is dead.
-            "stale_after_s": 2.0 * float(opts.lockstep_timeout_s) if opts.lockstep else 0.005,
+            # In free-run 0.1 s (100 samples): the watchdog_periods x dt = 5 ms floor tripped ~90 times in 8 s
+            # on DDS latency between --processes nodes, each trip answering samples with the safe torque.
+            "stale_after_s": 2.0 * float(opts.lockstep_timeout_s) if opts.lockstep else FREE_RUN_STALE_S,
             "controller": dict(case.get("controller") or {}),
             "source_nodes": source_nodes}
 

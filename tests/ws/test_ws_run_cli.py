@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from empact_plant.params import PARAMETER_SETS, load_params
@@ -209,3 +210,25 @@ def test_help_lists_every_parameter_set_and_scenario(capsys: pytest.CaptureFixtu
     for path in SCENARIOS.glob("*.yaml"):
         assert path.stem in text
     assert "--out DIR" in text
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_free_run_processes_start_clamped_and_never_go_safe_while_running(tmp_path: Path, ros_domain: int,
+                                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """Free-run over DDS, one process per node: the plant's clock starts once every controller answered its
+    first sample (it used to step with zero clamping meanwhile: 35-76 % slip), and the controllers' wall-time
+    watchdog (0.1 s in free-run, armed from the second sample) does not trip while the plant runs (with the
+    5 ms of before, ~90 trips in 8 s, each answering samples with the safe torque)."""
+    from empact_ws.bag import read_bag
+
+    bag = tmp_path / "bag"
+    code = main(["run", "disturbance", "--case", "r_g-1.0", "--realtime", "--processes", "--duration", "1.5",
+                 "--bag", str(bag), "--no-progress", "--json", "--domain", str(ros_domain)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    log = read_bag(bag, topics=("/empact/ground_truth", "/empact/ratio_controller/command"))
+    nu = np.abs(log["/empact/ground_truth"]["nu"])
+    assert nu[:400].max() < 0.03  # before the first load event (t = 1 s): settled at the 0.8 % reference
+    k1 = log["/empact/ratio_controller/command"]["T"]
+    assert np.count_nonzero(k1[1:] == 0.0) == 0  # K1's safe torque is exactly 0

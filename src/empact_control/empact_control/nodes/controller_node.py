@@ -65,12 +65,14 @@ WATCH_PERIOD_S = 0.05
 
 _STALE_AFTER_S = (
     "wall time without a new measurement after which the input counts as stopped [s]: the watchdog trips "
-    "(WARN on /diagnostics) and the next watchdog_recover measurements are answered with the safe torque. "
+    "(WARN on /diagnostics) and measurements are answered with the safe torque until watchdog_recover "
+    "fresh ones in a row have come. "
     "The stamps of the measurements that do arrive are checked against watchdog_periods samples; wall time "
     "is used here because a stopped input brings no new stamps. The timeout is max(stale_after_s, "
     "watchdog_periods * dt), checked every 50 ms. In lockstep a sample can take far longer than dt of wall "
     "time: make it longer than the slowest sample (the graph uses 2 x the plant's lockstep_timeout_s); in "
-    "free-run, where samples come every dt, watchdog_periods * dt (0.005 s with the defaults)")
+    "free-run longer than the transport's latency spikes (the graph uses 0.1 s: 5 ms tripped on DDS latency "
+    "between processes)")
 
 
 def _parse(cls: type[_M], msg: Any) -> _M:
@@ -198,12 +200,18 @@ class ControllerNode(Node):
                 self.safe_reason = ""
             self._last_stamp = meas.stamp_ns
             self.pub.publish(ros.to_cdr(self.out_cls(stamp_ns=meas.stamp_ns, T=torque)))
+            # the wall-clock watchdog counts from the end of an answer too: a slow answer of the node's own
+            # (the first loads the compiled kernels, ~0.7 s, from whichever callback pairs the sample) leaves
+            # measurements queued behind it, which is not a stopped input
+            self._last_wall = time.monotonic()
             self.answered += 1
 
     def _watch(self) -> None:
         """No measurement for ``stale_after_s`` of wall time: trip the watchdog (nothing is published)."""
         last = self.watchdog.last_stamp_ns
-        if last is None or self.watchdog.tripped:
+        # armed from the second sample on: between the first two the plant waits for every node's first
+        # answer (free-run) or the slowest answer (lockstep), which is start-up, not a stopped input
+        if last is None or self.watchdog.tripped or self.answered < 2:
             return
         waited = time.monotonic() - self._last_wall
         if waited < self.stale_after_s:
@@ -219,8 +227,8 @@ class ControllerNode(Node):
         wd = self.watchdog
         if wd.trips != self._trips:
             self._trips = wd.trips
-            self.get_logger().warning(f"{wd.reason}; the next {wd.recover} fresh measurements are answered "
-                                      f"with the safe torque")
+            self.get_logger().warning(f"{wd.reason}; answering with the safe torque until {wd.recover} fresh "
+                                      "measurements in a row have come")
             self._publish_diagnostics()
         elif self._tripped and not wd.tripped:
             self.get_logger().info(f"{wd.recover} fresh measurements in a row: safe state left")

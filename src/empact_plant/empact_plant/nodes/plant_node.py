@@ -88,6 +88,11 @@ class PlantNode(Node):
             plant.settle(OperatingPoint(**initial))
         self.runner = PlantRunner(plant, PlantCommand, answers if self.mode == "lockstep" else {},
                                   duration_s=duration or None, tc_lock_initial=bool(initial.get("tc_locked", True)))
+        # free-run: the wall-clock ticks begin once every answering node has sent its first command (a
+        # missing input counts as zero torque: stepping before the controllers answered unclamped the belt,
+        # 35-76 % slip at the start of `empact run --realtime --processes`, whose nodes answer their first
+        # sample only after loading their compiled kernels)
+        self._first_inputs = set(answers) if self.mode == "free-run" else set()
         self.pub_meas = ros.create_publisher(self, "/empact/measurement")
         self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
@@ -128,6 +133,10 @@ class PlantNode(Node):
 
     def _free_run_tick(self) -> None:
         if self.started and not self.finished:
+            if self._first_inputs:
+                self._first_inputs -= set(self.runner.inputs.values)
+                if self._first_inputs:
+                    return
             self._step()
 
     def _supervise(self) -> None:
