@@ -28,8 +28,20 @@ import yaml
 
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
 
-__all__ = ["SOURCE_KINDS", "PreparedCase", "load_scenario", "prepare_case", "register", "run_case",
-           "run_scenario", "summarize", "to_json"]
+__all__ = [
+    "MAX_DURATION_S",
+    "SAMPLE_PERIOD_S",
+    "SOURCE_KINDS",
+    "PreparedCase",
+    "check_duration",
+    "load_scenario",
+    "prepare_case",
+    "register",
+    "run_case",
+    "run_scenario",
+    "summarize",
+    "to_json",
+]
 
 SOURCE_KINDS = {
     "rig-script": "empact_control.scripts:RigScriptSource",
@@ -75,21 +87,26 @@ def scenario_path(name: str) -> Path:
 _SECTIONS = ("initial", "source", "controller")
 """The sections a case overrides key by key (each a mapping)."""
 
-_MIN_DURATION_S = 1e-3
-"""The shortest run [s]: one sample of the 1 kHz lockstep."""
+SAMPLE_PERIOD_S = 1e-3
+"""The sample period of the plant and the controllers [s] (1 kHz, batch and graph alike)."""
+MAX_DURATION_S = 1e6
+"""Longest run [s]: the range of the plant node's ``duration_s`` parameter."""
 
 
-def _check_duration(value: Any, what: str, error: type[Exception] = ScenarioError) -> float | None:
-    """``value`` as a run duration [s] (``None`` stays ``None``: the source decides); raises ``error``
-    naming ``what`` unless it is a finite number of at least one 1 ms sample."""
+def check_duration(value: Any, what: str, error: type[Exception] = ScenarioError) -> float | None:
+    """``value`` as a run duration [s], rounded to whole 1 ms samples (``round(duration_s / dt)``, as both
+    runners count them); ``None`` stays ``None`` (the source decides). Raises ``error`` naming ``what``
+    (a flag or a key) unless it is a finite number of seconds from one sample to :data:`MAX_DURATION_S`.
+    The one check of ``empact batch`` and ``empact run`` (:mod:`empact_ws.graph`)."""
     if value is None:
         return None
     given = f"{what} {value!r}" if what.startswith("--") else f"{what} = {value!r}"  # a flag, or a key
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise error(f"{given}: must be a number of seconds")
-    if not math.isfinite(value) or value < _MIN_DURATION_S:
-        raise error(f"{given}: must be finite and at least {_MIN_DURATION_S:g} s (one 1 ms sample)")
-    return float(value)
+    if not math.isfinite(value) or not SAMPLE_PERIOD_S <= value <= MAX_DURATION_S:
+        raise error(f"{given}: must be finite, at least {SAMPLE_PERIOD_S:g} s (one 1 ms sample) and at most "
+                    f"{MAX_DURATION_S:g} s")
+    return float(round(value / SAMPLE_PERIOD_S) * SAMPLE_PERIOD_S)
 
 
 def _yaml_problem(path: Path, exc: yaml.YAMLError) -> str:
@@ -140,7 +157,7 @@ def load_scenario(name: str) -> dict[str, Any]:
     if data["source"].get("kind") not in SOURCE_KINDS:
         raise ScenarioError(f"scenario file {path}: source.kind must be one of {sorted(SOURCE_KINDS)}, "
                             f"got {data['source'].get('kind')!r}")
-    _check_duration(data.get("duration_s"), f"scenario file {path}: duration_s")
+    check_duration(data.get("duration_s"), f"scenario file {path}: duration_s")
     base = {k: data.get(k) for k in _SECTIONS}
     cases_in = data.get("cases") or [{"name": data["name"]}]
     if not isinstance(cases_in, list):
@@ -154,7 +171,7 @@ def load_scenario(name: str) -> dict[str, Any]:
             raise ScenarioError(f"scenario file {path}: cases[{i}] has unknown key {extra[0]!r}")
         _check_sections(path, f"cases[{i}].", c)
         duration = c.get("duration_s", data.get("duration_s"))
-        _check_duration(duration, f"scenario file {path}: cases[{i}].duration_s")
+        check_duration(duration, f"scenario file {path}: cases[{i}].duration_s")
         case: dict[str, Any] = {"name": str(c["name"]), "duration_s": duration}
         for key in _SECTIONS:
             merged = dict(base[key] or {})
@@ -164,7 +181,7 @@ def load_scenario(name: str) -> dict[str, Any]:
             raise ScenarioError(f"scenario file {path}: cases[{i}].source.kind must be one of "
                                 f"{sorted(SOURCE_KINDS)}, got {case['source'].get('kind')!r}")
         where = f"cases[{i}].source" if "duration_s" in (c.get("source") or {}) else "source"
-        _check_duration(case["source"].get("duration_s"), f"scenario file {path}: {where}.duration_s")
+        check_duration(case["source"].get("duration_s"), f"scenario file {path}: {where}.duration_s")
         cases.append(case)
     out = dict(data)
     out["cases"] = cases
@@ -608,7 +625,7 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
 
     from empact_plant.params import load_params
 
-    duration_s = _check_duration(duration_s, "duration_s", ConfigError)
+    duration_s = check_duration(duration_s, "duration_s", ConfigError)
     scenario = load_scenario(name)
     try:
         params = load_params(scenario["config"])
@@ -705,7 +722,7 @@ def to_json(result: Mapping[str, Any]) -> str:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    duration = _check_duration(args.duration, "--duration", ConfigError)
+    duration = check_duration(args.duration, "--duration", ConfigError)
     out = Path(args.out) if args.out else Path("out") / "batch" / Path(args.scenario).stem
     result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None,
                           duration_s=duration, bag=Path(args.bag) if args.bag else None)
