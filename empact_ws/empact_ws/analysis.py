@@ -21,6 +21,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -525,10 +526,14 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def json_safe(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by ``None`` (strict JSON: an undefined figure is null)."""
+    """``value`` with every non-finite float replaced by ``None`` (strict JSON: an undefined figure is null)
+    and numpy scalars as Python numbers; ``json.dumps`` never asks its ``default`` about a float, so this is
+    done before dumping (with ``allow_nan=False``, so a figure that slips past fails loudly)."""
+    if isinstance(value, np.generic):
+        value = value.item()
     if isinstance(value, float):
         return value if math.isfinite(value) else None
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return {k: json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [json_safe(v) for v in value]

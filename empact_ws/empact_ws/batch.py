@@ -697,24 +697,12 @@ def _params_problem(exc: BaseException, config: str) -> str:
     return " ".join((text[len(head):] if text.startswith(head) else text).split())
 
 
-def _jsonable(obj: Any) -> Any:
-    """``obj`` with every non-finite float as ``None`` and numpy scalars as Python numbers (``json.dumps``
-    never asks its ``default`` about a float, so this is done before)."""
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, Mapping):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    return obj
-
-
 def to_json(result: Mapping[str, Any]) -> str:
     """A batch result as strict JSON text: a non-finite figure (a recovery that never came: ``inf``) is
-    ``null``; ``allow_nan=False`` makes a figure that slips past :func:`_jsonable` fail loudly."""
-    return json.dumps(_jsonable(result), indent=2, allow_nan=False)
+    ``null`` (:func:`empact_ws.analysis.json_safe`)."""
+    from empact_ws.analysis import json_safe
+
+    return json.dumps(json_safe(result), indent=2, allow_nan=False)
 
 
 # --------------------------------------------------------------------------------------------------

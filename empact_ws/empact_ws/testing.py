@@ -34,6 +34,7 @@ import pytest
 __all__ = [
     "DOMAIN_RANGE",
     "DomainLease",
+    "cli_fails",
     "lease_domain",
     "ros_context",
     "ros_domain",
@@ -157,3 +158,18 @@ def pytest_configure(config: pytest.Config) -> None:
     """Lease the domain before test modules are imported, so they can read ``EMPACT_TEST_DOMAIN``."""
     _process_lease()
     config.addinivalue_line("markers", "ros: spins rclpy nodes on an isolated DDS domain")
+
+
+def cli_fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
+    """Run ``empact <argv>`` and assert the project's bad-input rule: exit code 2 and one line on stderr, no
+    traceback, containing each of ``needles``; returns that line."""
+    from empact_ws.cli import main
+
+    code = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1, err
+    assert "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err, err
+    return err

@@ -11,17 +11,7 @@ import pytest
 
 from empact_control.errors import ConfigError, OptionError
 from empact_ws.cli import main
-
-
-def _fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err, err
-    for needle in needles:
-        assert needle in err, err
-    return err
+from empact_ws.testing import cli_fails as _fails
 
 
 @pytest.mark.parametrize("command", ["loops", "tune"])

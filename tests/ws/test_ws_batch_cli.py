@@ -15,6 +15,7 @@ import yaml
 from empact_plant.params import load_params
 from empact_ws.batch import load_scenario, run_case, run_scenario, to_json
 from empact_ws.cli import build_parser, main
+from empact_ws.testing import cli_fails as _fails
 
 # A short rig script at r_g = 1: a −50 N·m pulse from 0.1 s that is still on when the run ends.
 SCENARIO: dict[str, Any] = {
@@ -50,17 +51,6 @@ def _strict(text: str) -> Any:
         raise AssertionError(f"non-strict JSON constant {constant}")
 
     return json.loads(text, parse_constant=refuse)
-
-
-def _fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err, err
-    for needle in needles:
-        assert needle in err, err
-    return err
 
 
 # -- strict JSON ------------------------------------------------------------------------------------

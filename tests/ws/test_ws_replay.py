@@ -19,6 +19,7 @@ from empact_ws.batch import load_scenario, run_case
 from empact_ws.cli import main
 from empact_ws.errors import BagError, ConfigError
 from empact_ws.replay import play, rerun
+from empact_ws.testing import cli_fails as _fails
 
 SOURCE_TOPICS = ("/empact/references", "/empact/motor_command", "/empact/tc_command", "/empact/disturbance",
                  "/empact/driver")
@@ -123,17 +124,6 @@ def test_rerun_cli_batch_prints_json_and_records(rig_bag: Path, tmp_path: Path,
 
 
 # -- bad input: one line, exit 2, no traceback -----------------------------------------------------
-
-
-def _fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err, err
-    for needle in needles:
-        assert needle in err, err
-    return err
 
 
 def test_a_missing_bag_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

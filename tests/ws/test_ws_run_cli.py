@@ -16,6 +16,7 @@ from empact_ws.bag import write_runlog
 from empact_ws.batch import load_scenario, run_case, run_scenario
 from empact_ws.cli import main
 from empact_ws.scenario_summary import summarize_bag
+from empact_ws.testing import cli_fails as _fails
 
 DURATION_S = 1.5
 SCENARIOS = Path(__file__).resolve().parents[2] / "empact_ws" / "empact_ws" / "scenarios"
@@ -47,17 +48,6 @@ def _batch_case(scenario: str, case: str, duration_s: float) -> dict[str, Any]:
     summary = dict(json_safe(result)["cases"][case])
     summary.pop("wall_s")
     return summary
-
-
-def _fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
-    code = main(argv)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err, err
-    for needle in needles:
-        assert needle in err, err
-    return err
 
 
 # --------------------------------------------------------------------------------------------------
