@@ -142,9 +142,10 @@ class ControllerConfig:
     |ν| > 10 % rose 0.026 → 0.073 %: at 40 rad/s the Hall-based ν̂ is coarse and the slip dynamics are
     5× faster (∝ 1/ω_p, App. B.2), so the unfiltered term chattered the servo between its limits through
     K2's clamping-rate path; 120 and 160 gave 0.014 and 0.024 % with gain 50, integral 500; with the
-    shipped 300 and the shift-rate limit 0.040 %, against 0.021 % without the guard, while the time above 3 %
-    fell 0.20 → 0.14 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's
-    command): a clamping-rate reference up to ~5× the linear K3's, which saturates K2 for a sample or two."""
+    shipped 300, the shift-rate limit and the floor-release fix 0.070 %, against 0.021 % without the guard
+    (bursts at launches below 40 rad/s, where the guard is off), while the time above 3 % fell
+    0.20 → 0.16 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's command): a
+    clamping-rate reference up to ~5× the linear K3's, which saturates K2 for a sample or two."""
 
     # Designs from the toolkit (thesis §6.1.2): replace the manual loop shapes
     k1_model: str = ""
