@@ -88,7 +88,7 @@ def test_guard_does_not_charge_the_integrator_while_shifting() -> None:
 
 
 @pytest.mark.parametrize("name", ["slip_guard_band", "slip_guard_gain", "slip_guard_integral",
-                                  "slip_guard_shift_rate", "slip_guard_min_omega_p"])
+                                  "slip_guard_shift_rate", "slip_guard_min_omega_p", "k3_speed_scale_omega_p"])
 def test_guard_parameters_must_not_be_negative(name: str) -> None:
     with pytest.raises(ConfigError, match=name):
         ControllerConfig.from_mapping({name: -1.0})
@@ -164,3 +164,21 @@ def test_safe_state_clears_the_guard_and_a_guard_at_the_limit_is_saturation() ->
     assert all(sat for _, _, sat in at_limit)
     c.k3.safe(0.02)
     assert c.k3.snapshot()["T_ms_guard"] == 0.0
+
+
+def test_k3_gain_is_scaled_by_the_primary_speed_below_its_corner() -> None:
+    """g_K3 × min(1, |ω_p| / ``k3_speed_scale_omega_p``): at 75 rad/s half the gain of 150 and above."""
+    gains = {}
+    for omega_p in (300.0, 150.0, 75.0):
+        c = ComponentController(P, CFG)
+        c.reset()
+        c.preset(0.0, 0.2)
+        c.update(_meas(0, 0.008, omega_p), _refs(0))
+        gains[omega_p] = c.k3.gain
+    assert gains[300.0] == gains[150.0]
+    assert gains[75.0] == pytest.approx(0.5 * gains[150.0], rel=1e-12)
+    c = ComponentController(P, dataclasses.replace(CFG, k3_speed_scale_omega_p=0.0))
+    c.reset()
+    c.preset(0.0, 0.2)
+    c.update(_meas(0, 0.008, 75.0), _refs(0))
+    assert c.k3.gain == gains[150.0]

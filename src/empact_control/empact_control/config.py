@@ -159,6 +159,16 @@ class ControllerConfig:
     |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (0.70 at r_g 1, ν_ref 0.8 %
     with the default rows), ``k3_gain`` does not."""
 
+    k3_speed_scale_omega_p: float = 150.0
+    """Below this |ω_p| [rad/s] K3's scheduled gain is scaled by |ω_p| / it (0 = off; an assumed extension of
+    the §6.2 schedule). The slip dynamics are inversely proportional to ω_p (App. B.2: d ν/dt carries
+    1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
+    the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
+    FTP72 (``empact batch ftp72``, ground truth over ω_p > 30 rad/s; 2026-12-16), off / 100 / 150: |ν| > 10 %
+    for 0.070 / 0.019 / 0.018 % of the time, > 3 % for 0.16 / 0.11 / 0.11 %, largest |ν| 191 / 26 / 24 %, rms
+    slip error 0.014 / 0.0034 / 0.0032. 150 leaves the rig experiments (150–200 rad/s) and the loop figures
+    (at 200 rad/s) as they were."""
+
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 1.1, 2.0)
     """Ratios of the schedule rows ``schedule_low``, ``schedule_med``, ``schedule_med_curve``,
@@ -272,7 +282,7 @@ class ControllerConfig:
             raise ConfigError("k1_velocity_ff/k1_velocity_ff_up", (self.k1_velocity_ff, self.k1_velocity_ff_up),
                               "must be >= 0")
         for name in ("slip_guard_band", "slip_guard_gain", "slip_guard_integral", "slip_guard_shift_rate",
-                     "slip_guard_min_omega_p"):
+                     "slip_guard_min_omega_p", "k3_speed_scale_omega_p"):
             if getattr(self, name) < 0.0:
                 raise ConfigError(name, getattr(self, name), "must be >= 0")
         if self.T_ms_min < 0 or self.T_ms_ff_min < 0:

@@ -271,7 +271,10 @@ class SlipController(_Base):
             self._gain_value = self.schedule(nu_ref, r_g_ref)
             self._ff_key = key
         ff = self.ff = self._ff_value
-        k = self.gain = self._gain_value
+        k = self._gain_value
+        if cfg.k3_speed_scale_omega_p > 0.0:  # the slip dynamics scale with 1/ω_p (App. B.2)
+            k *= min(1.0, abs(meas.omega_p) / cfg.k3_speed_scale_omega_p)
+        self.gain = k
         e = abs(nu_hat) - abs(nu_ref)
         self.e = e
         # the variator's speed: a stopped secondary under a turning primary is gross slip, not standstill
