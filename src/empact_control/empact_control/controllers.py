@@ -246,7 +246,6 @@ class SlipController(_Base):
         self.floor = 0.0
         self.guard = 0.0
         self._floored = False
-        self._floored_prev = False
 
     def set_reference(self, refs: References) -> None:
         """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
@@ -288,7 +287,7 @@ class SlipController(_Base):
         step = cfg.safe_rate * cfg.dt
         target = self._safe_value if floored else 0.0
         self.floor = floor = min(max(target, self.floor - step), self.floor + step)
-        self._floored_prev = self._floored
+        leaving_floor = self._floored and not floored
         self._floored = floored
         if self.in_safe:
             self.in_safe = False
@@ -306,7 +305,7 @@ class SlipController(_Base):
         self.enabled = enabled
         self._mode = mode
         self._state = None
-        if enabled and self._floored_prev and not floored and integrate:
+        if enabled and leaving_floor and integrate:
             # leaving the safety floor with the integrator free: move the integrator so that K3 goes on from
             # the clamping it holds (its own output lay below the floor), instead of dropping to it
             u_r, u_i = self.ctrl.peek(e, k)
