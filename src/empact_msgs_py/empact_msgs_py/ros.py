@@ -243,15 +243,16 @@ def create_subscription(node: Any, topic: str, callback: Any, *, raw: bool = Fal
 
 
 def declare(node: Any, name: str, default: Any, description: str, *, read_only: bool = False,
-            floating_range: tuple[float, float] | None = None) -> Any:
-    """Declare a ROS parameter with a description (and range) and return its value."""
+            floating_range: tuple[float, float] | None = None, ignore_override: bool = False) -> Any:
+    """Declare a ROS parameter with a description (and range) and return its value (``ignore_override``:
+    ``default`` even if the node was given an override, for a caller that has checked and coerced it)."""
     from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
     if floating_range is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=float(floating_range[0]),
                                                               to_value=float(floating_range[1]), step=0.0)]
-    return node.declare_parameter(name, default, descriptor).value
+    return node.declare_parameter(name, default, descriptor, ignore_override=ignore_override).value
 
 
 def run_node(factory: Any, args: list[str] | None = None) -> None:

@@ -125,8 +125,9 @@ def declare(node: Any, name: str, default: Any, kind: type, description: str, *,
             floating_range: tuple[float, float] | None = None) -> Any:
     """Declare the ROS parameter ``name`` of ``kind`` (default ``default``, its override if given) and
     return its value; a wrong type or an out-of-range value raises :class:`ConfigError`."""
-    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
     from rclpy.exceptions import ParameterException
+
+    from empact_msgs_py import ros
 
     key = f"{node.get_name()}.{name}"
     given = overrides(node)
@@ -135,25 +136,18 @@ def declare(node: Any, name: str, default: Any, kind: type, description: str, *,
         value = coerce(given[name], kind)
         if value is None:
             raise ConfigError(key, given[name], f"must be {_WHAT[kind]} (a ROS {_ROS_TYPE[kind]} parameter)")
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if floating_range is not None:
-        lo, hi = floating_range
-        if not lo <= value <= hi:
-            raise ConfigError(key, value, f"must be in [{lo:g}, {hi:g}]")
-        descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-    try:
-        return node.declare_parameter(name, value, descriptor, ignore_override=True).value
+    if floating_range is not None and not floating_range[0] <= value <= floating_range[1]:
+        raise ConfigError(key, value, f"must be in [{floating_range[0]:g}, {floating_range[1]:g}]")
+    try:  # the override is checked and coerced above: declare with it as the value
+        return ros.declare(node, name, value, description, read_only=read_only, floating_range=floating_range,
+                           ignore_override=True)
     except ParameterException as exc:  # not expected after the checks above; keep it one line all the same
         raise ConfigError(key, value, str(exc)) from None
 
 
 def named(node_name: str, err: ConfigError, where: str = "", *, key: str | None = None) -> ConfigError:
     """``err`` with its key (or ``key``) prefixed by the node's name, and ``where`` the value came from."""
-    problem = getattr(err, "problem", None)
-    if not isinstance(problem, str):  # a ConfigError that does not keep it: strip what it adds
-        prefix, text = f"controller parameter {err.name} = {err.value!r}: ", str(err)
-        problem = text[len(prefix):] if text.startswith(prefix) else text
-    return ConfigError(f"{node_name}.{key or err.name}", err.value, f"{problem}{f' ({where})' if where else ''}")
+    return ConfigError(f"{node_name}.{key or err.name}", err.value, f"{err.problem}{f' ({where})' if where else ''}")
 
 
 def _ros_value(value: Any) -> Any:
