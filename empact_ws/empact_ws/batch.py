@@ -34,6 +34,7 @@ __all__ = [
     "SOURCE_KINDS",
     "PreparedCase",
     "check_duration",
+    "format_case",
     "load_scenario",
     "prepare_case",
     "register",
@@ -719,24 +720,30 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         return 0
     print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
     for name, s in result["cases"].items():
-        if "phases" not in s:  # a drive cycle
-            print(f"  {name}: speed within 2 km/h {s['speed_within_2kmh_pct']:.1f} % of the time, engine torque "
-                  f"p95 {s['engine_torque_p95_Nm']:.0f} N·m, mean P_mp {s['mean_P_mp_W']:.1f} W, mean P_ms "
-                  f"{s['mean_P_ms_W']:.1f} W, max |e_θmp| {s['max_abs_e_theta_mp_rad']:.2f} rad "
-                  f"({s['wall_s']:.0f} s wall)")
-            continue
-        print(f"  {name}: slip peak {s['slip_peak'] * 100:.2f} %, max |e_θmp| "
-              f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W")
-        for p in s["phases"]:
-            if p["kind"] == "load":
-                back = p["time_back_0p5pct_s"]
-                back_text = f"in {back:.3f} s" if math.isfinite(back) else "not by the end of its window"
-                print(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % {back_text}, "
-                      f"below 3 % after {p['time_below_3pct_s']:.3f} s")
-            else:
-                print(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
-                      f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
+        for line in format_case(name, s):
+            print(line)
     return 0
+
+
+def format_case(name: str, s: Mapping[str, Any]) -> list[str]:
+    """The text lines of one case's summary (``empact batch``, and ``empact run`` for a rig script)."""
+    if "phases" not in s:  # a drive cycle
+        return [f"  {name}: speed within 2 km/h {s['speed_within_2kmh_pct']:.1f} % of the time, engine torque "
+                f"p95 {s['engine_torque_p95_Nm']:.0f} N·m, mean P_mp {s['mean_P_mp_W']:.1f} W, mean P_ms "
+                f"{s['mean_P_ms_W']:.1f} W, max |e_θmp| {s['max_abs_e_theta_mp_rad']:.2f} rad "
+                f"({s['wall_s']:.0f} s wall)"]
+    lines = [f"  {name}: slip peak {s['slip_peak'] * 100:.2f} %, max |e_θmp| "
+             f"{s['max_abs_e_theta_mp_rad']:.3f} rad, servo power peak {s['P_servo_peak_W']:.0f} W"]
+    for p in s["phases"]:
+        if p["kind"] == "load":
+            back = p["time_back_0p5pct_s"]
+            back_text = f"in {back:.3f} s" if math.isfinite(back) else "not by the end of its window"
+            lines.append(f"    {p['label']}: peak {p['slip_peak'] * 100:.2f} %, back within 0.5 % {back_text}, "
+                         f"below 3 % after {p['time_below_3pct_s']:.3f} s")
+        else:
+            lines.append(f"    {p['label']}: max |e_θmp| {p['max_abs_e_theta_mp_rad']:.3f} rad, "
+                         f"slip peak {p['slip_peak'] * 100:.2f} %, power peak {p['P_servo_peak_W']:.0f} W")
+    return lines
 
 
 def register(subparsers: Any) -> None:

@@ -24,9 +24,10 @@ def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from empact_ws.analysis import json_safe
+    from empact_ws.batch import format_case
     from empact_ws.errors import ConfigError
     from empact_ws.graph import GraphOptions, run_graph, scenario_case
-    from empact_ws.scenario_summary import RIG_SCRIPT, format_case, summarize_bag
+    from empact_ws.scenario_summary import RIG_SCRIPT, summarize_bag
 
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,

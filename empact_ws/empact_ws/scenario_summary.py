@@ -12,7 +12,6 @@ Rig scripts (``source.kind: rig-script``) only: drive cycles are summarized from
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,7 +19,7 @@ from typing import Any
 from empact_ws.analysis import json_safe
 from empact_ws.errors import ScenarioError
 
-__all__ = ["RIG_SCRIPT", "format_case", "summarize_bag"]
+__all__ = ["RIG_SCRIPT", "summarize_bag"]
 
 RIG_SCRIPT = "rig-script"
 """The ``source.kind`` of the scenarios summarized here."""
@@ -63,31 +62,3 @@ def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[st
         text = json.dumps(json_safe(result), indent=2, allow_nan=False)
         (out_dir / "summary.json").write_text(text + "\n")
     return result
-
-
-def _finite(value: Any) -> bool:
-    return isinstance(value, (int, float)) and math.isfinite(value)
-
-
-def _s(value: Any, scale: float = 1.0, fmt: str = ".3f") -> str:
-    """A figure for a text line: ``value * scale`` in ``fmt`` (``n/a`` for an undefined one)."""
-    return format(float(value) * scale, fmt) if _finite(value) else "n/a"
-
-
-def format_case(name: str, summary: Mapping[str, Any]) -> list[str]:
-    """The text lines ``empact batch`` prints for a rig-script case (``summary`` as :func:`summarize_bag`)."""
-    lines = [f"  {name}: slip peak {_s(summary['slip_peak'], 100, '.2f')} %, max |e_θmp| "
-             f"{_s(summary['max_abs_e_theta_mp_rad'])} rad, servo power peak "
-             f"{_s(summary['P_servo_peak_W'], 1, '.0f')} W"]
-    for p in summary["phases"]:
-        if p["kind"] == "load":
-            back = p["time_back_0p5pct_s"]
-            back_text = (f"back within 0.5 % in {_s(back)} s" if _finite(back)
-                         else "not back within 0.5 % in the window")
-            lines.append(f"    {p['label']}: peak {_s(p['slip_peak'], 100, '.2f')} %, {back_text}, "
-                         f"below 3 % after {_s(p['time_below_3pct_s'])} s")
-        else:
-            lines.append(f"    {p['label']}: max |e_θmp| {_s(p['max_abs_e_theta_mp_rad'])} rad, "
-                         f"slip peak {_s(p['slip_peak'], 100, '.2f')} %, power peak "
-                         f"{_s(p['P_servo_peak_W'], 1, '.0f')} W")
-    return lines
