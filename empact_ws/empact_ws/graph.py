@@ -166,8 +166,8 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     seed = opts.seed if opts.seed is not None else int(scenario.get("seed") or 0)
     prep = prepare_case(params, case, seed=seed)
     source = prep.source if opts.source is None else opts.source  # replay hook
-    if duration is None:  # a rig script's own duration (source.duration_s), as the batch runner falls back to
-        duration = getattr(source, "duration_s", None) or getattr(source, "duration", None)
+    if duration is None:  # the source's own length, as the batch runner runs until the source is done
+        duration = getattr(source, "duration", None)
     if duration is None or not duration > 0:
         raise ScenarioError(f"scenario {scenario['name']}: no duration (give --duration)")
     answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]

@@ -258,6 +258,11 @@ class RigScriptSource:
                             tc=TcCommand(stamp_ns=stamp, lock=True),
                             disturbance=Disturbance(stamp_ns=stamp, T_load=T_load))
 
+    @property
+    def duration(self) -> float:
+        """The script's length [s] (``duration_s``), under the name every source gives its own."""
+        return self.duration_s
+
     def done(self, stamp_ns: int) -> bool:
         """Over after ``duration_s``."""
         return stamp_ns * 1e-9 >= self.duration_s - 1e-12
