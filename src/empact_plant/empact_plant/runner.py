@@ -9,7 +9,7 @@ it calls the core directly in the same order.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +47,10 @@ class LatchedInputs:
     def update(self, topic: str, msg: Any) -> None:
         """Latch the newest message of ``topic``."""
         self.values[topic] = msg
+
+    def has(self, topics: Iterable[str]) -> bool:
+        """Whether every one of ``topics`` has delivered a message."""
+        return all(t in self.values for t in topics)
 
     def command_fields(self) -> dict[str, float | bool]:
         """Fields of the plant command from what is latched (missing inputs count as zero torque)."""

@@ -92,7 +92,7 @@ class PlantNode(Node):
         # missing input counts as zero torque: stepping before the controllers answered unclamped the belt,
         # 35-76 % slip at the start of `empact run --realtime --processes`, whose nodes answer their first
         # sample only after loading their compiled kernels)
-        self._first_inputs = set(answers) if self.mode == "free-run" else set()
+        self._first_inputs = tuple(answers) if self.mode == "free-run" else ()
         self.pub_meas = ros.create_publisher(self, "/empact/measurement")
         self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
@@ -134,9 +134,9 @@ class PlantNode(Node):
     def _free_run_tick(self) -> None:
         if self.started and not self.finished:
             if self._first_inputs:
-                self._first_inputs -= set(self.runner.inputs.values)
-                if self._first_inputs:
+                if not self.runner.inputs.has(self._first_inputs):
                     return
+                self._first_inputs = ()
             self._step()
 
     def _supervise(self) -> None:
