@@ -110,16 +110,6 @@ def check_duration(value: Any, what: str, error: type[Exception] = ScenarioError
     return float(round(value / SAMPLE_PERIOD_S) * SAMPLE_PERIOD_S)
 
 
-def _yaml_problem(path: Path, exc: yaml.YAMLError) -> str:
-    """A PyYAML error as one line, ``<path>:<line>: not valid YAML: <problem> (column c)`` (PyYAML's own
-    message spans several lines)."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
-    if mark is None:
-        return f"{path}: not valid YAML: {problem}"
-    return f"{path}:{mark.line + 1}: not valid YAML: {problem} (column {mark.column + 1})"
-
-
 def _check_sections(path: Path, where: str, data: Mapping[str, Any]) -> None:
     for key in _SECTIONS:
         if data.get(key) is not None and not isinstance(data[key], dict):
@@ -132,7 +122,9 @@ def load_scenario(name: str) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"scenario file {_yaml_problem(path, exc)}") from None
+        from empact_plant.params import yaml_problem
+
+        raise ScenarioError(f"scenario file {yaml_problem(exc, path)}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"scenario file {path}: cannot be read: {exc}") from None
     if not isinstance(data, dict):
@@ -624,7 +616,7 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
     """
     import time
 
-    from empact_plant.params import load_params
+    from empact_plant.params import load_params, params_problem
 
     duration_s = check_duration(duration_s, "duration_s", ConfigError)
     scenario = load_scenario(name)
@@ -634,7 +626,7 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         raise
     except Exception as exc:  # the plant's ParameterError is not an EmpactError
         raise ConfigError(f"scenario file {scenario['path']}: config = {scenario['config']!r}: "
-                          f"{_params_problem(exc, scenario['config'])}") from None
+                          f"{params_problem(exc)}") from None
     result: dict[str, Any] = {"scenario": scenario["name"], "description": scenario.get("description", ""),
                               "config": scenario["config"], "cases": {}}
     selected = [c for c in scenario["cases"] if not cases or c["name"] in cases]
@@ -685,17 +677,6 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "summary.json").write_text(to_json(result))
     return result
-
-
-def _params_problem(exc: BaseException, config: str) -> str:
-    """What :func:`empact_plant.params.load_params` found wrong with parameter set ``config``, on one line
-    and without its own ``parameter config = ...`` prefix (the caller names the key)."""
-    ctx = exc.__context__
-    if isinstance(ctx, yaml.YAMLError):
-        return _yaml_problem(Path(config), ctx)
-    text = str(exc)
-    head = f"parameter config = {config!r}: "
-    return " ".join((text[len(head):] if text.startswith(head) else text).split())
 
 
 def to_json(result: Mapping[str, Any]) -> str:

@@ -254,7 +254,9 @@ def _controller_file(path: Path | str) -> dict[str, Any]:
     try:
         data = yaml.safe_load(p.read_text())
     except yaml.YAMLError as exc:
-        raise ConfigError(f"--controller-params {p}: not valid YAML: {exc}") from None
+        from empact_plant.params import yaml_problem
+
+        raise ConfigError(f"--controller-params {p}: {yaml_problem(exc)}") from None
     if data is None:
         return {}
     if not isinstance(data, dict):

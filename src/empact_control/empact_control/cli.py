@@ -13,19 +13,6 @@ from empact_control.errors import ConfigError, OptionError
 __all__ = ["register"]
 
 
-def _problem(exc: BaseException, problem: str) -> str:
-    """``problem`` on one line: a YAML syntax error (the context of ``exc``) as ``line N: not valid YAML: ...``
-    instead of PyYAML's several lines."""
-    import yaml
-
-    ctx = exc.__context__
-    mark = getattr(ctx, "problem_mark", None)
-    if isinstance(ctx, yaml.YAMLError) and mark is not None:
-        text = " ".join(str(getattr(ctx, "problem", None) or "syntax error").split())
-        return f"line {mark.line + 1}: not valid YAML: {text} (column {mark.column + 1})"
-    return " ".join(problem.split())
-
-
 def _config(args: argparse.Namespace) -> ControllerConfig:
     """The ``--controller`` file's parameters (defaults without one); errors name the flag and the file."""
     if not args.controller:
@@ -34,21 +21,18 @@ def _config(args: argparse.Namespace) -> ControllerConfig:
         return ControllerConfig.from_yaml(args.controller)
     except ConfigError as exc:
         if exc.name == "config" and exc.value == str(args.controller):  # about the file itself
-            raise OptionError("--controller", args.controller, _problem(exc, exc.problem)) from None
+            raise OptionError("--controller", args.controller, exc.problem) from None
         raise OptionError("--controller", args.controller, f"{exc.name} = {exc.value!r}: {exc.problem}") from None
 
 
 def _params(args: argparse.Namespace) -> Any:
     """The ``--config`` plant parameter set; errors name the flag and the set."""
-    from empact_plant.params import load_params
+    from empact_plant.params import load_params, params_problem
 
     try:
         return load_params(args.config)
     except (TypeError, ValueError) as exc:  # the plant's ParameterError is a ValueError
-        text = str(exc)
-        head = f"parameter config = {str(args.config)!r}: "
-        raise OptionError("--config", args.config,
-                          _problem(exc, text[len(head):] if text.startswith(head) else text)) from None
+        raise OptionError("--config", args.config, params_problem(exc)) from None
 
 
 def _ratios(args: argparse.Namespace, params: Any) -> list[float]:

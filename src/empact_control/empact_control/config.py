@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from empact_control.errors import ConfigError
+from empact_plant.params import yaml_problem
 
 __all__ = ["NODE_PARAMETERS", "SCHEDULE_ROWS", "STRATEGIES", "ControllerConfig"]
 
@@ -347,7 +348,7 @@ class ControllerConfig:
         try:
             data = yaml.safe_load(p.read_text())
         except yaml.YAMLError as exc:
-            raise ConfigError("config", str(path), f"is not valid YAML: {str(exc).splitlines()[0]}") from None
+            raise ConfigError("config", str(path), yaml_problem(exc)) from None
         if data is None:
             return cls()
         if not isinstance(data, dict):

@@ -17,6 +17,7 @@ class ParameterError(PlantError, ValueError):
     def __init__(self, name: str, value: Any, problem: str) -> None:
         self.name = name
         self.value = value
+        self.problem = problem
         super().__init__(f"parameter {name} = {value!r}: {problem}")
 
 

@@ -44,13 +44,36 @@ __all__ = [
     "ServoParams",
     "VehicleParams",
     "load_params",
+    "params_problem",
     "provenance",
+    "yaml_problem",
 ]
 
 PARAMETER_SETS = ("rig-p2", "rig-p2-3rd", "rig-p1", "audi-a3")
 """The shipped parameter sets; ``rig-p2`` is the default (the FTP72 prototype of chapter 7)."""
 
 _PROVENANCE_KINDS = ("thesis", "derived", "assumed")
+
+
+def params_problem(exc: BaseException) -> str:
+    """What :func:`load_params` found wrong, for a caller that names the set itself (``--config X``):
+    the problem alone when it is the set (unknown, unreadable, not YAML), else the whole message (which
+    names the parameter inside the set)."""
+    if isinstance(exc, ParameterError) and exc.name == "config":
+        return exc.problem
+    return " ".join(str(exc).split())
+
+
+def yaml_problem(exc: yaml.YAMLError, path: str | Path | None = None) -> str:
+    """A PyYAML error on one line (PyYAML's own message spans several): ``line N: not valid YAML: <problem>
+    (column c)``, or with ``path`` ``<path>:N: not valid YAML: ...``. The one form of every YAML file the
+    project reads (parameter sets, controller parameters, scenarios)."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+    if mark is None:
+        return f"{path}: not valid YAML: {problem}" if path is not None else f"not valid YAML: {problem}"
+    where = f"{path}:{mark.line + 1}" if path is not None else f"line {mark.line + 1}"
+    return f"{where}: not valid YAML: {problem} (column {mark.column + 1})"
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,7 +240,7 @@ def _read(name: str | Path) -> tuple[str, Any]:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ParameterError("config", str(name), f"is not valid YAML: {exc}") from None
+        raise ParameterError("config", str(name), yaml_problem(exc)) from None
     if isinstance(data, dict) and "base" in data:
         data = _merge(_read(data["base"])[1], {k: v for k, v in data.items() if k != "base"}, str(name))
     return label, data
