@@ -18,10 +18,8 @@ The result is a flat JSON-able summary whose keys are documented in :data:`KEYS`
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
-from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -29,6 +27,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_msgs_py.strict_json import json_safe
 from empact_msgs_py.types import DiagnosticLevel
 from empact_strategy.summary import servo_power
 from empact_ws.bag import RunLog
@@ -519,25 +519,10 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
         write_report(log, summary, args.report, series=series)
     if args.json:
-        print(json.dumps(json_safe(summary), indent=2, allow_nan=False))
+        print(json_dumps(summary))
     else:
         print(format_summary(summary))
     return 0
-
-
-def json_safe(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by ``None`` (strict JSON: an undefined figure is null)
-    and numpy scalars as Python numbers; ``json.dumps`` never asks its ``default`` about a float, so this is
-    done before dumping (with ``allow_nan=False``, so a figure that slips past fails loudly)."""
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Mapping):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    return value
 
 
 def format_summary(summary: dict[str, Any]) -> str:

@@ -12,7 +12,6 @@ list; each case overrides ``initial``, ``source`` and ``controller`` key by key 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import operator
 import struct
@@ -681,10 +680,10 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
 
 def to_json(result: Mapping[str, Any]) -> str:
     """A batch result as strict JSON text: a non-finite figure (a recovery that never came: ``inf``) is
-    ``null`` (:func:`empact_ws.analysis.json_safe`)."""
-    from empact_ws.analysis import json_safe
+    ``null`` (:func:`empact_msgs_py.strict_json.json_safe`)."""
+    from empact_msgs_py.strict_json import dumps as json_dumps
 
-    return json.dumps(json_safe(result), indent=2, allow_nan=False)
+    return json_dumps(result)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -20,7 +20,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_ws.bag import RunLog
 from empact_ws.errors import BagError, ConfigError
 
@@ -512,7 +512,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                    "controller": res.controller, "wall_s": round(res.wall_s, 3),
                    "mode": "batch" if args.batch else "graph"}
         if args.json:
-            print(json.dumps(figures, indent=2))
+            print(json_dumps(figures))
         else:
             where = f"; bag {res.bag} (compare: empact compare {args.bag} {res.bag})" if res.bag else ""
             print(f"re-ran {res.scenario}/{res.case} ({res.samples} samples, {res.wall_s:.1f} s wall) on the inputs "
@@ -527,8 +527,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                   lockstep=args.lockstep, domain_id=args.domain, wait_for_subscribers_s=args.wait_for_subscribers,
                   progress=not args.no_progress)
     if args.json:
-        print(json.dumps({"published": result.published, "wall_s": round(result.wall_s, 3),
-                          "span_s": round(result.span_s, 6), "interrupted": result.interrupted}, indent=2))
+        print(json_dumps({"published": result.published, "wall_s": round(result.wall_s, 3),
+                          "span_s": round(result.span_s, 6), "interrupted": result.interrupted}))
     else:
         print(f"published {sum(result.published.values())} messages on {len(result.published)} topics "
               f"({result.span_s:.3f} s of recording in {result.wall_s:.2f} s wall)", file=sys.stderr)
@@ -536,11 +536,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from empact_ws.analysis import json_safe
-
     result = compare(args.bag_a, args.bag_b, config=args.config)
     if args.json:
-        print(json.dumps(json_safe(result), indent=2, allow_nan=False))
+        print(json_dumps(result))
     else:
         print(format_comparison(result))
     return 0

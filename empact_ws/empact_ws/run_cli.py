@@ -8,7 +8,6 @@ summarized as ``empact batch`` summarizes it (:mod:`empact_ws.scenario_summary`)
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from importlib import resources
 from pathlib import Path
@@ -23,7 +22,7 @@ def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from empact_ws.analysis import json_safe
+    from empact_msgs_py.strict_json import dumps as json_dumps
     from empact_ws.batch import format_case
     from empact_ws.errors import ConfigError
     from empact_ws.graph import GraphOptions, run_graph, scenario_case
@@ -63,7 +62,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                "recorded_messages": result.recorded, "out": None if out is None else str(out),
                "summary": summary}
     if args.json:
-        print(json.dumps(json_safe(figures), indent=2, allow_nan=False))
+        print(json_dumps(figures))
         return 0
     print(f"{args.scenario}: {result.sim_s:.3f} s sim in {result.wall_s:.1f} s wall "
           f"(real-time factor {result.real_time_factor:.2f}); bag {result.bag}", file=sys.stderr)

@@ -11,12 +11,11 @@ Rig scripts (``source.kind: rig-script``) only: drive cycles are summarized from
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from empact_ws.analysis import json_safe
+from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_ws.errors import ScenarioError
 
 __all__ = ["RIG_SCRIPT", "summarize_bag"]
@@ -59,6 +58,6 @@ def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[st
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         plot_case(log, params, f"{scenario['name']} / {case['name']}", out_dir / f"{case['name']}.png")
-        text = json.dumps(json_safe(result), indent=2, allow_nan=False)
+        text = json_dumps(result)
         (out_dir / "summary.json").write_text(text + "\n")
     return result

@@ -8,10 +8,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from typing import Any
 
+from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_plant.errors import ParameterError
 
 __all__ = ["parse_ratio", "register"]
@@ -50,7 +50,7 @@ def _finite(name: str, value: float) -> float:
 
 
 def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> int:
-    print(json.dumps(data, indent=2) if args.json else text)
+    print(json_dumps(data) if args.json else text)
     return 0
 
 
