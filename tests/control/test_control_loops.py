@@ -95,3 +95,50 @@ def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
     assert data["r_g=1.2"]["nu"] == pytest.approx(0.008)
     assert data["r_g=0.7"]["nu"] == pytest.approx(0.014)
     assert all(d["stable_all"] for d in data.values())
+
+
+def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
+    """``crossings_hz`` lists every 0 dB crossing, ascending, from the first to the highest (``bandwidth_hz``):
+    at OD the ratio loop's |L| dips below 1 between 4.9 and 6.6 Hz, at LOW the slip loop's comes back above 1
+    at the 16-23 Hz drive-line modes (measured: 4.92 / 6.62 / 10.49 and 8.27 / 16.24 / 23.06 Hz)."""
+    for r in ("LOW", "MED", "OD"):
+        for loop in ("ratio", "velocity", "slip"):
+            f = figures[r][loop]
+            c = f["crossings_hz"]
+            assert c, (r, loop)
+            assert c == sorted(c), (r, loop)
+            assert (c[0], c[-1]) == (f["first_crossover_hz"], f["bandwidth_hz"]), (r, loop)
+    assert len(figures["OD"]["ratio"]["crossings_hz"]) == 3
+    assert len(figures["LOW"]["slip"]["crossings_hz"]) == 3
+    assert len(figures["MED"]["slip"]["crossings_hz"]) == 1
+
+
+def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    from empact_ws.cli import main
+
+    path = tmp_path / "loops.png"
+    assert main(["control", "loops", "--plot", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"Bode plot of the open loops: {path}" in out
+    assert "(0 dB at 8.27, 16.24, 23.06 Hz)" in out  # LOW's slip loop, every crossing named
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(data) > 50_000  # six panels with three curves each (measured ≈ 190 kB)
+
+
+def test_open_loops_are_the_ones_the_figures_come_from() -> None:
+    from empact_control.loops import _margins, loop_figures, open_loops
+
+    params, cfg = load_params("rig-p2"), ControllerConfig()
+    loops = open_loops(params, cfg, 2.0)
+    figs = loop_figures(params, cfg, 2.0)
+    for loop in ("ratio", "velocity", "slip"):
+        assert _margins(loops[loop], loops["f"])["crossover_hz"] == figs[loop]["bandwidth_hz"]
+
+
+@pytest.mark.parametrize(("value", "problem"), [("loops.txt", "must end in one of .png, .pdf, .svg"),
+                                                ("no/such/dir/loops.png", "directory no/such/dir does not exist")])
+def test_cli_plot_bad_path_is_one_line(value: str, problem: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from empact_ws.testing import cli_fails
+
+    cli_fails(["control", "loops", "--plot", value], capsys, f"empact control: --plot {value!r}: {problem}")

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
+from pathlib import Path
 from typing import Any
 
 from empact_control.config import SCHEDULE_ROWS, ControllerConfig
 from empact_control.errors import ConfigError, OptionError
+from empact_msgs_py.strict_json import dumps as json_dumps
 
 __all__ = ["register"]
+
+_PLOT_FORMATS = ("png", "pdf", "svg")
 
 
 def _config(args: argparse.Namespace) -> ControllerConfig:
@@ -45,38 +48,46 @@ def _ratios(args: argparse.Namespace, params: Any) -> list[float]:
     return list(args.ratios)
 
 
-def _clean(obj: Any) -> Any:
-    """``obj`` for strict JSON: every non-finite float (an infinite gain margin: no crossing) as ``None``."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def _cmd_loops(args: argparse.Namespace) -> int:
-    from empact_control.loops import analyse, loop_figures
+    from empact_control.loops import RATIOS, loop_figures, open_loops, plot_loops
 
     params, cfg = _params(args), _config(args)
-    result: dict[str, Any]
-    if getattr(args, "ratios", None):
-        result = {f"r_g={r:g}": loop_figures(params, cfg, r) for r in _ratios(args, params)}
-    else:
-        result = analyse(params, cfg)
+    plot = _plot_path(args.plot) if args.plot else None
+    ratios = ({f"r_g={r:g}": r for r in _ratios(args, params)} if getattr(args, "ratios", None) else dict(RATIOS))
+    result: dict[str, Any] = {name: loop_figures(params, cfg, r) for name, r in ratios.items()}
+    if plot is not None:
+        plot_loops({name: open_loops(params, cfg, r) for name, r in ratios.items()}, result, plot)
     if args.json:
-        print(json.dumps(_clean(result), indent=2, allow_nan=False))
+        print(json_dumps(result))
         return 0
     for ratio, figs in result.items():
         print(f"{ratio} (r_g = {figs['r_g']}, ν = {figs['nu'] * 100:.2f} %, g_K3 = {figs['g_K3']:.3g}):")
         for loop in ("ratio", "velocity", "slip"):
             f = figs[loop]
-            bw = f["bandwidth_hz"] if f["bandwidth_hz"] is not None else float("nan")
-            print(f"  {loop:8s} bandwidth {bw:6.2f} Hz   PM {f['phase_margin_deg']!s:>7.7} °"
-                  f"   GM {f['gain_margin_db']!s:>7.7} dB   stable {f['stable']}")
+            crossings = ", ".join(f"{c:.2f}" for c in f["crossings_hz"])
+            print(f"  {loop:8s} bandwidth {_num(f['bandwidth_hz'], 6.2)} Hz   PM {_num(f['phase_margin_deg'], 5.1)} °"
+                  f"   GM {_num(f['gain_margin_db'], 5.1)} dB   stable {f['stable']}"
+                  + (f"   (0 dB at {crossings} Hz)" if len(f["crossings_hz"]) > 1 else ""))
         print(f"  K1 alone stable: {figs['stable_K1']}; K1+K2 (K3 off) stable: {figs['stable_K1_K2']}")
+    if plot is not None:
+        print(f"Bode plot of the open loops: {plot}")
     return 0
+
+
+def _num(value: float, fmt: float) -> str:
+    """``value`` formatted as ``{value:fmt f}``, "none" for an undefined figure (no crossing: NaN / ∞)."""
+    width, prec = (int(p) for p in str(fmt).split("."))
+    return f"{value:{width}.{prec}f}" if math.isfinite(value) else f"{'none':>{width}}"
+
+
+def _plot_path(value: str) -> Path:
+    """The ``--plot`` file: a suffix matplotlib writes and an existing directory."""
+    path = Path(value)
+    if path.suffix.lower().lstrip(".") not in _PLOT_FORMATS:
+        raise OptionError("--plot", value, f"must end in one of {', '.join('.' + s for s in _PLOT_FORMATS)}")
+    if not path.parent.is_dir():
+        raise OptionError("--plot", value, f"directory {path.parent} does not exist")
+    return path
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
@@ -87,7 +98,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     cfg = tune(_params(args), _config(args))
     keys = ("k1_gain", "k2_gain", "k3_gain", "schedule_slip", *SCHEDULE_ROWS)
     out = {k: v for k, v in cfg.to_mapping().items() if k in keys}
-    print(json.dumps(out, indent=2) if args.json else yaml.safe_dump(out, sort_keys=False), end="")
+    print(json_dumps(out) if args.json else yaml.safe_dump(out, sort_keys=False), end="")
     return 0
 
 
@@ -105,4 +116,6 @@ def register(subparsers: Any) -> None:
             q.add_argument("--ratios", type=float, nargs="+", metavar="R_G",
                            help="analyse at these ratios instead of LOW/MED/OD, each at its slip reference (1.8 %% at "
                            "0.5, 0.8 %% from 1 to 2): checks the g_K3 schedule between its rows")
+            q.add_argument("--plot", metavar="FILE", help="also write a Bode plot of the three open loops at each "
+                           "ratio (.png, .pdf or .svg), target crossover bands shaded")
         q.set_defaults(func=func)

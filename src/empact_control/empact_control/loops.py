@@ -34,7 +34,7 @@ from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
 from empact_control.scheduling import GainSchedule
 
-__all__ = ["RATIOS", "analyse", "loop_figures", "plant_at", "tune"]
+__all__ = ["RATIOS", "analyse", "loop_figures", "open_loops", "plant_at", "tune"]
 
 RATIOS = {"LOW": 0.5, "MED": 1.0, "OD": 2.0}
 """The ratios of the analysis (Table B.1 and the §6 experiments)."""
@@ -178,23 +178,26 @@ def _kd_resp(r: DiscreteRealization, f: Array) -> CArray:
     return np.asarray(r.freqresp(f), dtype=np.complex128)
 
 
-def _margins(L: CArray, f: Array) -> dict[str, float]:
+def _margins(L: CArray, f: Array) -> dict[str, Any]:
     """Crossover, gain and phase margins of an open loop L(f) on the grid (smallest over crossings)."""
     mag = np.abs(L)
     ph = np.unwrap(np.angle(L))
-    out: dict[str, float] = {"crossover_hz": math.nan, "phase_margin_deg": math.inf, "gain_margin_db": math.inf,
+    out: dict[str, Any] = {"crossover_hz": math.nan, "phase_margin_deg": math.inf, "gain_margin_db": math.inf,
                              "first_crossover_hz": math.nan}
+    crossings: list[float] = []
     cross = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0) & (mag[1:] >= 1.0))[0]
     for i in (int(v) for v in cross):
         a = (0.0 - math.log(mag[i])) / (math.log(mag[i + 1]) - math.log(mag[i]))
         fc = math.exp(math.log(f[i]) + a * (math.log(f[i + 1]) - math.log(f[i])))
         phase = ph[i] + a * (ph[i + 1] - ph[i])
+        crossings.append(fc)
         pm = 180.0 - abs((math.degrees(phase) + 180.0) % 360.0 - 180.0)  # angular distance to −1
         if math.isnan(out["crossover_hz"]) or fc > out["crossover_hz"]:
             out["crossover_hz"] = fc
         if math.isnan(out["first_crossover_hz"]) or fc < out["first_crossover_hz"]:
             out["first_crossover_hz"] = fc
         out["phase_margin_deg"] = min(out["phase_margin_deg"], pm)
+    out["crossings_hz"] = crossings  # every 0 dB crossing, ascending
     # phase crossings of −180° (mod 360): above the crossover |L| < 1 gives the gain (increase) margin;
     # a crossing with |L| > 1 (conditionally stable loop) gives the gain *reduction* margin.
     out["gain_reduction_margin_db"] = math.inf
@@ -284,9 +287,11 @@ def _closed_loop_stable(G: ct.StateSpace, Ks: list[tuple[int, int, DiscreteReali
     return rho < 1.0 - 1e-9
 
 
-def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | None = None,
-                 omega_p: float = 200.0, T_load: float = -50.0, at_hz: float | None = None) -> dict[str, Any]:
-    """Per-loop figures at one ratio (see the module docstring)."""
+def open_loops(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | None = None,
+               omega_p: float = 200.0, T_load: float = -50.0) -> dict[str, Any]:
+    """The three open loops at one ratio, closed in the order of §4.3 (see the module docstring):
+    ``{"f": F_GRID, "ratio": L₁, "velocity": L₂, "slip": L₃, ...}`` as complex responses on ``f`` [Hz],
+    with the operating point, g_K3, the plant and the discrete controllers for the stability checks."""
     nu = slip_reference(r_g) if nu is None else nu
     G = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=cfg.dt)
     f = F_GRID
@@ -298,10 +303,7 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
     K = np.zeros((2, 3, f.size), dtype=np.complex128)
     k1, k2, k3 = _kd_resp(r1, f), _kd_resp(r2, f), -g3 * _kd_resp(r3, f)
     z = np.exp(2j * math.pi * f * cfg.dt)
-    clamp = (clamping_path(ct.ss(*_controller_ss(r2), cfg.dt), cfg.k2_clamping_compliance, cfg.dt)
-             if cfg.k2_clamping_compliance else None)
     k3 = k3 * (1.0 + cfg.k2_clamping_compliance * k2 * (z - 1.0) / (z * z * cfg.dt))
-    out: dict[str, Any] = {"r_g": r_g, "nu": nu, "omega_p": omega_p, "T_load": T_load, "g_K3": g3}
 
     def equivalent(Kpart: CArray, o: int, i: int) -> CArray:
         res = np.empty(f.size, dtype=np.complex128)
@@ -319,9 +321,22 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
     K[1, 1] = k2
     # Loop 3: K3 on ν ← T_ms, loops 1 and 2 closed
     L3 = equivalent(K, 2, 1) * k3
+    return {"f": f, "ratio": L1, "velocity": L2, "slip": L3, "r_g": r_g, "nu": nu, "omega_p": omega_p,
+            "T_load": T_load, "g_K3": g3, "plant": G, "controllers": (r1, r2, r3)}
+
+
+def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | None = None,
+                 omega_p: float = 200.0, T_load: float = -50.0, at_hz: float | None = None) -> dict[str, Any]:
+    """Per-loop figures at one ratio (see the module docstring)."""
+    loops = open_loops(params, cfg, r_g, nu=nu, omega_p=omega_p, T_load=T_load)
+    f, L1, L2, L3 = loops["f"], loops["ratio"], loops["velocity"], loops["slip"]
+    G, (r1, r2, r3), g3 = loops["plant"], loops["controllers"], loops["g_K3"]
+    out: dict[str, Any] = {k: loops[k] for k in ("r_g", "nu", "omega_p", "T_load", "g_K3")}
     if at_hz is not None:
         j = int(np.argmin(np.abs(np.log(f / at_hz))))
         return {name: {"abs_L_at": float(abs(L[j]))} for name, L in (("ratio", L1), ("velocity", L2), ("slip", L3))}
+    clamp = (clamping_path(ct.ss(*_controller_ss(r2), cfg.dt), cfg.k2_clamping_compliance, cfg.dt)
+             if cfg.k2_clamping_compliance else None)
     stable1 = _closed_loop_stable(G, [(0, 0, r1, 1.0)])
     stable12 = _closed_loop_stable(G, [(0, 0, r1, 1.0), (1, 1, r2, 1.0)])
     stable123 = _closed_loop_stable(G, [(0, 0, r1, 1.0), (1, 1, r2, 1.0), (2, 1, r3, -g3)],
@@ -404,3 +419,54 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
         rows.append(tuple(round(v, 4) for v in row))
     tuned: dict[str, Any] = dict(zip(SCHEDULE_ROWS, rows, strict=True))
     return dataclasses.replace(c, **tuned)
+
+
+LOOP_TARGETS_HZ: dict[str, tuple[float, float]] = {"ratio": (8.0, 10.0), "velocity": (18.0, 22.0),
+                                                   "slip": (8.0, 10.0)}
+"""Target crossover bands the figure shades [Hz]: ratio and slip 8–10 Hz (§6.1.1, §6.2), velocity ≈ 20 Hz
+(§5.4.1; ±2 Hz drawn)."""
+
+
+def plot_loops(loops: dict[str, dict[str, Any]], figures: dict[str, dict[str, Any]], path: Any) -> Any:
+    """Bode plot of the three open loops (columns) at each analysed ratio (lines): |L| and ∠L, the 0 dB and
+    −180° lines, every 0 dB crossing marked, the target crossover band shaded; the legend carries each
+    loop's highest crossover and smallest margins (``figures``, from :func:`loop_figures`). Writes ``path``
+    (format from its suffix) and returns it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), sharex=True)
+    for col, loop in enumerate(("ratio", "velocity", "slip")):
+        am, ph = axes[0, col], axes[1, col]
+        lo, hi = LOOP_TARGETS_HZ[loop]
+        for ax in (am, ph):
+            ax.axvspan(lo, hi, color="0.9", zorder=0)
+        am.axhline(0.0, color="k", lw=0.8)
+        ph.axhline(-180.0, color="k", lw=0.8)
+        for name, lp in loops.items():
+            f, L = lp["f"], lp[loop]
+            fig_l = figures[name][loop]
+            mag = 20.0 * np.log10(np.abs(L) + 1e-300)
+            phase = np.degrees(np.unwrap(np.angle(L)))
+            phase -= 360.0 * round(phase[0] / 360.0)  # start within ±180°
+            gm = fig_l["gain_margin_db"]
+            label = (f"{name}: {fig_l['crossover_hz']:.1f} Hz, PM {fig_l['phase_margin_deg']:.0f}°, "
+                     f"GM {'∞' if not math.isfinite(gm) else f'{gm:.1f}'} dB")
+            (line,) = am.semilogx(f, mag, label=label)
+            ph.semilogx(f, phase, color=line.get_color())
+            cross = np.nonzero(np.diff(np.sign(mag)) != 0)[0]
+            am.plot(f[cross], np.zeros(cross.size), "o", color=line.get_color(), ms=4)
+        am.set(title=f"{loop} loop L = " + {"ratio": "K1·P11", "velocity": "K2·G (K1 closed)",
+                                            "slip": "g_K3·K3·G (K1, K2 closed)"}[loop], ylabel="|L| [dB]",
+               ylim=(-60.0, 60.0))
+        am.legend(fontsize=8, loc="lower left")
+        am.grid(True, which="both", alpha=0.3)
+        ph.set(xlabel="frequency [Hz]", ylabel="∠L [°]", xlim=(F_GRID[0], F_GRID[-1]))
+        ph.grid(True, which="both", alpha=0.3)
+    fig.suptitle("Open loops closed in the order of §4.3 (shaded: target crossover band)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
