@@ -12,7 +12,7 @@ from empact_control.component import ComponentController
 from empact_control.config import ControllerConfig
 from empact_control.estimator import Estimator
 from empact_control.feedforward import ClampingFeedforward
-from empact_msgs_py.types import Measurement, References, ShiftMode
+from empact_msgs_py.types import DiagnosticLevel, Measurement, References, ShiftMode
 from empact_plant import geometry
 from empact_plant.actuation import servos_from_positions
 from empact_plant.params import load_params
@@ -220,7 +220,10 @@ def test_watchdog_puts_the_component_in_its_safe_state() -> None:
     assert c1.T == 0.0
     assert c2.T == 0.0
     assert pytest.approx(CFG.T_ms_safe) == c3.T
-    assert any("safe state" in s.message for s in c.diagnostics())
+    # the nodes' wording and level (empact_control.watchdog.part_status): WARN "safe: <why>" on every part
+    diag = c.diagnostics()
+    assert [s.level for s in diag] == [DiagnosticLevel.WARN] * 3
+    assert all(s.message.startswith("safe: stale measurement: ") for s in diag), [s.message for s in diag]
     # no measurement at all for 6 ms at a timer tick also trips
     c.reset()
     c.update(_meas(0), _refs(0))

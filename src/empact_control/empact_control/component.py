@@ -15,10 +15,9 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import RatioController, SlipController, VelocityController
 from empact_control.estimator import Estimator
 from empact_control.feedforward import TractionCurve
-from empact_control.watchdog import Watchdog
+from empact_control.watchdog import Watchdog, part_status
 from empact_msgs_py.types import (
     STAMP_NS_MAX,
-    DiagnosticLevel,
     DiagnosticStatus,
     Measurement,
     PrimaryServoCommand,
@@ -108,12 +107,7 @@ class ComponentController:
         wd = self.watchdog
         for k in (self.k1, self.k2, self.k3):
             snap = k.snapshot()
-            if wd.tripped:
-                level, msg = DiagnosticLevel.ERROR, f"safe state: {wd.reason}"
-            elif snap.get("saturated"):
-                level, msg = DiagnosticLevel.WARN, "output saturated"
-            else:
-                level, msg = DiagnosticLevel.OK, str(snap.get("mode", "on"))
+            level, msg = part_status(snap, wd)
             values = {key: f"{v:.6g}" if isinstance(v, float) else str(v) for key, v in snap.items()}
             out.append(DiagnosticStatus(name=k.name, level=level, message=msg, values=values))
         return out

@@ -13,7 +13,12 @@ and it clears after ``recover`` fresh measurements in a row.
 
 from __future__ import annotations
 
-__all__ = ["Watchdog"]
+from collections.abc import Mapping
+from typing import Any
+
+from empact_msgs_py.types import DiagnosticLevel
+
+__all__ = ["Watchdog", "part_status"]
 
 
 class Watchdog:
@@ -78,3 +83,18 @@ class Watchdog:
             self._trip(f"no measurement for {(now_ns - self.last_stamp_ns) * 1e-6:.1f} ms "
                        f"(limit {self.limit_ns * 1e-6:.1f} ms)")
         return not self.tripped
+
+
+def part_status(snapshot: Mapping[str, Any], watchdog: Watchdog) -> tuple[DiagnosticLevel, str]:
+    """/diagnostics level and message of one controller (K1, K2 or K3) from its ``snapshot()``: ``safe: <why>``
+    (WARN: the watchdog holds the safe state, or no command for a non-finite reference), else OK with its mode
+    (``on``, or K3's switching reason), ``saturated`` / ``<mode>; saturated`` at a servo limit. The one wording
+    of the controller nodes and of :meth:`empact_control.component.ComponentController.diagnostics`."""
+    if watchdog.tripped:
+        return DiagnosticLevel.WARN, f"safe: {watchdog.reason}"
+    if snapshot.get("safe"):
+        return DiagnosticLevel.WARN, "safe: no command (non-finite reference)"
+    mode = str(snapshot.get("mode", "on"))
+    if snapshot.get("saturated"):
+        mode = "saturated" if mode == "on" else f"{mode}; saturated"
+    return DiagnosticLevel.OK, mode

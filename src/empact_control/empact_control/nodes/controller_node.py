@@ -40,7 +40,7 @@ from rclpy.node import Node
 
 from empact_control.config import ControllerConfig
 from empact_control.nodes import parameters
-from empact_control.watchdog import Watchdog
+from empact_control.watchdog import Watchdog, part_status
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import SampleSynchronizer, period_ns
 from empact_msgs_py.types import (
@@ -237,18 +237,12 @@ class ControllerNode(Node):
     def mode(self, snap: Mapping[str, Any] | None = None) -> tuple[DiagnosticLevel, str]:
         """Level and mode: ``safe: <why>`` (WARN), ``on``, ``saturated`` or K3's switching reason (OK)."""
         snap = self.core.snapshot() if snap is None else snap
-        if self.watchdog.tripped:
-            return DiagnosticLevel.WARN, f"safe: {self.watchdog.reason}"
-        if self.safe_reason:
+        if self.safe_reason and not self.watchdog.tripped:
             return DiagnosticLevel.WARN, f"safe: {self.safe_reason}"
-        if snap.get("safe"):
-            return DiagnosticLevel.WARN, "safe: no command (non-finite reference)"
-        if not self.answered:
+        level, mode = part_status(snap, self.watchdog)
+        if level == DiagnosticLevel.OK and not self.answered:
             return DiagnosticLevel.OK, "waiting for the first measurement"
-        mode = str(snap.get("mode", "on"))
-        if snap.get("saturated"):
-            mode = "saturated" if mode == "on" else f"{mode}; saturated"
-        return DiagnosticLevel.OK, mode
+        return level, mode
 
     def diagnostic_status(self) -> DiagnosticStatus:
         """The node's /diagnostics status: mode as the message; mode, gains, state and watchdog as values."""
