@@ -72,7 +72,10 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
 @pytest.mark.xfail(strict=True, reason="slip crossovers 23.1 / 8.3 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
                    "8.3 Hz but |L| comes back above 0 dB at the 23 Hz drive-line modes; at OD 8 Hz needs the OD row at "
                    "1.6 from 0.8 % on, where a 26-30 Hz resonance crosses 0 dB too and leaves PM 16° (1.0: 6.1 Hz, "
-                   "PM 51°, but FTP72's time above 10 % slip rose from 0.030 to 0.056 %; 0.7 kept)")
+                   "PM 51°, but FTP72's time above 10 % slip rose from 0.030 to 0.056 %; 0.7 kept). The slip plant "
+                   "falls from the 7-8 Hz secondary-actuation mode (Table B.1 #1) into an anti-resonance at 12 Hz, "
+                   "so |P22| drops 13 dB from 8 to 10 Hz at OD; k2_clamping_compliance 3 with the OD row at 2.4 "
+                   "reaches 8.1 Hz with PM 27.5° (linear only, `empact control loops --plot` shows it)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 

@@ -91,8 +91,10 @@ def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[
                    "and 0.27 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
                    "(|T_ICE| < 20 N·m, §7) and the conventional safety floor (|T_p| + 50 N·m at the traction peak) "
                    "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
-                   "then unclamps from the floor at its own pace. Without the floor in that mode the −50 N·m pulse "
-                   "peaks at 18.6 %")
+                   "then unclamps from the floor at its own pace. Without the floor in that mode: pulse 7.7 %, step "
+                   "13.5 %, −100 N·m 17.8 %; with a base load that lets the integrator run (T_S2 −60…−80 N·m) the "
+                   "−50 N·m pulse peaks at 7.7-8.5 % (the 1.8 % reference is at 92 % of LOW's traction peak); with "
+                   "the §7.2 torque-dependent reference the slip stays 0.54 % under its 0.85 % (pulse: never back)")
 def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
     s = disturbance["r_g-0.5"]
     assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
