@@ -49,14 +49,15 @@ def _ratios(args: argparse.Namespace, params: Any) -> list[float]:
 
 
 def _cmd_loops(args: argparse.Namespace) -> int:
-    from empact_control.loops import RATIOS, loop_figures, open_loops, plot_loops
+    from empact_control.loops import RATIOS, figures_of, open_loops, plot_loops
 
     params, cfg = _params(args), _config(args)
     plot = _plot_path(args.plot) if args.plot else None
     ratios = ({f"r_g={r:g}": r for r in _ratios(args, params)} if getattr(args, "ratios", None) else dict(RATIOS))
-    result: dict[str, Any] = {name: loop_figures(params, cfg, r) for name, r in ratios.items()}
+    loops = {name: open_loops(params, cfg, r) for name, r in ratios.items()}
+    result: dict[str, Any] = {name: figures_of(lp, cfg) for name, lp in loops.items()}
     if plot is not None:
-        plot_loops({name: open_loops(params, cfg, r) for name, r in ratios.items()}, result, plot)
+        plot_loops(loops, result, plot)
     if args.json:
         print(json_dumps(result))
         return 0
@@ -65,8 +66,8 @@ def _cmd_loops(args: argparse.Namespace) -> int:
         for loop in ("ratio", "velocity", "slip"):
             f = figs[loop]
             crossings = ", ".join(f"{c:.2f}" for c in f["crossings_hz"])
-            print(f"  {loop:8s} bandwidth {_num(f['bandwidth_hz'], 6.2)} Hz   PM {_num(f['phase_margin_deg'], 5.1)} °"
-                  f"   GM {_num(f['gain_margin_db'], 5.1)} dB   stable {f['stable']}"
+            print(f"  {loop:8s} bandwidth {_num(f['bandwidth_hz'], 6, 2)} Hz   PM {_num(f['phase_margin_deg'], 5, 1)} °"
+                  f"   GM {_num(f['gain_margin_db'], 5, 1)} dB   stable {f['stable']}"
                   + (f"   (0 dB at {crossings} Hz)" if len(f["crossings_hz"]) > 1 else ""))
         print(f"  K1 alone stable: {figs['stable_K1']}; K1+K2 (K3 off) stable: {figs['stable_K1_K2']}")
     if plot is not None:
@@ -74,9 +75,8 @@ def _cmd_loops(args: argparse.Namespace) -> int:
     return 0
 
 
-def _num(value: float, fmt: float) -> str:
-    """``value`` formatted as ``{value:fmt f}``, "none" for an undefined figure (no crossing: NaN / ∞)."""
-    width, prec = (int(p) for p in str(fmt).split("."))
+def _num(value: float, width: int, prec: int) -> str:
+    """``value`` in ``width`` characters with ``prec`` decimals, "none" for an undefined figure (NaN / ∞)."""
     return f"{value:{width}.{prec}f}" if math.isfinite(value) else f"{'none':>{width}}"
 
 

@@ -34,7 +34,7 @@ from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
 from empact_control.scheduling import GainSchedule
 
-__all__ = ["RATIOS", "analyse", "loop_figures", "open_loops", "plant_at", "tune"]
+__all__ = ["RATIOS", "analyse", "figures_of", "loop_figures", "open_loops", "plant_at", "plot_loops", "tune"]
 
 RATIOS = {"LOW": 0.5, "MED": 1.0, "OD": 2.0}
 """The ratios of the analysis (Table B.1 and the §6 experiments)."""
@@ -182,22 +182,17 @@ def _margins(L: CArray, f: Array) -> dict[str, Any]:
     """Crossover, gain and phase margins of an open loop L(f) on the grid (smallest over crossings)."""
     mag = np.abs(L)
     ph = np.unwrap(np.angle(L))
-    out: dict[str, Any] = {"crossover_hz": math.nan, "phase_margin_deg": math.inf, "gain_margin_db": math.inf,
-                             "first_crossover_hz": math.nan}
-    crossings: list[float] = []
+    crossings: list[float] = []  # every 0 dB crossing, ascending (the grid is)
+    pm = math.inf
     cross = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0) & (mag[1:] >= 1.0))[0]
     for i in (int(v) for v in cross):
         a = (0.0 - math.log(mag[i])) / (math.log(mag[i + 1]) - math.log(mag[i]))
-        fc = math.exp(math.log(f[i]) + a * (math.log(f[i + 1]) - math.log(f[i])))
+        crossings.append(math.exp(math.log(f[i]) + a * (math.log(f[i + 1]) - math.log(f[i]))))
         phase = ph[i] + a * (ph[i + 1] - ph[i])
-        crossings.append(fc)
-        pm = 180.0 - abs((math.degrees(phase) + 180.0) % 360.0 - 180.0)  # angular distance to −1
-        if math.isnan(out["crossover_hz"]) or fc > out["crossover_hz"]:
-            out["crossover_hz"] = fc
-        if math.isnan(out["first_crossover_hz"]) or fc < out["first_crossover_hz"]:
-            out["first_crossover_hz"] = fc
-        out["phase_margin_deg"] = min(out["phase_margin_deg"], pm)
-    out["crossings_hz"] = crossings  # every 0 dB crossing, ascending
+        pm = min(pm, 180.0 - abs((math.degrees(phase) + 180.0) % 360.0 - 180.0))  # angular distance to −1
+    out: dict[str, Any] = {"crossover_hz": crossings[-1] if crossings else math.nan, "phase_margin_deg": pm,
+                           "gain_margin_db": math.inf,
+                           "first_crossover_hz": crossings[0] if crossings else math.nan, "crossings_hz": crossings}
     # phase crossings of −180° (mod 360): above the crossover |L| < 1 gives the gain (increase) margin;
     # a crossing with |L| > 1 (conditionally stable loop) gives the gain *reduction* margin.
     out["gain_reduction_margin_db"] = math.inf
@@ -329,12 +324,17 @@ def loop_figures(params: Any, cfg: ControllerConfig, r_g: float, *, nu: float | 
                  omega_p: float = 200.0, T_load: float = -50.0, at_hz: float | None = None) -> dict[str, Any]:
     """Per-loop figures at one ratio (see the module docstring)."""
     loops = open_loops(params, cfg, r_g, nu=nu, omega_p=omega_p, T_load=T_load)
+    if at_hz is not None:
+        j = int(np.argmin(np.abs(np.log(loops["f"] / at_hz))))
+        return {name: {"abs_L_at": float(abs(loops[name][j]))} for name in ("ratio", "velocity", "slip")}
+    return figures_of(loops, cfg)
+
+
+def figures_of(loops: dict[str, Any], cfg: ControllerConfig) -> dict[str, Any]:
+    """The figures of :func:`open_loops`' loops (``cfg``: the controller they were built with)."""
     f, L1, L2, L3 = loops["f"], loops["ratio"], loops["velocity"], loops["slip"]
     G, (r1, r2, r3), g3 = loops["plant"], loops["controllers"], loops["g_K3"]
     out: dict[str, Any] = {k: loops[k] for k in ("r_g", "nu", "omega_p", "T_load", "g_K3")}
-    if at_hz is not None:
-        j = int(np.argmin(np.abs(np.log(f / at_hz))))
-        return {name: {"abs_L_at": float(abs(L[j]))} for name, L in (("ratio", L1), ("velocity", L2), ("slip", L3))}
     clamp = (clamping_path(ct.ss(*_controller_ss(r2), cfg.dt), cfg.k2_clamping_compliance, cfg.dt)
              if cfg.k2_clamping_compliance else None)
     stable1 = _closed_loop_stable(G, [(0, 0, r1, 1.0)])
@@ -430,7 +430,7 @@ LOOP_TARGETS_HZ: dict[str, tuple[float, float]] = {"ratio": (8.0, 10.0), "veloci
 def plot_loops(loops: dict[str, dict[str, Any]], figures: dict[str, dict[str, Any]], path: Any) -> Any:
     """Bode plot of the three open loops (columns) at each analysed ratio (lines): |L| and ∠L, the 0 dB and
     −180° lines, every 0 dB crossing marked, the target crossover band shaded; the legend carries each
-    loop's highest crossover and smallest margins (``figures``, from :func:`loop_figures`). Writes ``path``
+    loop's highest crossover and smallest margins (``figures``: :func:`figures_of` those loops). Writes ``path``
     (format from its suffix) and returns it."""
     import matplotlib
 
@@ -456,8 +456,7 @@ def plot_loops(loops: dict[str, dict[str, Any]], figures: dict[str, dict[str, An
                      f"GM {'∞' if not math.isfinite(gm) else f'{gm:.1f}'} dB")
             (line,) = am.semilogx(f, mag, label=label)
             ph.semilogx(f, phase, color=line.get_color())
-            cross = np.nonzero(np.diff(np.sign(mag)) != 0)[0]
-            am.plot(f[cross], np.zeros(cross.size), "o", color=line.get_color(), ms=4)
+            am.plot(fig_l["crossings_hz"], [0.0] * len(fig_l["crossings_hz"]), "o", color=line.get_color(), ms=4)
         am.set(title=f"{loop} loop L = " + {"ratio": "K1·P11", "velocity": "K2·G (K1 closed)",
                                             "slip": "g_K3·K3·G (K1, K2 closed)"}[loop], ylabel="|L| [dB]",
                ylim=(-60.0, 60.0))
