@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
 
 __all__ = [
@@ -40,7 +41,6 @@ __all__ = [
     "run_case",
     "run_scenario",
     "summarize",
-    "to_json",
 ]
 
 SOURCE_KINDS = {
@@ -336,14 +336,13 @@ def _keyed(exc: BaseException, section: str) -> str:
     """The message of an error about a key of scenario section ``section`` as ``<key> = <value>: <problem>``,
     the key written as the scenario spells it (``controller.k1_gain``, ``source.ratio[0]``).
 
-    The packages' parameter errors carry ``name`` and ``value`` and prefix their message with what they
-    are about ("controller parameter", "strategy parameter"): in a scenario the key says that already.
+    The packages' parameter errors carry ``name``, ``value`` and ``problem`` and prefix their message with
+    what they are about ("controller parameter", "strategy parameter"): in a scenario the key says that already.
     """
-    name, value, text = getattr(exc, "name", None), getattr(exc, "value", None), str(exc)
-    if not isinstance(name, str):
+    name, value, problem = getattr(exc, "name", None), getattr(exc, "value", None), getattr(exc, "problem", None)
+    if not isinstance(name, str) or not isinstance(problem, str):
+        text = str(exc)
         return f"{section}: {text}" if text else f"{section}: {type(exc).__name__}"
-    head = f"{name} = {value!r}: "
-    problem = text[text.index(head) + len(head):] if head in text else text
     key = name if name == section or name.startswith((f"{section}.", f"{section}[")) else f"{section}.{name}"
     return f"{key} = {value!r}: {problem}"
 
@@ -674,16 +673,8 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
                                       "empact.case": case["name"]})
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "summary.json").write_text(to_json(result))
+        (out_dir / "summary.json").write_text(json_dumps(result))
     return result
-
-
-def to_json(result: Mapping[str, Any]) -> str:
-    """A batch result as strict JSON text: a non-finite figure (a recovery that never came: ``inf``) is
-    ``null`` (:func:`empact_msgs_py.strict_json.json_safe`)."""
-    from empact_msgs_py.strict_json import dumps as json_dumps
-
-    return json_dumps(result)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -696,7 +687,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     result = run_scenario(args.scenario, out, progress=not args.no_progress, cases=args.case or None,
                           duration_s=duration, bag=Path(args.bag) if args.bag else None)
     if args.json:
-        print(to_json(result))
+        print(json_dumps(result))
         return 0
     print(f"scenario {result['scenario']}: {len(result['cases'])} case(s), written to {out}")
     for name, s in result["cases"].items():

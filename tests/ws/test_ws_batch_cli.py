@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
+from empact_msgs_py.strict_json import dumps as to_json
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, run_case, run_scenario, to_json
+from empact_ws.batch import load_scenario, run_case, run_scenario
 from empact_ws.cli import build_parser, main
 from empact_ws.testing import cli_fails as _fails
 

@@ -20,6 +20,7 @@ class ParameterError(StrategyError, ValueError):
     def __init__(self, name: str, value: Any, problem: str) -> None:
         self.name = name
         self.value = value
+        self.problem = problem
         super().__init__(f"strategy parameter {name} = {value!r}: {problem}")
 
 
