@@ -15,7 +15,7 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import RatioController, SlipController, VelocityController
 from empact_control.estimator import Estimator
 from empact_control.feedforward import TractionCurve
-from empact_control.watchdog import Watchdog, part_status
+from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py.types import (
     STAMP_NS_MAX,
     DiagnosticStatus,
@@ -108,6 +108,6 @@ class ComponentController:
         for k in (self.k1, self.k2, self.k3):
             snap = k.snapshot()
             level, msg = part_status(snap, wd)
-            values = {key: f"{v:.6g}" if isinstance(v, float) else str(v) for key, v in snap.items()}
+            values = {key: diagnostic_text(v) for key, v in snap.items()}
             out.append(DiagnosticStatus(name=k.name, level=level, message=msg, values=values))
         return out

@@ -18,7 +18,7 @@ from typing import Any
 
 from empact_msgs_py.types import DiagnosticLevel
 
-__all__ = ["Watchdog", "part_status"]
+__all__ = ["Watchdog", "diagnostic_text", "part_status"]
 
 
 class Watchdog:
@@ -98,3 +98,8 @@ def part_status(snapshot: Mapping[str, Any], watchdog: Watchdog) -> tuple[Diagno
     if snapshot.get("saturated"):
         mode = "saturated" if mode == "on" else f"{mode}; saturated"
     return DiagnosticLevel.OK, mode
+
+
+def diagnostic_text(value: Any) -> str:
+    """A /diagnostics value as text: a float with 6 significant digits, anything else as ``str``."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value)

@@ -40,7 +40,7 @@ from rclpy.node import Node
 
 from empact_control.config import ControllerConfig
 from empact_control.nodes import parameters
-from empact_control.watchdog import Watchdog, part_status
+from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import SampleSynchronizer, period_ns
 from empact_msgs_py.types import (
@@ -80,10 +80,6 @@ def _parse(cls: type[_M], msg: Any) -> _M:
     if isinstance(msg, (bytes, bytearray, memoryview)):
         return ros.from_cdr(cls, bytes(msg))  # type: ignore[type-var, no-any-return]
     return cls.from_msg(msg)  # type: ignore[attr-defined, no-any-return]
-
-
-def _text(value: Any) -> str:
-    return f"{value:.6g}" if isinstance(value, float) else str(value)
 
 
 class ControllerNode(Node):
@@ -249,14 +245,14 @@ class ControllerNode(Node):
         snap = dict(self.core.snapshot())
         level, mode = self.mode(snap)
         values = {"mode": mode}
-        values.update({k: _text(v) for k, v in self.gains(self.core, self.cfg).items()})
+        values.update({k: diagnostic_text(v) for k, v in self.gains(self.core, self.cfg).items()})
         if "mode" in snap:
             values["switching"] = str(snap.pop("mode"))
-        values.update({k: _text(v) for k, v in snap.items()})
+        values.update({k: diagnostic_text(v) for k, v in snap.items()})
         wd = self.watchdog
         values.update(answered=str(self.answered), watchdog_trips=str(wd.trips),
                       watchdog_periods=str(wd.max_periods), watchdog_recover=str(wd.recover),
-                      stale_after_s=_text(self.stale_after_s))
+                      stale_after_s=diagnostic_text(self.stale_after_s))
         return DiagnosticStatus(name=self.get_name(), level=level, message=mode, values=values)
 
     def _publish_diagnostics(self) -> None:
