@@ -28,8 +28,7 @@ import yaml
 
 from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
 
-__all__ = ["GraphOptions", "GraphResult", "run_graph",
-           "scenario_case"]
+__all__ = ["GraphOptions", "GraphResult", "run_graph", "scenario_case"]
 
 FREE_RUN_STALE_S = 0.1
 """Wall time without a measurement after which a free-running controller node goes safe [s]."""

@@ -145,8 +145,10 @@ class ControllerConfig:
     K2's clamping-rate path; 120 and 160 gave 0.014 and 0.024 % with gain 50, integral 500; with the
     shipped 300, the shift-rate limit and the floor-release fix 0.070 %, against 0.021 % without the guard
     (bursts at launches below 40 rad/s, where the guard is off), while the time above 3 % fell
-    0.20 → 0.16 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's command): a
-    clamping-rate reference up to ~5× the linear K3's, which saturates K2 for a sample or two."""
+    0.20 → 0.16 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's command): at
+    the −50 N·m pulse at r_g 1 K2 goes to +T_max, then −T_max for ~8 ms. Feeding K2 the linear K3 only (guard
+    excluded; measured 2026-12-16) raised that pulse's peak 3.85 → 4.29 % (r_g 2: 2.92 → 3.19 %) while
+    ``shift``'s slip peak fell 4.9 → 2.3 %, so K2 keeps reading the whole command."""
 
     # Designs from the toolkit (thesis §6.1.2): replace the manual loop shapes
     k1_model: str = ""
