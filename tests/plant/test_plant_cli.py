@@ -29,6 +29,9 @@ def test_modes_json_matches_table_b1(capsys: pytest.CaptureFixture[str]) -> None
     for got, want in zip(f, (7.7, 21.0, 24.9, 49.0, 76.8), strict=True):
         assert abs(got / want - 1.0) < 0.10
     assert data["rigid_body_modes"] == 3
+    # each mode names its spring (Figure B.1); this model's 21 Hz mode is the driveshaft's, not the worm's
+    assert data["springs"] == ["belt", "driveshaft", "TC", "worm", "chain"]
+    assert all(abs(sum(share.values()) - 1.0) < 1e-9 for share in data["energy_shares"])
 
 
 def test_static_json_keys_and_figures(capsys: pytest.CaptureFixture[str]) -> None:

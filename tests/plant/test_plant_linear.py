@@ -12,8 +12,11 @@ from empact_plant.linear import (
     RATIOS,
     TABLE_B1,
     OperatingPoint,
+    calibrate_stiffnesses,
     eigenfrequencies,
+    identified_modes,
     linearize,
+    mode_energies,
     modes,
     variator_model,
 )
@@ -28,6 +31,47 @@ def test_table_b1_within_10_percent(name: str) -> None:
     assert len(f) == 5, f
     for got, want in zip(f, TABLE_B1[name], strict=True):
         assert abs(got / want - 1.0) <= 0.10, (name, f)
+
+
+def test_default_calibration_reproduces_the_shipped_stiffnesses() -> None:
+    k = calibrate_stiffnesses(P)
+    shipped = {"k_w": P.compliance.k_w, "k_c": P.compliance.k_c, "k_b": P.compliance.k_bp, "k_tc": P.driveline.k_tc,
+               "k_d": P.driveline.k_d}
+    for name, value in shipped.items():
+        assert k[name] == pytest.approx(value, rel=1e-3), name
+
+
+def test_mode_energies_sum_to_one_and_name_every_spring() -> None:
+    for f, share in mode_energies(P, 1.0):
+        assert 0.0 < f < 100.0
+        assert set(share) == {"worm", "chain", "TC", "driveshaft", "primary thrust bearing",
+                              "secondary thrust bearing", "belt"}
+        assert sum(share.values()) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_identity_calibration_puts_each_spring_on_its_table_b1_mode() -> None:
+    """``by_identity`` fits each Table B.1 mode with the model's mode of the same spring (App. B.4)."""
+    from dataclasses import replace
+
+    k = calibrate_stiffnesses(P, by_identity=True)
+    q = replace(P, compliance=replace(P.compliance, k_w=k["k_w"], k_c=k["k_c"], k_bp=k["k_b"], k_bs=k["k_b"]),
+                driveline=replace(P.driveline, k_tc=k["k_tc"], k_d=k["k_d"]))
+    for name, r_g in RATIOS.items():
+        for got, want in zip(identified_modes(q, r_g), TABLE_B1[name], strict=True):
+            assert abs(got / want - 1.0) <= 0.03, (name, got, want)
+    assert k["k_w"] < 0.25 * P.compliance.k_w  # the worm is far softer once its mode is the 21 Hz one
+
+
+@pytest.mark.xfail(strict=True, reason="the shipped stiffnesses (fitted to the sorted frequencies) put the worm on the "
+                   "48.9 Hz mode and the driveshaft on the 21.1 Hz one, the other way round from App. B.4 (Fig. B.1); "
+                   "the identity-correct fit (calibrate_stiffnesses(by_identity=True): k_w 0.753 N·m/rad) twists the "
+                   "worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting, and `shift` runs away "
+                   "with K1-K3 retuned on it")
+def test_worm_and_driveshaft_modes_are_those_of_app_b4() -> None:
+    for name, r_g in RATIOS.items():
+        f = identified_modes(P, r_g)
+        assert abs(f[1] / TABLE_B1[name][1] - 1.0) <= 0.10, (name, f)  # mode 2: the worm, 21 Hz
+        assert abs(f[3] / TABLE_B1[name][3] - 1.0) <= 0.10, (name, f)  # mode 4: the driveshaft, 49 Hz
 
 
 def test_mode1_falls_from_low_to_od() -> None:

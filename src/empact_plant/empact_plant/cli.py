@@ -16,9 +16,11 @@ from empact_plant.errors import ParameterError
 
 __all__ = ["parse_ratio", "register"]
 
-_MODES_HELP = """Undamped eigenfrequencies below 100 Hz of the linear model (App. B.4, Table B.1), at c_br = 0.
-JSON keys: frequencies_hz (ascending list [Hz], rigid-body modes excluded), r_g (ratio used),
-rigid_body_modes (count of modes below 0.05 Hz; 3 expected), config (parameter set)."""
+_MODES_HELP = """Undamped eigenfrequencies below 100 Hz of the linear model (App. B.4, Table B.1), at c_br = 0,
+each with the spring holding most of its potential energy (Figure B.1).
+JSON keys: frequencies_hz (ascending list [Hz], rigid-body modes excluded), springs (per mode: the spring
+with the largest share of the mode's potential energy), energy_shares (per mode: {spring: share [-]}),
+r_g (ratio used), rigid_body_modes (count of modes below 0.05 Hz; 3 expected), config (parameter set)."""
 
 _STATIC_HELP = """Steady state at a secondary servo torque (friction-free statics, App. B.1-B.3).
 JSON keys: F_p_N, F_s_N (clamping forces [N], eq. 3.22-3.23), kappa (thrust ratio F_p/F_s [-], eq. B.1),
@@ -55,7 +57,7 @@ def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> int:
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from empact_plant.linear import eigenfrequencies, modes
+    from empact_plant.linear import eigenfrequencies, mode_energies
     from empact_plant.params import load_params
 
     p = load_params(args.config)
@@ -63,10 +65,15 @@ def _modes(args: argparse.Namespace) -> int:
     g = p.geometry
     if not g.r_g_min <= r_g <= g.r_g_max:
         raise ParameterError("--ratio", r_g, f"must lie within [{g.r_g_min}, {g.r_g_max}]")
-    f = modes(p, r_g)
+    found = mode_energies(p, r_g)
+    f = [v for v, _ in found]
+    springs = [max(share, key=lambda n: share[n]) for _, share in found]
     rigid = int(sum(1 for v in eigenfrequencies(p, r_g) if v < 0.05))
-    data = {"config": p.name, "r_g": r_g, "frequencies_hz": f, "rigid_body_modes": rigid}
-    text = f"{p.name} at r_g = {r_g}: " + ", ".join(f"{v:.1f}" for v in f) + f" Hz ({rigid} rigid-body modes)"
+    data = {"config": p.name, "r_g": r_g, "frequencies_hz": f, "springs": springs,
+            "energy_shares": [share for _, share in found], "rigid_body_modes": rigid}
+    listed = ", ".join(f"{v:.1f} ({name} {100.0 * share[name]:.0f} %)"
+                       for (v, share), name in zip(found, springs, strict=True))
+    text = f"{p.name} at r_g = {r_g}: {listed} Hz ({rigid} rigid-body modes)"
     return _emit(args, data, text)
 
 

@@ -38,6 +38,7 @@ from empact_plant.traction import traction_slope
 
 __all__ = [
     "INPUTS",
+    "MODE_SPRINGS",
     "OUTPUTS",
     "RATIOS",
     "VARIATOR_INPUTS",
@@ -48,7 +49,9 @@ __all__ = [
     "belt_gradient",
     "calibrate_stiffnesses",
     "eigenfrequencies",
+    "identified_modes",
     "linearize",
+    "mode_energies",
     "modes",
     "sheave_positions",
     "variator_model",
@@ -381,11 +384,68 @@ TABLE_B1 = {"LOW": (8.7, 21.1, 25.0, 48.9, 77.5), "MED": (7.7, 21.0, 24.9, 49.0,
 """Table B.1: undamped eigenfrequencies [Hz] at LOW, MED and OD."""
 
 
-def calibrate_stiffnesses(p: PlantParams) -> dict[str, float]:
+MODE_SPRINGS: tuple[tuple[str, ...], ...] = (
+    ("primary thrust bearing", "secondary thrust bearing", "belt"), ("worm",), ("TC",), ("driveshaft",), ("chain",))
+"""The spring(s) each mode of Table B.1 lives in (App. B.4 and Figure B.1): #1 chain + thrust bearings + belt
+(the chain's share is below the bearings' and the belt's), #2 the primary worm, #3 the TC (drive motor, TC,
+primary shaft), #4 the driveshaft (secondary shaft, driveshaft, load motor), #5 the secondary chain."""
+
+
+def mode_energies(p: PlantParams, r_g: float, *, f_max: float = 100.0,
+                  f_rigid: float = 0.05) -> list[tuple[float, dict[str, float]]]:
+    """Elastic undamped modes below ``f_max`` [Hz] with the share of potential energy in each spring.
+
+    Per mode (frequency, {spring name: E_spring / E_total}), the belt spring named ``belt``: what Figure B.1
+    shows at r_g = 1. Conditions as :func:`eigenfrequencies`.
+    """
+    x_p, x_s = sheave_positions(p, r_g, 0.2 * p.actuation.r_s, 0.0, 150.0)
+    M, K, _, _ = _matrices(p, x_p, x_s, 0.0, 150.0)
+    w2, V = sla.eigh(K, M)
+    out = []
+    for i, lam in enumerate(w2):
+        f = math.sqrt(max(float(lam), 0.0)) / (2.0 * math.pi)
+        if not f_rigid < f < f_max:
+            continue
+        v = V[:, i]
+        total = float(v @ K @ v)
+        share = {s.name: s.k * float(s.row @ v) ** 2 / total for s in act.springs(p)}
+        share["belt"] = max(0.0, 1.0 - sum(share.values()))
+        out.append((f, share))
+    return out
+
+
+def identified_modes(p: PlantParams, r_g: float) -> list[float]:
+    """The model's frequencies [Hz] of the five modes of Table B.1, each the mode with the largest energy share
+    in that mode's spring(s) (:data:`MODE_SPRINGS`); NaN where no mode below 100 Hz is left to match."""
+    modes_ = mode_energies(p, r_g)
+    taken: set[int] = set()
+    out = []
+    for springs_ in MODE_SPRINGS:
+        free = [(sum(sh.get(n, 0.0) for n in springs_), j) for j, (_, sh) in enumerate(modes_) if j not in taken]
+        if not free:
+            out.append(math.nan)
+            continue
+        _, j = max(free)
+        taken.add(j)
+        out.append(modes_[j][0])
+    return out
+
+
+def calibrate_stiffnesses(p: PlantParams, *, by_identity: bool = False) -> dict[str, float]:
     """Least-squares fit of k_w, k_c, k_b (= k_bp = k_bs), k_tc, k_d to Table B.1 (log frequencies).
 
-    Mode 1 pins the thrust bearings (with the belt), mode 2 the worm, mode 3 the TC, mode 4 the
-    driveshaft, mode 5 the chain. Returns the fitted values; the parameter files hold the result.
+    Mode 1 is meant to pin the thrust bearings (with the belt), mode 2 the worm, mode 3 the TC, mode 4 the
+    driveshaft, mode 5 the chain. The default matches the model's five lowest frequencies to the table in
+    order, which is what the parameter files hold: from their starting point that fit lands on a 48.9 Hz
+    worm and a 21.1 Hz driveshaft, the other way round from App. B.4 (:func:`identified_modes` shows it).
+    ``by_identity`` matches each table mode to the model's mode of the same spring instead; on rig-p2 it
+    gives k_w 0.753 N·m/rad and k_d 80 400 N·m/rad (k_c 2690, k_b 1.251e9, k_tc 1203). That worm twists
+    under the up-shift's worm torque (≤ 1.5 N·m: ≈ 2 rad at the servo), so the static reconstruction of
+    eq. 4.2 (rigid springs) is off: in the first 0.8 s of ``shift`` |ν̂ − ν| reaches 1.27 % (0.48 % with the
+    shipped stiffnesses; the thesis states ±0.2 % and a sheave-position error < 2e-5 m at T_mp 10 N·m), and
+    the run with K1–K3 retuned on those stiffnesses (``empact control tune``: ratio / velocity / slip
+    crossovers 9.2 / 20.4 / 9.1 Hz at LOW, 10.8 / 19.4 / 7.9 Hz at OD, single crossings) runs away (slip
+    51 % after 3 s). Returns the fitted values.
     """
 
     def with_k(x: Array) -> PlantParams:
@@ -393,17 +453,23 @@ def calibrate_stiffnesses(p: PlantParams) -> dict[str, float]:
         return replace(p, compliance=replace(p.compliance, k_w=k_w, k_c=k_c, k_bp=k_b, k_bs=k_b),
                        driveline=replace(p.driveline, k_tc=k_tc, k_d=k_d))
 
+    def frequencies(q: PlantParams, r_g: float) -> list[float]:
+        if by_identity:
+            return [v if math.isfinite(v) else 1e3 for v in identified_modes(q, r_g)]
+        f = modes(q, r_g)[:5]
+        return f + [1e3] * (5 - len(f))
+
     def residual(x: Array) -> Array:
         q = with_k(x)
         out: list[float] = []
         for name, table in TABLE_B1.items():
-            f = modes(q, RATIOS[name])[:5]
-            f = f + [1e3] * (5 - len(f))
-            out.extend(math.log(a / b) for a, b in zip(f, table, strict=True))
+            out.extend(math.log(a / b) for a, b in zip(frequencies(q, RATIOS[name]), table, strict=True))
         return np.array(out)
 
     c, d = p.compliance, p.driveline
     x0 = np.log([c.k_w, c.k_c, c.k_bp, d.k_tc, d.k_d])
+    if by_identity:  # start in the identity-correct basin: the worm's and the driveshaft's frequencies swapped
+        x0 += np.log([(21.0 / 48.9) ** 2, 1.0, 1.0, 1.0, (49.0 / 21.1) ** 2])
     fit = optimize.least_squares(residual, x0, x_scale=1.0)
     k_w, k_c, k_b, k_tc, k_d = (float(v) for v in np.exp(fit.x))
     return {"k_w": k_w, "k_c": k_c, "k_b": k_b, "k_tc": k_tc, "k_d": k_d}

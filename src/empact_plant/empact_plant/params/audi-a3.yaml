@@ -72,7 +72,7 @@ inertia:
   m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
 
 compliance:
-  k_w: {value: 4.215, unit: N m/rad, source: "derived: Table B.1 mode 2 (worm, 21.0 Hz) pins it; servo-side torsion of worm shaft + coupling (least squares over LOW/MED/OD with the other four stiffnesses)"}
+  k_w: {value: 4.215, unit: N m/rad, source: "derived: least squares of the five lowest frequencies over LOW/MED/OD to Table B.1 with the other four stiffnesses (linear.calibrate_stiffnesses); servo-side torsion of worm shaft + coupling. This fit puts the worm on the 48.9 Hz mode (Table B.1 #4), not on #2 (21.0 Hz) as App. B.4 says; the identity-correct fit (by_identity=True) gives 0.753, which twists the worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting (tests/plant/test_plant_linear.py, strict xfail)"}
   k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
   k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
   k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}

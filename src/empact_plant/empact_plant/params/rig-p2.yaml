@@ -68,7 +68,7 @@ inertia:
   m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
 
 compliance:
-  k_w: {value: 4.215, unit: N m/rad, source: "derived: Table B.1 mode 2 (worm, 21.0 Hz) pins it; servo-side torsion of worm shaft + coupling (least squares over LOW/MED/OD with the other four stiffnesses)"}
+  k_w: {value: 4.215, unit: N m/rad, source: "derived: least squares of the five lowest frequencies over LOW/MED/OD to Table B.1 with the other four stiffnesses (linear.calibrate_stiffnesses); servo-side torsion of worm shaft + coupling. This fit puts the worm on the 48.9 Hz mode (Table B.1 #4), not on #2 (21.0 Hz) as App. B.4 says; the identity-correct fit (by_identity=True) gives 0.753, which twists the worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting (tests/plant/test_plant_linear.py, strict xfail)"}
   k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
   k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
   k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
@@ -98,7 +98,7 @@ driveline:
   k_tc: {value: 1218.9, unit: N m/rad, source: "derived: Table B.1 mode 3 (drive motor - TC - primary, 24.9 Hz) pins it; a typical lock-up isolator"}
   c_tc: {value: 1.5, unit: N m s/rad, source: "assumed: ~10 % damping of the 25 Hz mode (thesis derives c_tc from the TC characteristics, not stated)"}
   i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: CK2 final drive (reduction gear x differential) 5.5:1, as a speed ratio (eq. 2.7)"}
-  k_d: {value: 14897.0, unit: N m/rad, source: "derived: Table B.1 mode 4 (secondary - driveshaft - load motor, 49.0 Hz) pins it (with r_GB = 3.15)"}
+  k_d: {value: 14897.0, unit: N m/rad, source: "derived: with k_w by the same fit (r_GB = 3.15); it puts the driveshaft on the 21.1 Hz mode (Table B.1 #2), not on #4 (49.0 Hz, secondary - driveshaft - load motor) as App. B.4 says; the identity-correct fit gives 80 417"}
   c_d: {value: 10.0, unit: N m s/rad, source: "assumed: ~5 % damping of the 49 Hz driveshaft mode"}
   r_GB: {value: 3.15, unit: "-", source: "thesis: §A.2, Nissan Primera gearbox in 5th gear; derived: the 90 N m load of §3.5 in OD would exceed the belt capacity at F_s = 20 kN in 3rd gear (5.36: 88 N m at the secondary; B.1 gives 260 N m input in OD only at 30 kN), so §3.5 ran in 5th gear"}
   S1_speed: {value: [0.0, 292.13, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m up to ~2900 rpm (derived: 78 kW / 267 N m = 292 rad/s = 2790 rpm, where the stated figures meet), 78 kW to 5000 rpm"}
