@@ -40,7 +40,7 @@ def test_k1_alone_is_stable(figures: dict[str, Any]) -> None:
 
 
 def test_slip_first_crossover_is_faster_than_before(figures: dict[str, Any]) -> None:
-    """The slip loop's first crossover (measured 8.3 / 8.3 / 4.8 Hz) with ≥ 30° / 6 dB margins; MED (r_g 1) is in
+    """The slip loop's first crossover (measured 8.3 / 8.2 / 4.8 Hz) with ≥ 30° / 6 dB margins; MED (r_g 1) is in
     the 8–10 Hz band since its own schedule row (``schedule_med``; 6.7 Hz interpolated from the 0.5 and 1.1 rows)."""
     assert figures["LOW"]["slip"]["first_crossover_hz"] >= 7.0
     assert 8.0 <= figures["MED"]["slip"]["first_crossover_hz"] <= 10.0
@@ -65,17 +65,19 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
         f = loop_figures(params, cfg, r_g, nu=nu)
         assert f["stable_K1"], r_g
         assert f["stable_all"], r_g
-        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 34.7° (r_g 1.1)
+        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 31.3° (r_g 1.1)
         assert f["slip"]["gain_margin_db"] >= 6.0, r_g
 
 
-@pytest.mark.xfail(strict=True, reason="slip crossovers 23.1 / 8.3 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
-                   "8.3 Hz but |L| comes back above 0 dB at the 23 Hz drive-line modes; at OD 8 Hz needs the OD row at "
-                   "1.6 from 0.8 % on, where a 26-30 Hz resonance crosses 0 dB too and leaves PM 16° (1.0: 6.1 Hz, "
-                   "PM 51°, but FTP72's time above 10 % slip rose from 0.030 to 0.056 %; 0.7 kept). The slip plant "
-                   "falls from the 7-8 Hz secondary-actuation mode (Table B.1 #1) into an anti-resonance at 12 Hz, "
-                   "so |P22| drops 13 dB from 8 to 10 Hz at OD; k2_clamping_compliance 3 with the OD row at 2.4 "
-                   "reaches 8.1 Hz with PM 27.5° (linear only, `empact control loops --plot` shows it)")
+@pytest.mark.xfail(strict=True, reason="slip crossovers 23.2 / 8.2 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
+                   "8.3 Hz but |L| comes back above 0 dB at 16.5-23.2 Hz (the 21 Hz driveshaft and 25 Hz TC modes; "
+                   "this model's 21 Hz mode is the driveshaft's, App. B.4 names it the worm's: "
+                   "tests/plant/test_plant_linear.py); at OD, with the TC damping derived from its characteristic, "
+                   "8 Hz takes the OD row at 1.6 from 0.8 % on: first crossover 8.06 Hz with PM 41°, but |L| > 1 "
+                   "again at 17.6-23.5 Hz and PM 27° at r_g 1.2-1.35 (0.7 kept: 4.8 Hz, PM 53°). The slip plant "
+                   "falls from the 7-8 Hz secondary-actuation mode (Table B.1 #1) into an anti-resonance at 12 Hz "
+                   "(the drive line locked by the belt, App. B.4's 11 Hz pair), so |P22| drops 13 dB from 8 to "
+                   "10 Hz at OD (`empact control loops --plot` shows it)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 
@@ -103,7 +105,7 @@ def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
 def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
     """``crossings_hz`` lists every 0 dB crossing, ascending, from the first to the highest (``bandwidth_hz``):
     at OD the ratio loop's |L| dips below 1 between 4.9 and 6.6 Hz, at LOW the slip loop's comes back above 1
-    at the 16-23 Hz drive-line modes (measured: 4.92 / 6.62 / 10.49 and 8.27 / 16.24 / 23.06 Hz)."""
+    at the 16-23 Hz drive-line modes (measured: 4.92 / 6.63 / 10.46 and 8.26 / 16.45 / 23.16 Hz)."""
     for r in ("LOW", "MED", "OD"):
         for loop in ("ratio", "velocity", "slip"):
             f = figures[r][loop]
@@ -123,7 +125,7 @@ def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixt
     assert main(["control", "loops", "--plot", str(path)]) == 0
     out = capsys.readouterr().out
     assert f"Bode plot of the open loops: {path}" in out
-    assert "(0 dB at 8.27, 16.24, 23.06 Hz)" in out  # LOW's slip loop, every crossing named
+    assert "(0 dB at 8.26, 16.45, 23.16 Hz)" in out  # LOW's slip loop, every crossing named
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(data) > 50_000  # six panels with three curves each (measured ≈ 190 kB)

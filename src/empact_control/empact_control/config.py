@@ -37,7 +37,13 @@ SCHEDULE_ROWS = ("schedule_low", "schedule_med", "schedule_med_curve", "schedule
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Controller parameters (SI units)."""
+    """Controller parameters (SI units).
+
+    The run figures in these docstrings were measured on the plant of their date. The last plant change
+    after them is the TC damping (``driveline.c_tc`` 1.5 → 5.6 N·m·s/rad, derived from the TC characteristic,
+    2026-12-16 evening): it moved the loop figures by < 0.2 Hz and < 5°, lowered ``shift``'s slip peak
+    4.9 → 3.8 % and the −100 N·m peak at r_g 0.5 9.1 → 7.7 %; the figures quoted with "c_tc 5.6" were re-run
+    with it, the comparisons between variants of a parameter were not."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -167,10 +173,11 @@ class ControllerConfig:
     the §6.2 schedule). The slip dynamics are inversely proportional to ω_p (App. B.2: d ν/dt carries
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
-    FTP72 (``empact batch ftp72``, ground truth over ω_p > 30 rad/s; 2026-12-16), off / 100 / 150: |ν| > 10 %
-    for 0.070 / 0.019 / 0.018 % of the time, > 3 % for 0.16 / 0.11 / 0.11 %, largest |ν| 191 / 26 / 24 %, rms
-    slip error 0.014 / 0.0034 / 0.0032. 150 leaves the rig experiments (150–200 rad/s) and the loop figures
-    (at 200 rad/s) as they were."""
+    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-16, with the TC damping c_tc 5.6 N·m·s/rad), off / 150:
+    |ν| > 10 % for 0.018 / 0.018 % of the time, > 3 % for 0.11 / 0.13 %, largest |ν| 123 % (the launch at
+    551.9 s) / 20.5 % (with c_tc 1.5, off / 100 / 150: > 10 % for 0.070 / 0.019 / 0.018 %, largest 191 / 26 /
+    24 %). 150 leaves the rig
+    experiments (150–200 rad/s) and the loop figures (at 200 rad/s) as they were."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 1.1, 2.0)
@@ -181,20 +188,27 @@ class ControllerConfig:
     the ratios)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (4.217, 1.7783, 1.0, 0.5623, 0.2371)
+    schedule_low: tuple[float, ...] = (4.217, 1.7783, 1.0, 0.3936, 0.2371)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
-    ``k3_gain`` at each point)."""
-    schedule_med: tuple[float, ...] = (3.6166, 1.5251, 0.6994, 0.6009, 0.5278)
+    ``k3_gain`` at each point; the 1.2 % entry 0.7 × the rule's 0.5623, as in ``schedule_med``: with the TC
+    damping derived from its characteristic (c_tc 5.6 instead of 1.5 N·m·s/rad) the slip loop between the
+    LOW and MED rows kept 26-27° at r_g 0.6-0.7 (ν_ref 1.6-1.4 %); with 0.7 × it keeps ≥ 35° from 0.5 to
+    0.9, first crossover 7.7-8.5 Hz, ``empact control loops --ratios 0.55 0.6 0.7``)."""
+    schedule_med: tuple[float, ...] = (3.6166, 1.5251, 0.6994, 0.4206, 0.5278)
     """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: 1.35 × what the LOW and 1.1 rows
     interpolate to at r_g 1. The traction peak at r_g 1 (1.29 %) leaves more room than at 1.1 (0.95 %):
     slip crossover 6.7 → 8.3 Hz at r_g 1 with PM 52° / GM 10.8 dB, ≥ 31° / 9 dB from 0.7 to 1.3
     (``empact control loops --ratios``); ``disturbance`` at r_g 1: back within 0.5 % of ν_ref 0.34 → 0.23 s
     after the −50 N·m pulse and 0.34 → 0.21 s after the step, ``shift`` slip peak 6.4 → 7.4 %, FTP72's
     slip and servo power unchanged (|ν| > 3 % for 0.21 % of the driving time, mean P_ms 28.9 W). The tune
-    rule's 1.0 at 0.8 % leaves 24° at r_g 0.7, between this row and LOW's)."""
-    schedule_med_curve: tuple[float, ...] = (2.3714, 1.0, 0.4217, 0.4217, 0.4217)
+    rule's 1.0 at 0.8 % leaves 24° at r_g 0.7, between this row and LOW's. The 1.2 % entry is 0.7 × that
+    rule's, for the same reason as ``schedule_low``'s)."""
+    schedule_med_curve: tuple[float, ...] = (2.3714, 1.0, 0.38, 0.38, 0.38)
     """g_K3 at the MED traction curve's ratio r_g 1.1 over ``schedule_slip`` [-] (derived: ``empact control
-    tune``; the 0.95 % traction peak there admits 0.42 from 0.8 % on)."""
+    tune``; the 0.95 % traction peak there admitted 0.42 from 0.8 % on. With the TC damping derived from its
+    characteristic (c_tc 5.6 N·m·s/rad) 0.42 leaves PM 26° at r_g 1.1, 0.38 leaves 31.3° (0.35: 36°; first
+    crossover 6.6 Hz); FTP72, which runs at r_g 1.1–1.84, keeps |ν| > 10 % for 0.018 % of the driving
+    time with either)."""
     schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.7, 0.7, 0.7)
     """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
     gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only). Measured on

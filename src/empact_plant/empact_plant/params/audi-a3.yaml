@@ -100,7 +100,7 @@ driveline:
   J_s: {value: 0.04, unit: kg m^2, source: "assumed: as rig-p2 (same CVT: secondary pulley, FDR, differential)"}
   J_l: {value: 135.5, unit: kg m^2, source: "derived: 1360 kg x 0.31^2 m^2 (vehicle mass at the wheel radius, §A.3) + 4 wheels x 1.2 kg m^2 (assumed)"}
   k_tc: {value: 1218.9, unit: N m/rad, source: "derived: as rig-p2 (same TC; Table B.1 mode 3)"}
-  c_tc: {value: 1.5, unit: N m s/rad, source: "assumed: as rig-p2"}
+  c_tc: {value: 5.6, unit: N m s/rad, source: "derived: as rig-p2 (same TC and characteristic)"}
   i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: as rig-p2 (CK2 final drive 5.5:1)"}
   k_d: {value: 12000.0, unit: N m/rad, source: "assumed: two half shafts + tyre torsional compliance at the differential (typical 2-litre front-wheel drive)"}
   c_d: {value: 40.0, unit: N m s/rad, source: "assumed: tyre damping, ~10 % on the shuffle mode"}

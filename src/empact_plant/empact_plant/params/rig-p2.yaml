@@ -96,7 +96,7 @@ driveline:
   J_s: {value: 0.04, unit: kg m^2, source: "assumed: secondary pulley + fixed sun (0.03) + FDR/locked differential reflected (0.1 kg m^2 x i_FDR^2)"}
   J_l: {value: 0.26, unit: kg m^2, source: "assumed: load motor rotor as the drive motor + torque sensor and GB output shaft"}
   k_tc: {value: 1218.9, unit: N m/rad, source: "derived: Table B.1 mode 3 (drive motor - TC - primary, 24.9 Hz) pins it; a typical lock-up isolator"}
-  c_tc: {value: 1.5, unit: N m s/rad, source: "assumed: ~10 % damping of the 25 Hz mode (thesis derives c_tc from the TC characteristics, not stated)"}
+  c_tc: {value: 5.6, unit: N m s/rad, source: "derived: §3.1.1, from the TC characteristic for small perturbations around lock-up: T = tc_b(r) omega_imp^2 with tc_b falling from 2.8e-3 at r 0.9 to 0 at r 1, so dT/d omega_tur = 0.028 omega_imp = 5.6 N m s/rad at the 200 rad/s of the §6.3-6.4 rig runs (36 % damping of the 24.9 Hz mode)"}
   i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: CK2 final drive (reduction gear x differential) 5.5:1, as a speed ratio (eq. 2.7)"}
   k_d: {value: 14897.0, unit: N m/rad, source: "derived: with k_w by the same fit (r_GB = 3.15); it puts the driveshaft on the 21.1 Hz mode (Table B.1 #2), not on #4 (49.0 Hz, secondary - driveshaft - load motor) as App. B.4 says; the identity-correct fit gives 80 417"}
   c_d: {value: 10.0, unit: N m s/rad, source: "assumed: ~5 % damping of the 49 Hz driveshaft mode"}
