@@ -445,7 +445,9 @@ def calibrate_stiffnesses(p: PlantParams, *, by_identity: bool = False) -> dict[
     shipped stiffnesses; the thesis states ±0.2 % and a sheave-position error < 2e-5 m at T_mp 10 N·m), and
     the run with K1–K3 retuned on those stiffnesses (``empact control tune``: ratio / velocity / slip
     crossovers 9.2 / 20.4 / 9.1 Hz at LOW, 10.8 / 19.4 / 7.9 Hz at OD, single crossings) runs away (slip
-    51 % after 3 s). Returns the fitted values.
+    51 % after 3 s) — also with the slip estimate corrected by the twist T_mp / k_w, so it is K1 on the
+    friction-loaded soft worm: with K1's gain at 0.15–0.18 instead of the tune's 0.219 the first 4 s of
+    ``shift`` stay bounded, max |e_θmp| 1.4–1.7 rad (the row asks < 1). Returns the fitted values.
     """
 
     def with_k(x: Array) -> PlantParams:
