@@ -214,10 +214,18 @@ def eigenfrequencies(p: PlantParams, r_g: float, *, T_ms: float = 0.2, omega_p: 
 
     The belt spring is taken at F_s = T_ms r_s with no belt torque and ω_p (the §3.5 conditions).
     """
+    w2, _, _ = _undamped(p, r_g, T_ms=T_ms, omega_p=omega_p)
+    return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * math.pi)
+
+
+def _undamped(p: PlantParams, r_g: float, *, T_ms: float = 0.2, omega_p: float = 150.0) -> tuple[Array, Array, Array]:
+    """(ω² ascending, mode shapes as columns, K) of the undamped model at c_br = 0 (the belt spring at
+    F_s = T_ms r_s with no belt torque, the §3.5 conditions): what :func:`eigenfrequencies` and
+    :func:`mode_energies` read."""
     x_p, x_s = sheave_positions(p, r_g, T_ms * p.actuation.r_s, 0.0, omega_p)
     M, K, _, _ = _matrices(p, x_p, x_s, 0.0, omega_p)
-    w2 = sla.eigh(K, M, eigvals_only=True)
-    return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * math.pi)
+    w2, V = sla.eigh(K, M)
+    return w2, V, K
 
 
 def modes(p: PlantParams, r_g: float, *, f_max: float = 100.0, f_rigid: float = 0.05) -> list[float]:
@@ -398,9 +406,7 @@ def mode_energies(p: PlantParams, r_g: float, *, f_max: float = 100.0,
     Per mode (frequency, {spring name: E_spring / E_total}), the belt spring named ``belt``: what Figure B.1
     shows at r_g = 1. Conditions as :func:`eigenfrequencies`.
     """
-    x_p, x_s = sheave_positions(p, r_g, 0.2 * p.actuation.r_s, 0.0, 150.0)
-    M, K, _, _ = _matrices(p, x_p, x_s, 0.0, 150.0)
-    w2, V = sla.eigh(K, M)
+    w2, V, K = _undamped(p, r_g)
     out = []
     for i, lam in enumerate(w2):
         f = math.sqrt(max(float(lam), 0.0)) / (2.0 * math.pi)
