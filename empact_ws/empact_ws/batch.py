@@ -40,6 +40,7 @@ __all__ = [
     "register",
     "run_case",
     "run_scenario",
+    "shipped_scenarios",
     "summarize",
 ]
 
@@ -78,10 +79,14 @@ def scenario_path(name: str) -> Path:
         return p
     shipped = resources.files("empact_ws").joinpath("scenarios", f"{name}.yaml")
     if not shipped.is_file():
-        known = sorted(q.name[:-5] for q in resources.files("empact_ws").joinpath("scenarios").iterdir()
-                       if q.name.endswith(".yaml"))
-        raise ScenarioError(f"scenario {name!r}: unknown; shipped scenarios: {known}")
+        raise ScenarioError(f"scenario {name!r}: unknown; shipped scenarios: {shipped_scenarios()}")
     return Path(str(shipped))
+
+
+def shipped_scenarios() -> list[str]:
+    """The names of the scenarios shipped in ``empact_ws/scenarios``, sorted."""
+    folder = resources.files("empact_ws").joinpath("scenarios")
+    return sorted(q.name.removesuffix(".yaml") for q in folder.iterdir() if q.name.endswith(".yaml"))
 
 
 _SECTIONS = ("initial", "source", "controller")

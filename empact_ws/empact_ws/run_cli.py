@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -75,15 +74,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _scenario_names() -> list[str]:
-    """The scenarios shipped in ``empact_ws/scenarios``."""
-    folder = resources.files("empact_ws").joinpath("scenarios")
-    return sorted(q.name.removesuffix(".yaml") for q in folder.iterdir() if q.name.endswith(".yaml"))
-
-
 def register(subparsers: Any) -> None:
     """Add ``run``."""
     from empact_plant.params import PARAMETER_SETS
+    from empact_ws.batch import shipped_scenarios
 
     p = subparsers.add_parser(
         "run", help="run a scenario through the ROS graph and record a bag",
@@ -92,7 +86,7 @@ def register(subparsers: Any) -> None:
         "free-run at 1 kHz wall clock; record every topic to a rosbag2/MCAP bag. Ctrl-C stops cleanly and "
         "leaves a valid bag. A rig-script scenario is then read back from the bag and summarized as "
         "`empact batch` summarizes it: summary.json and <case>.png in --out.",
-        epilog=f"Scenarios: the names shipped in empact_ws/scenarios ({', '.join(_scenario_names())}) or a YAML "
+        epilog=f"Scenarios: the names shipped in empact_ws/scenarios ({', '.join(shipped_scenarios())}) or a YAML "
         "file of the same format. Drive cycles (source.kind drive-cycle) get no summary here: "
         "empact analyze BAG [--report DIR]. The open-loop validation run of §3.5 commands the servo torques "
         "directly, without K1-K3, so it runs on the plant core: empact plant validate.")
