@@ -369,17 +369,31 @@ def _loop_gain_at(params: Any, cfg: ControllerConfig, loop: str, r_g: float, nu:
 def _best_slip_gain(params: Any, c: ControllerConfig, r_g: float, nu: float, target_hz: float,
                     min_pm_deg: float, min_gm_db: float = 6.0) -> float:
     """Largest K3 gain factor with a stable loop, PM ≥ ``min_pm_deg`` and GM ≥ ``min_gm_db`` at every
-    crossing, and its first (slip-loop) crossover ≤ ``target_hz``; a further crossing at the 20–30 Hz
-    drive-line resonance is allowed when it keeps those margins."""
-    best = math.nan
-    for factor in np.geomspace(1e-2, 1e3, 41):
-        cc = dataclasses.replace(c, k3_gain=c.k3_gain * float(factor))
+    crossing, and its first (slip-loop) crossover ≤ ``target_hz``; a further crossing at a drive-line
+    resonance is allowed when it keeps those margins. A 41-point logarithmic grid over 1e-2…1e3, then
+    eight bisections (in log) between the largest admissible point and the next one up (to ≈ 0.1 %)."""
+
+    def admissible(factor: float) -> bool:
+        cc = dataclasses.replace(c, k3_gain=c.k3_gain * factor)
         s = loop_figures(params, cc, r_g, nu=nu)["slip"]
-        ok = (s["stable"] and s["phase_margin_deg"] >= min_pm_deg and s["gain_margin_db"] >= min_gm_db
-              and math.isfinite(s["first_crossover_hz"]) and s["first_crossover_hz"] <= target_hz)
-        if ok:
-            best = float(factor)
-    return best
+        return bool(s["stable"] and s["phase_margin_deg"] >= min_pm_deg and s["gain_margin_db"] >= min_gm_db
+                    and math.isfinite(s["first_crossover_hz"]) and s["first_crossover_hz"] <= target_hz)
+
+    grid = np.geomspace(1e-2, 1e3, 41)
+    ok = [i for i, factor in enumerate(grid) if admissible(float(factor))]
+    if not ok:
+        return math.nan
+    lo = math.log(float(grid[ok[-1]]))
+    if ok[-1] + 1 == grid.size:
+        return math.exp(lo)
+    hi = math.log(float(grid[ok[-1] + 1]))
+    for _ in range(8):
+        mid = 0.5 * (lo + hi)
+        if admissible(math.exp(mid)):
+            lo = mid
+        else:
+            hi = mid
+    return math.exp(lo)
 
 
 def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_hz: float = 20.0,
@@ -389,7 +403,7 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
     K1 and K2: scaled by 1 / |L(f_target)| so that |L| = 1 at 9 Hz and 20 Hz (on the plant, resp. the
     equivalent plant with K1 closed). K3 (on the equivalent plant with K1 and K2 closed) and every entry
     of the schedule: the largest gain whose loop is stable with a phase margin ≥ ``min_pm_deg`` and a
-    crossover ≤ ``slip_hz`` (a 41-point logarithmic search over 1e-2…1e3), so the thesis' fixed K3 structure is kept
+    crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`), so the thesis' fixed K3 structure is kept
     and the margin, not the bandwidth, gives way where the plant does not allow both. The nominal point
     is MED at the slip reference 0.8 % (the §6 design point r_g = 1, ν = 1 % lies beyond this plant's
     MED traction peak, where the slip plant is open-loop unstable).
