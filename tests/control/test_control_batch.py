@@ -55,14 +55,20 @@ def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
     assert ph["time_back_0p5pct_s"] <= 0.5
 
 
-def test_pulse_50_peak_above_4pct_without_the_slip_guard() -> None:
-    """The linear K3 alone misses the row: the guard is what meets it (measured 5.1 % without)."""
-    c = copy.deepcopy(load_scenario("disturbance")["cases"][1])
-    c["duration_s"] = 0.8
-    c["source"]["load"] = [{"t": 0.5, "duration": 0.1, "T": -50.0, "label": "pulse-50"}]
-    c["controller"] = {**(c.get("controller") or {}), "slip_guard_gain": 0.0, "slip_guard_integral": 0.0}
-    log, src = run_case(P, c, progress=False)
-    assert summarize(log, P, src.phases())["phases"][0]["slip_peak"] > 0.045
+def test_slip_guard_lowers_the_pulse_peak() -> None:
+    """The −50 N·m pulse at r_g 1: the linear K3 alone peaks higher and takes longer back than with the guard
+    (measured 2026-12-17: 3.95 % / 0.227 s without, 3.08 % / 0.147 s with)."""
+    out = {}
+    for guard in (False, True):
+        c = copy.deepcopy(load_scenario("disturbance")["cases"][1])
+        c["duration_s"] = 1.3
+        c["source"]["load"] = [{"t": 0.5, "duration": 0.1, "T": -50.0, "label": "pulse-50"}]
+        if not guard:
+            c["controller"] = {**(c.get("controller") or {}), "slip_guard_gain": 0.0, "slip_guard_integral": 0.0}
+        log, src = run_case(P, c, progress=False)
+        out[guard] = summarize(log, P, src.phases())["phases"][0]
+    assert out[False]["slip_peak"] > out[True]["slip_peak"] + 0.005
+    assert out[False]["time_back_0p5pct_s"] > out[True]["time_back_0p5pct_s"] + 0.05
 
 
 def test_integrator_switching_has_the_smallest_slip_peak() -> None:

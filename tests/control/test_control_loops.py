@@ -22,7 +22,8 @@ def figures() -> dict[str, Any]:
 @pytest.mark.parametrize("ratio", ["LOW", "MED", "OD"])
 def test_ratio_and_velocity_loops(figures: dict[str, Any], ratio: str) -> None:
     f = figures[ratio]
-    # K1: 0 dB crossover 8–10 Hz (§4.2: 10 Hz; tuned to 9 Hz at MED, OD lands at 10.5 Hz: 8–11 Hz)
+    # K1: 0 dB crossover 8–10 Hz (§4.2: 10 Hz; tuned to 9 Hz at MED, OD lands at 10.6 Hz, and tuning at
+    # 8.2 Hz still leaves OD at 10.1 with MED at 8.2: 8–11 Hz)
     assert 8.0 <= f["ratio"]["bandwidth_hz"] <= 11.0
     # K2: ≈ 20 Hz (§5.4.1)
     assert 17.0 <= f["velocity"]["bandwidth_hz"] <= 23.0
@@ -39,11 +40,8 @@ def test_k1_alone_is_stable(figures: dict[str, Any]) -> None:
     assert all(figures[r]["stable_K1"] for r in ("LOW", "MED", "OD"))
 
 
-def test_slip_first_crossover_is_faster_than_before(figures: dict[str, Any]) -> None:
-    """The slip loop's first crossover (measured 8.3 / 8.2 / 4.8 Hz) with ≥ 30° / 6 dB margins; MED (r_g 1) is in
-    the 8–10 Hz band since its own schedule row (``schedule_med``; 6.7 Hz interpolated from the 0.5 and 1.1 rows)."""
-    assert figures["LOW"]["slip"]["first_crossover_hz"] >= 7.0
-    assert 8.0 <= figures["MED"]["slip"]["first_crossover_hz"] <= 10.0
+def test_slip_loop_margins(figures: dict[str, Any]) -> None:
+    """The slip loop keeps ≥ 30° / 6 dB at every crossing (measured PM 50 / 54 / 49°, GM 8.6 / 11.0 / 9.9 dB)."""
     for r in ("LOW", "MED", "OD"):
         assert figures[r]["slip"]["phase_margin_deg"] >= 30.0
         assert figures[r]["slip"]["gain_margin_db"] >= 6.0
@@ -69,16 +67,11 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
         assert f["slip"]["gain_margin_db"] >= 6.0, r_g
 
 
-@pytest.mark.xfail(strict=True, reason="slip crossovers 23.2 / 8.2 / 4.8 Hz (LOW / MED / OD): at LOW the first is "
-                   "8.3 Hz but |L| comes back above 0 dB at 16.5-23.2 Hz (the 21 Hz driveshaft and 25 Hz TC modes; "
-                   "this model's 21 Hz mode is the driveshaft's, App. B.4 names it the worm's: "
-                   "tests/plant/test_plant_linear.py); at OD, with the TC damping derived from its characteristic, "
-                   "8 Hz takes the OD row at 1.6 from 0.8 % on: first crossover 8.06 Hz with PM 41°, but |L| > 1 "
-                   "again at 17.6-23.5 Hz and PM 27° at r_g 1.2-1.35 (0.7 kept: 4.8 Hz, PM 53°). The slip plant "
-                   "falls from the 7-8 Hz secondary-actuation mode (Table B.1 #1) into an anti-resonance at 12 Hz "
-                   "(the drive line locked by the belt, App. B.4's 11 Hz pair), so |P22| drops 13 dB from 8 to "
-                   "10 Hz at OD (`empact control loops --plot` shows it)")
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
+    """One 0 dB crossing in 8–10 Hz at LOW, MED and OD (measured 9.50 / 9.49 / 9.50 Hz: ``empact control tune``
+    aims at 9.5). With the earlier stiffness fit (the driveshaft on the 21 Hz mode) LOW's |L| came back above
+    0 dB at 16.5–23.2 Hz and OD reached 4.8 Hz."""
+    assert all(len(figures[r]["slip"]["crossings_hz"]) == 1 for r in ("LOW", "MED", "OD"))
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 
 
@@ -104,8 +97,7 @@ def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
 
 def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
     """``crossings_hz`` lists every 0 dB crossing, ascending, from the first to the highest (``bandwidth_hz``):
-    at OD the ratio loop's |L| dips below 1 between 4.9 and 6.6 Hz, at LOW the slip loop's comes back above 1
-    at the 16-23 Hz drive-line modes (measured: 4.92 / 6.63 / 10.46 and 8.26 / 16.45 / 23.16 Hz)."""
+    at OD the ratio loop's |L| dips below 1 between 4.9 and 6.8 Hz (measured: 4.88 / 6.75 / 10.58 Hz)."""
     for r in ("LOW", "MED", "OD"):
         for loop in ("ratio", "velocity", "slip"):
             f = figures[r][loop]
@@ -114,8 +106,7 @@ def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
             assert c == sorted(c), (r, loop)
             assert (c[0], c[-1]) == (f["first_crossover_hz"], f["bandwidth_hz"]), (r, loop)
     assert len(figures["OD"]["ratio"]["crossings_hz"]) == 3
-    assert len(figures["LOW"]["slip"]["crossings_hz"]) == 3
-    assert len(figures["MED"]["slip"]["crossings_hz"]) == 1
+    assert len(figures["MED"]["ratio"]["crossings_hz"]) == 1
 
 
 def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
@@ -125,7 +116,7 @@ def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixt
     assert main(["control", "loops", "--plot", str(path)]) == 0
     out = capsys.readouterr().out
     assert f"Bode plot of the open loops: {path}" in out
-    assert "(0 dB at 8.26, 16.45, 23.16 Hz)" in out  # LOW's slip loop, every crossing named
+    assert "(0 dB at 4.88, 6.75, 10.58 Hz)" in out  # OD's ratio loop, every crossing named
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(data) > 50_000  # six panels with three curves each (measured ≈ 190 kB)

@@ -138,8 +138,10 @@ def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
 
 def test_pulse_on_the_nonlinear_plant_core(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`ident pulse --nonlinear`: the same experiment on the batch runner's plant core; its averaged θ_mp
-    response to the p1 pulse follows the linearization's (measured: correlation 0.85, peak ratio 0.61; the core
-    has LuGre actuation friction where the linearization has viscous friction)."""
+    response to the p1 pulse rises as the linearization's while the worm slides (first 30 samples: correlation
+    0.99) and peaks lower (measured peak ratio 0.53), then the core's LuGre worm friction sticks at 0.44 rad where
+    the linearization's viscous friction lets K1 pull it back (over all 300 samples: correlation 0.42; 0.85
+    with the earlier 4.2 N·m/rad worm, whose twist let the servo move while the worm gear stuck)."""
     out = {}
     for name, extra in (("nonlinear", ["--nonlinear"]), ("linear", ["--noise", "0", "0"])):
         npz = tmp_path / f"{name}.npz"
@@ -149,8 +151,8 @@ def test_pulse_on_the_nonlinear_plant_core(tmp_path: Path, capsys: pytest.Captur
         out[name] = np.load(npz)
     assert out["nonlinear"]["raw"].shape == (5, 350, 4)
     a, b = out["nonlinear"]["pulse_response"][:, 2], out["linear"]["pulse_response"][:, 2]
-    assert np.corrcoef(a, b)[0, 1] > 0.75
-    assert 0.5 < np.max(np.abs(a)) / np.max(np.abs(b)) < 2.0
+    assert np.corrcoef(a[:30], b[:30])[0, 1] > 0.95
+    assert 0.4 < np.max(np.abs(a)) / np.max(np.abs(b)) < 2.0
 
 
 def test_rig_b4_is_for_the_linearization_only(capsys: pytest.CaptureFixture[str]) -> None:

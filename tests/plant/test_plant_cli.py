@@ -25,13 +25,19 @@ def test_modes_json_matches_table_b1(capsys: pytest.CaptureFixture[str]) -> None
     data = json.loads(out)
     f = data["frequencies_hz"]
     assert f == sorted(f)
-    assert len(f) == 5
-    for got, want in zip(f, (7.7, 21.0, 24.9, 49.0, 76.8), strict=True):
-        assert abs(got / want - 1.0) < 0.10
     assert data["rigid_body_modes"] == 3
-    # each mode names its spring (Figure B.1); this model's 21 Hz mode is the driveshaft's, not the worm's
-    assert data["springs"] == ["belt", "driveshaft", "TC", "worm", "chain"]
+    # each mode names its spring (Figure B.1): Table B.1's #1, #3, #4, #5; the §4.1 worm above 100 Hz
+    assert data["springs"] == ["belt", "TC", "driveshaft", "chain", "worm"]
+    for got, want in zip(f[:4], (7.7, 24.9, 49.0, 76.8), strict=True):
+        assert abs(got / want - 1.0) < 0.03
+    assert 100.0 < f[4] < 150.0
     assert all(abs(sum(share.values()) - 1.0) < 1e-9 for share in data["energy_shares"])
+
+
+def test_modes_f_max_limits_the_list(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out = _run(["plant", "modes", "--f-max", "100", "--json"], capsys)
+    assert code == 0
+    assert len(json.loads(out)["frequencies_hz"]) == 4
 
 
 def test_static_json_keys_and_figures(capsys: pytest.CaptureFixture[str]) -> None:
@@ -58,6 +64,7 @@ def test_static_text_output(capsys: pytest.CaptureFixture[str]) -> None:
     ["plant", "static", "--t-ms", "0.2", "--ratio", "FAST"],
     ["plant", "modes", "--ratio", "9"],
     ["plant", "modes", "--config", "no-such-set"],
+    ["plant", "modes", "--f-max", "0"],
 ])
 def test_bad_input_is_a_parameter_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(ParameterError) as info:

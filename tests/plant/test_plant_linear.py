@@ -1,11 +1,14 @@
-"""Linear model of App. B.4: Table B.1 within ±10 %, rigid-body modes, state space sanity."""
+"""Linear model of App. B.4: Table B.1 by spring within 3 %, the §4.1 worm, rigid-body modes, state space sanity."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import pytest
 
 from empact_plant import actuation as act
+from empact_plant.errors import ParameterError
 from empact_plant.linear import (
     INPUTS,
     OUTPUTS,
@@ -19,6 +22,7 @@ from empact_plant.linear import (
     mode_energies,
     modes,
     variator_model,
+    worm_stiffness_bound,
 )
 from empact_plant.params import load_params
 
@@ -26,11 +30,31 @@ P = load_params("rig-p2")
 
 
 @pytest.mark.parametrize("name", ["LOW", "MED", "OD"])
-def test_table_b1_within_10_percent(name: str) -> None:
-    f = modes(P, RATIOS[name])
-    assert len(f) == 5, f
-    for got, want in zip(f, TABLE_B1[name], strict=True):
-        assert abs(got / want - 1.0) <= 0.10, (name, f)
+def test_table_b1_modes_1_3_4_5_within_3_percent(name: str) -> None:
+    """Each of Table B.1's modes #1, #3, #4, #5 is the model's mode of the same spring (App. B.4, Figure B.1),
+    within 3 % (measured: ≤ 1.7 %, #1 at MED)."""
+    f = identified_modes(P, RATIOS[name])
+    for i in (0, 2, 3, 4):
+        assert abs(f[i] / TABLE_B1[name][i] - 1.0) <= 0.03, (name, i, f)
+
+
+def test_worm_at_the_section_4_1_bound() -> None:
+    """§4.1: at T_mp = 10 N·m eq. 4.2's sheave position is off by < 2e-5 m; the worm twist alone moves the
+    sheave by (T_mp / k_w) s z / r_w, which the shipped worm keeps at the bound."""
+    a = P.actuation
+    assert P.compliance.k_w == pytest.approx(worm_stiffness_bound(P), rel=1e-3)
+    assert 10.0 / P.compliance.k_w * a.s * a.z / a.r_w == pytest.approx(2e-5, rel=1e-3)
+    assert worm_stiffness_bound(P) == pytest.approx(25.0, rel=1e-3)
+
+
+@pytest.mark.xfail(strict=True, reason="Table B.1 #2 (21 Hz, the worm in App. B.4) needs k_w <= 1.58 N·m/rad with the "
+                   "servo inertia of Table A.1, against §4.1's bound (>= 25 N·m/rad); the model keeps §4.1, so its "
+                   "worm mode lies at 127 Hz. With the 21 Hz worm (calibrate_stiffnesses(fit='identity'): k_w "
+                   "0.75 N·m/rad) the twist puts 1.27 % into the slip estimate while shifting and `shift` runs away")
+def test_worm_mode_is_table_b1s_21_hz() -> None:
+    for name, r_g in RATIOS.items():
+        f = identified_modes(P, r_g)
+        assert abs(f[1] / TABLE_B1[name][1] - 1.0) <= 0.10, (name, f)
 
 
 def test_default_calibration_reproduces_the_shipped_stiffnesses() -> None:
@@ -49,29 +73,26 @@ def test_mode_energies_sum_to_one_and_name_every_spring() -> None:
         assert sum(share.values()) == pytest.approx(1.0, abs=1e-9)
 
 
-def test_identity_calibration_puts_each_spring_on_its_table_b1_mode() -> None:
-    """``by_identity`` fits each Table B.1 mode with the model's mode of the same spring (App. B.4)."""
+def _with(k: dict[str, float]) -> Any:
     from dataclasses import replace
 
-    k = calibrate_stiffnesses(P, by_identity=True)
-    q = replace(P, compliance=replace(P.compliance, k_w=k["k_w"], k_c=k["k_c"], k_bp=k["k_b"], k_bs=k["k_b"]),
-                driveline=replace(P.driveline, k_tc=k["k_tc"], k_d=k["k_d"]))
+    return replace(P, compliance=replace(P.compliance, k_w=k["k_w"], k_c=k["k_c"], k_bp=k["k_b"], k_bs=k["k_b"]),
+                   driveline=replace(P.driveline, k_tc=k["k_tc"], k_d=k["k_d"]))
+
+
+def test_identity_calibration_puts_each_spring_on_its_table_b1_mode() -> None:
+    """``fit="identity"`` fits all five Table B.1 modes, the worm's too, by spring: a far softer worm."""
+    k = calibrate_stiffnesses(P, fit="identity")
+    q = _with(k)
     for name, r_g in RATIOS.items():
         for got, want in zip(identified_modes(q, r_g), TABLE_B1[name], strict=True):
             assert abs(got / want - 1.0) <= 0.03, (name, got, want)
-    assert k["k_w"] < 0.25 * P.compliance.k_w  # the worm is far softer once its mode is the 21 Hz one
+    assert k["k_w"] < 2.0  # measured 0.75 N·m/rad: below the 1.58 a 21 Hz servo-side worm allows
 
 
-@pytest.mark.xfail(strict=True, reason="the shipped stiffnesses (fitted to the sorted frequencies) put the worm on the "
-                   "48.9 Hz mode and the driveshaft on the 21.1 Hz one, the other way round from App. B.4 (Fig. B.1); "
-                   "the identity-correct fit (calibrate_stiffnesses(by_identity=True): k_w 0.753 N·m/rad) twists the "
-                   "worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting, and `shift` runs away "
-                   "with K1-K3 retuned on it")
-def test_worm_and_driveshaft_modes_are_those_of_app_b4() -> None:
-    for name, r_g in RATIOS.items():
-        f = identified_modes(P, r_g)
-        assert abs(f[1] / TABLE_B1[name][1] - 1.0) <= 0.10, (name, f)  # mode 2: the worm, 21 Hz
-        assert abs(f[3] / TABLE_B1[name][3] - 1.0) <= 0.10, (name, f)  # mode 4: the driveshaft, 49 Hz
+def test_unknown_fit_is_a_parameter_error() -> None:
+    with pytest.raises(ParameterError, match="fit"):
+        calibrate_stiffnesses(P, fit="best")
 
 
 def test_mode1_falls_from_low_to_od() -> None:
@@ -84,7 +105,7 @@ def test_mode1_falls_from_low_to_od() -> None:
 def test_three_rigid_body_modes_and_two_above_100_hz(r_g: float) -> None:
     f = eigenfrequencies(P, r_g)
     assert np.sum(f < 0.05) == 3
-    assert np.sum(f > 100.0) == 2  # the sheave translations on the thrust bearings
+    assert np.sum(f > 100.0) == 3  # the sheave translations on the thrust bearings and the §4.1 worm
 
 
 def test_mass_matrix_symmetric_positive_definite() -> None:

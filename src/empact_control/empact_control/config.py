@@ -40,10 +40,11 @@ class ControllerConfig:
     """Controller parameters (SI units).
 
     The run figures in these docstrings were measured on the plant of their date. The last plant change
-    after them is the TC damping (``driveline.c_tc`` 1.5 → 5.6 N·m·s/rad, derived from the TC characteristic,
-    2026-12-16 evening): it moved the loop figures by < 0.2 Hz and < 5°, lowered ``shift``'s slip peak
-    4.9 → 3.8 % and the −100 N·m peak at r_g 0.5 9.1 → 7.7 %; the figures quoted with "c_tc 5.6" were re-run
-    with it, the comparisons between variants of a parameter were not."""
+    is the stiffness fit of 2026-12-17 (the worm at §4.1's bound, 25 N·m/rad, and the driveshaft on Table B.1's
+    49 Hz mode as App. B.4 says; :func:`empact_plant.linear.calibrate_stiffnesses`): the gains and the g_K3
+    rows were re-derived on it with ``empact control tune`` and the figures marked "2026-12-17" measured with
+    them; the comparisons between variants of a parameter dated earlier were measured on the earlier plant
+    (a 4.2 N·m/rad worm and a 21 Hz driveshaft) and were not re-run."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -51,7 +52,7 @@ class ControllerConfig:
     """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
 
     # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
-    k1_gain: float = 0.1985
+    k1_gain: float = 0.19691
     """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 9 Hz at MED on the
     linearized rig with the viscous actuation friction, §4.2 / §6.1.1; ``empact control loops`` reports the
     margins)."""
@@ -81,7 +82,7 @@ class ControllerConfig:
     gives the smallest max |e_θmp| there (1.61 → 0.80 rad)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
-    k2_gain: float = 0.01814
+    k2_gain: float = 0.020118
     """K2 gain [N·m/(rad/s)] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 20 Hz on the
     equivalent plant with K1 closed, §5.4.1)."""
     k2_lag_zero_hz: float = 5.0
@@ -103,7 +104,7 @@ class ControllerConfig:
     ≥ 30° / 6 dB margins at MED (0, 2, 4, 6, 8 compared))."""
 
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 300.0
+    k3_gain: float = 204.23
     """K3 integral gain that the schedule g_K3 multiplies [N·m/s per unit slip] (derived: ``empact control
     tune`` on rig-p2: the largest gain with ≥ 30° phase and ≥ 6 dB gain margin at every crossing and first
     crossover ≤ 9.5 Hz on the equivalent plant with K1, K2 and the K3 → K2 clamping-rate path closed, at
@@ -165,7 +166,7 @@ class ControllerConfig:
     k3_model: str = ""
     """File of a K3 exported by ``empact design hinf`` (``k3_hinf.yaml``; '' = the K3 above). The toolkit
     designs on ν in % with e = r − y, so the K3 used is −100 × the exported one (K3 here acts on
-    |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (0.70 at r_g 1, ν_ref 0.8 %
+    |ν̂| − ν_ref as a fraction); the gain schedule g_K3 still multiplies it (1.0 at r_g 1, ν_ref 0.8 %
     with the default rows), ``k3_gain`` does not."""
 
     k3_speed_scale_omega_p: float = 150.0
@@ -173,10 +174,9 @@ class ControllerConfig:
     the §6.2 schedule). The slip dynamics are inversely proportional to ω_p (App. B.2: d ν/dt carries
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
-    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-16, with the TC damping c_tc 5.6 N·m·s/rad), off / 150:
-    |ν| > 10 % for 0.018 / 0.018 % of the time, > 3 % for 0.11 / 0.13 %, largest |ν| 123 % (the launch at
-    551.9 s) / 20.5 % (with c_tc 1.5, off / 100 / 150: > 10 % for 0.070 / 0.019 / 0.018 %, largest 191 / 26 /
-    24 %). 150 leaves the rig
+    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17), off / 150: |ν| > 10 % for 0.016 / 0.000 % of the
+    time, > 3 % for 0.05 / 0.03 %, largest |ν| 142 % (the launch at 124.7 s) / 6.8 % (on the earlier plant, with
+    c_tc 5.6: 123 % at 551.9 s / 20.5 %). 150 leaves the rig
     experiments (150–200 rad/s) and the loop figures (at 200 rad/s) as they were."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
@@ -188,36 +188,23 @@ class ControllerConfig:
     the ratios)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (4.217, 1.7783, 1.0, 0.3936, 0.2371)
-    """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, same rule as
-    ``k3_gain`` at each point; the 1.2 % entry 0.7 × the rule's 0.5623, as in ``schedule_med``: with the TC
-    damping derived from its characteristic (c_tc 5.6 instead of 1.5 N·m·s/rad) the slip loop between the
-    LOW and MED rows kept 26-27° at r_g 0.6-0.7 (ν_ref 1.6-1.4 %); with 0.7 × it keeps ≥ 35° from 0.5 to
-    0.9, first crossover 7.7-8.5 Hz, ``empact control loops --ratios 0.55 0.6 0.7``)."""
-    schedule_med: tuple[float, ...] = (3.6166, 1.5251, 0.6994, 0.4206, 0.5278)
-    """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: 1.35 × what the LOW and 1.1 rows
-    interpolate to at r_g 1. The traction peak at r_g 1 (1.29 %) leaves more room than at 1.1 (0.95 %):
-    slip crossover 6.7 → 8.3 Hz at r_g 1 with PM 52° / GM 10.8 dB, ≥ 31° / 9 dB from 0.7 to 1.3
-    (``empact control loops --ratios``); ``disturbance`` at r_g 1: back within 0.5 % of ν_ref 0.34 → 0.23 s
-    after the −50 N·m pulse and 0.34 → 0.21 s after the step, ``shift`` slip peak 6.4 → 7.4 %, FTP72's
-    slip and servo power unchanged (|ν| > 3 % for 0.21 % of the driving time, mean P_ms 28.9 W). The tune
-    rule's 1.0 at 0.8 % leaves 24° at r_g 0.7, between this row and LOW's. The 1.2 % entry is 0.7 × that
-    rule's, for the same reason as ``schedule_low``'s)."""
-    schedule_med_curve: tuple[float, ...] = (2.3714, 1.0, 0.38, 0.38, 0.38)
+    schedule_low: tuple[float, ...] = (6.7015, 3.0712, 1.6811, 0.6717, 0.2926)
+    """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, the rule of ``k3_gain``
+    at each point, 2026-12-17. ``empact control loops``: slip crossover 9.5 Hz at 1.8 %, PM 50°, GM 8.6 dB;
+    ≥ 32° / 8.7 dB at every ratio from 0.7 to 2.2 at the scenarios' references, ``--ratios``)."""
+    schedule_med: tuple[float, ...] = (4.2265, 1.7723, 1.0, 0.0279, 0.0279)
+    """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: ``empact control tune``, 2026-12-17; 1.0 at the
+    nominal 0.8 % by construction. At 1.2 % (93 % of the r_g 1 traction peak of 1.29 %) the rule admits only
+    0.0279 and nothing beyond the peak, so 1.8 % holds it)."""
+    schedule_med_curve: tuple[float, ...] = (3.1234, 1.2806, 0.8797, 0.8797, 0.8797)
     """g_K3 at the MED traction curve's ratio r_g 1.1 over ``schedule_slip`` [-] (derived: ``empact control
-    tune``; the 0.95 % traction peak there admitted 0.42 from 0.8 % on. With the TC damping derived from its
-    characteristic (c_tc 5.6 N·m·s/rad) 0.42 leaves PM 26° at r_g 1.1, 0.38 leaves 31.3° (0.35: 36°; first
-    crossover 6.6 Hz); FTP72, which runs at r_g 1.1–1.84, keeps |ν| > 10 % for 0.018 % of the driving
-    time with either)."""
-    schedule_od: tuple[float, ...] = (4.217, 2.3714, 0.7, 0.7, 0.7)
-    """g_K3 at OD over ``schedule_slip`` [-] (derived for 0.4 and 0.6 %; from 0.8 % on assumed: the tune rule
-    gives 1.0, but in OD the belt torque follows min(F_p, F_s) and the linear analysis F_s only). Measured on
-    the nonlinear plant after the K3 floor change (2026-12-16; 0.5 and 0.7 with the r_g 1 row, 1.0 before
-    it was added), 0.5 / 0.7 / 1.0 from 0.8 % on: ``disturbance`` at r_g 2 back within 0.5 % of ν_ref after
-    the −50 N·m pulse 0.51 / 0.35 / 0.34 s, after the step 0.41 / 0.27 / 0.26 s; ``shift`` slip peak
-    7.3 / 3.4 / 2.8 %; ``shift-rig`` 4.0 / 5.3 / 6.3 %; FTP72 (r_g 1.1–1.84, between this row and the 1.1
-    row) |ν| > 10 % for 0.030 / 0.026 / 0.056 % of the driving time. Earlier, before those changes, 1.0 and
-    0.75 let ``shift`` burst to 9.8 % slip."""
+    tune``, 2026-12-17; from 0.8 % on, at and beyond the 0.95 % traction peak there, the 0.8 % entry held:
+    PM 32° at r_g 1.1, ν_ref 0.8 %)."""
+    schedule_od: tuple[float, ...] = (7.0572, 3.7898, 2.7881, 2.7881, 2.7881)
+    """g_K3 at OD over ``schedule_slip`` [-] (derived: ``empact control tune``, 2026-12-17: slip crossover
+    9.5 Hz at 0.8 %, PM 49°, GM 9.9 dB; the 0.8 % entry held from there on. On the earlier plant (a 21 Hz
+    driveshaft) the rule's gain at OD put |L| > 1 again at 17.6–23.5 Hz and 0.7 was kept, for a 4.8 Hz
+    crossover)."""
 
     # Switching (§6.3, §7 intro)
     strategy: str = "integrator"

@@ -1,6 +1,6 @@
 """``empact plant ...`` subcommands: modes, static, validate (wired into ``empact`` by the integrator).
 
-    empact plant modes [--config C] [--ratio LOW|MED|OD|<r_g>] [--json]
+    empact plant modes [--config C] [--ratio LOW|MED|OD|<r_g>] [--f-max HZ] [--json]
     empact plant static --t-ms <N·m> [--ratio R] [--config C] [--omega-p W] [--t-load T] [--json]
     empact plant validate [--out DIR] [--config C] [--duration S]
 """
@@ -16,8 +16,9 @@ from empact_plant.errors import ParameterError
 
 __all__ = ["parse_ratio", "register"]
 
-_MODES_HELP = """Undamped eigenfrequencies below 100 Hz of the linear model (App. B.4, Table B.1), at c_br = 0,
-each with the spring holding most of its potential energy (Figure B.1).
+_MODES_HELP = """Undamped eigenfrequencies below --f-max (150 Hz) of the linear model (App. B.4, Table B.1), at
+c_br = 0, each with the spring holding most of its potential energy (Figure B.1). Table B.1 lists the five
+below 100 Hz; the shipped worm (stiff, §4.1) has its mode at about 127 Hz instead of the table's 21 Hz.
 JSON keys: frequencies_hz (ascending list [Hz], rigid-body modes excluded), springs (per mode: the spring
 with the largest share of the mode's potential energy), energy_shares (per mode: {spring: share [-]}),
 r_g (ratio used), rigid_body_modes (count of modes below 0.05 Hz; 3 expected), config (parameter set)."""
@@ -65,7 +66,10 @@ def _modes(args: argparse.Namespace) -> int:
     g = p.geometry
     if not g.r_g_min <= r_g <= g.r_g_max:
         raise ParameterError("--ratio", r_g, f"must lie within [{g.r_g_min}, {g.r_g_max}]")
-    found = mode_energies(p, r_g)
+    f_max = float(args.f_max)
+    if not (math.isfinite(f_max) and f_max > 0.05):
+        raise ParameterError("--f-max", args.f_max, "must be a frequency above 0.05 Hz")
+    found = mode_energies(p, r_g, f_max=f_max)
     f = [v for v, _ in found]
     springs = [max(share, key=lambda n: share[n]) for _, share in found]
     rigid = int(sum(1 for v in eigenfrequencies(p, r_g) if v < 0.05))
@@ -118,10 +122,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     plant = subparsers.add_parser("plant", help="the simulated Empact CVT plant (modes, statics, validation)")
     sub = plant.add_subparsers(dest="plant_command", required=True)
 
-    modes = sub.add_parser("modes", help="undamped eigenfrequencies below 100 Hz", description=_MODES_HELP,
+    modes = sub.add_parser("modes", help="undamped eigenfrequencies and the spring of each", description=_MODES_HELP,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     modes.add_argument("--config", default="rig-p2", help="parameter set or YAML file (default rig-p2)")
     modes.add_argument("--ratio", default="MED", help="LOW (0.5), MED (1.0), OD (2.0) or r_g (default MED)")
+    modes.add_argument("--f-max", type=float, default=150.0, help="highest frequency listed [Hz] (default 150)")
     modes.add_argument("--json", action="store_true", help="JSON on stdout (keys above)")
     modes.set_defaults(func=_modes)
 

@@ -38,9 +38,12 @@ from empact_plant.traction import traction_slope
 
 __all__ = [
     "INPUTS",
+    "MODE_SHARE_MIN",
     "MODE_SPRINGS",
     "OUTPUTS",
     "RATIOS",
+    "SHEAVE_ERROR_BOUND",
+    "STIFFNESS_FITS",
     "VARIATOR_INPUTS",
     "VARIATOR_OUTPUTS",
     "LinearModel",
@@ -55,6 +58,7 @@ __all__ = [
     "modes",
     "sheave_positions",
     "variator_model",
+    "worm_stiffness_bound",
 ]
 
 RATIOS = {"LOW": 0.5, "MED": 1.0, "OD": 2.0}
@@ -420,64 +424,98 @@ def mode_energies(p: PlantParams, r_g: float, *, f_max: float = 100.0,
     return out
 
 
+MODE_SHARE_MIN = 0.5
+"""Least share of a mode's potential energy its spring(s) must hold for :func:`identified_modes` to name it
+that Table B.1 mode [-] (assumed: a majority; Figure B.1's modes are each dominated by their springs)."""
+
+SHEAVE_ERROR_BOUND = (10.0, 2e-5)
+"""§4.1: with T_mp = 10 N·m at the primary servo (and 1 N·m at the secondary) the static reconstruction of
+the sheave positions (eq. 4.1–4.2, rigid springs) is off by less than 2e-5 m: (T_mp [N·m], Δx_p [m])."""
+
+
 def identified_modes(p: PlantParams, r_g: float) -> list[float]:
-    """The model's frequencies [Hz] of the five modes of Table B.1, each the mode with the largest energy share
-    in that mode's spring(s) (:data:`MODE_SPRINGS`); NaN where no mode below 100 Hz is left to match."""
+    """The model's frequencies [Hz] of the five modes of Table B.1, each the mode below 100 Hz with the
+    largest energy share in that mode's spring(s) (:data:`MODE_SPRINGS`) when that share is at least
+    :data:`MODE_SHARE_MIN`; NaN where no mode qualifies (with the shipped stiff worm, mode 2: the worm's
+    mode lies above 100 Hz)."""
     modes_ = mode_energies(p, r_g)
     taken: set[int] = set()
     out = []
     for springs_ in MODE_SPRINGS:
         free = [(sum(sh.get(n, 0.0) for n in springs_), j) for j, (_, sh) in enumerate(modes_) if j not in taken]
-        if not free:
+        share, j = max(free, default=(0.0, -1))
+        if share < MODE_SHARE_MIN:
             out.append(math.nan)
             continue
-        _, j = max(free)
         taken.add(j)
         out.append(modes_[j][0])
     return out
 
 
-def calibrate_stiffnesses(p: PlantParams, *, by_identity: bool = False) -> dict[str, float]:
-    """Least-squares fit of k_w, k_c, k_b (= k_bp = k_bs), k_tc, k_d to Table B.1 (log frequencies).
+def worm_stiffness_bound(p: PlantParams) -> float:
+    """The least servo-side worm stiffness [N·m/rad] that §4.1's bound allows (:data:`SHEAVE_ERROR_BOUND`).
 
-    Mode 1 is meant to pin the thrust bearings (with the belt), mode 2 the worm, mode 3 the TC, mode 4 the
-    driveshaft, mode 5 the chain. The default matches the model's five lowest frequencies to the table in
-    order, which is what the parameter files hold: from their starting point that fit lands on a 48.9 Hz
-    worm and a 21.1 Hz driveshaft, the other way round from App. B.4 (:func:`identified_modes` shows it).
-    ``by_identity`` matches each table mode to the model's mode of the same spring instead; on rig-p2 it
-    gives k_w 0.753 N·m/rad and k_d 80 400 N·m/rad (k_c 2690, k_b 1.251e9, k_tc 1203). That worm twists
-    under the up-shift's worm torque (≤ 1.5 N·m: ≈ 2 rad at the servo), so the static reconstruction of
-    eq. 4.2 (rigid springs) is off: in the first 0.8 s of ``shift`` |ν̂ − ν| reaches 1.27 % (0.48 % with the
-    shipped stiffnesses; the thesis states ±0.2 % and a sheave-position error < 2e-5 m at T_mp 10 N·m), and
-    the run with K1–K3 retuned on those stiffnesses (``empact control tune``: ratio / velocity / slip
-    crossovers 9.2 / 20.4 / 9.1 Hz at LOW, 10.8 / 19.4 / 7.9 Hz at OD, single crossings) runs away (slip
-    51 % after 3 s) — also with the slip estimate corrected by the twist T_mp / k_w, so it is K1 on the
-    friction-loaded soft worm: with K1's gain at 0.15–0.18 instead of the tune's 0.219 the first 4 s of
-    ``shift`` stay bounded, max |e_θmp| 1.4–1.7 rad (the row asks < 1). Returns the fitted values.
+    The worm twist T_mp / k_w at the servo moves the primary sheave by (T_mp / k_w) s z / r_w that eq. 4.2
+    does not see, so k_w ≥ T_mp s z / (r_w Δx_p); the thrust bearing's share of the error is left out,
+    which makes this the least stiffness (rig-p2: 25.0 N·m/rad). A worm mode at Table B.1's 21 Hz needs
+    k_w ≤ (2π 21 Hz)² (J_servo + J_worm) = 1.58 N·m/rad: the thesis' two statements cannot both hold for a
+    spring between the servo and the worm gear, and this model keeps §4.1's (:func:`calibrate_stiffnesses`).
     """
+    T_mp, dx = SHEAVE_ERROR_BOUND
+    a = p.actuation
+    return T_mp * a.s * a.z / (a.r_w * dx)
+
+
+STIFFNESS_FITS = ("bound", "identity")
+"""The fits :func:`calibrate_stiffnesses` knows; the parameter files hold ``bound``."""
+
+
+def calibrate_stiffnesses(p: PlantParams, *, fit: str = "bound") -> dict[str, float]:
+    """Least-squares fit of the stiffnesses to Table B.1 over LOW / MED / OD (log frequencies).
+
+    ``bound`` (the parameter files): k_w = :func:`worm_stiffness_bound` (§4.1), and k_c, k_b (= k_bp = k_bs),
+    k_tc, k_d fitted to modes 1, 3, 4, 5, each matched to the model's mode of the same spring
+    (:func:`identified_modes`): chain + thrust bearings + belt, TC, driveshaft, chain, as App. B.4 names them.
+    Mode 2 (21 Hz, the worm) is not reproduced: the §4.1 worm puts its mode at ≈ 127 Hz.
+    ``identity``: all five stiffnesses, every mode by spring; it gives the 21 Hz worm with k_w ≈ 0.75 N·m/rad,
+    which twists ≈ 2 rad under the up-shift's worm torque (a 0.1 mm sheave error eq. 4.2 does not see, 1.27 %
+    in the slip estimate while shifting) and with which ``shift`` runs away with K1–K3 retuned on it
+    (measured 2026-12-16: slip 51 % after 3 s).
+    The parameter files before 2026-12-17 matched the model's five lowest frequencies to the table in order:
+    that fit landed on a 4.2 N·m/rad worm on the 48.9 Hz mode and a 14 900 N·m/rad driveshaft on the 21.1 Hz
+    one, the other way round from App. B.4, and the driveshaft's belt-coupled modes at 12–23 Hz kept the slip
+    loop from a single 8–10 Hz crossover. Returns {"k_w", "k_c", "k_b", "k_tc", "k_d"}.
+    """
+    if fit not in STIFFNESS_FITS:
+        raise ParameterError("fit", fit, f"must be one of {', '.join(STIFFNESS_FITS)}")
+    c, d = p.compliance, p.driveline
+    k_w0 = worm_stiffness_bound(p) if fit == "bound" else c.k_w
+    slots = (0, 2, 3, 4) if fit == "bound" else (0, 1, 2, 3, 4)
 
     def with_k(x: Array) -> PlantParams:
-        k_w, k_c, k_b, k_tc, k_d = (float(v) for v in np.exp(x))
-        return replace(p, compliance=replace(p.compliance, k_w=k_w, k_c=k_c, k_bp=k_b, k_bs=k_b),
-                       driveline=replace(p.driveline, k_tc=k_tc, k_d=k_d))
+        k = [float(v) for v in np.exp(x)]
+        k_w = k.pop(0) if fit == "identity" else k_w0
+        k_c, k_b, k_tc, k_d = k
+        return replace(p, compliance=replace(c, k_w=k_w, k_c=k_c, k_bp=k_b, k_bs=k_b),
+                       driveline=replace(d, k_tc=k_tc, k_d=k_d))
 
     def frequencies(q: PlantParams, r_g: float) -> list[float]:
-        if by_identity:
-            return [v if math.isfinite(v) else 1e3 for v in identified_modes(q, r_g)]
-        f = modes(q, r_g)[:5]
-        return f + [1e3] * (5 - len(f))
+        return [v if math.isfinite(v) else 1e3 for v in identified_modes(q, r_g)]
 
     def residual(x: Array) -> Array:
         q = with_k(x)
         out: list[float] = []
         for name, table in TABLE_B1.items():
-            out.extend(math.log(a / b) for a, b in zip(frequencies(q, RATIOS[name]), table, strict=True))
+            f = frequencies(q, RATIOS[name])
+            out.extend(math.log(f[i] / table[i]) for i in slots)
         return np.array(out)
 
-    c, d = p.compliance, p.driveline
-    x0 = np.log([c.k_w, c.k_c, c.k_bp, d.k_tc, d.k_d])
-    if by_identity:  # start in the identity-correct basin: the worm's and the driveshaft's frequencies swapped
-        x0 += np.log([(21.0 / 48.9) ** 2, 1.0, 1.0, 1.0, (49.0 / 21.1) ** 2])
-    fit = optimize.least_squares(residual, x0, x_scale=1.0)
-    k_w, k_c, k_b, k_tc, k_d = (float(v) for v in np.exp(fit.x))
-    return {"k_w": k_w, "k_c": k_c, "k_b": k_b, "k_tc": k_tc, "k_d": k_d}
+    x0 = np.log([c.k_c, c.k_bp, d.k_tc, d.k_d])
+    if fit == "identity":  # start in its basin: the worm softened by the square of 21 Hz over its frequency
+        f_w = identified_modes(replace(p, compliance=replace(c, k_w=k_w0)), 1.0)[1]
+        scale = (21.0 / f_w) ** 2 if math.isfinite(f_w) else (21.0 / 127.0) ** 2
+        x0 = np.concatenate([[math.log(c.k_w * scale)], x0])
+    sol = optimize.least_squares(residual, x0, x_scale=1.0)
+    q = with_k(sol.x)
+    return {"k_w": q.compliance.k_w, "k_c": q.compliance.k_c, "k_b": q.compliance.k_bp, "k_tc": q.driveline.k_tc,
+            "k_d": q.driveline.k_d}

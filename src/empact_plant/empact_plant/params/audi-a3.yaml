@@ -72,10 +72,10 @@ inertia:
   m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
 
 compliance:
-  k_w: {value: 4.215, unit: N m/rad, source: "derived: least squares of the five lowest frequencies over LOW/MED/OD to Table B.1 with the other four stiffnesses (linear.calibrate_stiffnesses); servo-side torsion of worm shaft + coupling. This fit puts the worm on the 48.9 Hz mode (Table B.1 #4), not on #2 (21.0 Hz) as App. B.4 says; the identity-correct fit (by_identity=True) gives 0.753, which twists the worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting (tests/plant/test_plant_linear.py, strict xfail)"}
-  k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
-  k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
-  k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
+  k_w: {value: 25.0, unit: N m/rad, source: "derived: §4.1, the least stiffness that keeps the sheave-position error of eq. 4.2 below 2e-5 m at T_mp = 10 N·m: k_w >= T_mp s z / (r_w dx) (linear.worm_stiffness_bound); servo-side torsion of worm shaft + coupling. Its mode lies at 127 Hz, so Table B.1 #2 (21 Hz, the worm in App. B.4) is not reproduced: a 21 Hz worm mode needs k_w <= 1.58 N·m/rad with the servo inertia of Table A.1, against §4.1 (the files before 2026-12-17 had 4.215 from a sorted-frequency fit that put the worm on 48.9 Hz and the driveshaft on 21.1 Hz)"}
+  k_c: {value: 2985.4, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring (linear.calibrate_stiffnesses, modes 1, 3, 4, 5 matched by spring with k_w at the §4.1 bound)"}
+  k_bp: {value: 1.1914e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model (same fit as k_c); thrust bearing + sheave bending, equal on both shafts"}
+  k_bs: {value: 1.1914e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
   zeta: {value: 0.05, unit: "-", source: "assumed: 5 % structural damping at 50 Hz for steel gears/bearings (Rayleigh beta K of App. B.4)"}
 
 friction:
@@ -99,7 +99,7 @@ driveline:
   J_p: {value: 0.06, unit: kg m^2, source: "assumed: as rig-p2 (same CVT: turbine, DNR, primary pulley)"}
   J_s: {value: 0.04, unit: kg m^2, source: "assumed: as rig-p2 (same CVT: secondary pulley, FDR, differential)"}
   J_l: {value: 135.5, unit: kg m^2, source: "derived: 1360 kg x 0.31^2 m^2 (vehicle mass at the wheel radius, §A.3) + 4 wheels x 1.2 kg m^2 (assumed)"}
-  k_tc: {value: 1218.9, unit: N m/rad, source: "derived: as rig-p2 (same TC; Table B.1 mode 3)"}
+  k_tc: {value: 1217.7, unit: N m/rad, source: "derived: as rig-p2 (same TC; Table B.1 mode 3)"}
   c_tc: {value: 5.6, unit: N m s/rad, source: "derived: as rig-p2 (same TC and characteristic)"}
   i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: as rig-p2 (CK2 final drive 5.5:1)"}
   k_d: {value: 12000.0, unit: N m/rad, source: "assumed: two half shafts + tyre torsional compliance at the differential (typical 2-litre front-wheel drive)"}

@@ -68,10 +68,10 @@ inertia:
   m_s: {value: 4.0, unit: kg, source: "assumed: as the primary moveable sheave"}
 
 compliance:
-  k_w: {value: 4.215, unit: N m/rad, source: "derived: least squares of the five lowest frequencies over LOW/MED/OD to Table B.1 with the other four stiffnesses (linear.calibrate_stiffnesses); servo-side torsion of worm shaft + coupling. This fit puts the worm on the 48.9 Hz mode (Table B.1 #4), not on #2 (21.0 Hz) as App. B.4 says; the identity-correct fit (by_identity=True) gives 0.753, which twists the worm enough to put 1.27 % into the slip estimate of eq. 4.2 while shifting (tests/plant/test_plant_linear.py, strict xfail)"}
-  k_c: {value: 2593.0, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring"}
-  k_bp: {value: 1.223e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model; thrust bearing + sheave bending, equal on both shafts"}
-  k_bs: {value: 1.223e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
+  k_w: {value: 25.0, unit: N m/rad, source: "derived: §4.1, the least stiffness that keeps the sheave-position error of eq. 4.2 below 2e-5 m at T_mp = 10 N·m: k_w >= T_mp s z / (r_w dx) (linear.worm_stiffness_bound); servo-side torsion of worm shaft + coupling. Its mode lies at 127 Hz, so Table B.1 #2 (21 Hz, the worm in App. B.4) is not reproduced: a 21 Hz worm mode needs k_w <= 1.58 N·m/rad with the servo inertia of Table A.1, against §4.1 (the files before 2026-12-17 had 4.215 from a sorted-frequency fit that put the worm on 48.9 Hz and the driveshaft on 21.1 Hz)"}
+  k_c: {value: 2985.4, unit: N m/rad, source: "derived: Table B.1 mode 5 (chain, 76.8 Hz) pins it, at the secondary ring (linear.calibrate_stiffnesses, modes 1, 3, 4, 5 matched by spring with k_w at the §4.1 bound)"}
+  k_bp: {value: 1.1914e+9, unit: N/m, source: "derived: Table B.1 mode 1 (chain + thrust bearings + belt, 8.7/7.7/7.3 Hz) pins it with the belt stiffness of the clamping model (same fit as k_c); thrust bearing + sheave bending, equal on both shafts"}
+  k_bs: {value: 1.1914e+9, unit: N/m, source: "derived: as k_bp (one value fitted for both thrust bearings, Table B.1 mode 1)"}
   zeta: {value: 0.05, unit: "-", source: "assumed: 5 % structural damping at 50 Hz for steel gears/bearings (Rayleigh beta K of App. B.4)"}
 
 friction:
@@ -95,10 +95,10 @@ driveline:
   J_p: {value: 0.06, unit: kg m^2, source: "assumed: TC turbine (0.025) + DNR set (0.01) + primary pulley with both sheaves and fixed sun (0.025)"}
   J_s: {value: 0.04, unit: kg m^2, source: "assumed: secondary pulley + fixed sun (0.03) + FDR/locked differential reflected (0.1 kg m^2 x i_FDR^2)"}
   J_l: {value: 0.26, unit: kg m^2, source: "assumed: load motor rotor as the drive motor + torque sensor and GB output shaft"}
-  k_tc: {value: 1218.9, unit: N m/rad, source: "derived: Table B.1 mode 3 (drive motor - TC - primary, 24.9 Hz) pins it; a typical lock-up isolator"}
+  k_tc: {value: 1217.7, unit: N m/rad, source: "derived: Table B.1 mode 3 (drive motor - TC - primary, 24.9 Hz) pins it (same fit as k_c); a typical lock-up isolator"}
   c_tc: {value: 5.6, unit: N m s/rad, source: "derived: §3.1.1, from the TC characteristic for small perturbations around lock-up: T = tc_b(r) omega_imp^2 with tc_b falling from 2.8e-3 at r 0.9 to 0 at r 1, so dT/d omega_tur = 0.028 omega_imp = 5.6 N m s/rad at the 200 rad/s of the §6.3-6.4 rig runs (36 % damping of the 24.9 Hz mode)"}
   i_FDR: {value: 0.18181818181818182, unit: "-", source: "assumed: CK2 final drive (reduction gear x differential) 5.5:1, as a speed ratio (eq. 2.7)"}
-  k_d: {value: 14897.0, unit: N m/rad, source: "derived: with k_w by the same fit (r_GB = 3.15); it puts the driveshaft on the 21.1 Hz mode (Table B.1 #2), not on #4 (49.0 Hz, secondary - driveshaft - load motor) as App. B.4 says; the identity-correct fit gives 80 417"}
+  k_d: {value: 80999.0, unit: N m/rad, source: "derived: Table B.1 mode 4 (secondary shaft - driveshaft - load motor, 49.0 Hz, App. B.4) pins it (same fit as k_c; r_GB = 3.15)"}
   c_d: {value: 10.0, unit: N m s/rad, source: "assumed: ~5 % damping of the 49 Hz driveshaft mode"}
   r_GB: {value: 3.15, unit: "-", source: "thesis: §A.2, Nissan Primera gearbox in 5th gear; derived: the 90 N m load of §3.5 in OD would exceed the belt capacity at F_s = 20 kN in 3rd gear (5.36: 88 N m at the secondary; B.1 gives 260 N m input in OD only at 30 kN), so §3.5 ran in 5th gear"}
   S1_speed: {value: [0.0, 292.13, 350.0, 400.0, 450.0, 523.599], unit: rad/s, source: "thesis: §A.2, 267 N m up to ~2900 rpm (derived: 78 kW / 267 N m = 292 rad/s = 2790 rpm, where the stated figures meet), 78 kW to 5000 rpm"}
