@@ -1,6 +1,6 @@
 """The SPEC §9 rows of issue 4 on the whole shipped scenarios, with the issue's tolerances.
 
-Rows the simulated rig does not meet are strict xfails carrying the figures measured on 2026-12-16
+Rows the simulated rig does not meet are strict xfails carrying the figures measured on 2026-12-17
 (`empact batch <name> --json`), so a change that meets them shows up as an XPASS to be promoted.
 """
 
@@ -37,21 +37,21 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():  # measured 0.053 / 0.042 / 0.046 s at r_g 0.5 / 1 / 2
+    for case, s in disturbance.items():  # measured 0.022 / 0.042 / 0.041 s at r_g 0.5 / 1 / 2
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 6.8 / 4.6 % (9.1 / 7.6 % without the slip guard, with
-    the earlier TC damping c_tc 1.5 N·m·s/rad)."""
+    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 5.8 / 3.6 % (6.8 / 4.6 % with the earlier stiffness
+    fit, a 21 Hz driveshaft)."""
     for case in ("r_g-1.0", "r_g-2.0"):
         assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
 
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue ≤ 10 % (thesis ≤ 8 %); measured 7.7 % (9.1 % with the earlier TC damping c_tc 1.5 N·m·s/rad).
+    """Issue ≤ 10 % (thesis ≤ 8 %); measured 3.3 % (7.7 % with the earlier stiffness fit, a 21 Hz driveshaft).
     The rig's 17 N·m input holds K3's integrator there
     (|T_ICE| < 20 N·m, §7), so the conventional floor (|T_p| + 50 N·m at the traction peak) clamps until the
     pulse lifts T_ICE past 20 N·m, and K3 then integrates on from the floor (28.8 % when it dropped to its
@@ -61,9 +61,9 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, di
 
 @pytest.mark.slow
 def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Measured pulse 1.8 %, step 1.9 %, below 3 % throughout the step. The step
+    """Measured pulse 1.3 %, step 1.9 %, below 3 % throughout the step. The step
     lifts |T_ICE| past 20 N·m, so K3 integrates the slip up to its 1.8 % reference from the floor's 0.3 %:
-    back within 0.5 % of it after 0.27 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
+    back within 0.5 % of it after 0.29 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
     goes back to the 0.3 % the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref"
     is never reached (the strict xfail below)."""
     s = disturbance["r_g-0.5"]
@@ -76,9 +76,9 @@ def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[
 @pytest.mark.slow
 def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
     """The §9 row at r_g 1 and 2 (issue: peaks 1–4 %, back within 0.5 % of ν_ref ≤ 0.5 s after the pulse and
-    ≤ 0.2 s after the step). Measured pulse 3.7 / 2.9 %, back after 0.17 / 0.15 s; step 3.6 / 3.0 %, back
-    after 0.11 / 0.12 s (with c_tc 1.5 N·m·s/rad: 3.9 / 2.9 %, 0.19 / 0.14 s, 3.7 / 3.0 %, 0.19 / 0.12 s; and
-    without the slip guard then: 5.1 / 5.1 % and 5.3 / 5.2 %, back after 0.23 / 0.35 s and 0.21 / 0.27 s)."""
+    ≤ 0.2 s after the step). Measured pulse 3.1 / 2.1 %, back after 0.15 / 0.14 s; step 3.1 / 2.1 %, back
+    after 0.08 / 0.06 s (with the earlier stiffness fit, a 21 Hz driveshaft: 3.7 / 2.9 %, 0.17 / 0.15 s,
+    3.6 / 3.0 %, 0.11 / 0.12 s)."""
     for case in ("r_g-1.0", "r_g-2.0"):
         s = disturbance[case]
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
@@ -90,15 +90,14 @@ def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured at r_g 0.5: back within 0.5 % of ν_ref never after the −50 N·m pulse "
-                   "and 0.27 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
+                   "and 0.29 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
                    "(|T_ICE| < 20 N·m, §7) and the conventional safety floor (|T_p| + 50 N·m at the traction peak) "
                    "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
                    "then unclamps from the floor at its own pace. With the integrator running there (T_ice_hold 0, as "
-                   "§6.3's switching during shifts only): pulse 7.7 %, step 7.1 %, −100 N·m 14.3 %, back after 0.51 / "
-                   "0.38 s; with c_tc 1.5: without the floor pulse 7.7 %, step 13.5 %, −100 N·m 17.8 %; a base load "
-                   "that lets the integrator run (T_S2 −60…−80 N·m) 7.7-8.5 % (the 1.8 % reference is at 92 % of "
-                   "LOW's traction peak); the §7.2 torque-dependent reference leaves the slip 0.54 % under its "
-                   "0.85 % (pulse: never back)")
+                   "§6.3's switching during shifts only): pulse 6.2 %, step 6.0 %, −100 N·m 10.8 %, back after 0.35 / "
+                   "0.33 s (the 1.8 % reference is at 92 % of LOW's traction peak); earlier, a base load that lets the "
+                   "integrator run (T_S2 −60…−80 N·m) gave 7.7-8.5 % and the §7.2 torque-dependent reference left the "
+                   "slip 0.54 % under its 0.85 % (pulse: never back)")
 def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
     s = disturbance["r_g-0.5"]
     assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
@@ -107,10 +106,11 @@ def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) ->
 
 @pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
-    """§6.4.1: |e_θmp| < 1 rad (measured 0.83 rad with the up-shift velocity feedforward, 1.6 without)."""
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.76 rad with the up-shift velocity feedforward, 1.43 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
-    # no slip limit cycle while down-shifting: measured peak 3.8 % on the way down (4.9 % with c_tc 1.5, at
+    # no slip limit cycle while down-shifting: measured peak 1.8 % on the way down (3.8 % with the earlier
+    # stiffness fit, 4.9 % with c_tc 1.5 before it, at
     # r_g 1.9, where K3 had unclamped to T_ms 0 and the guard caught the burst; 3.6 % without the guard);
     # 11.9 % (a 23 Hz burst) when the slip reference lay beyond the traction peak at r_g 1.03-1.9
     assert s["slip_peak"] < 0.05
@@ -123,13 +123,13 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
     case = dict(sc["cases"][0])
     case["controller"] = {**case["controller"], "k1_velocity_ff_up": 0.0}
     log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
-    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.2  # measured 1.61 rad
+    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.2  # measured 1.43 rad (1.61 earlier)
 
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.99); servo power < 20 W stationary (measured 51.8 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.8 W in the servos) and ≤ 500 W while shifting (measured peak 275 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 1.13); servo power < 20 W stationary (measured 51.6 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.6 W in the servos) and ≤ 500 W while shifting (measured peak 276 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
