@@ -174,8 +174,8 @@ class ControllerConfig:
     the §6.2 schedule). The slip dynamics are inversely proportional to ω_p (App. B.2: d ν/dt carries
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
-    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17), off / 150: |ν| > 10 % for 0.016 / 0.000 % of the
-    time, > 3 % for 0.05 / 0.03 %, largest |ν| 142 % (the launch at 124.7 s) / 6.8 % (on the earlier plant, with
+    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17), off / 150: |ν| > 10 % for 0.011 / 0.000 % of the
+    time, > 3 % for 0.05 / 0.03 %, largest |ν| 108 % (the launch at 332.2 s) / 6.4 % (on the earlier plant, with
     c_tc 5.6: 123 % at 551.9 s / 20.5 %). 150 leaves the rig
     experiments (150–200 rad/s) and the loop figures (at 200 rad/s) as they were."""
 
