@@ -49,7 +49,7 @@ def test_pulse_50_recovers_below_3pct_quickly(pulse_med: dict[str, Any]) -> None
 
 
 def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
-    """§6.4.1 / SPEC §9 at r_g = 1 (measured 3.9 %, back after 0.19 s; 5.1 % without the slip guard)."""
+    """§6.4.1 / SPEC §9 at r_g = 1 (measured 2026-12-17: 3.08 %, back after 0.15 s; 3.95 % without the guard)."""
     ph = pulse_med["summary"]["phases"][0]
     assert 0.01 <= ph["slip_peak"] <= 0.04
     assert ph["time_back_0p5pct_s"] <= 0.5

@@ -63,7 +63,7 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
         f = loop_figures(params, cfg, r_g, nu=nu)
         assert f["stable_K1"], r_g
         assert f["stable_all"], r_g
-        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 31.3° (r_g 1.1)
+        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 31.9° (r_g 1.1)
         assert f["slip"]["gain_margin_db"] >= 6.0, r_g
 
 

@@ -29,7 +29,7 @@ def test_ftp72_first_450_s_has_no_sustained_gross_slip() -> None:
 
 @pytest.mark.slow
 def test_k3_gain_follows_the_primary_speed_so_a_launch_does_not_run_away() -> None:
-    """FTP72's first 340 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
+    """FTP72's first 360 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
     150 rad/s (App. B.2: the slip dynamics scale with 1/ω_p) the slip stays below 10 % (measured 2026-12-17:
     6.4 % over the whole cycle); with the gain designed at 150–200 rad/s unscaled the launch at 332.2 s runs
     away to 108 %. Which launch runs away is marginal: with K2 / K3 gains rounded to 4 digits it was the one at
@@ -39,7 +39,7 @@ def test_k3_gain_follows_the_primary_speed_so_a_launch_does_not_run_away() -> No
     peaks = {}
     for scale in (150.0, 0.0):
         base = sc["cases"][0]
-        case = {**base, "duration_s": 340.0,
+        case = {**base, "duration_s": 360.0,
                 "controller": {**(base.get("controller") or {}), "k3_speed_scale_omega_p": scale}}
         log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
         nu = np.abs(np.asarray(log["/empact/ground_truth"]["nu"]))

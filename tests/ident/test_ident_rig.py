@@ -45,7 +45,7 @@ def test_step1_shows_the_section_5_4_shapes(step1: dict, r_g: float) -> None:
 def test_step1_with_the_thesis_linear_model_has_the_p22_plus_1_slope_at_every_ratio() -> None:
     """§5.4.1's "+1 then −1 slope" of P22: with the App. B.4 simplification Δ_x = 0 at r_g 0.5 and 2 too
     (measured +20.4 dB/dec over 0.2–2 Hz at all three); with the true belt gradients only near r_g = 1
-    (+3.5 / +1.7 dB/dec at 0.5 / 2: the clamping servo then also shifts the ratio, κ ≠ 1)."""
+    (+3.8 / +1.4 dB/dec at 0.5 / 2: the clamping servo then also shifts the ratio, κ ≠ 1)."""
     res = identify_step1(load_params("rig-p2"), (0.5, 2.0), length_neutral_shift=True)
     for r_g in (0.5, 2.0):
         assert res[r_g]["p22"]["slope_0p2_2hz_db_per_dec"] == pytest.approx(20.0, abs=3.0), r_g

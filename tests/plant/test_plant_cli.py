@@ -65,6 +65,7 @@ def test_static_text_output(capsys: pytest.CaptureFixture[str]) -> None:
     ["plant", "modes", "--ratio", "9"],
     ["plant", "modes", "--config", "no-such-set"],
     ["plant", "modes", "--f-max", "0"],
+    ["plant", "modes", "--f-max", "nan"],
 ])
 def test_bad_input_is_a_parameter_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(ParameterError) as info:

@@ -58,7 +58,8 @@ def test_worm_mode_is_table_b1s_21_hz() -> None:
 
 
 def test_default_calibration_reproduces_the_shipped_stiffnesses() -> None:
-    k = calibrate_stiffnesses(P)
+    """From the stiffnesses of the files before 2026-12-17 (the sorted-frequency fit), not from the answer."""
+    k = calibrate_stiffnesses(_with({"k_w": 4.215, "k_c": 2593.0, "k_b": 1.223e9, "k_tc": 1218.9, "k_d": 14897.0}))
     shipped = {"k_w": P.compliance.k_w, "k_c": P.compliance.k_c, "k_b": P.compliance.k_bp, "k_tc": P.driveline.k_tc,
                "k_d": P.driveline.k_d}
     for name, value in shipped.items():
@@ -102,7 +103,7 @@ def test_mode1_falls_from_low_to_od() -> None:
 
 
 @pytest.mark.parametrize("r_g", [0.5, 1.0, 2.0])
-def test_three_rigid_body_modes_and_two_above_100_hz(r_g: float) -> None:
+def test_three_rigid_body_modes_and_three_above_100_hz(r_g: float) -> None:
     f = eigenfrequencies(P, r_g)
     assert np.sum(f < 0.05) == 3
     assert np.sum(f > 100.0) == 3  # the sheave translations on the thrust bearings and the §4.1 worm

@@ -267,6 +267,7 @@ def test_diagnostics_carry_the_gains_and_the_mode(ros_context: Any, ros_executor
     else:
         assert status.values["k3_gain"] == f"{cfg.k3_gain:.6g}"
         assert status.values["g_K3"] == f"{node.core.gain:.6g}"
+        # the first sample's ν̂ (θ_mp = θ_ms = 0) is far off ν_ref, so K3 may answer at its limit
         assert status.message.startswith(status.values["switching"]) or status.message == "saturated"
     assert status.values["answered"] == "1"
     assert (status.values["watchdog_periods"], status.values["watchdog_recover"]) == ("5", "10")

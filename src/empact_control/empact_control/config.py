@@ -71,15 +71,16 @@ class ControllerConfig:
     """Velocity feedforward on K1 [N·m·s/rad]: T_mp += this · ω_mp,ref with ω_mp,ref = r_p ẋ_p,ref (assumed
     extension, not in the thesis; derived: the Shafai damping reflected to the primary servo through the
     worm, b_s / (r_p² η_worm) = 2e6 N·s/m / ((2e4 1/m)² · 0.75) = 6.7e-3, eq. 3.26 with rig-p2's closing
-    b_s and worm efficiency). In the ``shift`` run it lowers max |e_θmp| from 3.4 to 1.7 rad. Used for
-    ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
+    b_s and worm efficiency). In the ``shift`` run it lowered max |e_θmp| from 3.4 to 1.7 rad (2026-12-16,
+    earlier plant). Used for ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
     k1_velocity_ff_up: float = 0.012
     """Velocity feedforward for up-shifts (ẋ_p,ref > 0) [N·m·s/rad], 0 = ``k1_velocity_ff`` (assumed
     extension: closing the primary sheave drives the worm against the belt's clamping force, opening it is
     helped by it, so the torque per servo speed is not symmetric). Derived from the ``shift`` run on
     rig-p2: T_mp settles at ≈ 1.0–1.2 N·m at the start of the +4 mm/s up-shift (ω_mp,ref = 80 rad/s) but at
     −0.25 N·m in the −2 mm/s down-shift (−40 rad/s, which 0.0067 matches); of 0.012 / 0.015 / 0.018, 0.012
-    gives the smallest max |e_θmp| there (1.61 → 0.80 rad)."""
+    gave the smallest max |e_θmp| there (1.61 → 0.80 rad, 2026-12-16, earlier plant; on the 2026-12-17
+    plant 1.43 → 0.76 rad)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020118
@@ -128,7 +129,8 @@ class ControllerConfig:
     slip_guard_gain: float = 50.0
     """Unfiltered proportional clamping torque per unit slip above the band [N·m] (0 = off). With the belt at
     its traction limit a doubled load lets the slip grow about 1 % per 5 ms; the linear K3 answers through
-    its 13 Hz low-pass and peaks at 5.1 % (``empact batch disturbance``, −50 N·m at r_g 1 and 2). Measured
+    its 13 Hz low-pass and peaked at 5.1 % on the earlier plant (``empact batch disturbance``, −50 N·m at r_g 1 and 2;
+    3.95 % at r_g 1 on the 2026-12-17 plant, 3.08 % with the guard). Measured
     with ``slip_guard_integral`` 500 on ``disturbance`` r_g 1 / 2 (2026-12-16), 0 / 50 / 70: −50 N·m pulse
     peak 5.1 / 3.5 / 3.5 % and 5.1 / 2.9 / 2.9 %; 30 with 800: 3.6 / 2.9 % but the pulse back after 0.27 s at
     r_g 1. As the only guard term (no integral) it released the clamping as soon as the slip fell under
@@ -150,7 +152,8 @@ class ControllerConfig:
     |ν| > 10 % rose 0.026 → 0.073 %: at 40 rad/s the Hall-based ν̂ is coarse and the slip dynamics are
     5× faster (∝ 1/ω_p, App. B.2), so the unfiltered term chattered the servo between its limits through
     K2's clamping-rate path; 120 and 160 gave 0.014 and 0.024 % with gain 50, integral 500; with the
-    shipped 300, the shift-rate limit and the floor-release fix 0.070 %, against 0.021 % without the guard
+    shipped 300, the shift-rate limit and the floor-release fix 0.070 % (2026-12-16, earlier plant), against
+    0.021 % without the guard
     (bursts at launches below 40 rad/s, where the guard is off), while the time above 3 % fell
     0.20 → 0.16 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's command): at
     the −50 N·m pulse at r_g 1 K2 goes to +T_max, then −T_max for ~8 ms. Feeding K2 the linear K3 only (guard

@@ -402,7 +402,8 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
 
     K1 and K2: scaled by 1 / |L(f_target)| so that |L| = 1 at 9 Hz and 20 Hz (on the plant, resp. the
     equivalent plant with K1 closed). K3 (on the equivalent plant with K1 and K2 closed) and every entry
-    of the schedule: the largest gain whose loop is stable with a phase margin ≥ ``min_pm_deg`` and a
+    of the schedule: the largest gain whose loop is stable with a phase margin ≥ ``min_pm_deg``, a gain margin
+    ≥ 6 dB and a
     crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`), so the thesis' fixed K3 structure is kept
     and the margin, not the bandwidth, gives way where the plant does not allow both. The nominal point
     is MED at the slip reference 0.8 % (the §6 design point r_g = 1, ν = 1 % lies beyond this plant's

@@ -18,7 +18,7 @@ __all__ = ["parse_ratio", "register"]
 
 _MODES_HELP = """Undamped eigenfrequencies below --f-max (150 Hz) of the linear model (App. B.4, Table B.1), at
 c_br = 0, each with the spring holding most of its potential energy (Figure B.1). Table B.1 lists the five
-below 100 Hz; the shipped worm (stiff, §4.1) has its mode at about 127 Hz instead of the table's 21 Hz.
+below 100 Hz; the shipped worm (stiff, §4.1) has its mode at about 127 Hz on rig-p2 instead of the table's 21 Hz.
 JSON keys: frequencies_hz (ascending list [Hz], rigid-body modes excluded), springs (per mode: the spring
 with the largest share of the mode's potential energy), energy_shares (per mode: {spring: share [-]}),
 r_g (ratio used), rigid_body_modes (count of modes below 0.05 Hz; 3 expected), config (parameter set)."""
@@ -126,7 +126,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     modes.add_argument("--config", default="rig-p2", help="parameter set or YAML file (default rig-p2)")
     modes.add_argument("--ratio", default="MED", help="LOW (0.5), MED (1.0), OD (2.0) or r_g (default MED)")
-    modes.add_argument("--f-max", type=float, default=150.0, help="highest frequency listed [Hz] (default 150)")
+    modes.add_argument("--f-max", type=float, default=150.0, metavar="HZ",
+                       help="highest frequency listed [Hz] (default 150)")
     modes.add_argument("--json", action="store_true", help="JSON on stdout (keys above)")
     modes.set_defaults(func=_modes)
 

@@ -14,7 +14,8 @@ M q̈ + D q̇ + K q = F_ext on the generalized coordinates of eq. B.9 (see :mod:
   (eq. B.8). c_br is the exact slope −∂T_s,i/∂ω_s of eq. 3.24; the printed B.8 has R_p0/r_g0 where
   the derivative gives R_s0/r_g0 (= R_p0/r_g0²); the two agree at r_g = 1.
 
-Table B.1 is reproduced at LOW = 0.5, MED = 1.0, OD = 2.0: the ratios of the §3.5 validation run
+Table B.1's modes 1, 3, 4, 5 are reproduced at LOW = 0.5, MED = 1.0, OD = 2.0 (mode 2, the worm, is not:
+see :func:`worm_stiffness_bound`): the ratios of the §3.5 validation run
 (0.5 ↔ 2.0), between which the thesis' rig experiments shift (LOW 0.4 and OD 2.26 are the end
 stops, which the controllers never command).
 """
@@ -233,7 +234,8 @@ def _undamped(p: PlantParams, r_g: float, *, T_ms: float = 0.2, omega_p: float =
 
 
 def modes(p: PlantParams, r_g: float, *, f_max: float = 100.0, f_rigid: float = 0.05) -> list[float]:
-    """Undamped elastic eigenfrequencies below ``f_max`` [Hz], ascending (Table B.1)."""
+    """Undamped elastic eigenfrequencies below ``f_max`` [Hz], ascending (Table B.1's #1, #3, #4, #5 below
+    100 Hz with the shipped stiffnesses)."""
     f = eigenfrequencies(p, r_g)
     return [float(v) for v in f if f_rigid < v < f_max]
 
@@ -456,8 +458,9 @@ def worm_stiffness_bound(p: PlantParams) -> float:
     """The least servo-side worm stiffness [N·m/rad] that §4.1's bound allows (:data:`SHEAVE_ERROR_BOUND`).
 
     The worm twist T_mp / k_w at the servo moves the primary sheave by (T_mp / k_w) s z / r_w that eq. 4.2
-    does not see, so k_w ≥ T_mp s z / (r_w Δx_p); the thrust bearing's share of the error is left out,
-    which makes this the least stiffness (rig-p2: 25.0 N·m/rad). A worm mode at Table B.1's 21 Hz needs
+    does not see, so k_w ≥ T_mp s z / (r_w Δx_p): the stiffness at which the twist alone uses the whole
+    2e-5 m (rig-p2: 25.0 N·m/rad). It is a lower bound: the thrust bearing adds its deflection to the error,
+    so at this k_w the model's total error at 10 N·m is above §4.1's. A worm mode at Table B.1's 21 Hz needs
     k_w ≤ (2π 21 Hz)² (J_servo + J_worm) = 1.58 N·m/rad: the thesis' two statements cannot both hold for a
     spring between the servo and the worm gear, and this model keeps §4.1's (:func:`calibrate_stiffnesses`).
     """
@@ -512,9 +515,8 @@ def calibrate_stiffnesses(p: PlantParams, *, fit: str = "bound") -> dict[str, fl
 
     x0 = np.log([c.k_c, c.k_bp, d.k_tc, d.k_d])
     if fit == "identity":  # start in its basin: the worm softened by the square of 21 Hz over its frequency
-        f_w = identified_modes(replace(p, compliance=replace(c, k_w=k_w0)), 1.0)[1]
-        scale = (21.0 / f_w) ** 2 if math.isfinite(f_w) else (21.0 / 127.0) ** 2
-        x0 = np.concatenate([[math.log(c.k_w * scale)], x0])
+        f_w, _ = max(mode_energies(p, 1.0, f_max=1e3), key=lambda m: m[1].get("worm", 0.0))
+        x0 = np.concatenate([[math.log(c.k_w * (21.0 / f_w) ** 2)], x0])
     sol = optimize.least_squares(residual, x0, x_scale=1.0)
     q = with_k(sol.x)
     return {"k_w": q.compliance.k_w, "k_c": q.compliance.k_c, "k_b": q.compliance.k_bp, "k_tc": q.driveline.k_tc,
