@@ -492,31 +492,27 @@ def calibrate_stiffnesses(p: PlantParams, *, fit: str = "bound") -> dict[str, fl
     if fit not in STIFFNESS_FITS:
         raise ParameterError("fit", fit, f"must be one of {', '.join(STIFFNESS_FITS)}")
     c, d = p.compliance, p.driveline
-    k_w0 = worm_stiffness_bound(p) if fit == "bound" else c.k_w
-    slots = (0, 2, 3, 4) if fit == "bound" else (0, 1, 2, 3, 4)
+    slots = (0, 2, 3, 4) if fit == "bound" else (0, 1, 2, 3, 4)  # the Table B.1 modes fitted
 
     def with_k(x: Array) -> PlantParams:
         k = [float(v) for v in np.exp(x)]
-        k_w = k.pop(0) if fit == "identity" else k_w0
+        k_w = k.pop(0) if fit == "identity" else worm_stiffness_bound(p)
         k_c, k_b, k_tc, k_d = k
         return replace(p, compliance=replace(c, k_w=k_w, k_c=k_c, k_bp=k_b, k_bs=k_b),
                        driveline=replace(d, k_tc=k_tc, k_d=k_d))
-
-    def frequencies(q: PlantParams, r_g: float) -> list[float]:
-        return [v if math.isfinite(v) else 1e3 for v in identified_modes(q, r_g)]
 
     def residual(x: Array) -> Array:
         q = with_k(x)
         out: list[float] = []
         for name, table in TABLE_B1.items():
-            f = frequencies(q, RATIOS[name])
-            out.extend(math.log(f[i] / table[i]) for i in slots)
+            f = identified_modes(q, RATIOS[name])
+            out.extend(math.log((f[i] if math.isfinite(f[i]) else 1e3) / table[i]) for i in slots)
         return np.array(out)
 
     x0 = np.log([c.k_c, c.k_bp, d.k_tc, d.k_d])
-    if fit == "identity":  # start in its basin: the worm softened by the square of 21 Hz over its frequency
+    if fit == "identity":  # start in its basin: the worm softened by (Table B.1's worm frequency / its own)²
         f_w, _ = max(mode_energies(p, 1.0, f_max=1e3), key=lambda m: m[1].get("worm", 0.0))
-        x0 = np.concatenate([[math.log(c.k_w * (21.0 / f_w) ** 2)], x0])
+        x0 = np.concatenate([[math.log(c.k_w * (TABLE_B1["MED"][1] / f_w) ** 2)], x0])
     sol = optimize.least_squares(residual, x0, x_scale=1.0)
     q = with_k(sol.x)
     return {"k_w": q.compliance.k_w, "k_c": q.compliance.k_c, "k_b": q.compliance.k_bp, "k_tc": q.driveline.k_tc,
