@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import pytest
 
 from empact_plant.params import load_params
@@ -135,3 +136,24 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
     assert AMPLIFIERS_W is not None
     assert s["P_servo_stationary_W"] - AMPLIFIERS_W < 20.0
     assert s["P_servo_peak_W"] <= 500.0
+
+
+@pytest.mark.slow
+def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push() -> None:
+    """§7.4: |e_θmp| peaks ≈ 3 rad. The Audi cycle's first up-shift starts at 6.8 s from the LOW end stop,
+    where K1's integrator has wound up ≈ −1.2 N·m into the stop. Over the first 9 s (measured, 2026-12-17 plant):
+    max |e_θmp| 2.58 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
+    5.13 rad without it (the integrator swings back through the push while the shift runs)."""
+    sc = load_scenario("audi-a3")
+    params = load_params(sc["config"])
+    peak = {}
+    for release in (1.0, 0.0):
+        base = sc["cases"][0]
+        controller = {**(base.get("controller") or {}), "k1_stop_release": release}
+        case = {**base, "duration_s": 9.0, "controller": controller}
+        log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
+        m, r = log["/empact/measurement"], log["/empact/references"]
+        idx = np.searchsorted(r["stamp_ns"], m["stamp_ns"], side="right").clip(1, r["stamp_ns"].size) - 1
+        peak[release] = float(np.max(np.abs(r["theta_mp_ref"][idx] - m["theta_mp"])))
+    assert peak[1.0] < 3.0, peak
+    assert peak[0.0] > 4.0, peak

@@ -81,6 +81,20 @@ class ControllerConfig:
     −0.25 N·m in the −2 mm/s down-shift (−40 rad/s, which 0.0067 matches); of 0.012 / 0.015 / 0.018, 0.012
     gave the smallest max |e_θmp| there (1.61 → 0.80 rad, 2026-12-16, earlier plant; on the 2026-12-17
     plant 1.43 → 0.76 rad)."""
+    k1_stop_release: float = 1.0
+    """End-stop release of K1 [rad], 0 = none (assumed extension, not in the thesis). While θ_mp,ref sits at
+    a mechanical end stop (r_g,ref at geometry.r_g_min or r_g_max), K1's integrator winds up against it:
+    under clamping the rigid reconstruction of θ_mp,ref lies ≈ 0.1 rad beyond where the servo can go
+    (≈ −1.2 N·m into the LOW stop after a few seconds of standstill on the Audi cycle). Once θ_mp,ref is
+    this far from the stop again, the part of the integrator that pushes into the stop fades to zero over
+    ``fade_s``. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1): well above the ≈ 0.15 rad by which the reference
+    generator rings at the stop, small against a shift. The push is kept while the reference stays at the
+    stop, because it adds ≈ 3.6 kN of clamping that the Audi's full-throttle launch from LOW uses (K3 is at the
+    secondary servo's limit there). Measured with ``empact batch audi-a3`` (2026-12-17 plant): max |e_θmp|
+    5.13 rad without the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of
+    the full-throttle up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 %
+    instead of 0.018 % of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99
+    1.22 → 1.14 rad, |ν| > 3 % for 0.034 → 0.029 % of the driving time."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020118
@@ -178,7 +192,8 @@ class ControllerConfig:
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
     FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17), off / 150: |ν| > 10 % for 0.011 / 0.000 % of the
-    time, > 3 % for 0.05 / 0.03 %, largest |ν| 108 % (the launch at 332.2 s) / 6.4 % (on the earlier plant, with
+    time, > 3 % for 0.05 / 0.03 %, largest |ν| 108 % (the launch at 332.2 s; 107 % at 124.6 s with
+    ``k1_stop_release``) / 6.4 % (on the earlier plant, with
     c_tc 5.6: 123 % at 551.9 s / 20.5 %). 150 leaves the rig
     experiments (150–200 rad/s) and the loop figures (at 200 rad/s) as they were."""
 
@@ -285,6 +300,8 @@ class ControllerConfig:
                               (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
         if self.safe_factor < 1.0 or self.safe_margin < 0.0:
             raise ConfigError("safe_factor/safe_margin", (self.safe_factor, self.safe_margin), "must be >= 1 / >= 0")
+        if self.k1_stop_release < 0:
+            raise ConfigError("k1_stop_release", self.k1_stop_release, "must be >= 0")
         if self.k1_velocity_ff < 0 or self.k1_velocity_ff_up < 0:
             raise ConfigError("k1_velocity_ff/k1_velocity_ff_up", (self.k1_velocity_ff, self.k1_velocity_ff_up),
                               "must be >= 0")

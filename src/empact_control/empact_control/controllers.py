@@ -60,7 +60,8 @@ class RatioController(_Base):
     Reads: References.theta_mp_ref, x_p_dot_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
     Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``, ``k1_velocity_ff_up``
     for up-shifts) + K1(e), saturated
-    at ±T_max of the primary servo with conditional-integration anti-windup.
+    at ±T_max of the primary servo with conditional-integration anti-windup. The integrator's push into a
+    mechanical end stop fades out once θ_mp,ref has left the stop by ``k1_stop_release`` (:meth:`_end_stop`).
     """
 
     name = "ratio_controller"
@@ -74,6 +75,14 @@ class RatioController(_Base):
         self.ff_gain = cfg.k1_velocity_ff * params.actuation.r_p
         self.ff_gain_up = (cfg.k1_velocity_ff_up or cfg.k1_velocity_ff) * params.actuation.r_p
         self.ff = 0.0
+        est = Estimator(params)
+        lo, hi = est.theta_mp_ref(params.geometry.r_g_min), est.theta_mp_ref(params.geometry.r_g_max)
+        self._stops = (min(lo, hi), max(lo, hi))  # θ_mp,ref at the two end stops [rad]
+        self._stop_release = cfg.k1_stop_release
+        self._fade_n = max(1, round(cfg.fade_s / cfg.dt))
+        self.end_stop = 0  # −1 / +1: θ_mp,ref at the lower / upper stop, 0: away from both
+        self._release_left = 0
+        self._release_step = 0.0
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -81,12 +90,37 @@ class RatioController(_Base):
         self.u = self.e = 0.0
         self.in_safe = False
         self.theta_mp_ref = math.nan
+        self.end_stop = 0
+        self._release_left = 0
 
     def set_reference(self, refs: References) -> None:
         """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command")."""
         self.theta_mp_ref = float(refs.theta_mp_ref)
         v = float(refs.x_p_dot_ref)
         self.ff = (self.ff_gain_up if v > 0.0 else self.ff_gain) * v if math.isfinite(v) else 0.0
+        if self._stop_release and math.isfinite(self.theta_mp_ref):
+            self._end_stop(self.theta_mp_ref)
+
+    def _end_stop(self, ref: float) -> None:
+        """Track whether θ_mp,ref sits at an end stop; on leaving one, fade out the integrator's push into it.
+
+        At the stop the servo cannot reach the rigid θ_mp,ref (the worm and the stop carry the clamping), so
+        the integrator winds up into the stop and would have to swing back through that torque when the
+        next shift starts. The push is kept while the reference stays at the stop (it adds clamping); it fades
+        to zero over ``fade_s`` once the reference is ``k1_stop_release`` away, so the shift starts from zero
+        integrator torque instead. The reference generator rings by ≈ 0.15 rad at a stop, below the release.
+        """
+        lo, hi = self._stops
+        if ref <= lo + 1e-9:
+            self.end_stop = -1
+        elif ref >= hi - 1e-9:
+            self.end_stop = 1
+        elif self.end_stop and min(ref - lo, hi - ref) > self._stop_release:
+            push = self.ctrl.x_i * self.end_stop  # > 0: the integrator pushes into the stop just left
+            self.end_stop = 0
+            if push > 0.0:
+                self._release_left = self._fade_n
+                self._release_step = self.ctrl.x_i / self._fade_n
 
     def update(self, t: float, meas: Measurement) -> float:
         """T_mp [N·m] for the measurement answered at time ``t`` [s]."""
@@ -98,6 +132,9 @@ class RatioController(_Base):
             self._bumpless(self.u, e, 1.0)
             self.in_safe = False
         self.e = e
+        if self._release_left:
+            self._release_left -= 1
+            self.ctrl.x_i = self.ctrl.x_i - self._release_step
         self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=self.ff)
         return self.u
 
@@ -107,15 +144,17 @@ class RatioController(_Base):
         self.u = float(T)
 
     def safe(self, t: float) -> float:
-        """Safe state: primary torque zero."""
+        """Safe state: primary torque zero (an end-stop release under way is dropped with the state)."""
         self.t = t
         self.in_safe = True
         self.u = 0.0
+        self._release_left = 0
         return 0.0
 
     def snapshot(self) -> dict[str, Any]:
         """Mode, reference and state for /diagnostics and logs."""
-        return {"theta_mp_ref": self.theta_mp_ref, **self._common()}
+        return {"theta_mp_ref": self.theta_mp_ref, "end_stop": self.end_stop,
+                "stop_release_left": self._release_left, **self._common()}
 
 
 class VelocityController(_Base):
