@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from empact_control.config import ControllerConfig
 from empact_plant.params import load_params
 from empact_ws.batch import load_scenario, run_case, summarize
 
@@ -107,7 +108,7 @@ def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) ->
 
 @pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
-    """§6.4.1: |e_θmp| < 1 rad (measured 0.76 rad with the up-shift velocity feedforward, 1.43 without)."""
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.79 rad with the up-shift velocity feedforward, 1.21 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
     # no slip limit cycle while down-shifting: measured peak 1.8 % on the way down (3.8 % with the earlier
@@ -124,13 +125,13 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
     case = dict(sc["cases"][0])
     case["controller"] = {**case["controller"], "k1_velocity_ff_up": 0.0}
     log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
-    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.2  # measured 1.43 rad (1.61 earlier)
+    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.0  # measured 1.21 (1.43 before k1_accel_ff)
 
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 1.13); servo power < 20 W stationary (measured 51.6 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.6 W in the servos) and ≤ 500 W while shifting (measured peak 276 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.74); servo power < 20 W stationary (measured 51.7 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.7 W in the servos) and ≤ 500 W while shifting (measured peak 246 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
@@ -138,12 +139,28 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
     assert s["P_servo_peak_W"] <= 500.0
 
 
+
+@pytest.mark.slow
+def test_shift_rig_mass_feedforward_is_what_takes_the_ratio_error_below_1_rad() -> None:
+    """K1's mass feedforward (``k1_accel_ff``, the servo's reflected inertia times θ̈_mp,ref) on the shift
+    starts and stops of ``shift-rig``: measured max |e_θmp| 0.74 rad with it, 1.13 rad without."""
+    sc = load_scenario("shift-rig")
+    peak = {}
+    for j in (ControllerConfig().k1_accel_ff, 0.0):
+        base = sc["cases"][0]
+        case = {**base, "controller": {**(base.get("controller") or {}), "k1_accel_ff": j}}
+        log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
+        peak[j] = summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"]
+    assert peak[ControllerConfig().k1_accel_ff] < 0.9, peak
+    assert peak[0.0] > 1.0, peak
+
 @pytest.mark.slow
 def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push() -> None:
     """§7.4: |e_θmp| peaks ≈ 3 rad. The Audi cycle's first up-shift starts at 6.8 s from the LOW end stop,
     where K1's integrator has wound up ≈ −1.2 N·m into the stop. Over the first 9 s (measured, 2026-12-17 plant):
-    max |e_θmp| 2.58 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
-    5.13 rad without it (the integrator swings back through the push while the shift runs)."""
+    max |e_θmp| 2.39 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
+    5.15 rad without it (the integrator swings back through the push while the shift runs); before K1's mass
+    feedforward 2.58 and 5.13 rad."""
     sc = load_scenario("audi-a3")
     params = load_params(sc["config"])
     peak = {}

@@ -44,7 +44,9 @@ class ControllerConfig:
     49 Hz mode as App. B.4 says; :func:`empact_plant.linear.calibrate_stiffnesses`): the gains and the g_K3
     rows were re-derived on it with ``empact control tune`` and the figures marked "2026-12-17" measured with
     them; the comparisons between variants of a parameter dated earlier were measured on the earlier plant
-    (a 4.2 N·m/rad worm and a 21 Hz driveshaft) and were not re-run."""
+    (a 4.2 N·m/rad worm and a 21 Hz driveshaft). Those of k1_velocity_ff, k1_velocity_ff_up, the slip guard
+    and safe_margin were re-run on the 2026-12-17 plant with K1's end-stop release and mass feedforward, and
+    stand beside the earlier ones."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -72,7 +74,8 @@ class ControllerConfig:
     extension, not in the thesis; derived: the Shafai damping reflected to the primary servo through the
     worm, b_s / (r_p² η_worm) = 2e6 N·s/m / ((2e4 1/m)² · 0.75) = 6.7e-3, eq. 3.26 with rig-p2's closing
     b_s and worm efficiency). In the ``shift`` run it lowered max |e_θmp| from 3.4 to 1.7 rad (2026-12-16,
-    earlier plant). Used for ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
+    earlier plant); on the 2026-12-17 plant with the mass feedforward, both with ``k1_velocity_ff_up`` 0,
+    2.74 → 1.21 rad. Used for ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
     k1_velocity_ff_up: float = 0.012
     """Velocity feedforward for up-shifts (ẋ_p,ref > 0) [N·m·s/rad], 0 = ``k1_velocity_ff`` (assumed
     extension: closing the primary sheave drives the worm against the belt's clamping force, opening it is
@@ -80,7 +83,21 @@ class ControllerConfig:
     rig-p2: T_mp settles at ≈ 1.0–1.2 N·m at the start of the +4 mm/s up-shift (ω_mp,ref = 80 rad/s) but at
     −0.25 N·m in the −2 mm/s down-shift (−40 rad/s, which 0.0067 matches); of 0.012 / 0.015 / 0.018, 0.012
     gave the smallest max |e_θmp| there (1.61 → 0.80 rad, 2026-12-16, earlier plant; on the 2026-12-17
-    plant 1.43 → 0.76 rad)."""
+    plant 1.43 → 0.76 rad; with the mass feedforward ``k1_accel_ff`` 0.79 / 1.09 / 1.51 rad for 0.012 /
+    0.015 / 0.018, and 1.21 rad with the symmetric 0.0067)."""
+    k1_accel_ff: float = 1.75e-4
+    """Mass feedforward on K1 [N·m·s²/rad = kg·m²]: T_mp += this · θ̈_mp,ref with θ̈_mp,ref = r_p ẍ_p,ref,
+    ẍ_p,ref differenced from successive ẋ_p,ref (assumed extension, not in the thesis; 0 = off). Derived:
+    the inertia the primary servo sees on the rig-p2 linear model, 1/(|P11| ω²) between 15 and 30 Hz (the
+    mass line above the belt modes and below P11's 68 Hz dip) = 1.71–1.81e-4 kg·m² at LOW, MED and OD
+    (tests/control/test_control_mass_ff.py), i.e. the rotor of Table A.1 (7.1e-5) plus the worm, ring and
+    sheave inertias reflected through the worm. Measured on the 2026-12-17 plant, without → with: FTP72
+    (``empact batch ftp72``) max |e_θmp| 3.08 → 2.64 rad, p99 1.14 → 1.11 (the largest errors are quick
+    reversals of the ratio reference after a throttle lift-off, ±3.5 mm/s within 0.15 s); Audi 3.07 → 2.51 rad,
+    p99 1.01 → 1.05; ``shift-rig`` 1.13 → 0.74 rad, servo peak 276 → 246 W; ``switching`` 1.22–1.24 →
+    0.83–0.95 rad, slip peaks 3.1 / 1.5 / 1.45 / 0.92 → 3.9 / 1.6 / 1.44 / 1.04 % (none / off-tp20 /
+    off-tp30 / integrator); ``shift`` 0.76 → 0.79 rad. 1e-4 / 3e-4 / 1e-3 on FTP72's first 200 s (a
+    prototype differencing the same way): max 2.78 / 2.50 / 3.40 rad against 3.08 without."""
     k1_stop_release: float = 1.0
     """End-stop release of K1 [rad], 0 = none (assumed extension, not in the thesis). While θ_mp,ref sits at
     a mechanical end stop (r_g,ref at geometry.r_g_min or r_g_max), K1's integrator winds up against it:
@@ -90,11 +107,13 @@ class ControllerConfig:
     ``fade_s``. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1): well above the ≈ 0.15 rad by which the reference
     generator rings at the stop, small against a shift. The push is kept while the reference stays at the
     stop, because it adds ≈ 3.6 kN of clamping that the Audi's full-throttle launch from LOW uses (K3 is at the
-    secondary servo's limit there). Measured with ``empact batch audi-a3`` (2026-12-17 plant): max |e_θmp|
+    secondary servo's limit there). Measured with ``empact batch audi-a3`` (2026-12-17 plant, before the mass
+    feedforward): max |e_θmp|
     5.13 rad without the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of
     the full-throttle up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 %
     instead of 0.018 % of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99
-    1.22 → 1.14 rad, |ν| > 3 % for 0.034 → 0.029 % of the driving time."""
+    1.22 → 1.14 rad, |ν| > 3 % for 0.034 → 0.029 % of the driving time. With ``k1_accel_ff`` the Audi's first
+    up-shift from LOW gives 2.39 rad with the release and 5.15 rad without it."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020118
@@ -148,19 +167,26 @@ class ControllerConfig:
     with ``slip_guard_integral`` 500 on ``disturbance`` r_g 1 / 2 (2026-12-16), 0 / 50 / 70: −50 N·m pulse
     peak 5.1 / 3.5 / 3.5 % and 5.1 / 2.9 / 2.9 %; 30 with 800: 3.6 / 2.9 % but the pulse back after 0.27 s at
     r_g 1. As the only guard term (no integral) it released the clamping as soon as the slip fell under
-    the band and the slip burst again 0.1 s later."""
+    the band and the slip burst again 0.1 s later. On the 2026-12-17 plant the integral does most of it: with
+    integral 500, 0 / 50 / 70 give 3.15 / 3.08 / 3.07 % and 2.10 / 2.08 / 2.08 %, the r_g 1 pulse back after
+    0.26 / 0.15 / 0.15 s; 30 with 800: 3.08 / 2.09 %, 0.21 s; the guard off (gain and integral 0): 3.95 /
+    2.10 %, 0.23 s."""
     slip_guard_integral: float = 300.0
     """Rate at which the guard charges K3's integrator per unit slip above the band [N·m/s] (0 = off; only
     while the integrator runs), so the clamping the guard raised is kept after the burst and K3 unwinds it
     at its own pace. Measured (2026-12-16, gain 50, r_g 1 / 2): 150 / 300 / 400 / 500: −50 N·m step back
     within 0.5 % of ν_ref after 0.21 / 0.15 / 0.19 / 0.20 s and 0.16 / 0.16 / 0.12 / 0.12 s, pulse
-    0.11 / 0.18 / 0.19 / 0.22 s and 0.04 / 0.13 / 0.14 / 0.20 s; 1000 and more over-clamp (step back 0.4–0.5 s)."""
+    0.11 / 0.18 / 0.19 / 0.22 s and 0.04 / 0.13 / 0.14 / 0.20 s; 1000 and more over-clamp (step back 0.4–0.5 s).
+    On the 2026-12-17 plant the choice within 150–500 hardly matters: step back 0.076 / 0.078 / 0.080 /
+    0.083 s and 0.064 / 0.061 / 0.064 / 0.061 s, pulse 0.144 / 0.147 / 0.148 / 0.150 s and 0.139–0.140 s,
+    −100 N·m peak at r_g 1 5.97 / 5.76 / 5.40 / 5.46 %; 1000 still over-clamps (step back 0.21 s at r_g 1)."""
     slip_guard_shift_rate: float = 0.5e-3
     """The guard charges the integrator only while |ẋ_p,ref| is at most this [m/s] (assumed: 0.5 mm/s, a
     ratio at rest). Measured on ``shift`` (2026-12-16): charging during the −2 mm/s down-shift kept the
     clamping at 28 kN after a burst at r_g 0.72 and the primary servo fell 1.84 rad behind (0.83 without);
     a cap at the conventional safety clamping instead kept ``shift`` at 0.83 rad but let the −50 N·m step at
-    r_g 1 burst a second time (back after 0.21 s)."""
+    r_g 1 burst a second time (back after 0.21 s). On the 2026-12-17 plant ``shift`` has no such burst:
+    charging always (1.0 m/s) gives the same max |e_θmp| (0.79 rad) and slip peak (1.8 %)."""
     slip_guard_min_omega_p: float = 120.0
     """The guard acts only above this |ω_p| [rad/s] (measured: without the limit FTP72's time with
     |ν| > 10 % rose 0.026 → 0.073 %: at 40 rad/s the Hall-based ν̂ is coarse and the slip dynamics are
@@ -169,10 +195,12 @@ class ControllerConfig:
     shipped 300, the shift-rate limit and the floor-release fix 0.070 % (2026-12-16, earlier plant), against
     0.021 % without the guard
     (bursts at launches below 40 rad/s, where the guard is off), while the time above 3 % fell
-    0.20 → 0.16 %). The guard's steps also reach K2 through its clamping-rate path (K2 reads K3's command): at
-    the −50 N·m pulse at r_g 1 K2 goes to +T_max, then −T_max for ~8 ms. Feeding K2 the linear K3 only (guard
-    excluded; measured 2026-12-16) raised that pulse's peak 3.85 → 4.29 % (r_g 2: 2.92 → 3.19 %) while
-    ``shift``'s slip peak fell 4.9 → 2.3 %, so K2 keeps reading the whole command."""
+    0.20 → 0.16 %). On the 2026-12-17 plant (FTP72, ω_p > 30 rad/s; > 10 % / > 3 % / largest |ν|): 0 →
+    0.0089 / 0.043 % / 175 %, 120 → 0 / 0.030 % / 6.8 %, 160 → 0 / 0.033 % / 8.9 %; the guard off (gain
+    and integral 0) 0.0040 / 0.23 % / 11.2 %. The guard's steps also reach K2 through its clamping-rate path
+    (K2 reads K3's command): at the −50 N·m pulse at r_g 1 K2 goes to +T_max, then −T_max for ~8 ms. Feeding K2
+    the linear K3 only (guard excluded; measured 2026-12-16) raised that pulse's peak 3.85 → 4.29 % (r_g 2:
+    2.92 → 3.19 %) while ``shift``'s slip peak fell 4.9 → 2.3 %, so K2 keeps reading the whole command."""
 
     # Designs from the toolkit (thesis §6.1.2): replace the manual loop shapes
     k1_model: str = ""
@@ -262,7 +290,10 @@ class ControllerConfig:
     measured against 30 (``empact batch disturbance``, r_g 0.5, where the rig's 17 N·m holds K3's
     integrator): −100 N·m pulse peak 15.6 → 9.1 %, −50 N·m pulse 2.5 → 1.8 %, step 4.1 → 3.7 % but back
     within 0.5 % of ν_ref after 0.19 → 0.27 s; FTP72 (``empact batch ftp72 --bag``, ``empact analyze``):
-    η_Empact 81.7 → 81.5 %, servo power +1.5 W, |ν| > 3 % for 0.24 → 0.21 % of the driving time."""
+    η_Empact 81.7 → 81.5 %, servo power +1.5 W, |ν| > 3 % for 0.24 → 0.21 % of the driving time. On the
+    2026-12-17 plant, 30 → 50: −100 N·m pulse 6.15 → 3.33 %, −50 N·m pulse 1.72 → 1.29 %, step 1.84 → 1.87 %
+    but back within 0.5 % of ν_ref after 0.18 → 0.29 s (the pulse never, with either); FTP72 servo power
+    64.8 → 67.4 W, |ν| > 3 % for 0.028 → 0.030 % of the driving time."""
     safe_rate: float = 2.0
     """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
     never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m
@@ -300,6 +331,8 @@ class ControllerConfig:
                               (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
         if self.safe_factor < 1.0 or self.safe_margin < 0.0:
             raise ConfigError("safe_factor/safe_margin", (self.safe_factor, self.safe_margin), "must be >= 1 / >= 0")
+        if self.k1_accel_ff < 0:
+            raise ConfigError("k1_accel_ff", self.k1_accel_ff, "must be >= 0")
         if self.k1_stop_release < 0:
             raise ConfigError("k1_stop_release", self.k1_stop_release, "must be >= 0")
         if self.k1_velocity_ff < 0 or self.k1_velocity_ff_up < 0:

@@ -59,7 +59,7 @@ class RatioController(_Base):
 
     Reads: References.theta_mp_ref, x_p_dot_ref; Measurement.theta_mp. Writes: PrimaryServoCommand.T [N·m].
     Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``, ``k1_velocity_ff_up``
-    for up-shifts) + K1(e), saturated
+    for up-shifts) + mass feedforward (``k1_accel_ff``) + K1(e), saturated
     at ±T_max of the primary servo with conditional-integration anti-windup. The integrator's push into a
     mechanical end stop fades out once θ_mp,ref has left the stop by ``k1_stop_release`` (:meth:`_end_stop`).
     """
@@ -75,6 +75,9 @@ class RatioController(_Base):
         self.ff_gain = cfg.k1_velocity_ff * params.actuation.r_p
         self.ff_gain_up = (cfg.k1_velocity_ff_up or cfg.k1_velocity_ff) * params.actuation.r_p
         self.ff = 0.0
+        self.accel_gain = cfg.k1_accel_ff * params.actuation.r_p
+        self.accel_ff = 0.0
+        self._v_ref: tuple[int, float] | None = None  # (stamp [ns], ẋ_p,ref [m/s]) of the last reference
         est = Estimator(params)
         lo, hi = est.theta_mp_ref(params.geometry.r_g_min), est.theta_mp_ref(params.geometry.r_g_max)
         self._stops = (min(lo, hi), max(lo, hi))  # θ_mp,ref at the two end stops [rad]
@@ -92,14 +95,31 @@ class RatioController(_Base):
         self.theta_mp_ref = math.nan
         self.end_stop = 0
         self._release_left = 0
+        self.accel_ff = 0.0
+        self._v_ref = None
 
     def set_reference(self, refs: References) -> None:
         """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command")."""
         self.theta_mp_ref = float(refs.theta_mp_ref)
         v = float(refs.x_p_dot_ref)
         self.ff = (self.ff_gain_up if v > 0.0 else self.ff_gain) * v if math.isfinite(v) else 0.0
+        if self.accel_gain:
+            self.ff += self._accel(refs.stamp_ns, v)
         if self._stop_release and math.isfinite(self.theta_mp_ref):
             self._end_stop(self.theta_mp_ref)
+
+    def _accel(self, stamp_ns: int, v: float) -> float:
+        """Mass feedforward [N·m] from ẋ_p,ref differenced against the previous reference (none for the first
+        one, a non-finite one, or after a gap of more than 0.1 s: a reference stream that restarts)."""
+        last, self._v_ref = self._v_ref, ((stamp_ns, v) if math.isfinite(v) else None)
+        if last is not None and last == self._v_ref:
+            return self.accel_ff  # the same reference again: the same feedforward
+        self.accel_ff = 0.0
+        if last is not None and self._v_ref is not None:
+            dt = (stamp_ns - last[0]) * 1e-9
+            if 0.0 < dt <= 0.1:
+                self.accel_ff = self.accel_gain * (v - last[1]) / dt
+        return self.accel_ff
 
     def _end_stop(self, ref: float) -> None:
         """Track whether θ_mp,ref sits at an end stop; on leaving one, fade out the integrator's push into it.
@@ -153,7 +173,8 @@ class RatioController(_Base):
 
     def snapshot(self) -> dict[str, Any]:
         """Mode, reference and state for /diagnostics and logs."""
-        return {"theta_mp_ref": self.theta_mp_ref, "end_stop": self.end_stop,
+        return {"theta_mp_ref": self.theta_mp_ref, "T_mp_ff": self.ff, "T_mp_accel_ff": self.accel_ff,
+                "end_stop": self.end_stop,
                 "stop_release_left": self._release_left, **self._common()}
 
 
