@@ -19,7 +19,8 @@ def gains(core: RatioController, cfg: ControllerConfig) -> dict[str, Any]:
     """K1's gains for /diagnostics: not scheduled, so the configured ones are the ones in use."""
     del core
     return {"k1_gain": cfg.k1_gain, "k1_velocity_ff": cfg.k1_velocity_ff,
-            "k1_velocity_ff_up": cfg.k1_velocity_ff_up or cfg.k1_velocity_ff, "k1_model": cfg.k1_model}
+            "k1_velocity_ff_up": cfg.k1_velocity_ff_up or cfg.k1_velocity_ff, "k1_accel_ff": cfg.k1_accel_ff,
+            "k1_stop_release": cfg.k1_stop_release, "k1_model": cfg.k1_model}
 
 
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
