@@ -3,22 +3,33 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
+import control
 import pytest
 
 from empact_control.config import ControllerConfig
-from empact_control.controllers import RatioController
+from empact_control.controllers import STOP_RELEASE_WINDOW_S, RatioController
 from empact_control.errors import ConfigError
-from empact_control.estimator import Estimator
+from empact_control.ident.design import export_controller
 from empact_msgs_py.types import Measurement, References, ShiftMode
 from empact_plant.params import load_params
+from empact_strategy.reference import PulleySpeedReference
 
 P = load_params("rig-p2")
 CFG = ControllerConfig()
-EST = Estimator(P)
-LOW = EST.theta_mp_ref(P.geometry.r_g_min)  # θ_mp,ref at the LOW stop [rad]
-OD = EST.theta_mp_ref(P.geometry.r_g_max)
 FADE = round(CFG.fade_s / CFG.dt)
+
+
+def _generator_at(r_g: float) -> float:
+    """θ_mp,ref [rad] that the strategy's reference generator publishes, parked at ratio r_g."""
+    gen = PulleySpeedReference(P.geometry, P.actuation.r_p, 100.0)
+    gen.reset(r_g)
+    return gen.update(0.01, r_g, ShiftMode.NORMAL).theta_mp_ref
+
+
+LOW = _generator_at(P.geometry.r_g_min)  # θ_mp,ref parked at the LOW stop [rad]
+OD = _generator_at(P.geometry.r_g_max)
 
 
 def _meas(theta_mp: float) -> Measurement:
@@ -27,8 +38,8 @@ def _meas(theta_mp: float) -> Measurement:
                        theta_d=0.0, omega_d=200.0, T_S1=0.0, theta_l=0.0, omega_l=0.0, T_S2=0.0)
 
 
-def _refs(theta_mp_ref: float) -> References:
-    return References(stamp_ns=0, r_g_ref=0.5, x_p_dot_ref=0.0, theta_mp_ref=theta_mp_ref, nu_ref=0.018,
+def _refs(theta_mp_ref: float, stamp_ns: int = 0) -> References:
+    return References(stamp_ns=stamp_ns, r_g_ref=0.5, x_p_dot_ref=0.0, theta_mp_ref=theta_mp_ref, nu_ref=0.018,
                       T_p_est=50.0, T_ice=50.0, tc_locked=True, shift_mode=ShiftMode.NORMAL)
 
 
@@ -41,10 +52,18 @@ def _wound_at(stop: float, short: float, cfg: ControllerConfig = CFG) -> RatioCo
     return k1
 
 
-def _run(k1: RatioController, ref: float, n: int) -> list[float]:
+def _run(k1: RatioController, ref: float, n: int, stamp_ns: int = 3_000_000_000) -> list[float]:
     """n samples at reference ``ref`` with the servo exactly there (zero error): the outputs."""
-    k1.set_reference(_refs(ref))
+    k1.set_reference(_refs(ref, stamp_ns))
     return [k1.update(0.0, _meas(ref)) for _ in range(n)]
+
+
+def test_a_reference_parked_at_the_stop_from_the_start_is_at_the_stop() -> None:
+    """θ_mp,ref as the reference generator computes it at r_g_min / r_g_max, exactly (no ringing below it)."""
+    for stop, side in ((LOW, -1), (OD, 1)):
+        k1 = RatioController(P, CFG)
+        k1.set_reference(_refs(stop))
+        assert k1.end_stop == side
 
 
 def test_push_into_the_low_stop_fades_out_when_the_reference_leaves() -> None:
@@ -53,17 +72,16 @@ def test_push_into_the_low_stop_fades_out_when_the_reference_leaves() -> None:
     assert pushed < -0.3  # wound up against the stop (−1.2 N·m after a few seconds on the rig)
     assert k1.snapshot()["end_stop"] == -1
     # the reference generator's ringing at the stop (≈ 0.15 rad) does not release it
-    _run(k1, LOW + 0.5 * CFG.k1_stop_release, 10)
+    _run(k1, LOW + 0.5 * CFG.k1_stop_release, 10, 3_000_000_000)
     assert k1.end_stop == -1
     assert k1.ctrl.x_i == pytest.approx(pushed)  # zero error: the integrator holds its value
     # leaving the stop by more than k1_stop_release: the push fades to zero over fade_s, as a ramp on top of
     # what K1 does without the release (the same run with k1_stop_release 0), so the output never steps
     plain = _wound_at(LOW, 0.1, dataclasses.replace(CFG, k1_stop_release=0.0))
-    _run(plain, LOW + 0.5 * CFG.k1_stop_release, 10)
+    _run(plain, LOW + 0.5 * CFG.k1_stop_release, 10, 3_000_000_000)
     away = LOW + 1.5 * CFG.k1_stop_release
-    out, ref = _run(k1, away, FADE + 20), _run(plain, away, FADE + 20)
+    out, ref = _run(k1, away, FADE + 20, 3_010_000_000), _run(plain, away, FADE + 20, 3_010_000_000)
     assert k1.end_stop == 0
-    assert abs(k1.ctrl.x_i) < 1e-9
     ramp = [a - b for a, b in zip(out, ref, strict=True)]
     for n, d in enumerate(ramp, start=1):
         assert d == pytest.approx(-pushed * min(n, FADE) / FADE, abs=1e-9)
@@ -97,3 +115,60 @@ def test_release_off_and_a_fresh_controller() -> None:
     assert k1.end_stop == 0
     with pytest.raises(ConfigError, match="k1_stop_release"):
         ControllerConfig(k1_stop_release=-1.0)
+
+
+def test_a_reference_creeping_away_slower_than_the_window_is_not_released() -> None:
+    """Off the stop's band but not yet ``k1_stop_release`` away after STOP_RELEASE_WINDOW_S: no longer at the
+    stop, so reaching 1 rad later does not fade out what the integrator then holds."""
+    k1 = _wound_at(LOW, 0.1)
+    window_ns = round(STOP_RELEASE_WINDOW_S * 1e9)
+    _run(k1, LOW + 0.5 * CFG.k1_stop_release, 1, 3_000_000_000)
+    assert k1.end_stop == -1
+    _run(k1, LOW + 0.6 * CFG.k1_stop_release, 1, 3_000_000_000 + window_ns + 10_000_000)
+    assert k1.end_stop == 0
+    held = k1.ctrl.x_i
+    _run(k1, LOW + 1.5 * CFG.k1_stop_release, FADE + 1, 3_000_000_000 + window_ns + 20_000_000)
+    assert k1.ctrl.x_i == pytest.approx(held)
+    assert k1.snapshot()["stop_release_left"] == 0
+
+
+def test_safe_state_during_a_release_and_bumpless_re_entry() -> None:
+    k1 = _wound_at(LOW, 0.1)
+    _run(k1, LOW + 1.5 * CFG.k1_stop_release, 5)
+    assert k1.snapshot()["stop_release_left"] == FADE - 5
+    assert k1.safe(0.0) == 0.0
+    assert k1.snapshot()["stop_release_left"] == 0
+    # back from the safe state while shifting (feedforward ≠ 0): the first output is the last one, 0
+    refs = References(stamp_ns=4_000_000_000, r_g_ref=0.5, x_p_dot_ref=0.004, theta_mp_ref=LOW + 2.0, nu_ref=0.018,
+                      T_p_est=50.0, T_ice=50.0, tc_locked=True, shift_mode=ShiftMode.NORMAL)
+    k1.set_reference(refs)
+    assert abs(k1.ff) > 0.5
+    assert abs(k1.update(0.0, _meas(LOW + 2.0))) < 1e-9
+
+
+def test_references_handed_over_every_sample_run_as_once_per_reference() -> None:
+    """The nodes hand K1 the latest references every sample, the batch runner once per reference: the same
+    outputs."""
+    a, b = RatioController(P, CFG), RatioController(P, CFG)
+    out_a, out_b = [], []
+    for k in range(600):
+        ref = LOW + (0.0 if k < 200 else 0.02 * (k - 200))
+        if k % 10 == 0:
+            refs = References(stamp_ns=k * 1_000_000, r_g_ref=0.5, x_p_dot_ref=1e-3 if k >= 200 else 0.0,
+                              theta_mp_ref=ref, nu_ref=0.018, T_p_est=50.0, T_ice=50.0, tc_locked=True,
+                              shift_mode=ShiftMode.NORMAL)
+            b.set_reference(refs)
+        a.set_reference(refs)
+        out_a.append(a.update(0.0, _meas(LOW + 0.1)))
+        out_b.append(b.update(0.0, _meas(LOW + 0.1)))
+    assert out_a == out_b
+
+
+def test_a_design_without_an_integrator_state_has_no_release(tmp_path: Path) -> None:
+    """An exported K1 (``k1_model``) keeps its integral action in its own states, not in ``x_i``: nothing to fade."""
+    s = control.tf("s")
+    path = export_controller(control.ss(0.2 * (s / 30 + 1) / (s / 200 + 1)), tmp_path / "k1.yaml")
+    k1 = RatioController(P, dataclasses.replace(CFG, k1_model=str(path)))
+    assert k1.realization.k_i == 0.0
+    k1.set_reference(_refs(LOW))
+    assert k1.end_stop == 0

@@ -16,8 +16,8 @@ from empact_msgs_py.types import References, ShiftMode
 from empact_plant.params import load_params
 
 P = load_params("rig-p2")
-J = 1.75e-4  # kg·m², the rig's mass line (test_k1_accel_ff_is_the_mass_line_of_p11)
-CFG = dataclasses.replace(ControllerConfig(), k1_accel_ff=J)
+CFG = ControllerConfig()
+J = CFG.k1_accel_ff  # kg·m², the shipped value: test_k1_accel_ff_is_the_mass_line_of_p11 checks it
 
 
 def _refs(stamp_ns: int, v: float) -> References:

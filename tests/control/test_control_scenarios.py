@@ -164,7 +164,8 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
     sc = load_scenario("audi-a3")
     params = load_params(sc["config"])
     peak = {}
-    for release in (1.0, 0.0):
+    default = ControllerConfig().k1_stop_release
+    for release in (default, 0.0):
         base = sc["cases"][0]
         controller = {**(base.get("controller") or {}), "k1_stop_release": release}
         case = {**base, "duration_s": 9.0, "controller": controller}
@@ -172,5 +173,5 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
         m, r = log["/empact/measurement"], log["/empact/references"]
         idx = np.searchsorted(r["stamp_ns"], m["stamp_ns"], side="right").clip(1, r["stamp_ns"].size) - 1
         peak[release] = float(np.max(np.abs(r["theta_mp_ref"][idx] - m["theta_mp"])))
-    assert peak[1.0] < 3.0, peak
+    assert peak[default] < 3.0, peak
     assert peak[0.0] > 4.0, peak

@@ -97,23 +97,26 @@ class ControllerConfig:
     p99 1.01 → 1.05; ``shift-rig`` 1.13 → 0.74 rad, servo peak 276 → 246 W; ``switching`` 1.22–1.24 →
     0.83–0.95 rad, slip peaks 3.1 / 1.5 / 1.45 / 0.92 → 3.9 / 1.6 / 1.44 / 1.04 % (none / off-tp20 /
     off-tp30 / integrator); ``shift`` 0.76 → 0.79 rad. 1e-4 / 3e-4 / 1e-3 on FTP72's first 200 s (a
-    prototype differencing the same way): max 2.78 / 2.50 / 3.40 rad against 3.08 without."""
+    prototype differencing the same way): max 2.78 / 2.50 / 3.40 rad against 3.08 without. (The cycle figures
+    above are with the end-stop release as first built; with its stop detection made exact: FTP72 2.61 rad,
+    p99 1.11; Audi 2.51 rad, p99 1.04.)"""
     k1_stop_release: float = 1.0
     """End-stop release of K1 [rad], 0 = none (assumed extension, not in the thesis). While θ_mp,ref sits at
     a mechanical end stop (r_g,ref at geometry.r_g_min or r_g_max), K1's integrator winds up against it:
     under clamping the rigid reconstruction of θ_mp,ref lies ≈ 0.1 rad beyond where the servo can go
     (≈ −1.2 N·m into the LOW stop after a few seconds of standstill on the Audi cycle). Once θ_mp,ref is
-    this far from the stop again, the part of the integrator that pushes into the stop fades to zero over
-    ``fade_s``. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1): well above the ≈ 0.15 rad by which the reference
-    generator rings at the stop, small against a shift. The push is kept while the reference stays at the
-    stop, because it adds ≈ 3.6 kN of clamping that the Audi's full-throttle launch from LOW uses (K3 is at the
-    secondary servo's limit there). Measured with ``empact batch audi-a3`` (2026-12-17 plant, before the mass
-    feedforward): max |e_θmp|
-    5.13 rad without the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of
-    the full-throttle up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 %
-    instead of 0.018 % of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99
-    1.22 → 1.14 rad, |ν| > 3 % for 0.034 → 0.029 % of the driving time. With ``k1_accel_ff`` the Audi's first
-    up-shift from LOW gives 2.39 rad with the release and 5.15 rad without it."""
+    this far from the stop again (within 0.5 s of leaving it, ``controllers.STOP_RELEASE_WINDOW_S``), the
+    integrator, if it pushes into the stop, fades to zero over ``fade_s``. Only the lead-lag K1 has the
+    integrator state this acts on; with ``k1_model`` it is off. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1):
+    well above the ≈ 0.15 rad by which the reference generator rings at the stop, small against a shift.
+    The push is kept while the reference stays at the stop, because it adds ≈ 3.6 kN of clamping that the
+    Audi's full-throttle launch from LOW uses (K3 is at the secondary servo's limit there). Measured with
+    ``empact batch audi-a3`` (2026-12-17 plant, before the mass feedforward): max |e_θmp| 5.13 rad without
+    the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of the full-throttle
+    up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 % instead of 0.018 %
+    of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99 1.22 → 1.14 rad,
+    |ν| > 3 % for 0.034 → 0.029 % of the driving time. With ``k1_accel_ff``, the Audi's first up-shift from
+    LOW: 2.39 rad with the release, 5.15 rad without it."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020118
@@ -219,11 +222,11 @@ class ControllerConfig:
     the §6.2 schedule). The slip dynamics are inversely proportional to ω_p (App. B.2: d ν/dt carries
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
-    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17), off / 150: |ν| > 10 % for 0.011 / 0.000 % of the
-    time, > 3 % for 0.05 / 0.03 %, largest |ν| 108 % (the launch at 332.2 s; 107 % at 124.6 s with
-    ``k1_stop_release``) / 6.4 % (on the earlier plant, with
-    c_tc 5.6: 123 % at 551.9 s / 20.5 %). 150 leaves the rig
-    experiments (150–200 rad/s) and the loop figures (at 200 rad/s) as they were."""
+    FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17 plant with K1's end-stop release and mass
+    feedforward), off / 150: |ν| > 10 % for 0.025 / 0.000 % of the time, > 3 % for 0.064 / 0.033 %, largest
+    |ν| 153 % (the launch at 332.3 s; seven bursts above 10 %) / 6.9 % (on the earlier plant, with c_tc 5.6:
+    123 % at 551.9 s / 20.5 %). 150 leaves the rig experiments (150–200 rad/s) and the loop figures (at
+    200 rad/s) as they were."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
     schedule_ratios: tuple[float, ...] = (0.5, 1.0, 1.1, 2.0)
@@ -268,8 +271,9 @@ class ControllerConfig:
     integrator_reset: bool = False
     """Leak the K3 integrator to zero while held instead of freezing it (§4.2 asks that reset be possible)."""
     fade_s: float = 0.05
-    """Bumpless transfer time [s]: K3's feedback part fades to zero over this when K3 switches off, and a
-    reset integrator leaks over it (assumed: 50 ms, short against the 0.1 s slip events of §4.2)."""
+    """Bumpless transfer time [s]: K3's feedback part fades to zero over this when K3 switches off, a reset
+    integrator leaks over it, and K1's push into an end stop fades out over it (``k1_stop_release``)
+    (assumed: 50 ms, short against the 0.1 s slip events of §4.2)."""
 
     # Limits, feedforward, watchdog
     T_ms_min: float = 0.0

@@ -23,9 +23,20 @@ from empact_control.lti import DiscreteController, discretize
 from empact_control.scheduling import GainSchedule
 from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState, unregulated
 from empact_msgs_py.types import Measurement, References
+from empact_plant import geometry
 from empact_plant.params import PlantParams
 
-__all__ = ["RatioController", "SlipController", "VelocityController"]
+__all__ = ["STOP_BAND_RAD", "STOP_RELEASE_WINDOW_S", "RatioController", "SlipController", "VelocityController"]
+
+STOP_BAND_RAD = 1e-3
+"""θ_mp,ref within this of an end stop's counts as at the stop [rad] (assumed: far above the rounding of the
+reference chain, far below the ≈ 0.15 rad the reference generator rings by at a stop)."""
+
+STOP_RELEASE_WINDOW_S = 0.5
+"""After θ_mp,ref leaves an end stop, K1 releases the push into it only if the reference is
+``k1_stop_release`` away within this time [s] (assumed: a shift from the stop at 4 mm/s covers 1 rad in
+≈ 15 ms plus the reference filter's lag; a reference that creeps away slower is followed by the integrator,
+whose push has then unwound by itself)."""
 
 
 class _Base:
@@ -78,14 +89,19 @@ class RatioController(_Base):
         self.accel_gain = cfg.k1_accel_ff * params.actuation.r_p
         self.accel_ff = 0.0
         self._v_ref: tuple[int, float] | None = None  # (stamp [ns], ẋ_p,ref [m/s]) of the last reference
-        est = Estimator(params)
-        lo, hi = est.theta_mp_ref(params.geometry.r_g_min), est.theta_mp_ref(params.geometry.r_g_max)
-        self._stops = (min(lo, hi), max(lo, hi))  # θ_mp,ref at the two end stops [rad]
-        self._stop_release = cfg.k1_stop_release
+        self._refs: References | None = None
+        # θ_mp,ref at the two end stops [rad], as the reference generator computes it (geometry, eq. 3.7-3.9)
+        g, r_p = params.geometry, params.actuation.r_p
+        lo, hi = (float(geometry.positions_from_ratio(g, r)[0]) * r_p for r in (g.r_g_min, g.r_g_max))
+        self._stops = (min(lo, hi), max(lo, hi))
+        # the release acts on the integrator state: a design without one (an exported H∞ K1) has none to release
+        self._stop_release = cfg.k1_stop_release if self.realization.k_i else 0.0
+        self._stop_window_ns = round(STOP_RELEASE_WINDOW_S * 1e9)
         self._fade_n = max(1, round(cfg.fade_s / cfg.dt))
         self.end_stop = 0  # −1 / +1: θ_mp,ref at the lower / upper stop, 0: away from both
+        self._left_ns = -1  # stamp at which θ_mp,ref left the stop's band (−1: it has not)
         self._release_left = 0
-        self._release_step = 0.0
+        self._release = 0.0  # the integrator torque being faded out [N·m]
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -94,26 +110,36 @@ class RatioController(_Base):
         self.in_safe = False
         self.theta_mp_ref = math.nan
         self.end_stop = 0
+        self._left_ns = -1
         self._release_left = 0
         self.accel_ff = 0.0
         self._v_ref = None
+        self._refs = None
 
     def set_reference(self, refs: References) -> None:
-        """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command")."""
+        """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command").
+
+        The same references object again (the nodes hand the latest one over every sample, the batch runner
+        once per reference) changes nothing, so both run K1 identically."""
+        if refs is self._refs:
+            return
+        self._refs = refs
         self.theta_mp_ref = float(refs.theta_mp_ref)
         v = float(refs.x_p_dot_ref)
         self.ff = (self.ff_gain_up if v > 0.0 else self.ff_gain) * v if math.isfinite(v) else 0.0
         if self.accel_gain:
             self.ff += self._accel(refs.stamp_ns, v)
         if self._stop_release and math.isfinite(self.theta_mp_ref):
-            self._end_stop(self.theta_mp_ref)
+            self._end_stop(self.theta_mp_ref, refs.stamp_ns)
 
     def _accel(self, stamp_ns: int, v: float) -> float:
-        """Mass feedforward [N·m] from ẋ_p,ref differenced against the previous reference (none for the first
-        one, a non-finite one, or after a gap of more than 0.1 s: a reference stream that restarts)."""
-        last, self._v_ref = self._v_ref, ((stamp_ns, v) if math.isfinite(v) else None)
-        if last is not None and last == self._v_ref:
-            return self.accel_ff  # the same reference again: the same feedforward
+        """Mass feedforward [N·m] from ẋ_p,ref differenced against the previous reference: none for the first
+        one or after a gap of more than 0.1 s (a reference stream that restarts); a reference with the
+        previous one's stamp keeps the previous term (nothing to difference over)."""
+        last = self._v_ref
+        if last is not None and stamp_ns == last[0]:
+            return self.accel_ff
+        self._v_ref = (stamp_ns, v) if math.isfinite(v) else None
         self.accel_ff = 0.0
         if last is not None and self._v_ref is not None:
             dt = (stamp_ns - last[0]) * 1e-9
@@ -121,26 +147,33 @@ class RatioController(_Base):
                 self.accel_ff = self.accel_gain * (v - last[1]) / dt
         return self.accel_ff
 
-    def _end_stop(self, ref: float) -> None:
-        """Track whether θ_mp,ref sits at an end stop; on leaving one, fade out the integrator's push into it.
+    def _end_stop(self, ref: float, stamp_ns: int) -> None:
+        """Track whether θ_mp,ref sits at an end stop; when it leaves one, fade out an integrator pushing into it.
 
         At the stop the servo cannot reach the rigid θ_mp,ref (the worm and the stop carry the clamping), so
         the integrator winds up into the stop and would have to swing back through that torque when the
-        next shift starts. The push is kept while the reference stays at the stop (it adds clamping); it fades
-        to zero over ``fade_s`` once the reference is ``k1_stop_release`` away, so the shift starts from zero
-        integrator torque instead. The reference generator rings by ≈ 0.15 rad at a stop, below the release.
+        next shift starts. The push is kept while the reference stays at the stop (it adds clamping). Once the
+        reference is ``k1_stop_release`` away within :data:`STOP_RELEASE_WINDOW_S` of leaving the stop, the
+        whole integrator, if it pushes into the stop, fades to zero over ``fade_s``, so the shift starts from zero
+        integrator torque instead. The reference generator rings by ≈ 0.15 rad at a stop, below the release; a
+        reference that creeps away more slowly than the window is followed by the integrator itself.
         """
         lo, hi = self._stops
-        if ref <= lo + 1e-9:
-            self.end_stop = -1
-        elif ref >= hi - 1e-9:
-            self.end_stop = 1
-        elif self.end_stop and min(ref - lo, hi - ref) > self._stop_release:
-            push = self.ctrl.x_i * self.end_stop  # > 0: the integrator pushes into the stop just left
-            self.end_stop = 0
-            if push > 0.0:
-                self._release_left = self._fade_n
-                self._release_step = self.ctrl.x_i / self._fade_n
+        if ref <= lo + STOP_BAND_RAD:
+            self.end_stop, self._left_ns = -1, -1
+        elif ref >= hi - STOP_BAND_RAD:
+            self.end_stop, self._left_ns = 1, -1
+        elif self.end_stop:
+            if self._left_ns < 0:
+                self._left_ns = stamp_ns
+            if min(ref - lo, hi - ref) > self._stop_release:
+                push = self.ctrl.x_i * self.end_stop  # > 0: the integrator pushes into the stop just left
+                self.end_stop = 0
+                if push > 0.0:
+                    self._release, self._release_left = self.ctrl.x_i, self._fade_n
+                    self.ctrl.x_i = 0.0  # the rest of it is carried as an offset while it fades
+            elif stamp_ns - self._left_ns > self._stop_window_ns:
+                self.end_stop = 0
 
     def update(self, t: float, meas: Measurement) -> float:
         """T_mp [N·m] for the measurement answered at time ``t`` [s]."""
@@ -149,13 +182,14 @@ class RatioController(_Base):
             return self.safe(t)
         e = self.theta_mp_ref - meas.theta_mp
         if self.in_safe:
-            self._bumpless(self.u, e, 1.0)
+            self._bumpless(self.u, e, 1.0, offset=self.ff)
             self.in_safe = False
         self.e = e
+        offset = self.ff
         if self._release_left:
             self._release_left -= 1
-            self.ctrl.x_i = self.ctrl.x_i - self._release_step
-        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=self.ff)
+            offset += self._release * self._release_left / self._fade_n
+        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=offset)
         return self.u
 
     def preset(self, T: float) -> None:
@@ -164,7 +198,7 @@ class RatioController(_Base):
         self.u = float(T)
 
     def safe(self, t: float) -> float:
-        """Safe state: primary torque zero (an end-stop release under way is dropped with the state)."""
+        """Safe state: primary torque zero (an end-stop release under way ends: re-entry is bumpless from 0)."""
         self.t = t
         self.in_safe = True
         self.u = 0.0
