@@ -311,6 +311,11 @@ class ControllerConfig:
     """Clamping torque held in the safe state [N·m] (assumed: ≈ 20 kN, which transmits the rig's
     peak torque at μ ≈ 0.09 in every ratio, cf. §2 and eq. 3.24)."""
 
+    @property
+    def fade_samples(self) -> int:
+        """``fade_s`` in controller samples (at least one): the length of every fade of K1 and K3."""
+        return max(1, round(self.fade_s / self.dt))
+
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)

@@ -97,7 +97,7 @@ class RatioController(_Base):
         # the release acts on the integrator state: a design without one (an exported H∞ K1) has none to release
         self._stop_release = cfg.k1_stop_release if self.realization.k_i else 0.0
         self._stop_window_ns = round(STOP_RELEASE_WINDOW_S * 1e9)
-        self._fade_n = max(1, round(cfg.fade_s / cfg.dt))
+        self._fade_n = cfg.fade_samples
         self.end_stop = 0  # −1 / +1: θ_mp,ref at the lower / upper stop, 0: away from both
         self._left_ns = -1  # stamp at which θ_mp,ref left the stop's band (−1: it has not)
         self._release_left = 0
@@ -392,7 +392,7 @@ class SlipController(_Base):
             self._fade_left = 0
         if not enabled and was_enabled:
             self._fade_from = self.u - max(ff, floor)
-            self._fade_left = max(1, round(cfg.fade_s / cfg.dt))
+            self._fade_left = cfg.fade_samples
         prev = self._mode
         if enabled and not integrate and (prev[1] or not prev[0]):
             self._leak = abs(self.ctrl.x_i) * cfg.dt / cfg.fade_s
@@ -418,7 +418,7 @@ class SlipController(_Base):
             fb = 0.0
             if self._fade_left > 0:
                 self._fade_left -= 1
-                fb = self._fade_from * self._fade_left / max(1, round(cfg.fade_s / cfg.dt))
+                fb = self._fade_from * self._fade_left / cfg.fade_samples
             self.u = min(max(max(ff, floor) + fb, self.u_min), self.u_max)
         return self.u
 
