@@ -22,9 +22,10 @@ def figures() -> dict[str, Any]:
 @pytest.mark.parametrize("ratio", ["LOW", "MED", "OD"])
 def test_ratio_and_velocity_loops(figures: dict[str, Any], ratio: str) -> None:
     f = figures[ratio]
-    # K1: 0 dB crossover 8–10 Hz (§4.2: 10 Hz; tuned to 9 Hz at MED, OD lands at 10.6 Hz, and tuning at
-    # 8.2 Hz still leaves OD at 10.1 with MED at 8.2: 8–11 Hz)
-    assert 8.0 <= f["ratio"]["bandwidth_hz"] <= 11.0
+    # K1: highest 0 dB crossover 8–10 Hz (§6.1.1; measured 9.04 / 8.16 / 9.92 Hz). The earlier 3 / 48 Hz
+    # lead crossed at 9.4 / 9.0 / 10.6 Hz, and no gain put all three in the band.
+    assert 8.0 <= f["ratio"]["bandwidth_hz"] <= 10.0
+    assert f["ratio"]["phase_margin_deg"] >= 45.0  # measured 52 / 62 / 59°
     # K2: ≈ 20 Hz (§5.4.1)
     assert 17.0 <= f["velocity"]["bandwidth_hz"] <= 23.0
     for loop in ("ratio", "velocity", "slip"):
@@ -97,7 +98,7 @@ def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
 
 def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
     """``crossings_hz`` lists every 0 dB crossing, ascending, from the first to the highest (``bandwidth_hz``):
-    at OD the ratio loop's |L| dips below 1 between 4.9 and 6.8 Hz (measured: 4.88 / 6.75 / 10.58 Hz)."""
+    at OD the ratio loop's |L| dips below 1 between 5.0 and 6.9 Hz (measured: 4.97 / 6.89 / 9.92 Hz)."""
     for r in ("LOW", "MED", "OD"):
         for loop in ("ratio", "velocity", "slip"):
             f = figures[r][loop]
@@ -116,7 +117,7 @@ def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixt
     assert main(["control", "loops", "--plot", str(path)]) == 0
     out = capsys.readouterr().out
     assert f"Bode plot of the open loops: {path}" in out
-    assert "(0 dB at 4.88, 6.75, 10.58 Hz)" in out  # OD's ratio loop, every crossing named
+    assert "(0 dB at 4.97, 6.89, 9.92 Hz)" in out  # OD's ratio loop, every crossing named
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(data) > 50_000  # six panels with three curves each (measured ≈ 190 kB)
@@ -138,3 +139,52 @@ def test_cli_plot_bad_path_is_one_line(value: str, problem: str, capsys: pytest.
     from empact_ws.testing import cli_fails
 
     cli_fails(["control", "loops", "--plot", value], capsys, f"empact control: --plot {value!r}: {problem}")
+
+
+def test_k1_gain_is_the_centre_of_the_8_to_10_hz_window() -> None:
+    """The shipped K1 gain is ``empact control tune``'s: the geometric centre of the gains that put the highest
+    ratio-loop crossover within 8–10 Hz at LOW, MED and OD at once (measured window 0.2751–0.2815 N·m/rad,
+    2.3 % wide). The earlier 3 / 48 Hz lead had no such gain (measured: 0.1826 > 0.1819)."""
+    import dataclasses
+    import math
+
+    from empact_control.loops import ratio_gain_window
+
+    params, cfg = load_params("rig-p2"), ControllerConfig()
+    lo, hi = ratio_gain_window(params, cfg)
+    assert lo < 1.0 < hi
+    assert math.sqrt(lo * hi) == pytest.approx(1.0, abs=1e-4)  # the shipped gain is the centre (5 digits)
+    assert hi / lo > 1.01
+    old = dataclasses.replace(cfg, k1_lead_zero_hz=3.0, k1_lead_pole_hz=48.0, k1_integrator_zero_hz=1.0)
+    lo_old, hi_old = ratio_gain_window(params, old)
+    assert lo_old > hi_old
+
+
+def test_ratio_gain_window_bad_band() -> None:
+    from empact_control.errors import DesignError
+    from empact_control.loops import ratio_gain_window
+
+    with pytest.raises(DesignError, match="ratio band"):
+        ratio_gain_window(load_params("rig-p2"), ControllerConfig(), (10.0, 8.0))
+
+
+@pytest.mark.slow
+def test_tune_reproduces_the_shipped_gains() -> None:
+    """The gains and g_K3 rows in ``ControllerConfig`` are ``empact control tune``'s on rig-p2 (rounded to
+    5 digits for K1 and K2, to 0.01 for K3, to 4 decimals for the rows), so a plant or structure change that
+    moves them fails here instead of silently leaving stale defaults."""
+    import dataclasses
+
+    from empact_control.config import SCHEDULE_ROWS
+    from empact_control.loops import tune
+
+    cfg = ControllerConfig()
+    tuned = tune(load_params("rig-p2"), cfg)
+    assert tuned.k1_gain == pytest.approx(cfg.k1_gain, rel=5e-5)
+    assert tuned.k2_gain == pytest.approx(cfg.k2_gain, rel=5e-5)
+    assert tuned.k3_gain == pytest.approx(cfg.k3_gain, abs=0.01)
+    for row in SCHEDULE_ROWS:
+        assert getattr(tuned, row) == pytest.approx(getattr(cfg, row), abs=1e-4), row
+    # the structure is not touched
+    fixed = {f.name for f in dataclasses.fields(cfg)} - {"k1_gain", "k2_gain", "k3_gain", *SCHEDULE_ROWS}
+    assert all(getattr(tuned, n) == getattr(cfg, n) for n in fixed)

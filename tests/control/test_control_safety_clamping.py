@@ -31,9 +31,10 @@ def test_ftp72_first_450_s_has_no_sustained_gross_slip() -> None:
 def test_k3_gain_follows_the_primary_speed_so_a_launch_does_not_run_away() -> None:
     """FTP72's first 450 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
     150 rad/s (App. B.2: the slip dynamics scale with 1/ω_p) the slip stays below 10 % (measured on the
-    2026-12-17 plant with K1's end-stop release and mass feedforward: 6.9 % over the whole cycle); with the gain
-    designed at 150–200 rad/s unscaled the launch at 332.3 s runs away to 153 % (over the whole cycle seven
-    bursts above 10 %). Which launch runs away first is marginal: with the release's first stop detection
+    2026-12-17 plant with K1's 5 / 60 Hz lead, end-stop release and mass feedforward: 6.7 % over the whole
+    cycle); with the gain designed at 150–200 rad/s unscaled the launch at 124.6 s runs away to 94 % (over the
+    whole cycle six bursts above 10 %, the largest 122 % at 619.9 s). Which launch runs away first is
+    marginal: with K1's earlier 3 / 48 Hz lead the one at 332.3 s, to 153 %; with the release's first stop detection
     the one at 428.6 s, to 129 %; before the mass feedforward the one at 124.6 s, to 107 %; before the release
     the one at 332.2 s, to 108 %; with K2 / K3 gains rounded to 4 digits the one at 124.7 s, to 142 %; on the
     earlier plant (a 21 Hz driveshaft) the one at 551.9 s, to 123 %."""

@@ -45,7 +45,7 @@ def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 5.8 / 3.6 % (6.8 / 4.6 % with the earlier stiffness
+    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 5.9 / 3.5 % (6.8 / 4.6 % with the earlier stiffness
     fit, a 21 Hz driveshaft)."""
     for case in ("r_g-1.0", "r_g-2.0"):
         assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
@@ -53,7 +53,7 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue ≤ 10 % (thesis ≤ 8 %); measured 3.3 % (7.7 % with the earlier stiffness fit, a 21 Hz driveshaft).
+    """Issue ≤ 10 % (thesis ≤ 8 %); measured 3.4 % (7.7 % with the earlier stiffness fit, a 21 Hz driveshaft).
     The rig's 17 N·m input holds K3's integrator there
     (|T_ICE| < 20 N·m, §7), so the conventional floor (|T_p| + 50 N·m at the traction peak) clamps until the
     pulse lifts T_ICE past 20 N·m, and K3 then integrates on from the floor (28.8 % when it dropped to its
@@ -65,7 +65,7 @@ def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, di
 def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
     """Measured pulse 1.3 %, step 1.9 %, below 3 % throughout the step. The step
     lifts |T_ICE| past 20 N·m, so K3 integrates the slip up to its 1.8 % reference from the floor's 0.3 %:
-    back within 0.5 % of it after 0.29 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
+    back within 0.5 % of it after 0.295 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
     goes back to the 0.3 % the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref"
     is never reached (the strict xfail below)."""
     s = disturbance["r_g-0.5"]
@@ -92,12 +92,12 @@ def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured at r_g 0.5: back within 0.5 % of ν_ref never after the −50 N·m pulse "
-                   "and 0.29 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
+                   "and 0.295 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
                    "(|T_ICE| < 20 N·m, §7) and the conventional safety floor (|T_p| + 50 N·m at the traction peak) "
                    "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
                    "then unclamps from the floor at its own pace. With the integrator running there (T_ice_hold 0, as "
-                   "§6.3's switching during shifts only): pulse 6.2 %, step 6.0 %, −100 N·m 10.8 %, back after 0.35 / "
-                   "0.33 s (the 1.8 % reference is at 92 % of LOW's traction peak); earlier, a base load that lets the "
+                   "§6.3's switching during shifts only): pulse 6.2 %, step 6.2 %, −100 N·m 11.6 %, back after 0.35 / "
+                   "0.37 s (6.0 %, 10.8 %, 0.33 s with K1's earlier 3 / 48 Hz lead; the 1.8 % reference is at 92 % of LOW's traction peak); earlier, a base load that lets the "
                    "integrator run (T_S2 −60…−80 N·m) gave 7.7-8.5 % and the §7.2 torque-dependent reference left the "
                    "slip 0.54 % under its 0.85 % (pulse: never back)")
 def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
@@ -108,7 +108,7 @@ def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) ->
 
 @pytest.mark.slow
 def test_shift_ratio_error_below_1_rad() -> None:
-    """§6.4.1: |e_θmp| < 1 rad (measured 0.79 rad with the up-shift velocity feedforward, 1.21 without)."""
+    """§6.4.1: |e_θmp| < 1 rad (measured 0.72 rad with the up-shift velocity feedforward, 1.09 without)."""
     s = _scenario("shift")["shift"]
     assert s["max_abs_e_theta_mp_rad"] < 1.0
     # no slip limit cycle while down-shifting: measured peak 1.8 % on the way down (3.8 % with the earlier
@@ -125,13 +125,14 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
     case = dict(sc["cases"][0])
     case["controller"] = {**case["controller"], "k1_velocity_ff_up": 0.0}
     log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
-    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.0  # measured 1.21 (1.43 before k1_accel_ff)
+    # measured 1.09 (1.21 with K1's earlier 3 / 48 Hz lead, 1.43 before k1_accel_ff)
+    assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.0
 
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.74); servo power < 20 W stationary (measured 51.7 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.7 W in the servos) and ≤ 500 W while shifting (measured peak 246 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.71); servo power < 20 W stationary (measured 51.8 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.8 W in the servos) and ≤ 500 W while shifting (measured peak 249 W)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
@@ -141,9 +142,10 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
 
 
 @pytest.mark.slow
-def test_shift_rig_mass_feedforward_is_what_takes_the_ratio_error_below_1_rad() -> None:
+def test_shift_rig_mass_feedforward_cuts_the_ratio_error() -> None:
     """K1's mass feedforward (``k1_accel_ff``, the servo's reflected inertia times θ̈_mp,ref) on the shift
-    starts and stops of ``shift-rig``: measured max |e_θmp| 0.74 rad with it, 1.13 rad without."""
+    starts and stops of ``shift-rig``: measured max |e_θmp| 0.71 rad with it, 1.00 rad without (0.74 / 1.13
+    with K1's earlier 3 / 48 Hz lead)."""
     sc = load_scenario("shift-rig")
     peak = {}
     for j in (ControllerConfig().k1_accel_ff, 0.0):
@@ -151,16 +153,16 @@ def test_shift_rig_mass_feedforward_is_what_takes_the_ratio_error_below_1_rad() 
         case = {**base, "controller": {**(base.get("controller") or {}), "k1_accel_ff": j}}
         log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
         peak[j] = summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"]
-    assert peak[ControllerConfig().k1_accel_ff] < 0.9, peak
-    assert peak[0.0] > 1.0, peak
+    assert peak[ControllerConfig().k1_accel_ff] < 0.85, peak
+    assert peak[0.0] > 1.25 * peak[ControllerConfig().k1_accel_ff], peak
 
 @pytest.mark.slow
 def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push() -> None:
     """§7.4: |e_θmp| peaks ≈ 3 rad. The Audi cycle's first up-shift starts at 6.8 s from the LOW end stop,
     where K1's integrator has wound up ≈ −1.2 N·m into the stop. Over the first 9 s (measured, 2026-12-17 plant):
-    max |e_θmp| 2.39 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
-    5.15 rad without it (the integrator swings back through the push while the shift runs); before K1's mass
-    feedforward 2.58 and 5.13 rad."""
+    max |e_θmp| 2.28 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
+    4.73 rad without it (the integrator swings back through the push while the shift runs); with K1's
+    earlier 3 / 48 Hz lead 2.39 and 5.15 rad, before K1's mass feedforward 2.58 and 5.13 rad."""
     sc = load_scenario("audi-a3")
     params = load_params(sc["config"])
     peak = {}

@@ -46,7 +46,10 @@ class ControllerConfig:
     them; the comparisons between variants of a parameter dated earlier were measured on the earlier plant
     (a 4.2 N·m/rad worm and a 21 Hz driveshaft). Those of k1_velocity_ff, k1_velocity_ff_up, the slip guard
     and safe_margin were re-run on the 2026-12-17 plant with K1's end-stop release and mass feedforward, and
-    stand beside the earlier ones."""
+    stand beside the earlier ones. K1's corners were then re-chosen so that one gain puts the ratio loop's
+    crossover in 8–10 Hz at all three ratios (5 / 60 / 0.75 Hz instead of 3 / 48 / 1 Hz, see
+    ``k1_lead_zero_hz``) and every gain and g_K3 row re-derived with ``empact control tune``; the variant
+    comparisons in these docstrings are still those of the earlier corners, except where one says so."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -54,18 +57,28 @@ class ControllerConfig:
     """Tustin prewarp frequency [Hz] (assumed: the 10 Hz design bandwidth of §4.2 is matched exactly)."""
 
     # K1 ratio controller θ_mp → T_mp (§5.4.1, §6.1.1)
-    k1_gain: float = 0.19691
-    """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 9 Hz at MED on the
-    linearized rig with the viscous actuation friction, §4.2 / §6.1.1; ``empact control loops`` reports the
-    margins)."""
-    k1_integrator_zero_hz: float = 1.0
-    """Zero of the lag part whose pole is at the origin [Hz] (assumed: about a decade below the 9 Hz
-    crossover, 6° phase loss there; §5.4.1 gives no number)."""
-    k1_lead_zero_hz: float = 3.0
-    """Lead zero [Hz] (assumed: lead centred at √(3·48) = 12 Hz so the phase loss is minimal at 10–15 Hz,
-    §5.4.1; the rig-p2 plant has −150…−165° there, so a 62° lead gives ≈ 50° phase margin)."""
-    k1_lead_pole_hz: float = 48.0
-    """Lead pole [Hz] (assumed: 4× above the 12 Hz lead centre, 62° maximum phase lead)."""
+    k1_gain: float = 0.27832
+    """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, the geometric centre of the gains that put
+    the highest 0 dB crossover within 8–10 Hz at LOW, MED and OD at once, 0.2751–0.2815 with the corners
+    below (:func:`empact_control.loops.ratio_gain_window`), on the linearized rig with the viscous actuation
+    friction, §4.2 / §6.1.1; ``empact control loops``: 9.04 / 8.16 / 9.92 Hz, PM 52 / 62 / 59°)."""
+    k1_integrator_zero_hz: float = 0.75
+    """Zero of the lag part whose pole is at the origin [Hz] (assumed: about a decade below the 8–10 Hz
+    crossover, 4–5° phase loss there; §5.4.1 gives no number. The corners before K1 was re-shaped for
+    8–10 Hz at all three ratios were 1 / 3 / 48 Hz, see ``k1_lead_zero_hz``)."""
+    k1_lead_zero_hz: float = 5.0
+    """Lead zero [Hz] (assumed: with the pole at 60 Hz, 54–58° of lead at 10–15 Hz, so the phase
+    loss is minimal there, §5.4.1. The earlier 3 / 48 Hz lead (centred at 12 Hz) left |L₁| between 0.9 and
+    1.3 from 5 to 11 Hz, so no single gain put all three ratios in 8–10 Hz: tuned to 9 Hz at MED, OD
+    crossed at 10.6 Hz; the best gain, 0.1822, gave 9.05 / 7.97 / 10.02 Hz. A scan over lead zeros 2–6 Hz,
+    poles 20–130 Hz and integrator zeros 0.5–2 Hz on the rig-p2 plant: the windows with a phase margin
+    ≥ 50° are at most 2.8 % wide, all with the zero at 4.5–5 Hz; 5 / 60 / 0.75 Hz is one of the widest
+    (2.3 %) with ≥ 52°. Against 3 / 48 / 1 Hz at 0.19691, on the same plant and schedule: `shift` 0.788 →
+    0.716 rad, `shift-rig` 0.742 → 0.714 rad, FTP72 max / p99 |e_θmp| 2.61 / 1.11 → 2.34 / 0.97 rad, Audi
+    2.51 / 1.04 → 2.32 / 0.93 rad)."""
+    k1_lead_pole_hz: float = 60.0
+    """Lead pole [Hz] (assumed: 12× the lead zero, centre √(5·60) = 17 Hz; the 30 Hz low-pass takes the
+    high-frequency gain back down, which stays 3.3 N·m/rad before it, against 3.2 with the earlier lead)."""
     k1_lowpass_hz: float = 30.0
     """2nd-order Butterworth low-pass [Hz] (thesis §5.4.1)."""
 
@@ -84,7 +97,8 @@ class ControllerConfig:
     −0.25 N·m in the −2 mm/s down-shift (−40 rad/s, which 0.0067 matches); of 0.012 / 0.015 / 0.018, 0.012
     gave the smallest max |e_θmp| there (1.61 → 0.80 rad, 2026-12-16, earlier plant; on the 2026-12-17
     plant 1.43 → 0.76 rad; with the mass feedforward ``k1_accel_ff`` 0.79 / 1.09 / 1.51 rad for 0.012 /
-    0.015 / 0.018, and 1.21 rad with the symmetric 0.0067)."""
+    0.015 / 0.018, and 1.21 rad with the symmetric 0.0067; with K1's 5 / 60 Hz lead 0.72 rad, and 1.09 with
+    the symmetric 0.0067)."""
     k1_accel_ff: float = 1.75e-4
     """Mass feedforward on K1 [N·m·s²/rad = kg·m²]: T_mp += this · θ̈_mp,ref with θ̈_mp,ref = r_p ẍ_p,ref,
     ẍ_p,ref differenced from successive ẋ_p,ref (assumed extension, not in the thesis; 0 = off). Derived:
@@ -99,7 +113,9 @@ class ControllerConfig:
     off-tp30 / integrator); ``shift`` 0.76 → 0.79 rad. 1e-4 / 3e-4 / 1e-3 on FTP72's first 200 s (a
     prototype differencing the same way): max 2.78 / 2.50 / 3.40 rad against 3.08 without. (The cycle figures
     above are with the end-stop release as first built; with its stop detection made exact: FTP72 2.61 rad,
-    p99 1.11; Audi 2.51 rad, p99 1.04.)"""
+    p99 1.11; Audi 2.51 rad, p99 1.04. With K1's 5 / 60 Hz lead, without → with: ``shift-rig`` 1.00 →
+    0.71 rad; ``switching`` 1.21–1.23 → 0.79–0.85 rad, slip peaks 3.2 / 1.8 / 1.5 / 0.90 → 3.1 / 1.5 / 1.5 /
+    1.01 %; ``shift`` 0.70 → 0.72 rad.)"""
     k1_stop_release: float = 1.0
     """End-stop release of K1 [rad], 0 = none (assumed extension, not in the thesis). While θ_mp,ref sits at
     a mechanical end stop (r_g,ref at geometry.r_g_min or r_g_max), K1's integrator winds up against it:
@@ -119,7 +135,7 @@ class ControllerConfig:
     LOW: 2.39 rad with the release, 5.15 rad without it."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
-    k2_gain: float = 0.020118
+    k2_gain: float = 0.020132
     """K2 gain [N·m/(rad/s)] (derived: ``empact control tune`` on rig-p2, 0 dB crossover at 20 Hz on the
     equivalent plant with K1 closed, §5.4.1)."""
     k2_lag_zero_hz: float = 5.0
@@ -141,7 +157,7 @@ class ControllerConfig:
     ≥ 30° / 6 dB margins at MED (0, 2, 4, 6, 8 compared))."""
 
     # K3 slip controller |ν̂| → T_ms (§6.1.1)
-    k3_gain: float = 204.23
+    k3_gain: float = 203.54
     """K3 integral gain that the schedule g_K3 multiplies [N·m/s per unit slip] (derived: ``empact control
     tune`` on rig-p2: the largest gain with ≥ 30° phase and ≥ 6 dB gain margin at every crossing and first
     crossover ≤ 9.5 Hz on the equivalent plant with K1, K2 and the K3 → K2 clamping-rate path closed, at
@@ -237,21 +253,21 @@ class ControllerConfig:
     the ratios)."""
     schedule_slip: tuple[float, ...] = (0.004, 0.006, 0.008, 0.012, 0.018)
     """Slip grid of the schedule [-] (assumed: spans the references 0.8–1.8 % of §6.3–6.4)."""
-    schedule_low: tuple[float, ...] = (6.7015, 3.0712, 1.6811, 0.6717, 0.2926)
+    schedule_low: tuple[float, ...] = (6.9236, 3.1199, 1.6924, 0.6732, 0.2913)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, the rule of ``k3_gain``
     at each point, 2026-12-17. ``empact control loops``: slip crossover 9.5 Hz at 1.8 %, PM 50°, GM 8.6 dB;
-    ≥ 32° / 8.7 dB at every ratio from 0.7 to 2.2 at the scenarios' references, ``--ratios``)."""
-    schedule_med: tuple[float, ...] = (4.2265, 1.7723, 1.0, 0.0279, 0.0279)
+    ≥ 31.9° / 8.8 dB at every ratio from 0.7 to 2.2 at the scenarios' references, ``--ratios``)."""
+    schedule_med: tuple[float, ...] = (4.2503, 1.7743, 1.0, 0.0275, 0.0275)
     """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: ``empact control tune``, 2026-12-17; 1.0 at the
     nominal 0.8 % by construction. At 1.2 % (93 % of the r_g 1 traction peak of 1.29 %) the rule admits only
-    0.0279 and nothing beyond the peak, so 1.8 % holds it)."""
-    schedule_med_curve: tuple[float, ...] = (3.1234, 1.2806, 0.8797, 0.8797, 0.8797)
+    0.0275 and nothing beyond the peak, so 1.8 % holds it)."""
+    schedule_med_curve: tuple[float, ...] = (3.1304, 1.2806, 0.8767, 0.8767, 0.8767)
     """g_K3 at the MED traction curve's ratio r_g 1.1 over ``schedule_slip`` [-] (derived: ``empact control
     tune``, 2026-12-17; from 0.8 % on, at and beyond the 0.95 % traction peak there, the 0.8 % entry held:
     PM 32° at r_g 1.1, ν_ref 0.8 %)."""
-    schedule_od: tuple[float, ...] = (7.0572, 3.7898, 2.7881, 2.7881, 2.7881)
+    schedule_od: tuple[float, ...] = (7.0572, 3.7601, 2.7539, 2.7539, 2.7539)
     """g_K3 at OD over ``schedule_slip`` [-] (derived: ``empact control tune``, 2026-12-17: slip crossover
-    9.5 Hz at 0.8 %, PM 49°, GM 9.9 dB; the 0.8 % entry held from there on. On the earlier plant (a 21 Hz
+    9.5 Hz at 0.8 %, PM 49°, GM 10.1 dB; the 0.8 % entry held from there on. On the earlier plant (a 21 Hz
     driveshaft) the rule's gain at OD put |L| > 1 again at 17.6–23.5 Hz and 0.7 was kept, for a 4.8 Hz
     crossover)."""
 

@@ -34,7 +34,8 @@ from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
 from empact_control.scheduling import GainSchedule
 
-__all__ = ["RATIOS", "analyse", "figures_of", "loop_figures", "open_loops", "plant_at", "plot_loops", "tune"]
+__all__ = ["RATIOS", "analyse", "figures_of", "loop_figures", "open_loops", "plant_at", "plot_loops",
+           "ratio_gain_window", "tune"]
 
 RATIOS = {"LOW": 0.5, "MED": 1.0, "OD": 2.0}
 """The ratios of the analysis (Table B.1 and the §6 experiments)."""
@@ -396,12 +397,35 @@ def _best_slip_gain(params: Any, c: ControllerConfig, r_g: float, nu: float, tar
     return math.exp(lo)
 
 
-def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_hz: float = 20.0,
-         slip_hz: float = 9.5, min_pm_deg: float = 30.0) -> ControllerConfig:
-    """Gains loop by loop in the sequential order at MED (§4.3, §5.4.1, §6.1.1) and the g_K3 schedule (§6.2).
+def ratio_gain_window(params: Any, cfg: ControllerConfig,
+                      band_hz: tuple[float, float] = (8.0, 10.0)) -> tuple[float, float]:
+    """(lowest, highest) factor on ``cfg.k1_gain`` that puts K1's highest crossover within ``band_hz`` at
+    LOW, MED and OD at once; lowest > highest when no single gain does.
 
-    K1 and K2: scaled by 1 / |L(f_target)| so that |L| = 1 at 9 Hz and 20 Hz (on the plant, resp. the
-    equivalent plant with K1 closed). K3 (on the equivalent plant with K1 and K2 closed) and every entry
+    A factor g puts the highest crossover at or above f_lo when g max_{f ≥ f_lo} |L₁| ≥ 1, and at or below
+    f_hi when g max_{f > f_hi} |L₁| ≤ 1 (|L₁| log-log interpolated at the band edges)."""
+    f_lo, f_hi = band_hz
+    if not 0.0 < f_lo < f_hi < float(F_GRID[-1]):
+        raise DesignError(f"ratio band {band_hz} Hz: must be 0 < low < high < {F_GRID[-1]:.0f} Hz")
+    lows, highs = [], []
+    for r_g in RATIOS.values():
+        mag = np.abs(open_loops(params, cfg, r_g)["ratio"])
+        peak = [max(math.exp(float(np.interp(math.log(f0), np.log(F_GRID), np.log(mag)))),
+                    float(np.max(mag[f0 < F_GRID]))) for f0 in (f_lo, f_hi)]
+        lows.append(1.0 / peak[0])
+        highs.append(1.0 / peak[1])
+    return max(lows), min(highs)
+
+
+def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, float] = (8.0, 10.0),
+         velocity_hz: float = 20.0, slip_hz: float = 9.5, min_pm_deg: float = 30.0) -> ControllerConfig:
+    """Gains loop by loop in the sequential order (§4.3, §5.4.1, §6.1.1) and the g_K3 schedule (§6.2).
+
+    K1 (on the plant): the geometric centre of :func:`ratio_gain_window`, the gains that put its highest
+    crossover within 8–10 Hz at LOW, MED and OD at once (§6.1.1: "8–10 Hz"; the thesis does not schedule
+    K1). Where the window is empty the centre splits the miss evenly between its two ends. K2: scaled by
+    1 / |L(20 Hz)| at MED (the equivalent plant with K1 closed). K3 (on the equivalent plant with K1 and
+    K2 closed) and every entry
     of the schedule: the largest gain whose loop is stable with a phase margin ≥ ``min_pm_deg``, a gain margin
     ≥ 6 dB and a
     crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`), so the thesis' fixed K3 structure is kept
@@ -413,7 +437,8 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_hz: float = 9.0, velocity_
     ones: dict[str, Any] = dict.fromkeys(SCHEDULE_ROWS, (1.0,) * n)
     c = dataclasses.replace(cfg, **ones)
     r_med, nu_nom = RATIOS["MED"], slip_reference(RATIOS["MED"])
-    c = dataclasses.replace(c, k1_gain=c.k1_gain / _loop_gain_at(params, c, "ratio", r_med, nu_nom, ratio_hz))
+    lo, hi = ratio_gain_window(params, c, ratio_band_hz)
+    c = dataclasses.replace(c, k1_gain=c.k1_gain * math.sqrt(lo * hi))
     c = dataclasses.replace(c, k2_gain=c.k2_gain / _loop_gain_at(params, c, "velocity", r_med, nu_nom,
                                                                  velocity_hz))
     g = _best_slip_gain(params, c, r_med, nu_nom, slip_hz, min_pm_deg)
