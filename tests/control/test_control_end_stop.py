@@ -1,8 +1,11 @@
-"""K1 at the mechanical end stops: the integrator's push into a stop fades out when the reference leaves it."""
+"""K1 at the mechanical end stops: the integrator's push into a stop fades out when the reference leaves it, and
+is held to ``k1_stop_push`` × |T_p,est| while the reference stays there."""
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import math
 from pathlib import Path
 
 import control
@@ -38,9 +41,14 @@ def _meas(theta_mp: float) -> Measurement:
                        theta_d=0.0, omega_d=200.0, T_S1=0.0, theta_l=0.0, omega_l=0.0, T_S2=0.0)
 
 
-def _refs(theta_mp_ref: float, stamp_ns: int = 0) -> References:
+TP_FULL = 500.0
+"""T_p,est [N·m] of the release tests: k1_stop_push × this lies above the push they wind up, so the limit is
+not what they see."""
+
+
+def _refs(theta_mp_ref: float, stamp_ns: int = 0, T_p_est: float = TP_FULL) -> References:
     return References(stamp_ns=stamp_ns, r_g_ref=0.5, x_p_dot_ref=0.0, theta_mp_ref=theta_mp_ref, nu_ref=0.018,
-                      T_p_est=50.0, T_ice=50.0, tc_locked=True, shift_mode=ShiftMode.NORMAL)
+                      T_p_est=T_p_est, T_ice=50.0, tc_locked=True, shift_mode=ShiftMode.NORMAL)
 
 
 def _wound_at(stop: float, short: float, cfg: ControllerConfig = CFG) -> RatioController:
@@ -85,6 +93,7 @@ def test_push_into_the_low_stop_fades_out_when_the_reference_leaves() -> None:
     ramp = [a - b for a, b in zip(out, ref, strict=True)]
     for n, d in enumerate(ramp, start=1):
         assert d == pytest.approx(-pushed * min(n, FADE) / FADE, abs=1e-9)
+
 
 def test_push_into_the_od_stop_fades_out_too() -> None:
     k1 = _wound_at(OD, -0.1)
@@ -172,3 +181,58 @@ def test_a_design_without_an_integrator_state_has_no_release(tmp_path: Path) -> 
     assert k1.realization.k_i == 0.0
     k1.set_reference(_refs(LOW))
     assert k1.end_stop == 0
+
+
+def test_push_into_a_parked_stop_is_held_to_the_torque_it_serves() -> None:
+    """At T_p,est 50 N·m the push settles at k1_stop_push × 50 instead of the ≈ 1.2 N·m the servo's 0.1 rad
+    shortfall winds it up to; at 500 N·m it is not limited."""
+    assert CFG.k1_stop_push * TP_FULL > 1.5
+    k1, free = RatioController(P, CFG), RatioController(P, CFG)
+    k1.set_reference(_refs(LOW, T_p_est=50.0))
+    free.set_reference(_refs(LOW))
+    for _ in range(3000):
+        k1.update(0.0, _meas(LOW + 0.1))
+        free.update(0.0, _meas(LOW + 0.1))
+    assert k1.push_limit == pytest.approx(CFG.k1_stop_push * 50.0)
+    assert -k1.ctrl.x_i == pytest.approx(k1.push_limit, rel=1e-9)  # it does not integrate beyond the limit
+    assert -free.ctrl.x_i > 1.5 * k1.push_limit
+    assert k1.snapshot()["stop_push_limit"] == pytest.approx(k1.push_limit)
+
+
+def test_a_falling_limit_decays_the_push_without_a_torque_step() -> None:
+    """T_p,est 500 → 20 N·m at the stop (a throttle lift-off): the excess decays with the time constant fade_s,
+    so no sample's torque moves by more than the excess × dt / fade_s (plus the loop's own motion)."""
+    k1 = _wound_at(LOW, 0.1)
+    pushed = -k1.ctrl.x_i
+    k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    limit = CFG.k1_stop_push * 20.0
+    assert pushed > 3.0 * limit
+    out = [k1.update(0.0, _meas(LOW + 0.1)) for _ in range(10 * FADE)]
+    steps = [abs(b - a) for a, b in itertools.pairwise(out)]
+    assert max(steps) <= 1.05 * (pushed - limit) * CFG.dt / CFG.fade_s
+    assert -k1.ctrl.x_i == pytest.approx(limit, rel=1e-3)  # 10 time constants later: e^-10 of the excess
+    # after 1 time constant, 1/e of the excess is left
+    k2 = _wound_at(LOW, 0.1)
+    k2.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    for _ in range(FADE):
+        k2.update(0.0, _meas(LOW + 0.1))
+    assert -k2.ctrl.x_i - limit == pytest.approx((pushed - limit) / math.e, rel=0.01)
+
+
+def test_no_limit_when_off_and_away_from_the_stops() -> None:
+    k1 = _wound_at(LOW, 0.1, dataclasses.replace(CFG, k1_stop_push=0.0))
+    k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    held = k1.ctrl.x_i
+    k1.update(0.0, _meas(LOW))  # zero error: the integrator holds
+    assert k1.push_limit == math.inf
+    assert k1.ctrl.x_i == pytest.approx(held)
+    # away from the stops the integrator is K1's own, whatever the torque estimate
+    k1 = RatioController(P, CFG)
+    k1.set_reference(_refs(LOW + 20.0, T_p_est=0.0))
+    for _ in range(1000):
+        k1.update(0.0, _meas(LOW + 20.1))
+    assert k1.end_stop == 0
+    assert -k1.ctrl.x_i > 0.1  # measured 0.13 N·m after 1 s (T_p,est 0 would allow none at a stop)
+    for bad in (-0.001, math.nan, math.inf):
+        with pytest.raises(ConfigError, match="k1_stop_push"):
+            ControllerConfig(k1_stop_push=bad)

@@ -29,21 +29,22 @@ def test_ftp72_first_450_s_has_no_sustained_gross_slip() -> None:
 
 @pytest.mark.slow
 def test_k3_gain_follows_the_primary_speed_so_a_launch_does_not_run_away() -> None:
-    """FTP72's first 450 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
+    """FTP72's first 650 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
     150 rad/s (App. B.2: the slip dynamics scale with 1/ω_p) the slip stays below 10 % (measured on the
-    2026-12-17 plant with K1's 5 / 60 Hz lead, end-stop release and mass feedforward: 6.7 % over the whole
-    cycle); with the gain designed at 150–200 rad/s unscaled the launch at 124.6 s runs away to 94 % (over the
-    whole cycle six bursts above 10 %, the largest 122 % at 619.9 s). Which launch runs away first is
-    marginal: with K1's earlier 3 / 48 Hz lead the one at 332.3 s, to 153 %; with the release's first stop detection
-    the one at 428.6 s, to 129 %; before the mass feedforward the one at 124.6 s, to 107 %; before the release
-    the one at 332.2 s, to 108 %; with K2 / K3 gains rounded to 4 digits the one at 124.7 s, to 142 %; on the
-    earlier plant (a 21 Hz driveshaft) the one at 551.9 s, to 123 %."""
+    2026-12-17 plant with K1's 5 / 60 Hz lead, end-stop release, push limit and mass feedforward: 6.8 % over
+    the whole cycle); with the gain designed at 150–200 rad/s unscaled the launch at 619.8 s runs away to 138 %
+    (over the whole cycle five bursts above 10 %). Which launch runs away first is marginal: without
+    ``k1_stop_push`` the one at 124.6 s, to 94 %; with K1's earlier 3 / 48 Hz lead the one at 332.3 s, to
+    153 %; with the release's first stop detection the one at 428.6 s, to 129 %; before the mass feedforward
+    the one at 124.6 s, to 107 %; before the release the one at 332.2 s, to 108 %; with K2 / K3 gains rounded
+    to 4 digits the one at 124.7 s, to 142 %; on the earlier plant (a 21 Hz driveshaft) the one at 551.9 s,
+    to 123 %."""
     sc = load_scenario("ftp72")
     params = load_params(sc["config"])
     peaks = {}
     for scale in (150.0, 0.0):
         base = sc["cases"][0]
-        case = {**base, "duration_s": 450.0,
+        case = {**base, "duration_s": 650.0,
                 "controller": {**(base.get("controller") or {}), "k3_speed_scale_omega_p": scale}}
         log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
         nu = np.abs(np.asarray(log["/empact/ground_truth"]["nu"]))

@@ -97,7 +97,8 @@ def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[
                    "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
                    "then unclamps from the floor at its own pace. With the integrator running there (T_ice_hold 0, as "
                    "§6.3's switching during shifts only): pulse 6.2 %, step 6.2 %, −100 N·m 11.6 %, back after 0.35 / "
-                   "0.37 s (6.0 %, 10.8 %, 0.33 s with K1's earlier 3 / 48 Hz lead; the 1.8 % reference is at 92 % of LOW's traction peak); earlier, a base load that lets the "
+                   "0.37 s (6.0 %, 10.8 %, 0.33 s with K1's earlier 3 / 48 Hz lead; the 1.8 % reference is at 92 % of "
+                   "LOW's traction peak); earlier, a base load that lets the "
                    "integrator run (T_S2 −60…−80 N·m) gave 7.7-8.5 % and the §7.2 torque-dependent reference left the "
                    "slip 0.54 % under its 0.85 % (pulse: never back)")
 def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
@@ -177,3 +178,27 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
         peak[release] = float(np.max(np.abs(r["theta_mp_ref"][idx] - m["theta_mp"])))
     assert peak[default] < 3.0, peak
     assert peak[0.0] > 4.0, peak
+
+
+@pytest.mark.slow
+def test_push_into_the_low_stop_follows_the_torque_so_standstill_costs_less_copper() -> None:
+    """FTP72's first 200 s (three standstills at the LOW stop with the engine idling): with K1's push into the
+    parked stop held to ``k1_stop_push`` × |T_p,est| the primary servo's mean power is lower than with the whole
+    push (``k1_stop_push`` 0, no limit), and the launches from the stop stay below 10 % slip (measured: 34.3
+    against 41.6 W; largest slip 6.4 against 6.0 %)."""
+    from empact_ws.batch import _servo_power
+
+    sc = load_scenario("ftp72")
+    params = load_params(sc["config"])
+    P_mp, slip = {}, {}
+    for push in (ControllerConfig().k1_stop_push, 0.0):
+        base = sc["cases"][0]
+        case = {**base, "duration_s": 200.0,
+                "controller": {**(base.get("controller") or {}), "k1_stop_push": push}}
+        log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
+        m = log["/empact/measurement"]
+        P_mp[push] = float(_servo_power(params.servo_p, m["T_mp"], m["omega_mp"]).mean())
+        moving = m["omega_p"] > 30.0
+        slip[push] = float(np.abs(log["/empact/ground_truth"]["nu"])[moving].max())
+    assert P_mp[ControllerConfig().k1_stop_push] < P_mp[0.0] - 3.0, P_mp
+    assert slip[ControllerConfig().k1_stop_push] < 0.10, slip

@@ -50,7 +50,8 @@ NODES = {"ratio_controller": ratio_controller, "velocity_controller": velocity_c
 COMMANDS = {"ratio_controller": ("/empact/ratio_controller/command", PrimaryServoCommand),
             "velocity_controller": ("/empact/velocity_controller/command", SecondaryServoCommand),
             "slip_controller": ("/empact/slip_controller/command", SecondaryServoCommand)}
-GAINS = {"ratio_controller": ("k1_gain", "k1_velocity_ff", "k1_velocity_ff_up", "k1_accel_ff", "k1_stop_release"),
+GAINS = {"ratio_controller": ("k1_gain", "k1_velocity_ff", "k1_velocity_ff_up", "k1_accel_ff", "k1_stop_release",
+                              "k1_stop_push"),
          "velocity_controller": ("k2_gain", "k2_clamping_compliance"),
          "slip_controller": ("k3_gain", "g_K3", "k3_gain_scheduled", "strategy")}
 ROS_TYPES = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, bool: Parameter.Type.BOOL,

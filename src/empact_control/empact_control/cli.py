@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -93,12 +94,21 @@ def _plot_path(value: str) -> Path:
 def _cmd_tune(args: argparse.Namespace) -> int:
     import yaml
 
-    from empact_control.loops import tune
+    from empact_control.loops import ratio_gain_window, tune
 
-    cfg = tune(_params(args), _config(args))
+    params = _params(args)
+    cfg = tune(params, _config(args))
     keys = ("k1_gain", "k2_gain", "k3_gain", "schedule_slip", *SCHEDULE_ROWS)
     out = {k: v for k, v in cfg.to_mapping().items() if k in keys}
     print(json_dumps(out) if args.json else yaml.safe_dump(out, sort_keys=False), end="")
+    if not cfg.k1_model:
+        lo, hi = (cfg.k1_gain * f for f in ratio_gain_window(params, cfg))
+        if lo <= hi:
+            print(f"K1: gains {lo:.5g}–{hi:.5g} N·m/rad put LOW, MED and OD within 8–10 Hz; the centre is used",
+                  file=sys.stderr)
+        else:
+            print(f"K1: no single gain puts LOW, MED and OD within 8–10 Hz (the band's low end needs ≥ {lo:.5g}, "
+                  f"its high end allows ≤ {hi:.5g} N·m/rad); the centre splits the miss", file=sys.stderr)
     return 0
 
 

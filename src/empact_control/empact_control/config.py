@@ -61,24 +61,28 @@ class ControllerConfig:
     """K1 gain [N·m/rad] (derived: ``empact control tune`` on rig-p2, the geometric centre of the gains that put
     the highest 0 dB crossover within 8–10 Hz at LOW, MED and OD at once, 0.2751–0.2815 with the corners
     below (:func:`empact_control.loops.ratio_gain_window`), on the linearized rig with the viscous actuation
-    friction, §4.2 / §6.1.1; ``empact control loops``: 9.04 / 8.16 / 9.92 Hz, PM 52 / 62 / 59°)."""
+    friction, §4.2 / §6.1.1; ``empact control loops``: 9.04 / 8.16 / 9.92 Hz, PM 52 / 62 / 58°)."""
     k1_integrator_zero_hz: float = 0.75
     """Zero of the lag part whose pole is at the origin [Hz] (assumed: about a decade below the 8–10 Hz
-    crossover, 4–5° phase loss there; §5.4.1 gives no number. The corners before K1 was re-shaped for
-    8–10 Hz at all three ratios were 1 / 3 / 48 Hz, see ``k1_lead_zero_hz``)."""
+    crossover, 4–5.5° phase loss there; §5.4.1 gives no number). Corners below are given as lead zero /
+    lead pole / integrator zero: 5 / 60 / 0.75 Hz, before K1 was re-shaped for 8–10 Hz at all three ratios
+    3 / 48 / 1 Hz (see ``k1_lead_zero_hz``)."""
     k1_lead_zero_hz: float = 5.0
-    """Lead zero [Hz] (assumed: with the pole at 60 Hz, 54–58° of lead at 10–15 Hz, so the phase
-    loss is minimal there, §5.4.1. The earlier 3 / 48 Hz lead (centred at 12 Hz) left |L₁| between 0.9 and
-    1.3 from 5 to 11 Hz, so no single gain put all three ratios in 8–10 Hz: tuned to 9 Hz at MED, OD
-    crossed at 10.6 Hz; the best gain, 0.1822, gave 9.05 / 7.97 / 10.02 Hz. A scan over lead zeros 2–6 Hz,
-    poles 20–130 Hz and integrator zeros 0.5–2 Hz on the rig-p2 plant: the windows with a phase margin
-    ≥ 50° are at most 2.8 % wide, all with the zero at 4.5–5 Hz; 5 / 60 / 0.75 Hz is one of the widest
-    (2.3 %) with ≥ 52°. Against 3 / 48 / 1 Hz at 0.19691, on the same plant and schedule: `shift` 0.788 →
-    0.716 rad, `shift-rig` 0.742 → 0.714 rad, FTP72 max / p99 |e_θmp| 2.61 / 1.11 → 2.34 / 0.97 rad, Audi
-    2.51 / 1.04 → 2.32 / 0.93 rad)."""
+    """Lead zero [Hz] (assumed: with the pole at 60 Hz, 54–58° of lead at 10–15 Hz, so the phase loss is
+    minimal there, §5.4.1). With the earlier 3 / 48 / 1 Hz no single gain put all three ratios in 8–10 Hz:
+    MED reaching 8 Hz needed a gain 0.4 % above the one that kept OD at 10 Hz (0.18256 against 0.18188
+    N·m/rad; tuned to 9 Hz at MED, 0.19691, OD crossed at 10.6 Hz; 0.1822 gave 9.05 / 7.95 / 10.01 Hz).
+    Chosen from a scan on the rig-p2 plant (lead zeros 3–5 Hz, poles 40–130 Hz, integrator zeros
+    0.5–1 Hz, windows with a phase margin ≥ 50°; wider ranges with less margin): 5 / 60 / 0.75 Hz gives a
+    2.3 % window with ≥ 52°. The scan stopped at a 5 Hz zero; a review found 6 Hz zeros with poles of
+    80–130 Hz and integrator zeros of 0.5–0.75 Hz giving 3.5–3.7 % windows with 51–54° and ≈ 12 % more gain,
+    not measured in the time domain. Against 3 / 48 / 1 Hz at 0.19691, with the other gains and g_K3 rows
+    re-derived by ``empact control tune``: ``shift`` 0.79 → 0.72 rad, ``shift-rig`` 0.74 → 0.71 rad, FTP72
+    max / p99 |e_θmp| 2.61 / 1.11 → 2.33 / 0.98 rad, Audi 2.51 / 1.04 → 2.30 / 0.93 rad (``empact batch``)."""
     k1_lead_pole_hz: float = 60.0
-    """Lead pole [Hz] (assumed: 12× the lead zero, centre √(5·60) = 17 Hz; the 30 Hz low-pass takes the
-    high-frequency gain back down, which stays 3.3 N·m/rad before it, against 3.2 with the earlier lead)."""
+    """Lead pole [Hz] (assumed: 12× the lead zero, centre √(5·60) = 17 Hz. Below the 60 Hz pole the 30 Hz
+    low-pass already rolls K1 off: |K1| peaks at 1.08 N·m/rad at 27 Hz, against 1.21 with the earlier
+    3 / 48 Hz lead)."""
     k1_lowpass_hz: float = 30.0
     """2nd-order Butterworth low-pass [Hz] (thesis §5.4.1)."""
 
@@ -88,7 +92,8 @@ class ControllerConfig:
     worm, b_s / (r_p² η_worm) = 2e6 N·s/m / ((2e4 1/m)² · 0.75) = 6.7e-3, eq. 3.26 with rig-p2's closing
     b_s and worm efficiency). In the ``shift`` run it lowered max |e_θmp| from 3.4 to 1.7 rad (2026-12-16,
     earlier plant); on the 2026-12-17 plant with the mass feedforward, both with ``k1_velocity_ff_up`` 0,
-    2.74 → 1.21 rad. Used for ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too when ``k1_velocity_ff_up`` is 0."""
+    2.74 → 1.21 rad (K1's earlier 3 / 48 Hz lead). Used for ẋ_p,ref ≤ 0 (down-shifts) and for up-shifts too
+    when ``k1_velocity_ff_up`` is 0."""
     k1_velocity_ff_up: float = 0.012
     """Velocity feedforward for up-shifts (ẋ_p,ref > 0) [N·m·s/rad], 0 = ``k1_velocity_ff`` (assumed
     extension: closing the primary sheave drives the worm against the belt's clamping force, opening it is
@@ -125,14 +130,34 @@ class ControllerConfig:
     integrator, if it pushes into the stop, fades to zero over ``fade_s``. Only the lead-lag K1 has the
     integrator state this acts on; with ``k1_model`` it is off. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1):
     well above the ≈ 0.15 rad by which the reference generator rings at the stop, small against a shift.
-    The push is kept while the reference stays at the stop, because it adds ≈ 3.6 kN of clamping that the
-    Audi's full-throttle launch from LOW uses (K3 is at the secondary servo's limit there). Measured with
+    While the reference stays at the stop the push is kept, up to ``k1_stop_push`` × |T_p,est|: it adds
+    ≈ 3.6 kN of clamping that the Audi's full-throttle launch from LOW uses (K3 is at the secondary servo's
+    limit there). Measured with
     ``empact batch audi-a3`` (2026-12-17 plant, before the mass feedforward): max |e_θmp| 5.13 rad without
     the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of the full-throttle
     up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 % instead of 0.018 %
     of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99 1.22 → 1.14 rad,
     |ν| > 3 % for 0.034 → 0.029 % of the driving time. With ``k1_accel_ff``, the Audi's first up-shift from
-    LOW: 2.39 rad with the release, 5.15 rad without it."""
+    LOW: 2.39 rad with the release, 5.15 rad without it; with K1's 5 / 60 Hz lead 2.28 / 4.73 rad, and with
+    ``k1_stop_push`` as well 1.93 / 4.73 rad."""
+    k1_stop_push: float = 0.004
+    """Limit on K1's push into a parked end stop [N·m of T_mp per N·m of |T_p,est|] (assumed extension, not in
+    the thesis; 0 = no limit). While θ_mp,ref sits at a stop (detected as for ``k1_stop_release``,
+    which must be on), the integrator's torque into the stop is held to this × |T_p,est| of the references:
+    the clamping the push adds is wanted in proportion to the torque the belt carries (eq. 3.24), not at
+    standstill, where it only costs copper loss. An excess above the limit (the limit falls when the torque
+    does) decays with the time constant ``fade_s``, so there is no torque step; the integrator does not
+    wind beyond the limit. 0.004 keeps the whole
+    ≈ 1.2 N·m the integrator winds up to for |T_p,est| ≥ 300 N·m (the Audi's full-throttle launch through
+    the open converter). Measured (``empact batch``, rig-p2-3rd, K1's 5 / 60 Hz lead), no limit (0) / 0.012 /
+    0.004 / 1e-6 (no push): FTP72 mean P_mp 38.2 / 35.9 / 32.9 / 32.2 W (thesis ≈ 28 W; 29 % of the cycle is
+    spent at the LOW stop, where the whole push cost 20.7 W in the servo), max |e_θmp| 2.33 / 2.33 / 2.31 /
+    2.32 rad; Audi |ν| > 10 % for 0.020 / 0.023 / 0.014 / 0.014 % of the driving time, > 3 % for 0.063 /
+    0.059 / 0.055 / 0.058 %, max |e_θmp| 2.30 rad at all four. So on these cycles the push is hardly needed
+    any more (on the earlier plant a LOW inside the stop, never pushing, let the Audi's launch slip to
+    109 %); 0.004 keeps it where the torque is high, at 0.7 W of FTP72's P_mp. With 0.004 the Audi's
+    largest slip is 19.7 % (49.2 % without the limit, at the hard stop at 522.5 s) and its first up-shift
+    from LOW 1.93 rad (2.28 without)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020132
@@ -205,7 +230,8 @@ class ControllerConfig:
     clamping at 28 kN after a burst at r_g 0.72 and the primary servo fell 1.84 rad behind (0.83 without);
     a cap at the conventional safety clamping instead kept ``shift`` at 0.83 rad but let the −50 N·m step at
     r_g 1 burst a second time (back after 0.21 s). On the 2026-12-17 plant ``shift`` has no such burst:
-    charging always (1.0 m/s) gives the same max |e_θmp| (0.79 rad) and slip peak (1.8 %)."""
+    charging always (1.0 m/s) gives the same max |e_θmp| (0.79 rad, K1's earlier 3 / 48 Hz lead) and slip
+    peak (1.8 %)."""
     slip_guard_min_omega_p: float = 120.0
     """The guard acts only above this |ω_p| [rad/s] (measured: without the limit FTP72's time with
     |ν| > 10 % rose 0.026 → 0.073 %: at 40 rad/s the Hall-based ν̂ is coarse and the slip dynamics are
@@ -239,9 +265,11 @@ class ControllerConfig:
     1/ω_p), so at a launch's 25–40 rad/s the loop designed at the rig's 150–200 rad/s had 4–8× its gain and
     the belt ran away down its traction tail and rang stick-slip with the clamping at its limit. Measured on
     FTP72 (ground truth over ω_p > 30 rad/s, 2026-12-17 plant with K1's end-stop release and mass
-    feedforward), off / 150: |ν| > 10 % for 0.025 / 0.000 % of the time, > 3 % for 0.064 / 0.033 %, largest
-    |ν| 153 % (the launch at 332.3 s; seven bursts above 10 %) / 6.9 % (on the earlier plant, with c_tc 5.6:
-    123 % at 551.9 s / 20.5 %). 150 leaves the rig experiments (150–200 rad/s) and the loop figures (at
+    feedforward, K1's earlier 3 / 48 Hz lead), off / 150: |ν| > 10 % for 0.025 / 0.000 % of the time, > 3 %
+    for 0.064 / 0.033 %, largest |ν| 153 % (the launch at 332.3 s; seven bursts above 10 %) / 6.9 % (on the
+    earlier plant, with c_tc 5.6: 123 % at 551.9 s / 20.5 %). With K1's 5 / 60 Hz lead and ``k1_stop_push``:
+    > 10 % for 0.014 / 0.000 %, > 3 % for 0.048 / 0.034 %, largest 138 % (the launch at 619.8 s; five
+    bursts) / 6.8 %. 150 leaves the rig experiments (150–200 rad/s) and the loop figures (at
     200 rad/s) as they were."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)
@@ -360,6 +388,8 @@ class ControllerConfig:
             raise ConfigError("k1_accel_ff", self.k1_accel_ff, "must be >= 0")
         if self.k1_stop_release < 0:
             raise ConfigError("k1_stop_release", self.k1_stop_release, "must be >= 0")
+        if self.k1_stop_push < 0:
+            raise ConfigError("k1_stop_push", self.k1_stop_push, "must be >= 0 (0 = no limit)")
         if self.k1_velocity_ff < 0 or self.k1_velocity_ff_up < 0:
             raise ConfigError("k1_velocity_ff/k1_velocity_ff_up", (self.k1_velocity_ff, self.k1_velocity_ff_up),
                               "must be >= 0")

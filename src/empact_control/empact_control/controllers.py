@@ -72,7 +72,8 @@ class RatioController(_Base):
     Error e = θ_mp,ref − θ_mp [rad]; output = velocity feedforward (``k1_velocity_ff``, ``k1_velocity_ff_up``
     for up-shifts) + mass feedforward (``k1_accel_ff``) + K1(e), saturated
     at ±T_max of the primary servo with conditional-integration anti-windup. The integrator's push into a
-    mechanical end stop fades out once θ_mp,ref has left the stop by ``k1_stop_release`` (:meth:`_end_stop`).
+    mechanical end stop fades out once θ_mp,ref has left the stop by ``k1_stop_release`` (:meth:`_end_stop`);
+    while the reference is parked there, it is held to ``k1_stop_push`` × |T_p,est|.
     """
 
     name = "ratio_controller"
@@ -102,6 +103,9 @@ class RatioController(_Base):
         self._left_ns = -1  # stamp at which θ_mp,ref left the stop's band (−1: it has not)
         self._release_left = 0
         self._release = 0.0  # the integrator torque being faded out [N·m]
+        self._push_per_tp = cfg.k1_stop_push
+        self.push_limit = math.inf  # the integrator's torque into a parked stop may not exceed this [N·m]
+        self._push_decay = math.exp(-cfg.dt / cfg.fade_s)
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -115,6 +119,7 @@ class RatioController(_Base):
         self.accel_ff = 0.0
         self._v_ref = None
         self._refs = None
+        self.push_limit = math.inf
 
     def set_reference(self, refs: References) -> None:
         """Take θ_mp,ref [rad] and ẋ_p,ref from the references (a non-finite reference means "no command").
@@ -131,6 +136,7 @@ class RatioController(_Base):
             self.ff += self._accel(refs.stamp_ns, v)
         if self._stop_release and math.isfinite(self.theta_mp_ref):
             self._end_stop(self.theta_mp_ref, refs.stamp_ns)
+            self.push_limit = self._push_per_tp * abs(float(refs.T_p_est)) if self._push_per_tp else math.inf
 
     def _accel(self, stamp_ns: int, v: float) -> float:
         """Mass feedforward [N·m] from ẋ_p,ref differenced against the previous reference: none for the first
@@ -189,8 +195,21 @@ class RatioController(_Base):
         if self._release_left:
             self._release_left -= 1
             offset += self._release * self._release_left / self._fade_n
+        before = self.ctrl.x_i
         self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=offset)
+        if self.end_stop:
+            self._limit_push(before)
         return self.u
+
+    def _limit_push(self, before: float) -> None:
+        """Hold the integrator's push into the parked stop to ``push_limit``: it does not integrate beyond the
+        limit, and an excess it already has (the limit falls when |T_p,est| does) decays with the time constant
+        ``fade_s``, so the torque does not step."""
+        s, limit = self.end_stop, self.push_limit
+        push = self.ctrl.x_i * s
+        if push > limit:
+            held = min(push, max(before * s, limit))
+            self.ctrl.x_i = s * (limit + (held - limit) * self._push_decay)
 
     def preset(self, T: float) -> None:
         """Start bumplessly from the torque T_mp [N·m] that holds the plant: the integrator carries it."""
@@ -208,7 +227,7 @@ class RatioController(_Base):
     def snapshot(self) -> dict[str, Any]:
         """Mode, reference and state for /diagnostics and logs."""
         return {"theta_mp_ref": self.theta_mp_ref, "T_mp_ff": self.ff, "T_mp_accel_ff": self.accel_ff,
-                "end_stop": self.end_stop,
+                "end_stop": self.end_stop, "stop_push_limit": self.push_limit,
                 "stop_release_left": self._release_left, **self._common()}
 
 

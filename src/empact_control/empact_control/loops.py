@@ -404,12 +404,15 @@ def ratio_gain_window(params: Any, cfg: ControllerConfig,
 
     A factor g puts the highest crossover at or above f_lo when g max_{f ≥ f_lo} |L₁| ≥ 1, and at or below
     f_hi when g max_{f > f_hi} |L₁| ≤ 1 (|L₁| log-log interpolated at the band edges)."""
-    f_lo, f_hi = band_hz
-    if not 0.0 < f_lo < f_hi < float(F_GRID[-1]):
-        raise DesignError(f"ratio band {band_hz} Hz: must be 0 < low < high < {F_GRID[-1]:.0f} Hz")
+    f_lo, f_hi = (float(f) for f in band_hz)
+    if not float(F_GRID[0]) <= f_lo < f_hi < float(F_GRID[-1]):
+        raise DesignError(f"ratio band {f_lo:g}–{f_hi:g} Hz: must lie within {F_GRID[0]:g}–{F_GRID[-1]:.0f} Hz "
+                          "with low < high")
     lows, highs = [], []
-    for r_g in RATIOS.values():
+    for name, r_g in RATIOS.items():
         mag = np.abs(open_loops(params, cfg, r_g)["ratio"])
+        if not (np.all(np.isfinite(mag)) and float(mag.min()) > 0.0):
+            raise DesignError(f"ratio loop at {name} (r_g {r_g:g}): |L1| not finite and positive on the grid")
         peak = [max(math.exp(float(np.interp(math.log(f0), np.log(F_GRID), np.log(mag)))),
                     float(np.max(mag[f0 < F_GRID]))) for f0 in (f_lo, f_hi)]
         lows.append(1.0 / peak[0])
@@ -422,13 +425,13 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, floa
     """Gains loop by loop in the sequential order (§4.3, §5.4.1, §6.1.1) and the g_K3 schedule (§6.2).
 
     K1 (on the plant): the geometric centre of :func:`ratio_gain_window`, the gains that put its highest
-    crossover within 8–10 Hz at LOW, MED and OD at once (§6.1.1: "8–10 Hz"; the thesis does not schedule
-    K1). Where the window is empty the centre splits the miss evenly between its two ends. K2: scaled by
-    1 / |L(20 Hz)| at MED (the equivalent plant with K1 closed). K3 (on the equivalent plant with K1 and
-    K2 closed) and every entry
-    of the schedule: the largest gain whose loop is stable with a phase margin ≥ ``min_pm_deg``, a gain margin
-    ≥ 6 dB and a
-    crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`), so the thesis' fixed K3 structure is kept
+    crossover within ``ratio_band_hz`` (8–10 Hz, §6.1.1) at LOW, MED and OD at once; the thesis does not
+    schedule K1. Where that window is empty the centre splits the miss evenly between its two ends (the
+    CLI says so). An exported K1 (``k1_model``) ignores ``k1_gain``, so it is left alone. K2: scaled by
+    1 / |L(``velocity_hz``)| at MED (the equivalent plant with K1 closed). K3 (on the equivalent plant with
+    K1 and K2 closed) and every entry of the schedule: the largest gain whose loop is stable with a phase
+    margin ≥ ``min_pm_deg``, a gain margin ≥ 6 dB and a crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`,
+    which resolves it to ≈ 0.1 %), so the thesis' fixed K3 structure is kept
     and the margin, not the bandwidth, gives way where the plant does not allow both. The nominal point
     is MED at the slip reference 0.8 % (the §6 design point r_g = 1, ν = 1 % lies beyond this plant's
     MED traction peak, where the slip plant is open-loop unstable).
@@ -437,8 +440,9 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, floa
     ones: dict[str, Any] = dict.fromkeys(SCHEDULE_ROWS, (1.0,) * n)
     c = dataclasses.replace(cfg, **ones)
     r_med, nu_nom = RATIOS["MED"], slip_reference(RATIOS["MED"])
-    lo, hi = ratio_gain_window(params, c, ratio_band_hz)
-    c = dataclasses.replace(c, k1_gain=c.k1_gain * math.sqrt(lo * hi))
+    if not c.k1_model:
+        lo, hi = ratio_gain_window(params, c, ratio_band_hz)
+        c = dataclasses.replace(c, k1_gain=c.k1_gain * math.sqrt(lo * hi))
     c = dataclasses.replace(c, k2_gain=c.k2_gain / _loop_gain_at(params, c, "velocity", r_med, nu_nom,
                                                                  velocity_hz))
     g = _best_slip_gain(params, c, r_med, nu_nom, slip_hz, min_pm_deg)

@@ -73,7 +73,9 @@ class VariogramParams:
     end-stop release and mass feedforward (``empact batch`` with the source's ``variogram:`` override, whole
     cycles), off / 1 Hz / 2 Hz: FTP72 max |e_θmp| 2.64 / 2.24 / 2.39 rad, p99 1.11 / 1.02 / 1.07 rad, mean P_mp
     38.2 / 37.7 / 38.0 W; Audi max 2.51 rad at all three, p99 1.05 / 1.16 / 1.08 rad: still a trade between
-    the two cycles, still off."""
+    the two cycles, still off. With K1's 5 / 60 Hz lead (the same runs), off / 1 Hz / 2 Hz: FTP72 max 2.33 /
+    1.97 / 2.28 rad, p99 0.98 / 0.89 / 0.94 rad, mean P_mp 38.2 / 37.7 / 38.0 W; Audi max 2.30 / 2.42 / 2.40
+    rad, p99 0.93 / 1.01 / 0.94 rad, peak P_mp 368 / 375 / 370 W: the same trade, still off."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.r_g_low < 1.0 < self.r_g_od_limit:

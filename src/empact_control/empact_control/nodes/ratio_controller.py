@@ -20,7 +20,7 @@ def gains(core: RatioController, cfg: ControllerConfig) -> dict[str, Any]:
     del core
     return {"k1_gain": cfg.k1_gain, "k1_velocity_ff": cfg.k1_velocity_ff,
             "k1_velocity_ff_up": cfg.k1_velocity_ff_up or cfg.k1_velocity_ff, "k1_accel_ff": cfg.k1_accel_ff,
-            "k1_stop_release": cfg.k1_stop_release, "k1_model": cfg.k1_model}
+            "k1_stop_release": cfg.k1_stop_release, "k1_stop_push": cfg.k1_stop_push, "k1_model": cfg.k1_model}
 
 
 def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
