@@ -183,49 +183,78 @@ def test_a_design_without_an_integrator_state_has_no_release(tmp_path: Path) -> 
     assert k1.end_stop == 0
 
 
-def test_push_into_a_parked_stop_is_held_to_the_torque_it_serves() -> None:
-    """At T_p,est 50 N·m the push settles at k1_stop_push × 50 instead of the ≈ 1.2 N·m the servo's 0.1 rad
-    shortfall winds it up to; at 500 N·m it is not limited."""
+STOPS = pytest.mark.parametrize(("name", "short", "side"), [("LOW", 0.1, -1), ("OD", -0.1, 1)])
+"""Both stops: the servo ``short`` rad inside the stop's reference, ``side`` the direction into the stop."""
+
+
+def _stop(name: str) -> float:
+    return LOW if name == "LOW" else OD
+
+
+@STOPS
+def test_push_into_a_parked_stop_is_held_to_the_torque_it_serves(name: str, short: float, side: int) -> None:
+    """At T_p,est 50 N·m the push settles at k1_stop_push × 50 and the integrator winds no further; at 500 N·m
+    it is not limited (it winds on, 0.39 N·m after 3 s against a 0.1 rad shortfall)."""
     assert CFG.k1_stop_push * TP_FULL > 1.5
+    stop = _stop(name)
     k1, free = RatioController(P, CFG), RatioController(P, CFG)
-    k1.set_reference(_refs(LOW, T_p_est=50.0))
-    free.set_reference(_refs(LOW))
+    k1.set_reference(_refs(stop, T_p_est=50.0))
+    free.set_reference(_refs(stop))
     for _ in range(3000):
-        k1.update(0.0, _meas(LOW + 0.1))
-        free.update(0.0, _meas(LOW + 0.1))
+        k1.update(0.0, _meas(stop + short))
+        free.update(0.0, _meas(stop + short))
+    assert k1.end_stop == free.end_stop == side
     assert k1.push_limit == pytest.approx(CFG.k1_stop_push * 50.0)
-    assert -k1.ctrl.x_i == pytest.approx(k1.push_limit, rel=1e-9)  # it does not integrate beyond the limit
-    assert -free.ctrl.x_i > 1.5 * k1.push_limit
+    assert side * k1.ctrl.x_i == pytest.approx(k1.push_limit, rel=1e-9)  # it does not integrate beyond it
+    assert side * free.ctrl.x_i > 1.5 * k1.push_limit
     assert k1.snapshot()["stop_push_limit"] == pytest.approx(k1.push_limit)
 
 
-def test_a_falling_limit_decays_the_push_without_a_torque_step() -> None:
+@STOPS
+def test_a_falling_limit_decays_the_push_without_a_torque_step(name: str, short: float, side: int) -> None:
     """T_p,est 500 → 20 N·m at the stop (a throttle lift-off): the excess decays with the time constant fade_s,
-    so no sample's torque moves by more than the excess × dt / fade_s (plus the loop's own motion)."""
-    k1 = _wound_at(LOW, 0.1)
-    pushed = -k1.ctrl.x_i
-    k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    so no sample's torque moves by more than the excess × dt / fade_s."""
+    stop = _stop(name)
+    k1 = _wound_at(stop, short)
+    pushed = side * k1.ctrl.x_i
+    k1.set_reference(_refs(stop, 3_000_000_000, T_p_est=20.0))
     limit = CFG.k1_stop_push * 20.0
     assert pushed > 3.0 * limit
-    out = [k1.update(0.0, _meas(LOW + 0.1)) for _ in range(10 * FADE)]
+    out = [k1.update(0.0, _meas(stop + short)) for _ in range(10 * FADE)]
     steps = [abs(b - a) for a, b in itertools.pairwise(out)]
     assert max(steps) <= 1.05 * (pushed - limit) * CFG.dt / CFG.fade_s
-    assert -k1.ctrl.x_i == pytest.approx(limit, rel=1e-3)  # 10 time constants later: e^-10 of the excess
+    assert side * k1.ctrl.x_i == pytest.approx(limit, rel=1e-3)  # 10 time constants later: e^-10 of the excess
     # after 1 time constant, 1/e of the excess is left
-    k2 = _wound_at(LOW, 0.1)
-    k2.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    k2 = _wound_at(stop, short)
+    k2.set_reference(_refs(stop, 3_000_000_000, T_p_est=20.0))
     for _ in range(FADE):
-        k2.update(0.0, _meas(LOW + 0.1))
-    assert -k2.ctrl.x_i - limit == pytest.approx((pushed - limit) / math.e, rel=0.01)
+        k2.update(0.0, _meas(stop + short))
+    assert side * k2.ctrl.x_i - limit == pytest.approx((pushed - limit) / math.e, rel=0.01)
+
+
+@STOPS
+def test_no_limit_once_the_reference_leaves_the_stop(name: str, short: float, side: int) -> None:
+    """Off the stop's band (here 0.5 rad, below the release) K1 tracks with its own integrator: a servo lagging
+    the reference is not held back by the limit, although the stop flag lasts for the release window."""
+    stop = _stop(name)
+    k1, free = _wound_at(stop, short), _wound_at(stop, short, dataclasses.replace(CFG, k1_stop_push=0.0))
+    ref = stop - side * 0.5 * CFG.k1_stop_release
+    for c in (k1, free):
+        c.set_reference(_refs(ref, 3_000_000_000, T_p_est=20.0))
+        for _ in range(200):
+            c.update(0.0, _meas(ref + 2.0 * short))
+    assert k1.end_stop == side  # still within the release window
+    assert k1.ctrl.x_i == pytest.approx(free.ctrl.x_i, rel=1e-12)
 
 
 def test_no_limit_when_off_and_away_from_the_stops() -> None:
-    k1 = _wound_at(LOW, 0.1, dataclasses.replace(CFG, k1_stop_push=0.0))
-    k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
-    held = k1.ctrl.x_i
-    k1.update(0.0, _meas(LOW))  # zero error: the integrator holds
-    assert k1.push_limit == math.inf
-    assert k1.ctrl.x_i == pytest.approx(held)
+    for cfg in (dataclasses.replace(CFG, k1_stop_push=0.0), dataclasses.replace(CFG, k1_stop_release=0.0)):
+        k1 = _wound_at(LOW, 0.1, cfg)
+        k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+        held = k1.ctrl.x_i
+        k1.update(0.0, _meas(LOW))  # zero error: the integrator holds
+        assert k1.push_limit == math.inf  # off, or no stop detection without the release
+        assert k1.ctrl.x_i == pytest.approx(held)
     # away from the stops the integrator is K1's own, whatever the torque estimate
     k1 = RatioController(P, CFG)
     k1.set_reference(_refs(LOW + 20.0, T_p_est=0.0))
@@ -236,3 +265,15 @@ def test_no_limit_when_off_and_away_from_the_stops() -> None:
     for bad in (-0.001, math.nan, math.inf):
         with pytest.raises(ConfigError, match="k1_stop_push"):
             ControllerConfig(k1_stop_push=bad)
+
+
+def test_safe_state_at_the_stop_re_enters_without_a_step_and_the_limit_holds() -> None:
+    """Safe state while parked at the stop, then back: the first output is the safe 0 and the integrator is
+    held to the limit from there on."""
+    k1 = _wound_at(LOW, 0.1)
+    k1.set_reference(_refs(LOW, 3_000_000_000, T_p_est=20.0))
+    assert k1.safe(0.0) == 0.0
+    out = [k1.update(0.0, _meas(LOW + 0.1)) for _ in range(10 * FADE)]
+    assert abs(out[0]) < 1e-9
+    assert max(abs(b - a) for a, b in itertools.pairwise(out)) < 0.02
+    assert -k1.ctrl.x_i <= k1.push_limit + 1e-12

@@ -161,9 +161,10 @@ def test_shift_rig_mass_feedforward_cuts_the_ratio_error() -> None:
 def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push() -> None:
     """§7.4: |e_θmp| peaks ≈ 3 rad. The Audi cycle's first up-shift starts at 6.8 s from the LOW end stop,
     where K1's integrator has wound up ≈ −1.2 N·m into the stop. Over the first 9 s (measured, 2026-12-17 plant):
-    max |e_θmp| 2.28 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
-    4.73 rad without it (the integrator swings back through the push while the shift runs); with K1's
-    earlier 3 / 48 Hz lead 2.39 and 5.15 rad, before K1's mass feedforward 2.58 and 5.13 rad."""
+    max |e_θmp| 1.94 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
+    4.73 rad without it (the integrator swings back through the push while the shift runs); without
+    ``k1_stop_push`` 2.28 / 4.73, with K1's earlier 3 / 48 Hz lead 2.39 and 5.15 rad, before K1's mass
+    feedforward 2.58 and 5.13 rad."""
     sc = load_scenario("audi-a3")
     params = load_params(sc["config"])
     peak = {}
@@ -185,7 +186,7 @@ def test_push_into_the_low_stop_follows_the_torque_so_standstill_costs_less_copp
     """FTP72's first 200 s (three standstills at the LOW stop with the engine idling): with K1's push into the
     parked stop held to ``k1_stop_push`` × |T_p,est| the primary servo's mean power is lower than with the whole
     push (``k1_stop_push`` 0, no limit), and the launches from the stop stay below 10 % slip (measured: 34.3
-    against 41.6 W; largest slip 6.4 against 6.0 %)."""
+    against 41.6 W; largest slip 5.8 against 6.0 %)."""
     from empact_ws.batch import _servo_power
 
     sc = load_scenario("ftp72")

@@ -130,34 +130,35 @@ class ControllerConfig:
     integrator, if it pushes into the stop, fades to zero over ``fade_s``. Only the lead-lag K1 has the
     integrator state this acts on; with ``k1_model`` it is off. 1 rad ≈ 0.05 mm of sheave travel (§6.4.1):
     well above the ≈ 0.15 rad by which the reference generator rings at the stop, small against a shift.
-    While the reference stays at the stop the push is kept, up to ``k1_stop_push`` × |T_p,est|: it adds
-    ≈ 3.6 kN of clamping that the Audi's full-throttle launch from LOW uses (K3 is at the secondary servo's
-    limit there). Measured with
+    While the reference stays at the stop the push is kept, up to ``k1_stop_push`` × |T_p,est| (the whole
+    push added ≈ 3.6 kN of clamping at the Audi's full-throttle launch from LOW, where K3 is at the secondary
+    servo's limit; with K1's 5 / 60 Hz lead that launch does not need it, see ``k1_stop_push``). Measured with
     ``empact batch audi-a3`` (2026-12-17 plant, before the mass feedforward): max |e_θmp| 5.13 rad without
     the release, 3.00 / 3.07 / 3.03 / 3.17 rad at 0.5 / 1 / 1.5 / 2 rad; the slip bursts of the full-throttle
     up-shift at 6.8 s (K3 saturated) reach 23 % instead of 19 % (|ν| > 10 % for 0.032 % instead of 0.018 %
     of the cycle's driving time). FTP72 (``empact batch ftp72``): 3.24 → 3.08 rad, p99 1.22 → 1.14 rad,
     |ν| > 3 % for 0.034 → 0.029 % of the driving time. With ``k1_accel_ff``, the Audi's first up-shift from
     LOW: 2.39 rad with the release, 5.15 rad without it; with K1's 5 / 60 Hz lead 2.28 / 4.73 rad, and with
-    ``k1_stop_push`` as well 1.93 / 4.73 rad."""
+    ``k1_stop_push`` as well 1.94 / 4.73 rad."""
     k1_stop_push: float = 0.004
     """Limit on K1's push into a parked end stop [N·m of T_mp per N·m of |T_p,est|] (assumed extension, not in
-    the thesis; 0 = no limit). While θ_mp,ref sits at a stop (detected as for ``k1_stop_release``,
-    which must be on), the integrator's torque into the stop is held to this × |T_p,est| of the references:
-    the clamping the push adds is wanted in proportion to the torque the belt carries (eq. 3.24), not at
-    standstill, where it only costs copper loss. An excess above the limit (the limit falls when the torque
-    does) decays with the time constant ``fade_s``, so there is no torque step; the integrator does not
-    wind beyond the limit. 0.004 keeps the whole
-    ≈ 1.2 N·m the integrator winds up to for |T_p,est| ≥ 300 N·m (the Audi's full-throttle launch through
-    the open converter). Measured (``empact batch``, rig-p2-3rd, K1's 5 / 60 Hz lead), no limit (0) / 0.012 /
-    0.004 / 1e-6 (no push): FTP72 mean P_mp 38.2 / 35.9 / 32.9 / 32.2 W (thesis ≈ 28 W; 29 % of the cycle is
-    spent at the LOW stop, where the whole push cost 20.7 W in the servo), max |e_θmp| 2.33 / 2.33 / 2.31 /
-    2.32 rad; Audi |ν| > 10 % for 0.020 / 0.023 / 0.014 / 0.014 % of the driving time, > 3 % for 0.063 /
-    0.059 / 0.055 / 0.058 %, max |e_θmp| 2.30 rad at all four. So on these cycles the push is hardly needed
+    the thesis; 0 = no limit). While θ_mp,ref sits at a stop (within ``controllers.STOP_BAND_RAD`` of it,
+    detected as for ``k1_stop_release``, which must be on), the integrator's torque into the stop is held to
+    this × |T_p,est| of the references; K1's proportional part still pushes (≈ 0.03 N·m at the 0.1 rad
+    shortfall). The clamping the push adds is wanted in proportion to the torque the belt carries (eq. 3.24),
+    not at standstill, where it only costs copper loss. The integrator does not wind beyond the limit, and an
+    excess above it (the limit falls when the torque does) decays with the time constant ``fade_s``, so the
+    torque does not step. 0.004 allows the whole ≈ 1.2 N·m the integrator winds up to at |T_p,est| ≥ 300 N·m
+    (the Audi's full-throttle launch through the open converter); after a standstill, where the limit is
+    ≈ 0.004 × the idle torque, the push builds again at only ≈ 0.13 N·m/s (k_i × the 0.1 rad shortfall), so a
+    launch starts with hardly any. Measured (``empact batch``, rig-p2-3rd, K1's 5 / 60 Hz lead), no limit (0)
+    / 0.012 / 0.004 / 1e-6 (no push): FTP72 mean P_mp 38.2 / 35.9 / 32.9 / 32.2 W (thesis ≈ 28 W; 29 % of the
+    cycle is spent at the LOW stop, where the whole push cost 20.7 W in the servo), max |e_θmp| 2.33 / 2.34 /
+    2.32 / 2.35 rad; Audi max |e_θmp| 2.30 rad at all four, |ν| > 10 % for 0.020 / 0.029 / 0.019 / 0.025 % of
+    the driving time (a spread of marginal bursts, not a trend). So on these cycles the push is not needed
     any more (on the earlier plant a LOW inside the stop, never pushing, let the Audi's launch slip to
-    109 %); 0.004 keeps it where the torque is high, at 0.7 W of FTP72's P_mp. With 0.004 the Audi's
-    largest slip is 19.7 % (49.2 % without the limit, at the hard stop at 522.5 s) and its first up-shift
-    from LOW 1.93 rad (2.28 without)."""
+    109 %); 0.004 keeps it where the torque is high, at 0.7 W of FTP72's P_mp. With 0.004 the Audi's first
+    up-shift from LOW gives 1.94 rad (2.28 without the limit)."""
 
     # K2 secondary-servo velocity controller ω_ms → T_ms (§5.4.1)
     k2_gain: float = 0.020132
@@ -268,8 +269,8 @@ class ControllerConfig:
     feedforward, K1's earlier 3 / 48 Hz lead), off / 150: |ν| > 10 % for 0.025 / 0.000 % of the time, > 3 %
     for 0.064 / 0.033 %, largest |ν| 153 % (the launch at 332.3 s; seven bursts above 10 %) / 6.9 % (on the
     earlier plant, with c_tc 5.6: 123 % at 551.9 s / 20.5 %). With K1's 5 / 60 Hz lead and ``k1_stop_push``:
-    > 10 % for 0.014 / 0.000 %, > 3 % for 0.048 / 0.034 %, largest 138 % (the launch at 619.8 s; five
-    bursts) / 6.8 %. 150 leaves the rig experiments (150–200 rad/s) and the loop figures (at
+    > 10 % for 0.020 / 0.000 %, > 3 % for 0.053 / 0.030 %, largest 134 % (at 504.2 s; four bursts, the first
+    at 396.6 s to 81 %) / 6.4 %. 150 leaves the rig experiments (150–200 rad/s) and the loop figures (at
     200 rad/s) as they were."""
 
     # Gain scheduling g_K3(ν_ref, r_g,ref) (§6.2, Figure 6.7a)

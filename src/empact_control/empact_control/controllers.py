@@ -197,14 +197,15 @@ class RatioController(_Base):
             offset += self._release * self._release_left / self._fade_n
         before = self.ctrl.x_i
         self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max, offset=offset)
-        if self.end_stop:
+        if self.end_stop and self._left_ns < 0:  # parked: within the stop's band (not leaving it)
             self._limit_push(before)
         return self.u
 
     def _limit_push(self, before: float) -> None:
         """Hold the integrator's push into the parked stop to ``push_limit``: it does not integrate beyond the
         limit, and an excess it already has (the limit falls when |T_p,est| does) decays with the time constant
-        ``fade_s``, so the torque does not step."""
+        ``fade_s``, so the torque does not step. Only while θ_mp,ref is within the stop's band: once it leaves,
+        the integrator tracks as K1's own (and the release of :meth:`_end_stop` takes over)."""
         s, limit = self.end_stop, self.push_limit
         push = self.ctrl.x_i * s
         if push > limit:
