@@ -189,3 +189,55 @@ def test_tune_reproduces_the_shipped_gains() -> None:
     # the structure is not touched
     fixed = {f.name for f in dataclasses.fields(cfg)} - {"k1_gain", "k2_gain", "k3_gain", *SCHEDULE_ROWS}
     assert all(getattr(tuned, n) == getattr(cfg, n) for n in fixed)
+
+
+def _fast_slip_gain(monkeypatch: pytest.MonkeyPatch) -> None:
+    """K3's gain search (≈ 35 s of loop figures) replaced by 1: the K1 and K2 steps of ``tune`` stay real."""
+    from empact_control import loops
+
+    monkeypatch.setattr(loops, "_best_slip_gain", lambda *args, **kwargs: 1.0)
+
+
+def test_tune_leaves_an_exported_k1_alone(tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With ``k1_model`` the loop ignores k1_gain, so tune must not rescale it (the K2 step still runs)."""
+    import dataclasses
+
+    import control as ct
+
+    from empact_control.ident.design import export_controller
+    from empact_control.loops import tune
+
+    _fast_slip_gain(monkeypatch)
+    s = ct.tf("s")
+    path = export_controller(ct.ss(0.2 * (s / 30 + 1) / (s / 200 + 1)), tmp_path / "k1.yaml")
+    cfg = dataclasses.replace(ControllerConfig(), k1_model=str(path), k1_gain=0.5)
+    tuned = tune(load_params("rig-p2"), cfg)
+    assert tuned.k1_gain == 0.5
+    assert tuned.k2_gain != cfg.k2_gain  # re-derived on the equivalent plant with the exported K1 closed
+    # the lead-lag K1 is rescaled to the shipped centre whatever it starts from
+    assert tune(load_params("rig-p2"), dataclasses.replace(ControllerConfig(), k1_gain=1.0)).k1_gain == \
+        pytest.approx(ControllerConfig().k1_gain, rel=5e-5)
+
+
+def test_cli_tune_reports_the_k1_window(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    from empact_ws.cli import main
+
+    _fast_slip_gain(monkeypatch)
+    assert main(["control", "tune", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["k1_gain"] == pytest.approx(ControllerConfig().k1_gain, rel=5e-5)
+    assert "K1: gains 0.27514–0.28155 N·m/rad put LOW, MED and OD within 8–10 Hz; the centre is used" in captured.err
+
+
+def test_cli_tune_says_when_no_k1_gain_fits(tmp_path: Any, monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """The earlier 3 / 48 / 1 Hz corners: no gain puts all three ratios in 8–10 Hz, and the CLI says so."""
+    from empact_ws.cli import main
+
+    _fast_slip_gain(monkeypatch)
+    path = tmp_path / "old.yaml"
+    path.write_text("k1_lead_zero_hz: 3.0\nk1_lead_pole_hz: 48.0\nk1_integrator_zero_hz: 1.0\n")
+    assert main(["control", "tune", "--controller", str(path), "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "K1: no single gain puts LOW, MED and OD within 8–10 Hz" in err
+    assert "the centre splits the miss" in err
