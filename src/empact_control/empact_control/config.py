@@ -75,10 +75,15 @@ class ControllerConfig:
     Chosen from a scan on the rig-p2 plant (lead zeros 3–5 Hz, poles 40–130 Hz, integrator zeros
     0.5–1 Hz, windows with a phase margin ≥ 50°; wider ranges with less margin): 5 / 60 / 0.75 Hz gives a
     2.3 % window with ≥ 52°. The scan stopped at a 5 Hz zero; a review found 6 Hz zeros with poles of
-    80–130 Hz and integrator zeros of 0.5–0.75 Hz giving 3.5–3.7 % windows with 51–54° and ≈ 12 % more gain,
-    not measured in the time domain. Against 3 / 48 / 1 Hz at 0.19691, with the other gains and g_K3 rows
-    re-derived by ``empact control tune``: ``shift`` 0.79 → 0.72 rad, ``shift-rig`` 0.74 → 0.71 rad, FTP72
-    max / p99 |e_θmp| 2.61 / 1.11 → 2.33 / 0.98 rad, Audi 2.51 / 1.04 → 2.30 / 0.93 rad (``empact batch``)."""
+    80–130 Hz and integrator zeros of 0.5–0.75 Hz giving 3.5–3.7 % windows with 51–54° and ≈ 12 % more gain.
+    6 / 100 / 0.5 Hz (window 0.3105–0.3216, tuned 0.31599, K2/K3/rows re-derived), measured against the
+    shipped corners with ``k1_stop_push``: ``shift`` 0.86 rad and 2.3 % slip (0.72 rad, 1.8 %), ``shift-rig``
+    0.83 rad (0.71), ``switching`` slip peaks 4.4 / 1.8 / 1.5 / 1.06 % (3.1 / 1.5 / 1.5 / 1.01), −100 N·m at
+    r_g 1 6.2 % (5.9), FTP72 max / p99 2.24 / 0.94 rad (2.32 / 0.96), Audi 2.26 / 1.07 rad (2.30 / 0.94):
+    worse on the rig scenarios and the Audi's p99, so not taken. Against 3 / 48 / 1 Hz at 0.19691, with the
+    other gains and g_K3 rows re-derived by ``empact control tune`` (both before ``k1_stop_push``): ``shift``
+    0.79 → 0.72 rad, ``shift-rig`` 0.74 → 0.71 rad, FTP72 max / p99 |e_θmp| 2.61 / 1.11 → 2.33 / 0.98 rad,
+    Audi 2.51 / 1.04 → 2.30 / 0.93 rad (``empact batch``)."""
     k1_lead_pole_hz: float = 60.0
     """Lead pole [Hz] (assumed: 12× the lead zero, centre √(5·60) = 17 Hz. Below the 60 Hz pole the 30 Hz
     low-pass already rolls K1 off: |K1| peaks at 1.08 N·m/rad at 27 Hz, against 1.21 with the earlier
