@@ -119,13 +119,22 @@ def test_shift_ratio_error_below_1_rad() -> None:
     assert s["slip_peak"] < 0.05
 
 
+def _run_with(name: str, duration_s: float | None = None, **controller: Any) -> tuple[Any, Any, Any]:
+    """(log, source, plant parameters) of the shipped scenario's first case with these controller overrides."""
+    sc = load_scenario(name)
+    params = load_params(sc["config"])
+    base = sc["cases"][0]
+    case = {**base, "controller": {**(base.get("controller") or {}), **controller}}
+    if duration_s is not None:
+        case["duration_s"] = duration_s
+    log, src = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
+    return log, src, params
+
+
 @pytest.mark.slow
 def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
     """Without ``k1_velocity_ff_up`` (0 = the symmetric feedforward) the same run misses the row."""
-    sc = load_scenario("shift")
-    case = dict(sc["cases"][0])
-    case["controller"] = {**case["controller"], "k1_velocity_ff_up": 0.0}
-    log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
+    log, src, _ = _run_with("shift", k1_velocity_ff_up=0.0)
     # measured 1.09 (1.21 with K1's earlier 3 / 48 Hz lead, 1.43 before k1_accel_ff)
     assert summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"] > 1.0
 
@@ -141,21 +150,18 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
     assert s["P_servo_peak_W"] <= 500.0
 
 
-
 @pytest.mark.slow
 def test_shift_rig_mass_feedforward_cuts_the_ratio_error() -> None:
     """K1's mass feedforward (``k1_accel_ff``, the servo's reflected inertia times θ̈_mp,ref) on the shift
     starts and stops of ``shift-rig``: measured max |e_θmp| 0.71 rad with it, 1.00 rad without (0.74 / 1.13
     with K1's earlier 3 / 48 Hz lead)."""
-    sc = load_scenario("shift-rig")
     peak = {}
     for j in (ControllerConfig().k1_accel_ff, 0.0):
-        base = sc["cases"][0]
-        case = {**base, "controller": {**(base.get("controller") or {}), "k1_accel_ff": j}}
-        log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
-        peak[j] = summarize(log, P, src.phases())["max_abs_e_theta_mp_rad"]
+        log, src, params = _run_with("shift-rig", k1_accel_ff=j)
+        peak[j] = summarize(log, params, src.phases())["max_abs_e_theta_mp_rad"]
     assert peak[ControllerConfig().k1_accel_ff] < 0.85, peak
     assert peak[0.0] > 1.25 * peak[ControllerConfig().k1_accel_ff], peak
+
 
 @pytest.mark.slow
 def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push() -> None:
@@ -165,15 +171,10 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
     4.73 rad without it (the integrator swings back through the push while the shift runs); without
     ``k1_stop_push`` 2.28 / 4.73, with K1's earlier 3 / 48 Hz lead 2.39 and 5.15 rad, before K1's mass
     feedforward 2.58 and 5.13 rad."""
-    sc = load_scenario("audi-a3")
-    params = load_params(sc["config"])
     peak = {}
     default = ControllerConfig().k1_stop_release
     for release in (default, 0.0):
-        base = sc["cases"][0]
-        controller = {**(base.get("controller") or {}), "k1_stop_release": release}
-        case = {**base, "duration_s": 9.0, "controller": controller}
-        log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
+        log, _, _ = _run_with("audi-a3", 9.0, k1_stop_release=release)
         m, r = log["/empact/measurement"], log["/empact/references"]
         idx = np.searchsorted(r["stamp_ns"], m["stamp_ns"], side="right").clip(1, r["stamp_ns"].size) - 1
         peak[release] = float(np.max(np.abs(r["theta_mp_ref"][idx] - m["theta_mp"])))
@@ -189,14 +190,9 @@ def test_push_into_the_low_stop_follows_the_torque_so_standstill_costs_less_copp
     against 41.6 W; largest slip 5.8 against 6.0 %)."""
     from empact_ws.batch import _servo_power
 
-    sc = load_scenario("ftp72")
-    params = load_params(sc["config"])
     P_mp, slip = {}, {}
     for push in (ControllerConfig().k1_stop_push, 0.0):
-        base = sc["cases"][0]
-        case = {**base, "duration_s": 200.0,
-                "controller": {**(base.get("controller") or {}), "k1_stop_push": push}}
-        log, _ = run_case(params, case, seed=int(sc.get("seed") or 0), progress=False)
+        log, _, params = _run_with("ftp72", 200.0, k1_stop_push=push)
         m = log["/empact/measurement"]
         P_mp[push] = float(_servo_power(params.servo_p, m["T_mp"], m["omega_mp"]).mean())
         moving = m["omega_p"] > 30.0

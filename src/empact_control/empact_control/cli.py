@@ -94,21 +94,23 @@ def _plot_path(value: str) -> Path:
 def _cmd_tune(args: argparse.Namespace) -> int:
     import yaml
 
-    from empact_control.loops import ratio_gain_window, tune
+    from empact_control.loops import LOOP_TARGETS_HZ, tune
 
-    params = _params(args)
-    cfg = tune(params, _config(args))
+    f_lo, f_hi = LOOP_TARGETS_HZ["ratio"]
+    window: list[str] = []
+
+    def report(lo: float, hi: float) -> None:
+        band = f"LOW, MED and OD within {f_lo:g}–{f_hi:g} Hz"
+        window.append(f"K1: gains {lo:.5g}–{hi:.5g} N·m/rad put {band}; the centre is used" if lo <= hi else
+                      f"K1: no single gain puts {band} (the band's low end needs ≥ {lo:.5g}, its high end "
+                      f"allows ≤ {hi:.5g} N·m/rad); the centre splits the miss")
+
+    cfg = tune(_params(args), _config(args), on_k1_window=report)
     keys = ("k1_gain", "k2_gain", "k3_gain", "schedule_slip", *SCHEDULE_ROWS)
     out = {k: v for k, v in cfg.to_mapping().items() if k in keys}
     print(json_dumps(out) if args.json else yaml.safe_dump(out, sort_keys=False), end="")
-    if not cfg.k1_model:
-        lo, hi = (cfg.k1_gain * f for f in ratio_gain_window(params, cfg))
-        if lo <= hi:
-            print(f"K1: gains {lo:.5g}–{hi:.5g} N·m/rad put LOW, MED and OD within 8–10 Hz; the centre is used",
-                  file=sys.stderr)
-        else:
-            print(f"K1: no single gain puts LOW, MED and OD within 8–10 Hz (the band's low end needs ≥ {lo:.5g}, "
-                  f"its high end allows ≤ {hi:.5g} N·m/rad); the centre splits the miss", file=sys.stderr)
+    for line in window:
+        print(line, file=sys.stderr)
     return 0
 
 

@@ -158,7 +158,8 @@ class RatioController(_Base):
 
         At the stop the servo cannot reach the rigid θ_mp,ref (the worm and the stop carry the clamping), so
         the integrator winds up into the stop and would have to swing back through that torque when the
-        next shift starts. The push is kept while the reference stays at the stop (it adds clamping). Once the
+        next shift starts. While the reference stays at the stop the push is kept (it adds clamping), up to
+        ``push_limit`` (:meth:`_limit_push`). Once the
         reference is ``k1_stop_release`` away within :data:`STOP_RELEASE_WINDOW_S` of leaving the stop, the
         whole integrator, if it pushes into the stop, fades to zero over ``fade_s``, so the shift starts from zero
         integrator torque instead. The reference generator rings by ≈ 0.15 rad at a stop, below the release; a

@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import control as ct
@@ -39,6 +40,11 @@ __all__ = ["RATIOS", "analyse", "figures_of", "loop_figures", "open_loops", "pla
 
 RATIOS = {"LOW": 0.5, "MED": 1.0, "OD": 2.0}
 """The ratios of the analysis (Table B.1 and the §6 experiments)."""
+
+LOOP_TARGETS_HZ: dict[str, tuple[float, float]] = {"ratio": (8.0, 10.0), "velocity": (18.0, 22.0),
+                                                   "slip": (8.0, 10.0)}
+"""Target crossover bands the figure shades [Hz]: ratio and slip 8–10 Hz (§6.1.1, §6.2), velocity ≈ 20 Hz
+(§5.4.1; ±2 Hz drawn)."""
 
 _OUT = ("theta_mp", "omega_ms", "nu")
 _IN = ("T_mp", "T_ms")
@@ -398,7 +404,7 @@ def _best_slip_gain(params: Any, c: ControllerConfig, r_g: float, nu: float, tar
 
 
 def ratio_gain_window(params: Any, cfg: ControllerConfig,
-                      band_hz: tuple[float, float] = (8.0, 10.0)) -> tuple[float, float]:
+                      band_hz: tuple[float, float] = LOOP_TARGETS_HZ["ratio"]) -> tuple[float, float]:
     """(lowest, highest) factor on ``cfg.k1_gain`` that puts K1's highest crossover within ``band_hz`` at
     LOW, MED and OD at once; lowest > highest when no single gain does.
 
@@ -420,14 +426,16 @@ def ratio_gain_window(params: Any, cfg: ControllerConfig,
     return max(lows), min(highs)
 
 
-def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, float] = (8.0, 10.0),
-         velocity_hz: float = 20.0, slip_hz: float = 9.5, min_pm_deg: float = 30.0) -> ControllerConfig:
+def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, float] = LOOP_TARGETS_HZ["ratio"],
+         velocity_hz: float = 20.0, slip_hz: float = 9.5, min_pm_deg: float = 30.0,
+         on_k1_window: Callable[[float, float], None] | None = None) -> ControllerConfig:
     """Gains loop by loop in the sequential order (§4.3, §5.4.1, §6.1.1) and the g_K3 schedule (§6.2).
 
     K1 (on the plant): the geometric centre of :func:`ratio_gain_window`, the gains that put its highest
     crossover within ``ratio_band_hz`` (8–10 Hz, §6.1.1) at LOW, MED and OD at once; the thesis does not
-    schedule K1. Where that window is empty the centre splits the miss evenly between its two ends (the
-    CLI says so). An exported K1 (``k1_model``) ignores ``k1_gain``, so it is left alone. K2: scaled by
+    schedule K1. Where that window is empty the centre splits the miss evenly between its two ends;
+    ``on_k1_window`` is called with the window's gains [N·m/rad] (the CLI reports them). An exported K1
+    (``k1_model``) ignores ``k1_gain``, so it is left alone. K2: scaled by
     1 / |L(``velocity_hz``)| at MED (the equivalent plant with K1 closed). K3 (on the equivalent plant with
     K1 and K2 closed) and every entry of the schedule: the largest gain whose loop is stable with a phase
     margin ≥ ``min_pm_deg``, a gain margin ≥ 6 dB and a crossover ≤ ``slip_hz`` (:func:`_best_slip_gain`,
@@ -442,6 +450,8 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, floa
     r_med, nu_nom = RATIOS["MED"], slip_reference(RATIOS["MED"])
     if not c.k1_model:
         lo, hi = ratio_gain_window(params, c, ratio_band_hz)
+        if on_k1_window is not None:
+            on_k1_window(c.k1_gain * lo, c.k1_gain * hi)
         c = dataclasses.replace(c, k1_gain=c.k1_gain * math.sqrt(lo * hi))
     c = dataclasses.replace(c, k2_gain=c.k2_gain / _loop_gain_at(params, c, "velocity", r_med, nu_nom,
                                                                  velocity_hz))
@@ -463,12 +473,6 @@ def tune(params: Any, cfg: ControllerConfig, *, ratio_band_hz: tuple[float, floa
         rows.append(tuple(round(v, 4) for v in row))
     tuned: dict[str, Any] = dict(zip(SCHEDULE_ROWS, rows, strict=True))
     return dataclasses.replace(c, **tuned)
-
-
-LOOP_TARGETS_HZ: dict[str, tuple[float, float]] = {"ratio": (8.0, 10.0), "velocity": (18.0, 22.0),
-                                                   "slip": (8.0, 10.0)}
-"""Target crossover bands the figure shades [Hz]: ratio and slip 8–10 Hz (§6.1.1, §6.2), velocity ≈ 20 Hz
-(§5.4.1; ±2 Hz drawn)."""
 
 
 def plot_loops(loops: dict[str, dict[str, Any]], figures: dict[str, dict[str, Any]], path: Any) -> Any:
