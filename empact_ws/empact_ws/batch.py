@@ -433,29 +433,34 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
 def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: Any, op_cls: Any
                         ) -> tuple[Any, float]:
     """Settle with the T_ms that puts the plant at the source's slip reference (secant on the settled
-    slip, starting from the friction-free estimate of :func:`_holding_T_ms`); returns (hold, T_ms)."""
-    r_g = float(init["r_g"])
-    nu_ref = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
+    slip, starting from the friction-free estimate of :func:`_holding_T_ms`); returns (hold, T_ms).
 
-    def slip_at(T_ms: float) -> tuple[float, float]:
-        """(T_ms actually settled, slip); clamps harder until the load can be carried."""
+    A load-dependent reference is taken at the settled drive torque T_S1, the rig script's T_p estimate
+    (the clamping's losses move it a little), so the run starts where its first reference is."""
+    r_g = float(init["r_g"])
+
+    def error_at(T_ms: float) -> tuple[float, float]:
+        """(T_ms actually settled, slip − reference); clamps harder until the load can be carried."""
         for _ in range(60):
             try:
                 plant.settle(op_cls(**{**init, "T_ms": T_ms}))
-                return T_ms, float(plant.measure()[1].nu)
             except ValueError:
                 T_ms *= 1.1
+                continue
+            meas, truth = plant.measure()
+            ref = float(source.nu_ref(r_g, meas.T_S1)) if hasattr(source, "nu_ref") else 0.01
+            return T_ms, float(truth.nu) - ref
         raise ScenarioError(f"initial point {init}: no clamping torque carries the load")
 
-    T0, n0 = slip_at(_holding_T_ms(params, init, source) * 1.2)
-    T1, n1 = slip_at(T0 * 1.1)
+    T0, e0 = error_at(_holding_T_ms(params, init, source) * 1.2)
+    T1, e1 = error_at(T0 * 1.1)
     for _ in range(15):
-        if abs(n1 - nu_ref) < 2e-5 or n1 == n0:
+        if abs(e1) < 2e-5 or e1 == e0:
             break
-        T2 = T1 + (nu_ref - n1) * (T1 - T0) / (n1 - n0)
+        T2 = T1 - e1 * (T1 - T0) / (e1 - e0)
         T2 = min(max(T2, 0.7 * T1), 1.5 * T1)
-        T0, n0 = T1, n1
-        T1, n1 = slip_at(T2)
+        T0, e0 = T1, e1
+        T1, e1 = error_at(T2)
     return plant.settle(op_cls(**{**init, "T_ms": T1})), float(T1)
 
 
@@ -466,13 +471,27 @@ def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
     from empact_plant.traction import required_clamping
 
     r_g = float(init["r_g"])
-    nu = float(source.nu_ref(r_g)) if hasattr(source, "nu_ref") else 0.01
-    d = params.driveline
-    T_s = -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
+    nu = _initial_nu_ref(params, init, source)
+    T_s = _initial_T_s(params, init)
     x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)
     R_p, _ = geometry.radii(params.geometry, x_p, x_s)
     F = required_clamping(params.traction, r_g * T_s, nu, r_g, float(R_p), params.geometry.beta)
     return max(float(F / params.actuation.r_s), 0.05)
+
+
+def _initial_T_s(params: Any, init: Mapping[str, Any]) -> float:
+    """Secondary torque [N·m] that carries the initial load (T_load through the gearbox and FDR)."""
+    d = params.driveline
+    return -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
+
+
+def _initial_nu_ref(params: Any, init: Mapping[str, Any], source: Any) -> float:
+    """The source's slip reference at the initial ratio and input torque T_p = r_g T_s (a light-load floor
+    of the reference, :class:`empact_control.scripts.RigScriptSource`, depends on it); 1 % without one."""
+    if not hasattr(source, "nu_ref"):
+        return 0.01
+    r_g = float(init["r_g"])
+    return float(source.nu_ref(r_g, r_g * _initial_T_s(params, init)))
 
 
 # --------------------------------------------------------------------------------------------------

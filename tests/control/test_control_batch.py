@@ -49,19 +49,23 @@ def test_pulse_50_recovers_below_3pct_quickly(pulse_med: dict[str, Any]) -> None
 
 
 def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
-    """§6.4.1 / SPEC §9 at r_g = 1 (measured 2026-12-17: 3.08 %, back after 0.15 s; 3.95 % without the guard)."""
+    """§6.4.1 / SPEC §9 at r_g = 1 (measured 2.19 %, back after 0.024 s on the §7.2 reference; 3.08 % / 0.15 s
+    on §6.3's fixed 0.8 %)."""
     ph = pulse_med["summary"]["phases"][0]
     assert 0.01 <= ph["slip_peak"] <= 0.04
     assert ph["time_back_0p5pct_s"] <= 0.5
 
 
 def test_slip_guard_lowers_the_pulse_peak() -> None:
-    """The −50 N·m pulse at r_g 1: the linear K3 alone peaks higher and takes longer back than with the guard
-    (measured 2026-12-17: 3.95 % / 0.227 s without, 3.08 % / 0.147 s with)."""
+    """The −50 N·m pulse at r_g 1 on §6.3's fixed 0.8 % slip reference: the linear K3 alone peaks higher and
+    takes longer back than with the guard (measured 3.96 % / 0.227 s without, 3.08 % / 0.147 s with). The
+    shipped scenario's §7.2 reference is 0.58 % at this load, further from the traction peak, and there the
+    two peak alike (2.22 / 2.19 %): the guard is for a slip near the peak."""
     out = {}
     for guard in (False, True):
         c = copy.deepcopy(load_scenario("disturbance")["cases"][1])
         c["duration_s"] = 1.3
+        c["source"]["slip_ref"] = {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}
         c["source"]["load"] = [{"t": 0.5, "duration": 0.1, "T": -50.0, "label": "pulse-50"}]
         if not guard:
             c["controller"] = {**(c.get("controller") or {}), "slip_guard_gain": 0.0, "slip_guard_integral": 0.0}

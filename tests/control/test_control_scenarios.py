@@ -1,7 +1,8 @@
 """The SPEC §9 rows of issue 4 on the whole shipped scenarios, with the issue's tolerances.
 
-Rows the simulated rig does not meet are strict xfails carrying the figures measured on 2026-12-17
-(`empact batch <name> --json`), so a change that meets them shows up as an XPASS to be promoted.
+Every row is met. The figures in the docstrings were measured with `empact batch <name> --json` on the shipped
+code; a row the simulated rig did not meet would be a strict xfail carrying its figures, so that a change meeting
+it shows up as an XPASS to be promoted.
 """
 
 from __future__ import annotations
@@ -39,50 +40,24 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    for case, s in disturbance.items():  # measured 0.022 / 0.042 / 0.041 s at r_g 0.5 / 1 / 2
+    """Issue ≤ 0.15 s (thesis < 0.1 s at r_g 0.5); measured 0.041 / 0.038 / 0.039 s at r_g 0.5 / 1 / 2."""
+    for case, s in disturbance.items():
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
 @pytest.mark.slow
-def test_minus_100_pulse_peak_at_most_10pct_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue: ≤ 10 % (thesis < 5 % at r_g 1 and 2); measured 5.9 / 3.5 % (6.8 / 4.6 % with the earlier stiffness
-    fit, a 21 Hz driveshaft)."""
-    for case in ("r_g-1.0", "r_g-2.0"):
-        assert _phase(disturbance[case], "pulse-100")["slip_peak"] <= 0.10, case
+def test_minus_100_pulse_peak_at_most_10pct(disturbance: dict[str, dict[str, Any]]) -> None:
+    """Issue ≤ 10 % (thesis ≈ 8 % at r_g 0.5, < 5 % at 1 and 2); measured 8.6 / 4.7 / 3.3 %."""
+    for case, s in disturbance.items():
+        assert _phase(s, "pulse-100")["slip_peak"] <= 0.10, case
 
 
 @pytest.mark.slow
-def test_minus_100_pulse_peak_at_most_10pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue ≤ 10 % (thesis ≤ 8 %); measured 3.4 % (7.7 % with the earlier stiffness fit, a 21 Hz driveshaft).
-    The rig's 17 N·m input holds K3's integrator there
-    (|T_ICE| < 20 N·m, §7), so the conventional floor (|T_p| + 50 N·m at the traction peak) clamps until the
-    pulse lifts T_ICE past 20 N·m, and K3 then integrates on from the floor (28.8 % when it dropped to its
-    own lower output as the floor ramped away, 15.6 % with a 30 N·m margin)."""
-    assert _phase(disturbance["r_g-0.5"], "pulse-100")["slip_peak"] <= 0.10
-
-
-@pytest.mark.slow
-def test_minus_50_peaks_within_1_to_4pct_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Measured pulse 1.3 %, step 1.9 %, below 3 % throughout the step. The step
-    lifts |T_ICE| past 20 N·m, so K3 integrates the slip up to its 1.8 % reference from the floor's 0.3 %:
-    back within 0.5 % of it after 0.295 s (issue ≤ 0.2 s; bounded at 0.5 s here). After the pulse the slip
-    goes back to the 0.3 % the floor holds below the reference, so the pulse's "back within 0.5 % of ν_ref"
-    is never reached (the strict xfail below)."""
-    s = disturbance["r_g-0.5"]
-    pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
-    assert 0.01 <= pulse["slip_peak"] <= 0.04
-    assert 0.01 <= step["slip_peak"] <= 0.04
-    assert step["time_back_0p5pct_s"] <= 0.5
-
-
-@pytest.mark.slow
-def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[str, Any]]) -> None:
-    """The §9 row at r_g 1 and 2 (issue: peaks 1–4 %, back within 0.5 % of ν_ref ≤ 0.5 s after the pulse and
-    ≤ 0.2 s after the step). Measured pulse 3.1 / 2.1 %, back after 0.15 / 0.14 s; step 3.1 / 2.1 %, back
-    after 0.08 / 0.06 s (with the earlier stiffness fit, a 21 Hz driveshaft: 3.7 / 2.9 %, 0.17 / 0.15 s,
-    3.6 / 3.0 %, 0.11 / 0.12 s)."""
-    for case in ("r_g-1.0", "r_g-2.0"):
-        s = disturbance[case]
+def test_minus_50_peaks_and_recovery_at_every_ratio(disturbance: dict[str, dict[str, Any]]) -> None:
+    """The §9 row (issue: peaks 1–4 %, back within 0.5 % of ν_ref ≤ 0.5 s after the pulse and ≤ 0.2 s after
+    the step; thesis ≈ 2.5 %). Measured at r_g 0.5 / 1 / 2: pulse 3.45 / 2.19 / 1.99 %, back after 0.183 /
+    0.026 / 0.027 s; step 3.42 / 2.16 / 1.98 %, back after 0.114 / 0.025 / 0.062 s."""
+    for case, s in disturbance.items():
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
         assert 0.01 <= pulse["slip_peak"] <= 0.04, case
         assert 0.01 <= step["slip_peak"] <= 0.04, case
@@ -90,21 +65,37 @@ def test_minus_50_peaks_and_recovery_at_r_g_1_and_2(disturbance: dict[str, dict[
         assert step["time_back_0p5pct_s"] <= 0.2, case
 
 
+def _low_pulse(duration_s: float = 2.0, **change: Any) -> dict[str, Any]:
+    """The −50 N·m pulse phase of the shipped disturbance scenario at r_g 0.5, with ``source``/``controller``
+    entries changed."""
+    sc = load_scenario("disturbance")
+    base = sc["cases"][0]
+    assert base["name"] == "r_g-0.5"
+    case = {**base, "duration_s": duration_s,
+            "source": {**base["source"], **change.get("source", {})},
+            "controller": {**(base.get("controller") or {}), **change.get("controller", {})}}
+    log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
+    return _phase(summarize(log, P, src.phases()), "pulse-50")
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured at r_g 0.5: back within 0.5 % of ν_ref never after the −50 N·m pulse "
-                   "and 0.295 s after the step (issue: ≤ 0.5 / 0.2 s). The rig's 17 N·m input holds K3's integrator "
-                   "(|T_ICE| < 20 N·m, §7) and the conventional safety floor (|T_p| + 50 N·m at the traction peak) "
-                   "keeps the slip at 0.3 %, under the 1.8 % reference; the step lifts T_ICE past 20 N·m and K3 "
-                   "then unclamps from the floor at its own pace. With the integrator running there (T_ice_hold 0, as "
-                   "§6.3's switching during shifts only): pulse 6.2 %, step 6.2 %, −100 N·m 11.6 %, back after 0.35 / "
-                   "0.37 s (6.0 %, 10.8 %, 0.33 s with K1's earlier 3 / 48 Hz lead; the 1.8 % reference is at 92 % of "
-                   "LOW's traction peak); earlier, a base load that lets the "
-                   "integrator run (T_S2 −60…−80 N·m) gave 7.7-8.5 % and the §7.2 torque-dependent reference left the "
-                   "slip 0.54 % under its 0.85 % (pulse: never back)")
-def test_minus_50_recovery_at_r_g_0p5(disturbance: dict[str, dict[str, Any]]) -> None:
-    s = disturbance["r_g-0.5"]
-    assert _phase(s, "pulse-50")["time_back_0p5pct_s"] <= 0.5
-    assert _phase(s, "step-50")["time_back_0p5pct_s"] <= 0.2
+def test_the_fixed_1p8pct_reference_leaves_no_traction_reserve_at_r_g_0p5() -> None:
+    """Why the scenario uses the §7.2 reference (disturbance.yaml): §6.3's fixed 1.8 % needs only 2.7 kN at
+    the rig's 17 N·m, with μ at 92 % of the traction peak, and the −50 N·m pulse then peaks beyond the row's
+    4 % (measured 6.2 %, against 3.45 % on the §7.2 reference's 0.77 %)."""
+    pulse = _low_pulse(source={"slip_ref": {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}})
+    assert pulse["slip_peak"] > 0.05
+
+
+@pytest.mark.slow
+def test_chapter_7s_torque_hold_keeps_the_low_slip_under_its_reference() -> None:
+    """Why the scenario has §6.3's switching (T_ice_hold 0, disturbance.yaml): with chapter 7's hold at
+    |T_ICE| < 20 N·m (the controller default) the rig's 17 N·m holds K3's integrator at r_g 0.5, the
+    conventional safety floor clamps, and the slip stays more than 0.5 % under the reference: after the
+    pulse it is never back within 0.5 % of it (measured 0.32 % against 0.86 %; the pulse peaks at 1.1 %)."""
+    pulse = _low_pulse(controller={"T_ice_hold": ControllerConfig().T_ice_hold})
+    assert pulse["slip_peak"] < 0.02  # the floor's reserve carries the pulse
+    assert pulse["time_back_0p5pct_s"] == float("inf")
 
 
 @pytest.mark.slow

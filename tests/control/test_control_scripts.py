@@ -69,3 +69,30 @@ def test_bad_scripts_are_rejected_by_name() -> None:
         RigScriptSource.from_config(P, {"kind": "rig-script", "colour": "red"})
     with pytest.raises(ConfigError, match="duration"):
         RigScriptSource.from_config(P, {"kind": "rig-script", "load": [{"t": 1.0, "duration": 0.0, "T": -5.0}]})
+    with pytest.raises(ConfigError, match=r"source\.slip_ref.*'strategy'"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "§7.2"})
+
+
+def test_default_slip_reference_is_the_section_6_3_table() -> None:
+    src = RigScriptSource.from_config(P, {"kind": "rig-script"})
+    assert [src.nu_ref(r) for r in (0.5, 0.75, 1.0, 2.0)] == pytest.approx([0.018, 0.013, 0.008, 0.008])
+    assert src.nu_ref(0.5, 17.0) == src.nu_ref(0.5, 200.0) == pytest.approx(0.018)  # the table ignores T_p
+
+
+def test_strategy_slip_reference_is_the_drive_cycles_one() -> None:
+    """``slip_ref: strategy``: the §7.2 reference of the strategy package on this plant, at the drive motor's
+    torque command, in the published References too."""
+    from empact_strategy.slipref import PlantTraction, SlipReference
+
+    ref = SlipReference(P.geometry, P.actuation.r_s, None, PlantTraction(P.traction))
+    src = RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy", "omega_p": 200.0})
+    for r_g in (0.5, 1.0, 2.0):
+        for T_p in (5.0, 17.0, 40.0, 120.0):
+            assert src.nu_ref(r_g, T_p) == ref.reference(r_g, T_p)
+            assert src.nu_ref(r_g, -T_p) == ref.reference(r_g, T_p)  # a braking torque needs the same
+    # light load lowers it below the table (§7.2: T_ms ≥ 0.1 N·m), high load gives the §6.3 optimum
+    assert src.nu_ref(0.5, 17.0) < 0.5 * 0.018
+    assert src.nu_ref(0.5, 120.0) == pytest.approx(0.018)
+    src.reset()
+    out = src.update(_meas(0, 0.5, 200.0), None)
+    assert out.references.nu_ref == ref.reference(out.references.r_g_ref, out.motor.T_S1)

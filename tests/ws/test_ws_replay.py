@@ -43,8 +43,7 @@ def ftp_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def rig_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    # r_g = 1 (T_ICE ≈ 50 N·m): K3 regulates the slip; at r_g = 0.5 the rig's 17 N·m holds its integrator
-    # (|T_ICE| < 20 N·m) and the safety clamping floor sets the clamping, whatever K3's gains
+    # r_g = 1 (T_ICE ≈ 50 N·m): K3 regulates the slip, so new K3 gains change the loop
     return _recording(tmp_path_factory.mktemp("rig") / "rig", "disturbance", 0.3, case_index=1)
 
 

@@ -341,8 +341,9 @@ class ControllerConfig:
     safe_margin: float = 50.0
     """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger (thesis §1.2:
     for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m). 50
-    measured against 30 (``empact batch disturbance``, r_g 0.5, where the rig's 17 N·m holds K3's
-    integrator): −100 N·m pulse peak 15.6 → 9.1 %, −50 N·m pulse 2.5 → 1.8 %, step 4.1 → 3.7 % but back
+    measured against 30 (``empact batch disturbance`` as it then was, with §6.3's fixed slip reference and the
+    |T_ICE| hold: at r_g 0.5 the rig's 17 N·m held K3's integrator; the scenario now has neither, so the floor
+    does not act there): −100 N·m pulse peak 15.6 → 9.1 %, −50 N·m pulse 2.5 → 1.8 %, step 4.1 → 3.7 % but back
     within 0.5 % of ν_ref after 0.19 → 0.27 s; FTP72 (``empact batch ftp72 --bag``, ``empact analyze``):
     η_Empact 81.7 → 81.5 %, servo power +1.5 W, |ν| > 3 % for 0.24 → 0.21 % of the driving time. On the
     2026-12-17 plant, 30 → 50: −100 N·m pulse 6.15 → 3.33 %, −50 N·m pulse 1.72 → 1.29 %, step 1.84 → 1.87 %

@@ -5,7 +5,10 @@ closed-loop bandwidth, §6.3), the load motor S2 applies a constant torque T_S2 
 a script adds load pulses/steps (``Disturbance.T_load``) and ratio changes. A ratio change moves the
 primary sheave reference x_p,ref at a constant ẋ_p,ref towards a target ratio; ẋ_p,ref passes the
 3rd-order 5 Hz Butterworth of §7.1, and θ_mp,ref = r_p x_p,ref, r_g,ref follow by the static
-reconstruction (eq. 3.9 + 4.2). The slip reference is a table over r_g (linear interpolation, §6.3).
+reconstruction (eq. 3.9 + 4.2). The slip reference is a table over r_g (linear interpolation, §6.3), or
+``slip_ref: strategy``: the drive cycles' ratio- and load-dependent reference of §7.2
+(``empact_strategy.slipref.SlipReference`` with its default tables and the plant's traction curves), lowered
+at light load so that carrying T_p,est needs T_ms ≥ 0.1 N·m — the reference of the rig experiments of §6.4.2.
 T_p is estimated as the drive-motor torque command (the rig's "engine torque", §4.3); T_ICE likewise.
 
 Source mapping (scenario ``source:``), every key optional except where noted::
@@ -15,7 +18,7 @@ Source mapping (scenario ``source:``), every key optional except where noted::
     T_S2: -50.0                    # load motor torque [N·m]
     pi_bandwidth_hz: 1.0           # drive-motor speed loop
     duration_s: 10.0               # done() after this
-    slip_ref: {r_g: [0.5, 1.0, 2.0], nu: [0.018, 0.008, 0.008]}
+    slip_ref: {r_g: [0.5, 1.0, 2.0], nu: [0.018, 0.008, 0.008]}   # or: strategy (§7.2)
     ratio:  [{t: 1.0, r_g: 2.0, x_p_dot: 0.004}, ...]     # start time, target ratio, |ẋ_p,ref| [m/s]
     load:   [{t: 1.0, duration: 0.1, T: -50.0, label: pulse-50}, ...]   # added to T_S2 via T_load
 """
@@ -24,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,6 +91,19 @@ def speed_pi_gains(params: PlantParams, r_g: float, bandwidth_hz: float = 1.0,
     return k_p, k_p * w / 4.0
 
 
+def _strategy_slip_reference(params: PlantParams) -> Callable[[float, float], float]:
+    """The drive cycles' §7.2 slip reference ν_ref(r_g, T_p) on this plant (``slip_ref: strategy``).
+
+    The strategy package is imported here, not at the top: the controllers do not depend on it, only
+    a rig script that asks for its reference does."""
+    try:
+        from empact_strategy.slipref import PlantTraction, SlipReference
+    except ImportError as exc:
+        raise ConfigError("source.slip_ref", "strategy", f"needs the empact_strategy package ({exc})") from None
+    ref = SlipReference(params.geometry, params.actuation.r_s, None, PlantTraction(params.traction))
+    return ref.reference
+
+
 def _num(cfg: Mapping[str, Any], key: str, default: float | None = None) -> float:
     value = cfg.get(key, default)
     if value is None:
@@ -108,8 +124,11 @@ class RigScriptSource:
 
     def __init__(self, params: PlantParams, *, omega_p: float, T_S2: float, duration_s: float,
                  slip_r_g: tuple[float, ...], slip_nu: tuple[float, ...], moves: tuple[RatioMove, ...],
-                 loads: tuple[LoadEvent, ...], pi_bandwidth_hz: float = 1.0, J_eq: float | None = None) -> None:
+                 loads: tuple[LoadEvent, ...], pi_bandwidth_hz: float = 1.0, J_eq: float | None = None,
+                 slip_reference: Callable[[float, float], float] | None = None) -> None:
+        """``slip_reference(r_g, T_p)`` [-], if given, replaces the ``slip_r_g``/``slip_nu`` table."""
         self.params = params
+        self.slip_reference = slip_reference
         self.omega_p_ref = omega_p
         self.T_S2 = T_S2
         self.duration_s = duration_s
@@ -145,8 +164,11 @@ class RigScriptSource:
         if unknown:
             raise ConfigError(f"source.{unknown[0]}", cfg[unknown[0]], f"unknown key; known: {list(_KEYS)}")
         slip = cfg.get("slip_ref", {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]})
+        strategy_ref = _strategy_slip_reference(params) if slip == "strategy" else None
+        if strategy_ref is not None:
+            slip = {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}  # unused: the strategy's tables
         if not isinstance(slip, Mapping) or "r_g" not in slip or "nu" not in slip:
-            raise ConfigError("source.slip_ref", slip, "must be {r_g: [...], nu: [...]}")
+            raise ConfigError("source.slip_ref", slip, "must be {r_g: [...], nu: [...]} or 'strategy'")
         try:
             r_g = tuple(float(v) for v in slip["r_g"])
             nu = tuple(float(v) for v in slip["nu"])
@@ -177,7 +199,8 @@ class RigScriptSource:
         J_eq = cfg.get("J_eq")
         return cls(params, omega_p=_num(cfg, "omega_p", 200.0), T_S2=_num(cfg, "T_S2", 0.0),
                    duration_s=_num(cfg, "duration_s", 10.0), slip_r_g=r_g, slip_nu=nu, moves=tuple(moves),
-                   loads=tuple(loads), pi_bandwidth_hz=bw, J_eq=None if J_eq is None else float(J_eq))
+                   loads=tuple(loads), pi_bandwidth_hz=bw, J_eq=None if J_eq is None else float(J_eq),
+                   slip_reference=strategy_ref)
 
     # ----------------------------------------------------------------------------------------------
 
@@ -193,8 +216,11 @@ class RigScriptSource:
         self._last_t = 0.0
         self.x_p_dot_ref = 0.0
 
-    def nu_ref(self, r_g: float) -> float:
-        """Slip reference ν_ref(r_g) [-], linear interpolation of the table (§6.3)."""
+    def nu_ref(self, r_g: float, T_p: float = 0.0) -> float:
+        """Slip reference ν_ref(r_g, T_p) [-]: linear interpolation of the table (§6.3), or the source's
+        load-dependent reference at the input torque T_p [N·m] if it has one (module docstring)."""
+        if self.slip_reference is not None:
+            return float(self.slip_reference(r_g, T_p))
         return float(np.interp(r_g, self.slip_r_g, self.slip_nu))
 
     def load_at(self, t: float) -> float:
@@ -244,12 +270,12 @@ class RigScriptSource:
         self._x_p_ref = y
         r_ref = self._ratio_of(self._x_p_ref)
         theta_ref = self._x_p_ref * self.estimator.r_p
-        nu = self.nu_ref(r_ref)
         # drive motor: PI on ω_p (≈ 1 Hz), plant ≈ 1/(J_eq s): k_p = 2π f J, zero at f/4
         k_p, k_i = speed_pi_gains(self.params, r_ref, self.pi_bandwidth_hz, self.J_eq)
         e = self.omega_p_ref - measurement.omega_p
         T_S1 = self._pi_int + k_p * e
         self._pi_int += k_i * e * dt
+        nu = self.nu_ref(r_ref, T_S1)
         T_load = self.load_at(t)
         stamp = measurement.stamp_ns
         refs = References(stamp_ns=stamp, r_g_ref=r_ref, x_p_dot_ref=self.x_p_dot_ref, theta_mp_ref=theta_ref,
