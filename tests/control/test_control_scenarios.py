@@ -132,8 +132,9 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.71); servo power < 20 W stationary (measured 51.8 W with the two
-    amplifiers' 2 × 25 W, i.e. 1.8 W in the servos) and ≤ 500 W while shifting (measured peak 249 W)."""
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.715); servo power < 20 W stationary (measured 52.0 W with the two
+    amplifiers' 2 × 25 W, i.e. 2.0 W in the servos) and ≤ 500 W while shifting (measured peak 349 W; 249 W on
+    §6.3's fixed slip reference, whose higher slip needs less clamping)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
     assert AMPLIFIERS_W is not None
@@ -144,8 +145,8 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
 @pytest.mark.slow
 def test_shift_rig_mass_feedforward_cuts_the_ratio_error() -> None:
     """K1's mass feedforward (``k1_accel_ff``, the servo's reflected inertia times θ̈_mp,ref) on the shift
-    starts and stops of ``shift-rig``: measured max |e_θmp| 0.71 rad with it, 1.00 rad without (0.74 / 1.13
-    with K1's earlier 3 / 48 Hz lead)."""
+    starts and stops of ``shift-rig``: measured max |e_θmp| 0.715 rad with it, 1.05 rad without (0.71 / 1.00
+    on §6.3's fixed slip reference, 0.74 / 1.13 with K1's earlier 3 / 48 Hz lead as well)."""
     peak = {}
     for j in (ControllerConfig().k1_accel_ff, 0.0):
         log, src, params = _run_with("shift-rig", k1_accel_ff=j)

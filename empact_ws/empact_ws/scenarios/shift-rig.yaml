@@ -1,7 +1,10 @@
 # Rig shifting experiments, thesis §6.4.2 (Figures 6.15–6.16): ratio changes at −4, +4, −6 mm/s
 # (Figure 6.16, the −6 mm/s one an emergency stop) and LOW ↔ OD at ±2 mm/s (Figure 6.15);
-# ω_p,ref = 150 rad/s, T_S2 = −20 N·m. Slip reference as in §6.3 (the rig's torque-dependent table of
-# chapter 7 is the strategy's; assumed: the §6.3 ratio table).
+# ω_p,ref = 150 rad/s, T_S2 = −20 N·m. Slip reference: "chosen ratio and input torque dependent, as described
+# in the previous section and further outlined in Chapter 7" (§6.4.2), i.e. the drive cycles' §7.2 reference
+# (`slip_ref: strategy`); switching: chapter 7's (the controller default, integrator held below
+# |T_ICE| 20 N·m and for ẋ_p,ref < −2 mm/s), which §6.4.2 describes for these runs. On §6.3's fixed table
+# instead (1.8 / 0.8 / 0.8 %): max |e_θmp| 0.71 rad, slip peak 1.2 %, servo peak 249 W.
 name: shift-rig
 description: "shifts at −4, +4, −6, +2, −2 mm/s, ω_p 150 rad/s, T_S2 −20 N·m (§6.4.2)"
 config: rig-p2
@@ -13,7 +16,7 @@ source:
   omega_p: 150.0
   T_S2: -20.0
   duration_s: 31.0
-  slip_ref: {r_g: [0.5, 1.0, 2.0], nu: [0.018, 0.008, 0.008]}
+  slip_ref: strategy   # §7.2 (see above)
   ratio:
     - {t: 1.0, r_g: 0.5, x_p_dot: 0.004}
     - {t: 6.0, r_g: 2.0, x_p_dot: 0.004}

@@ -49,7 +49,10 @@ class ControllerConfig:
     stand beside the earlier ones. K1's corners were then re-chosen so that one gain puts the ratio loop's
     crossover in 8–10 Hz at all three ratios (5 / 60 / 0.75 Hz instead of 3 / 48 / 1 Hz, see
     ``k1_lead_zero_hz``) and every gain and g_K3 row re-derived with ``empact control tune``; the variant
-    comparisons in these docstrings are still those of the earlier corners, except where one says so."""
+    comparisons in these docstrings are still those of the earlier corners, except where one says so. The
+    ``disturbance`` and ``shift-rig`` figures here are on those scenarios' earlier slip reference, §6.3's fixed
+    table (``disturbance`` also with chapter 7's |T_ICE| hold); both now have the §7.2 reference
+    (``slip_ref: strategy``), and the README gives their figures on it."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
