@@ -436,7 +436,10 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
     slip, starting from the friction-free estimate of :func:`_holding_T_ms`); returns (hold, T_ms).
 
     A load-dependent reference is taken at the settled drive torque T_S1, the rig script's T_p estimate
-    (the clamping's losses move it a little), so the run starts where its first reference is."""
+    (the clamping's losses move it a little), so that the run starts at its first reference — where the
+    plant can settle there: a reference at the edge of the traction peak may not be (§6.3's 0.8 % at r_g 2
+    under the disturbance scenario's load: below T_ms 0.155 N·m, 0.76 %, no settled state carries the load,
+    and the secant, pushed back up each time, stops at 0.61 %)."""
     r_g = float(init["r_g"])
 
     def error_at(T_ms: float) -> tuple[float, float]:
@@ -466,32 +469,24 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
 
 def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
     """T_ms [N·m] whose clamping force carries the initial load at the source's slip reference
-    (eq. 3.24–3.25 inverted, F_s = T_ms r_s): the scenario then starts at its slip reference."""
+    (eq. 3.24–3.25 inverted, F_s = T_ms r_s), ≥ 0.05 N·m: the start of :func:`_settle_at_slip_ref`.
+
+    The reference is taken at T_p = r_g T_s, T_s the load through the gearbox and FDR (a load-dependent
+    reference needs it); a source without ``nu_ref`` has 1 %. With no load, or a reference of 0 (§7.2's
+    at no load), any clamping holds: 0.05 N·m."""
     from empact_plant import geometry
     from empact_plant.traction import required_clamping
 
     r_g = float(init["r_g"])
-    nu = _initial_nu_ref(params, init, source)
-    T_s = _initial_T_s(params, init)
+    d = params.driveline
+    T_s = -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
+    nu = float(source.nu_ref(r_g, r_g * T_s)) if hasattr(source, "nu_ref") else 0.01
+    if T_s == 0.0 or nu <= 0.0:
+        return 0.05
     x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)
     R_p, _ = geometry.radii(params.geometry, x_p, x_s)
     F = required_clamping(params.traction, r_g * T_s, nu, r_g, float(R_p), params.geometry.beta)
     return max(float(F / params.actuation.r_s), 0.05)
-
-
-def _initial_T_s(params: Any, init: Mapping[str, Any]) -> float:
-    """Secondary torque [N·m] that carries the initial load (T_load through the gearbox and FDR)."""
-    d = params.driveline
-    return -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
-
-
-def _initial_nu_ref(params: Any, init: Mapping[str, Any], source: Any) -> float:
-    """The source's slip reference at the initial ratio and input torque T_p = r_g T_s (a light-load floor
-    of the reference, :class:`empact_control.scripts.RigScriptSource`, depends on it); 1 % without one."""
-    if not hasattr(source, "nu_ref"):
-        return 0.01
-    r_g = float(init["r_g"])
-    return float(source.nu_ref(r_g, r_g * _initial_T_s(params, init)))
 
 
 # --------------------------------------------------------------------------------------------------

@@ -59,8 +59,8 @@ def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
 def test_slip_guard_lowers_the_pulse_peak() -> None:
     """The −50 N·m pulse at r_g 1 on §6.3's fixed 0.8 % slip reference: the linear K3 alone peaks higher and
     takes longer back than with the guard (measured 3.96 % / 0.227 s without, 3.08 % / 0.147 s with). The
-    shipped scenario's §7.2 reference is 0.58 % at this load, further from the traction peak, and there the
-    two peak alike (2.22 / 2.19 %): the guard is for a slip near the peak."""
+    shipped scenario's §7.2 reference is 0.49 % at this load (before the pulse), further from the traction
+    peak, and there the two peak alike (2.22 / 2.19 %): the guard is for a slip near the peak."""
     out = {}
     for guard in (False, True):
         c = copy.deepcopy(load_scenario("disturbance")["cases"][1])

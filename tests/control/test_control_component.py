@@ -132,17 +132,17 @@ def test_k3_off_at_low_speed_fades_bumplessly() -> None:
 
 
 def test_safety_clamping_is_the_conventional_strategy() -> None:
-    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 50 N·m at low torque (the thesis' 30 or
-    50 N·m; the default's 50)."""
+    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 30 N·m at low torque (the thesis' 30 or
+    50 N·m; the default's 30)."""
     ff = ClampingFeedforward(P, CFG)
     for r_g, nu_ref in ((0.5, 0.018), (1.0, 0.008), (2.0, 0.008)):  # §7.2 slip references
         nus = np.linspace(1e-3, 0.2, 2000)
         x_p, x_s = geometry.positions_from_ratio(P.geometry, r_g)
         R_p, _ = geometry.radii(P.geometry, x_p, x_s)
         mu_peak = max(float(ff.mu(float(n), r_g)) for n in nus)
-        assert CFG.safe_margin == 50.0
+        assert CFG.safe_margin == 30.0
         assert CFG.safe_factor == 1.3
-        for T_p, T_design in ((200.0, 260.0), (40.0, 90.0), (0.0, 50.0), (-80.0, 130.0)):
+        for T_p, T_design in ((200.0, 260.0), (40.0, 70.0), (0.0, 30.0), (-80.0, 110.0)):
             F = T_design * math.cos(P.geometry.beta) / (2.0 * mu_peak * float(R_p))
             expected = min(max(F / P.actuation.r_s, CFG.T_ms_ff_min), P.servo_s.T_max)
             assert ff.safe(T_p, r_g) == pytest.approx(expected, rel=2e-3)

@@ -51,7 +51,8 @@ def test_slip_loop_margins(figures: dict[str, Any]) -> None:
 @pytest.mark.slow
 def test_all_loops_stable_between_the_schedule_ratios() -> None:
     """The schedule interpolates g_K3 between its rows: the slip loop must stay stable with margins at the
-    ratios in between too, at the scenarios' slip references (1.8 % at 0.5, 0.8 % from 1 to 2). With the
+    ratios in between too, at §6.3's slip references (1.8 % at 0.5, 0.8 % from 1 to 2; the ``shift`` and
+    ``switching`` scenarios'). With the
     MED row tuned at r_g = 1 instead of 1.1 it was unstable at r_g 1.1-1.2; with the earlier traction curves
     the rig itself was unstable for 1.03 < r_g < 1.9 (the reference lay beyond the traction peak)."""
     import numpy as np

@@ -31,11 +31,12 @@ def test_ftp72_first_450_s_has_no_sustained_gross_slip() -> None:
 def test_k3_gain_follows_the_primary_speed_so_a_launch_does_not_run_away() -> None:
     """FTP72's first 650 s (launches at ω_p 25–40 rad/s): with K3's gain scaled by |ω_p| / 150 rad/s below
     150 rad/s (App. B.2: the slip dynamics scale with 1/ω_p) the slip stays below 10 % (measured on the
-    2026-12-17 plant with K1's 5 / 60 Hz lead, end-stop release, push limit and mass feedforward: 6.4 % over
-    the whole cycle); with the gain designed at 150–200 rad/s unscaled the launch at 396.6 s runs away to 81 %
-    and the one at 504.2 s to 134 % (over the whole cycle four bursts above 10 %). Which launch runs away first
-    is marginal: with the push limit's first version the one at 619.8 s, to 138 %; without ``k1_stop_push``
-    the one at 124.6 s, to 94 %; with K1's earlier 3 / 48 Hz lead the one at 332.3 s, to
+    2026-12-17 plant with K1's 5 / 60 Hz lead, end-stop release, push limit and mass feedforward and the 30 N·m
+    ``safe_margin``: 6.7 % over the whole cycle); with the gain designed at 150–200 rad/s unscaled the launch
+    at 124.6 s runs away to 97 % (over the whole cycle six bursts above 10 %, the largest 115 % at 956.0 s).
+    Which launch runs away first is marginal: with a 50 N·m ``safe_margin`` the one at 396.6 s, to 81 %, and
+    the one at 504.2 s to 134 %; with the push limit's first version the one at 619.8 s, to 138 %; without
+    ``k1_stop_push`` the one at 124.6 s, to 94 %; with K1's earlier 3 / 48 Hz lead the one at 332.3 s, to
     153 %; with the release's first stop detection the one at 428.6 s, to 129 %; before the mass feedforward
     the one at 124.6 s, to 107 %; before the release the one at 332.2 s, to 108 %; with K2 / K3 gains rounded
     to 4 digits the one at 124.7 s, to 142 %; on the earlier plant (a 21 Hz driveshaft) the one at 551.9 s,

@@ -40,14 +40,14 @@ def _phase(summary: dict[str, Any], label: str) -> dict[str, Any]:
 
 @pytest.mark.slow
 def test_minus_100_pulse_is_below_3pct_within_0p15_s(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue ≤ 0.15 s (thesis < 0.1 s at r_g 0.5); measured 0.041 / 0.038 / 0.039 s at r_g 0.5 / 1 / 2."""
+    """Issue ≤ 0.15 s (thesis < 0.1 s at r_g 0.5); measured 0.026 / 0.038 / 0.039 s at r_g 0.5 / 1 / 2."""
     for case, s in disturbance.items():
         assert _phase(s, "pulse-100")["time_below_3pct_s"] <= 0.15, case
 
 
 @pytest.mark.slow
 def test_minus_100_pulse_peak_at_most_10pct(disturbance: dict[str, dict[str, Any]]) -> None:
-    """Issue ≤ 10 % (thesis ≈ 8 % at r_g 0.5, < 5 % at 1 and 2); measured 8.6 / 4.7 / 3.3 %."""
+    """Issue ≤ 10 % (thesis ≈ 8 % at r_g 0.5, < 5 % at 1 and 2); measured 6.0 / 4.7 / 3.3 %."""
     for case, s in disturbance.items():
         assert _phase(s, "pulse-100")["slip_peak"] <= 0.10, case
 
@@ -55,8 +55,9 @@ def test_minus_100_pulse_peak_at_most_10pct(disturbance: dict[str, dict[str, Any
 @pytest.mark.slow
 def test_minus_50_peaks_and_recovery_at_every_ratio(disturbance: dict[str, dict[str, Any]]) -> None:
     """The §9 row (issue: peaks 1–4 %, back within 0.5 % of ν_ref ≤ 0.5 s after the pulse and ≤ 0.2 s after
-    the step; thesis ≈ 2.5 %). Measured at r_g 0.5 / 1 / 2: pulse 3.45 / 2.19 / 1.99 %, back after 0.183 /
-    0.026 / 0.027 s; step 3.42 / 2.16 / 1.98 %, back after 0.114 / 0.025 / 0.062 s."""
+    the step; thesis ≈ 2.5 %). Measured at r_g 0.5 / 1 / 2: pulse 1.70 / 2.19 / 1.99 %, back after 0.176 /
+    0.026 / 0.027 s; step 1.59 / 2.16 / 1.98 %, back after 0.022 / 0.025 / 0.062 s. At r_g 0.5 the rig's
+    17 N·m holds K3's integrator and the safety floor clamps, the slip 0.37 % under its reference."""
     for case, s in disturbance.items():
         pulse, step = _phase(s, "pulse-50"), _phase(s, "step-50")
         assert 0.01 <= pulse["slip_peak"] <= 0.04, case
@@ -65,37 +66,55 @@ def test_minus_50_peaks_and_recovery_at_every_ratio(disturbance: dict[str, dict[
         assert step["time_back_0p5pct_s"] <= 0.2, case
 
 
-def _low_pulse(duration_s: float = 2.0, **change: Any) -> dict[str, Any]:
-    """The −50 N·m pulse phase of the shipped disturbance scenario at r_g 0.5, with ``source``/``controller``
-    entries changed."""
+def _low_run(**change: Any) -> tuple[dict[str, Any], dict[str, float]]:
+    """The first 2 s of the shipped disturbance scenario at r_g 0.5 (its −50 N·m pulse at 1 s), with
+    ``source``/``controller`` entries changed: (the pulse's phase summary, the means over 0.5–1 s before it
+    of the slip ν, its reference and T_ms)."""
     sc = load_scenario("disturbance")
     base = sc["cases"][0]
     assert base["name"] == "r_g-0.5"
-    case = {**base, "duration_s": duration_s,
+    case = {**base, "duration_s": 2.0,
             "source": {**base["source"], **change.get("source", {})},
             "controller": {**(base.get("controller") or {}), **change.get("controller", {})}}
     log, src = run_case(P, case, seed=int(sc.get("seed") or 0), progress=False)
-    return _phase(summarize(log, P, src.phases()), "pulse-50")
+    before = slice(500, 1000)
+    steady = {"nu": float(np.mean(log["/empact/ground_truth"]["nu"][before])),
+              "nu_ref": float(np.mean(log["/empact/references"]["nu_ref"][before])),
+              "T_ms": float(np.mean(log["/empact/measurement"]["T_ms"][before]))}
+    return _phase(summarize(log, P, src.phases()), "pulse-50"), steady
+
+
+FIXED_TABLE = {"slip_ref": {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}}
+"""§6.3's fixed slip reference, as a rig-script ``source`` entry."""
 
 
 @pytest.mark.slow
-def test_the_fixed_1p8pct_reference_leaves_no_traction_reserve_at_r_g_0p5() -> None:
-    """Why the scenario uses the §7.2 reference (disturbance.yaml): §6.3's fixed 1.8 % needs only 2.7 kN at
-    the rig's 17 N·m, with μ at 92 % of the traction peak, and the −50 N·m pulse then peaks beyond the row's
-    4 % (measured 6.2 %, against 3.45 % on the §7.2 reference's 0.77 %)."""
-    pulse = _low_pulse(source={"slip_ref": {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}})
+def test_the_fixed_1p8pct_reference_misses_the_row_at_r_g_0p5_either_way() -> None:
+    """Why the scenario has the §7.2 reference (disturbance.yaml). On §6.3's fixed 1.8 %, with chapter 7's
+    hold (the default) the safety floor keeps the slip at 0.46 %, far out of the band; without the hold
+    (T_ice_hold 0) the rig's 17 N·m needs only T_ms ≈ 0.05 N·m (2.7 kN), half §7.2's 0.1 N·m minimum, and
+    the −50 N·m pulse peaks beyond the row's 4 % (measured 6.2 %)."""
+    pulse, steady = _low_run(source=FIXED_TABLE)
+    assert steady["nu_ref"] - steady["nu"] > 0.01
+    assert pulse["time_back_0p5pct_s"] == float("inf")
+    pulse, steady = _low_run(source=FIXED_TABLE, controller={"T_ice_hold": 0.0})
+    assert steady["nu"] == pytest.approx(0.018, abs=2e-4)
+    assert steady["T_ms"] < 0.07
     assert pulse["slip_peak"] > 0.05
 
 
 @pytest.mark.slow
-def test_chapter_7s_torque_hold_keeps_the_low_slip_under_its_reference() -> None:
-    """Why the scenario has §6.3's switching (T_ice_hold 0, disturbance.yaml): with chapter 7's hold at
-    |T_ICE| < 20 N·m (the controller default) the rig's 17 N·m holds K3's integrator at r_g 0.5, the
-    conventional safety floor clamps, and the slip stays more than 0.5 % under the reference: after the
-    pulse it is never back within 0.5 % of it (measured 0.32 % against 0.86 %; the pulse peaks at 1.1 %)."""
-    pulse = _low_pulse(controller={"T_ice_hold": ControllerConfig().T_ice_hold})
-    assert pulse["slip_peak"] < 0.02  # the floor's reserve carries the pulse
+def test_a_50_nm_safety_margin_keeps_the_held_low_slip_out_of_the_band() -> None:
+    """Why ``safe_margin`` is the thesis' 30 N·m, not its 50: at r_g 0.5 the integrator is held and the floor
+    sets the clamping; with 50 the slip sits more than 0.5 % under the §7.2 reference already before the
+    pulse (measured 0.32 % against 0.87 %) and is never back within 0.5 % of it; with 30 it sits at 0.45 %
+    against 0.82 %."""
+    pulse, steady = _low_run(controller={"safe_margin": 50.0})
+    assert steady["nu_ref"] - steady["nu"] > 0.005
     assert pulse["time_back_0p5pct_s"] == float("inf")
+    pulse, steady = _low_run()
+    assert ControllerConfig().safe_margin == 30.0
+    assert 0.0 < steady["nu_ref"] - steady["nu"] < 0.0045
 
 
 @pytest.mark.slow
@@ -160,9 +179,9 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
     """§7.4: |e_θmp| peaks ≈ 3 rad. The Audi cycle's first up-shift starts at 6.8 s from the LOW end stop,
     where K1's integrator has wound up ≈ −1.2 N·m into the stop. Over the first 9 s (measured, 2026-12-17 plant):
     max |e_θmp| 1.94 rad with ``k1_stop_release`` (the push fades out as the reference leaves the stop),
-    4.73 rad without it (the integrator swings back through the push while the shift runs); without
-    ``k1_stop_push`` 2.28 / 4.73, with K1's earlier 3 / 48 Hz lead 2.39 and 5.15 rad, before K1's mass
-    feedforward 2.58 and 5.13 rad."""
+    4.35 rad without it (the integrator swings back through the push while the shift runs); 2.33 without
+    ``k1_stop_push``. With a 50 N·m ``safe_margin`` 1.94 / 4.73 and 2.28 without the push limit; with K1's
+    earlier 3 / 48 Hz lead as well 2.39 and 5.15 rad, before K1's mass feedforward 2.58 and 5.13 rad."""
     peak = {}
     default = ControllerConfig().k1_stop_release
     for release in (default, 0.0):
@@ -178,8 +197,8 @@ def test_audi_first_up_shift_starts_from_the_low_stop_without_the_wound_up_push(
 def test_push_into_the_low_stop_follows_the_torque_so_standstill_costs_less_copper() -> None:
     """FTP72's first 200 s (three standstills at the LOW stop with the engine idling): with K1's push into the
     parked stop held to ``k1_stop_push`` × |T_p,est| the primary servo's mean power is lower than with the whole
-    push (``k1_stop_push`` 0, no limit), and the launches from the stop stay below 10 % slip (measured: 34.3
-    against 41.6 W; largest slip 5.8 against 6.0 %)."""
+    push (``k1_stop_push`` 0, no limit), and the launches from the stop stay below 10 % slip (measured: 34.2
+    against 39.1 W, largest slip 6.0 against 6.3 %; 34.3 against 41.6 W with a 50 N·m ``safe_margin``)."""
     from empact_ws.batch import _servo_power
 
     P_mp, slip = {}, {}

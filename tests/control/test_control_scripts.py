@@ -75,8 +75,8 @@ def test_bad_scripts_are_rejected_by_name() -> None:
 
 def test_default_slip_reference_is_the_section_6_3_table() -> None:
     src = RigScriptSource.from_config(P, {"kind": "rig-script"})
-    assert [src.nu_ref(r) for r in (0.5, 0.75, 1.0, 2.0)] == pytest.approx([0.018, 0.013, 0.008, 0.008])
-    assert src.nu_ref(0.5, 17.0) == src.nu_ref(0.5, 200.0) == pytest.approx(0.018)  # the table ignores T_p
+    assert [src.nu_ref(r, 30.0) for r in (0.5, 0.75, 1.0, 2.0)] == pytest.approx([0.018, 0.013, 0.008, 0.008])
+    assert src.nu_ref(0.5, 0.0) == src.nu_ref(0.5, 200.0) == pytest.approx(0.018)  # the table ignores T_p
 
 
 def test_strategy_slip_reference_is_the_drive_cycles_one() -> None:
@@ -96,3 +96,39 @@ def test_strategy_slip_reference_is_the_drive_cycles_one() -> None:
     src.reset()
     out = src.update(_meas(0, 0.5, 200.0), None)
     assert out.references.nu_ref == ref.reference(out.references.r_g_ref, out.motor.T_S1)
+
+
+def test_strategy_slip_reference_at_no_load_is_zero_and_such_a_rig_still_settles() -> None:
+    """§7.2's reference is 0 without load (as on the drive cycles); the batch settle then holds the lowest
+    clamping instead of failing to invert eq. 3.24 at ν = 0."""
+    from empact_ws.batch import load_scenario, prepare_case
+
+    src = RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy"})
+    assert src.nu_ref(1.0, 0.0) == 0.0
+    base = load_scenario("disturbance")["cases"][1]
+    case = {**base, "initial": {**base["initial"], "T_load": 0.0}, "source": {**base["source"], "T_S2": 0.0}}
+    prepared = prepare_case(P, case)
+    assert abs(prepared.plant.measure()[1].nu) < 1e-3
+
+
+def test_the_settle_starts_at_a_load_dependent_reference() -> None:
+    """The batch settle takes §7.2's reference at the settled drive torque (the rig script's T_p estimate),
+    not the §6.3 table: at r_g 0.5 under the disturbance scenario's load 0.77 %, not 1.8 %."""
+    from empact_ws.batch import load_scenario, prepare_case
+
+    case = load_scenario("disturbance")["cases"][0]
+    assert case["name"] == "r_g-0.5"
+    assert case["source"]["slip_ref"] == "strategy"
+    prepared = prepare_case(P, case)
+    meas, truth = prepared.plant.measure()
+    ref = prepared.source.nu_ref(0.5, meas.T_S1)
+    assert truth.nu == pytest.approx(ref, abs=1e-4)
+    assert 0.005 < ref < 0.01
+
+
+def test_strategy_slip_reference_needs_the_strategy_package(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "empact_strategy.slipref", None)  # an import of it raises ImportError
+    with pytest.raises(ConfigError, match=r"source\.slip_ref.*empact_strategy"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy"})

@@ -43,7 +43,7 @@ def ftp_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def rig_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    # r_g = 1 (T_ICE ≈ 50 N·m): K3 regulates the slip, so new K3 gains change the loop
+    # r_g = 1 (T_ICE ≈ 33 N·m): K3 regulates the slip, so new K3 gains change the loop
     return _recording(tmp_path_factory.mktemp("rig") / "rig", "disturbance", 0.3, case_index=1)
 
 

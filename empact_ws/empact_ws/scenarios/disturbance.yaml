@@ -2,18 +2,19 @@
 # (0.1 s) and step (2 s), and a −100 N·m pulse, at r_g = 0.5, 1 and 2, with ω_p held at 200 rad/s by the
 # drive motor's PI (≈ 1 Hz). Base load T_S2 = −50 N·m (assumed: the constant load of the other §6.3–6.4
 # simulations; §6.4.1 does not state the base load of Figure 6.9).
-# Slip reference: the drive cycles' §7.2 reference (`slip_ref: strategy`: §6.3's 1.8 % at r_g 0.5 and 0.8 %
-# at 1 and 2 at high load, rising with the load, lowered at light load so that carrying it needs
-# T_ms ≥ 0.1 N·m, ≈ 5 kN), the reference of the rig's disturbance experiments (§6.4.2: it "depends not only
-# on the ratio reference, but also on the applied engine torque"); §6.4.1 does not state Figure 6.9's. At
-# r_g 0.5 the rig's 17 N·m input puts it at 0.77 %. The bare §6.3 table's 1.8 % needs only 2.7 kN there,
-# with μ at 92 % of the traction peak: the −50 N·m pulse then peaks at 6.2 % and −100 N·m at 11.6 %;
-# on the §7.2 reference 3.45 % and 8.6 % (the thesis: 2.5 % and 8 %).
-# Switching: §6.3's integrator strategy as Figure 6.9 has it (§6.4.1 is the closed loop "including gain
-# scheduling and switching strategy" of §6.2–6.3: the integrator held during fast down-shifts only);
-# chapter 7's hold at |T_ICE| < 20 N·m is off (T_ice_hold 0). With it, the rig's 17 N·m input holds the
-# integrator and the conventional safety floor keeps the slip at 0.32 % under the 0.86 % reference: never
-# back within 0.5 % of it after the pulse. Figures: tests/control/test_control_scenarios.py.
+# Slip reference (assumed: §6.4.1 does not state Figure 6.9's): the drive cycles' §7.2 one (`slip_ref:
+# strategy`: §6.3's 1.8 % at r_g 0.5 and 0.8 % at 1 and 2 at high load, lower at lower load with assumed
+# fractions, and lowered at light load so that carrying it needs T_ms ≥ 0.1 N·m friction-free, ≈ 5 kN), the
+# reference of §6.4.2's rig disturbance experiments. The controller is the default one, with chapter 7's
+# switching (K3's integrator held below |T_ICE| 20 N·m), as those experiments had: at r_g 0.5 the rig's
+# 17 N·m holds it, and the conventional safety floor (safe_margin) sets the clamping: the slip sits at 0.45 %,
+# 0.37 % under its 0.82 % reference (within the row's 0.5 % band, not regulated to it), and the floor's
+# reserve carries the −50 N·m pulse with a 1.7 % peak.
+# §6.3's simulations, and Figure 6.10's, had a fixed 1.8 / 0.8 / 0.8 % table instead. On it r_g 0.5 misses
+# the row: with the hold the floor keeps the slip at 0.46 %, far under 1.8 %; without it (T_ice_hold 0) the
+# 17 N·m needs only T_ms 0.05 N·m (2.7 kN), half the minimum §7.2 sets because actuation friction makes so
+# light a clamping hard to control, and the −50 N·m pulse peaks at 6.2 % (−100 N·m 11.6 %). r_g 1 and 2 meet
+# it on the table too (3.1 / 2.1 %). Figures: tests/control/test_control_scenarios.py.
 name: disturbance
 description: "−50 N·m load pulse 0.1 s and step 2 s, −100 N·m pulse, at r_g 0.5 / 1 / 2 (§6.4.1)"
 config: rig-p2
@@ -25,12 +26,12 @@ source:
   omega_p: 200.0
   T_S2: -50.0
   duration_s: 10.0
-  slip_ref: strategy   # §7.2 (see above)
+  slip_ref: strategy   # §7.2, assumed (see above)
   load:
     - {t: 1.0, duration: 0.1, T: -50.0, label: pulse-50}
     - {t: 3.0, duration: 2.0, T: -50.0, label: step-50}
     - {t: 7.0, duration: 0.1, T: -100.0, label: pulse-100}
-controller: {strategy: integrator, T_ice_hold: 0.0}   # §6.3 (see above)
+controller: {strategy: integrator}
 cases:
   - {name: r_g-0.5, initial: {r_g: 0.5}}
   - {name: r_g-1.0, initial: {r_g: 1.0}}

@@ -52,7 +52,9 @@ class ControllerConfig:
     comparisons in these docstrings are still those of the earlier corners, except where one says so. The
     ``disturbance`` and ``shift-rig`` figures here are on those scenarios' earlier slip reference, §6.3's fixed
     table (``disturbance`` also with chapter 7's |T_ICE| hold); both now have the §7.2 reference
-    (``slip_ref: strategy``), and the README gives their figures on it."""
+    (``slip_ref: strategy``), and the README gives their figures on it. With that, ``safe_margin`` went from 50
+    to 30 N·m (its docstring gives what it changed); the run figures in the other docstrings are with 50
+    unless they say otherwise."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -216,7 +218,9 @@ class ControllerConfig:
     """Unfiltered proportional clamping torque per unit slip above the band [N·m] (0 = off). With the belt at
     its traction limit a doubled load lets the slip grow about 1 % per 5 ms; the linear K3 answers through
     its 13 Hz low-pass and peaked at 5.1 % on the earlier plant (``empact batch disturbance``, −50 N·m at r_g 1 and 2;
-    3.95 % at r_g 1 on the 2026-12-17 plant, 3.08 % with the guard). Measured
+    3.95 % at r_g 1 on the 2026-12-17 plant, 3.08 % with the guard; all on the scenario's earlier fixed
+    §6.3 reference: on its §7.2 reference, 0.49 % at r_g 1, further from the traction peak, the guard takes
+    the peak only from 2.22 to 2.19 %, tests/control/test_control_batch.py). Measured
     with ``slip_guard_integral`` 500 on ``disturbance`` r_g 1 / 2 (2026-12-16), 0 / 50 / 70: −50 N·m pulse
     peak 5.1 / 3.5 / 3.5 % and 5.1 / 2.9 / 2.9 %; 30 with 800: 3.6 / 2.9 % but the pulse back after 0.27 s at
     r_g 1. As the only guard term (no integral) it released the clamping as soon as the slip fell under
@@ -293,7 +297,8 @@ class ControllerConfig:
     schedule_low: tuple[float, ...] = (6.9236, 3.1199, 1.6924, 0.6732, 0.2913)
     """g_K3 at LOW over ``schedule_slip`` [-] (derived: ``empact control tune`` on rig-p2, the rule of ``k3_gain``
     at each point, 2026-12-17. ``empact control loops``: slip crossover 9.5 Hz at 1.8 %, PM 50°, GM 8.6 dB;
-    ≥ 31.9° / 8.8 dB at every ratio from 0.7 to 2.2 at the scenarios' references, ``--ratios``)."""
+    ≥ 31.9° / 8.8 dB at every ratio from 0.7 to 2.2 at §6.3's references, those of the ``shift`` and
+    ``switching`` scenarios, ``--ratios``)."""
     schedule_med: tuple[float, ...] = (4.2503, 1.7743, 1.0, 0.0275, 0.0275)
     """g_K3 at MED (r_g 1) over ``schedule_slip`` [-] (derived: ``empact control tune``, 2026-12-17; 1.0 at the
     nominal 0.8 % by construction. At 1.2 % (93 % of the r_g 1 traction peak of 1.29 %) the rule admits only
@@ -341,17 +346,23 @@ class ControllerConfig:
     force that carries |T_p| at the traction peak (thesis §1.2: the usual safety factor is 1.3–1.5).
     Without it the belt slipped grossly for 18 s at standstill with the TC open, and K3 chattered at
     1–15 kN on coast-downs (FTP72 on rig-p2-3rd, ν > 10 % for 4 % of the time with ω_p > 30 rad/s)."""
-    safe_margin: float = 50.0
+    safe_margin: float = 30.0
     """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger (thesis §1.2:
-    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m). 50
-    measured against 30 (``empact batch disturbance`` as it then was, with §6.3's fixed slip reference and the
-    |T_ICE| hold: at r_g 0.5 the rig's 17 N·m held K3's integrator; the scenario now has neither, so the floor
-    does not act there): −100 N·m pulse peak 15.6 → 9.1 %, −50 N·m pulse 2.5 → 1.8 %, step 4.1 → 3.7 % but back
-    within 0.5 % of ν_ref after 0.19 → 0.27 s; FTP72 (``empact batch ftp72 --bag``, ``empact analyze``):
-    η_Empact 81.7 → 81.5 %, servo power +1.5 W, |ν| > 3 % for 0.24 → 0.21 % of the driving time. On the
-    2026-12-17 plant, 30 → 50: −100 N·m pulse 6.15 → 3.33 %, −50 N·m pulse 1.72 → 1.29 %, step 1.84 → 1.87 %
-    but back within 0.5 % of ν_ref after 0.18 → 0.29 s (the pulse never, with either); FTP72 servo power
-    64.8 → 67.4 W, |ν| > 3 % for 0.028 → 0.030 % of the driving time."""
+    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m). 30 rather
+    than 50 since the ``disturbance`` scenario has §6.4.2's load-dependent §7.2 slip reference: at r_g 0.5 the
+    rig's 17 N·m input holds K3's integrator (|T_ICE| < 20 N·m) and the floor sets the clamping, T_ms 0.157
+    against 0.225 N·m with 50, so the slip sits 0.37 % under the 0.82 % reference instead of 0.55 % under
+    0.87 %, and the −50 N·m pulse is back within the row's 0.5 % after 0.18 s instead of never (peaks 1.70
+    and 1.08 %; step 1.59 / 1.26 %, back after 0.022 / 0.004 s; −100 N·m 6.0 / 3.2 %, below 3 % after 0.026 /
+    0.020 s).
+    On the rest, 30 against 50 (all measured with ``empact batch``): FTP72 P_ms 28.5 / 29.3 W, max / p99
+    |e_θmp| 2.34 / 0.95 against 2.32 / 0.96 rad, |ν| > 3 % for 0.033 / 0.030 % of the driving time, never
+    > 10 %, largest 6.7 / 6.4 %; Audi |ν| > 10 % for 0.023 / 0.019 % (the spread of a few marginal bursts,
+    see ``k1_stop_push``), largest 46.3 / 46.7 %, max |e_θmp| 2.36 / 2.30 rad; ``switching`` slip peaks
+    3.1 / 2.0 / 1.5 / 1.05 against 3.1 / 1.5 / 1.5 / 1.01 % (integrator switching still the smallest);
+    ``shift-rig`` 0.80 / 0.72 rad, slip 1.03 / 0.74 %. Earlier (§6.3's fixed reference in ``disturbance``,
+    where the floor clamped r_g 0.5 too): 50 against 30 took its −100 N·m pulse from 15.6 to 9.1 % (earlier
+    plant) and from 6.15 to 3.33 % (2026-12-17 plant), the reason 50 was the default then."""
     safe_rate: float = 2.0
     """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
     never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m

@@ -126,7 +126,10 @@ class RigScriptSource:
                  slip_r_g: tuple[float, ...], slip_nu: tuple[float, ...], moves: tuple[RatioMove, ...],
                  loads: tuple[LoadEvent, ...], pi_bandwidth_hz: float = 1.0, J_eq: float | None = None,
                  slip_reference: Callable[[float, float], float] | None = None) -> None:
-        """``slip_reference(r_g, T_p)`` [-], if given, replaces the ``slip_r_g``/``slip_nu`` table."""
+        """``slip_reference(r_g, T_p)`` [-], if given, replaces the ``slip_r_g``/``slip_nu`` table (which may
+        then be empty)."""
+        if slip_reference is None and not len(slip_r_g):
+            raise ConfigError("source.slip_ref", slip_r_g, "needs a table or a slip_reference")
         self.params = params
         self.slip_reference = slip_reference
         self.omega_p_ref = omega_p
@@ -164,18 +167,21 @@ class RigScriptSource:
         if unknown:
             raise ConfigError(f"source.{unknown[0]}", cfg[unknown[0]], f"unknown key; known: {list(_KEYS)}")
         slip = cfg.get("slip_ref", {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]})
-        strategy_ref = _strategy_slip_reference(params) if slip == "strategy" else None
-        if strategy_ref is not None:
-            slip = {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}  # unused: the strategy's tables
-        if not isinstance(slip, Mapping) or "r_g" not in slip or "nu" not in slip:
-            raise ConfigError("source.slip_ref", slip, "must be {r_g: [...], nu: [...]} or 'strategy'")
-        try:
-            r_g = tuple(float(v) for v in slip["r_g"])
-            nu = tuple(float(v) for v in slip["nu"])
-        except (TypeError, ValueError):
-            raise ConfigError("source.slip_ref", slip, "r_g and nu must be lists of numbers") from None
-        if len(r_g) != len(nu) or not r_g or any(b <= a for a, b in itertools.pairwise(r_g)):
-            raise ConfigError("source.slip_ref", slip, "r_g must increase and match nu in length")
+        strategy_ref: Callable[[float, float], float] | None = None
+        r_g: tuple[float, ...] = ()
+        nu: tuple[float, ...] = ()
+        if slip == "strategy":
+            strategy_ref = _strategy_slip_reference(params)
+        else:
+            if not isinstance(slip, Mapping) or "r_g" not in slip or "nu" not in slip:
+                raise ConfigError("source.slip_ref", slip, "must be {r_g: [...], nu: [...]} or 'strategy'")
+            try:
+                r_g = tuple(float(v) for v in slip["r_g"])
+                nu = tuple(float(v) for v in slip["nu"])
+            except (TypeError, ValueError):
+                raise ConfigError("source.slip_ref", slip, "r_g and nu must be lists of numbers") from None
+            if len(r_g) != len(nu) or not r_g or any(b <= a for a, b in itertools.pairwise(r_g)):
+                raise ConfigError("source.slip_ref", slip, "r_g must increase and match nu in length")
         moves = []
         for i, m in enumerate(cfg.get("ratio", []) or []):
             if not isinstance(m, Mapping):
@@ -216,9 +222,10 @@ class RigScriptSource:
         self._last_t = 0.0
         self.x_p_dot_ref = 0.0
 
-    def nu_ref(self, r_g: float, T_p: float = 0.0) -> float:
-        """Slip reference ν_ref(r_g, T_p) [-]: linear interpolation of the table (§6.3), or the source's
-        load-dependent reference at the input torque T_p [N·m] if it has one (module docstring)."""
+    def nu_ref(self, r_g: float, T_p: float) -> float:
+        """Slip reference ν_ref(r_g, T_p) [-]: linear interpolation of the table (§6.3), which does not depend
+        on T_p, or the source's load-dependent reference at the input torque T_p [N·m] (module docstring;
+        §7.2's is 0 at T_p = 0, as on the drive cycles)."""
         if self.slip_reference is not None:
             return float(self.slip_reference(r_g, T_p))
         return float(np.interp(r_g, self.slip_r_g, self.slip_nu))
