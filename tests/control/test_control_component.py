@@ -132,8 +132,8 @@ def test_k3_off_at_low_speed_fades_bumplessly() -> None:
 
 
 def test_safety_clamping_is_the_conventional_strategy() -> None:
-    """§1.2: S = 1.3 × the force at the traction peak, or |T_p| + 30 N·m at low torque (the thesis' 30 or
-    50 N·m; the default's 30)."""
+    """§1.3's conventional strategy: S = 1.3 × the force at the traction peak, or |T_p| + 30 N·m at low
+    torque (the thesis quotes 30 or 50 N·m; the default's 30)."""
     ff = ClampingFeedforward(P, CFG)
     for r_g, nu_ref in ((0.5, 0.018), (1.0, 0.008), (2.0, 0.008)):  # §7.2 slip references
         nus = np.linspace(1e-3, 0.2, 2000)

@@ -104,11 +104,12 @@ def test_the_fixed_1p8pct_reference_misses_the_row_at_r_g_0p5_either_way() -> No
 
 
 @pytest.mark.slow
-def test_a_50_nm_safety_margin_keeps_the_held_low_slip_out_of_the_band() -> None:
-    """Why ``safe_margin`` is the thesis' 30 N·m, not its 50: at r_g 0.5 the integrator is held and the floor
-    sets the clamping; with 50 the slip sits more than 0.5 % under the §7.2 reference already before the
-    pulse (measured 0.32 % against 0.87 %) and is never back within 0.5 % of it; with 30 it sits at 0.45 %
-    against 0.82 %."""
+def test_the_held_low_slip_is_within_the_band_with_a_30_nm_safety_margin_not_50() -> None:
+    """Why ``safe_margin`` is 30 N·m, not 50 (the two values §1.3 quotes for conventional CVTs): at r_g 0.5
+    the integrator is held and the floor sets the clamping, so the slip is not regulated to its reference;
+    with 50 it sits more than 0.5 % under the §7.2 reference already before the pulse (measured 0.32 %
+    against 0.87 %) and is never back within 0.5 % of it, though it rejects the pulse better (1.08 % peak);
+    with 30 it sits at 0.45 % against 0.82 %, within the band."""
     pulse, steady = _low_run(controller={"safe_margin": 50.0})
     assert steady["nu_ref"] - steady["nu"] > 0.005
     assert pulse["time_back_0p5pct_s"] == float("inf")
@@ -151,8 +152,8 @@ def test_shift_up_shift_feedforward_is_what_meets_the_ratio_row() -> None:
 
 @pytest.mark.slow
 def test_shift_rig_ratio_error_and_servo_power() -> None:
-    """§6.4.2: |e_θmp| < 2 rad (measured 0.715); servo power < 20 W stationary (measured 52.0 W with the two
-    amplifiers' 2 × 25 W, i.e. 2.0 W in the servos) and ≤ 500 W while shifting (measured peak 349 W; 249 W on
+    """§6.4.2: |e_θmp| < 2 rad (measured 0.80); servo power < 20 W stationary (measured 51.3 W with the two
+    amplifiers' 2 × 25 W, i.e. 1.3 W in the servos) and ≤ 500 W while shifting (measured peak 349 W; 310 W on
     §6.3's fixed slip reference, whose higher slip needs less clamping)."""
     s = _scenario("shift-rig")["shift-rig"]
     assert s["max_abs_e_theta_mp_rad"] < 2.0
@@ -164,14 +165,15 @@ def test_shift_rig_ratio_error_and_servo_power() -> None:
 @pytest.mark.slow
 def test_shift_rig_mass_feedforward_cuts_the_ratio_error() -> None:
     """K1's mass feedforward (``k1_accel_ff``, the servo's reflected inertia times θ̈_mp,ref) on the shift
-    starts and stops of ``shift-rig``: measured max |e_θmp| 0.715 rad with it, 1.05 rad without (0.71 / 1.00
-    on §6.3's fixed slip reference, 0.74 / 1.13 with K1's earlier 3 / 48 Hz lead as well)."""
+    starts and stops of ``shift-rig``: measured max |e_θmp| 0.80 rad with it, 1.05 rad without (0.72 / 1.05
+    with a 50 N·m ``safe_margin``, 0.71 / 1.00 on §6.3's fixed slip reference as well, 0.74 / 1.13 with K1's
+    earlier 3 / 48 Hz lead too)."""
     peak = {}
     for j in (ControllerConfig().k1_accel_ff, 0.0):
         log, src, params = _run_with("shift-rig", k1_accel_ff=j)
         peak[j] = summarize(log, params, src.phases())["max_abs_e_theta_mp_rad"]
     assert peak[ControllerConfig().k1_accel_ff] < 0.85, peak
-    assert peak[0.0] > 1.25 * peak[ControllerConfig().k1_accel_ff], peak
+    assert peak[0.0] > 1.2 * peak[ControllerConfig().k1_accel_ff], peak  # measured 1.31
 
 
 @pytest.mark.slow

@@ -132,3 +132,11 @@ def test_strategy_slip_reference_needs_the_strategy_package(monkeypatch: pytest.
     monkeypatch.setitem(sys.modules, "empact_strategy.slipref", None)  # an import of it raises ImportError
     with pytest.raises(ConfigError, match=r"source\.slip_ref.*empact_strategy"):
         RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy"})
+
+
+def test_a_source_built_directly_checks_its_slip_table() -> None:
+    with pytest.raises(ConfigError, match="needs a table"):
+        RigScriptSource(P, omega_p=200.0, T_S2=-50.0, duration_s=1.0, slip_r_g=(), slip_nu=(), moves=(), loads=())
+    with pytest.raises(ConfigError, match="match in length"):
+        RigScriptSource(P, omega_p=200.0, T_S2=-50.0, duration_s=1.0, slip_r_g=(0.5, 1.0), slip_nu=(0.018,),
+                        moves=(), loads=())

@@ -96,8 +96,8 @@ def test_guard_parameters_must_not_be_negative(name: str) -> None:
 
 def test_low_torque_holds_with_the_safety_floor_even_while_down_shifting_fast() -> None:
     """|T_ICE| < 20 N·m and ẋ_p,ref < −2 mm/s both hold the integrator; the low torque is the reason, so the
-    conventional safety floor applies (without it: 3.4 % slip in ``switching``'s integrator case, 0.9 %
-    with it, the smallest of the four strategies)."""
+    conventional safety floor applies (measured earlier: 3.4 % slip in ``switching``'s integrator case without
+    it, 0.9 % with it; now 1.05 %, still the smallest of the four strategies)."""
     sw = SlipSwitch(CFG)
     mode = sw.mode(-4e-3, 10.0, 10.0, 100.0)
     assert mode[0]

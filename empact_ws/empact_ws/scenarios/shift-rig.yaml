@@ -4,7 +4,8 @@
 # in the previous section and further outlined in Chapter 7" (§6.4.2), i.e. the drive cycles' §7.2 reference
 # (`slip_ref: strategy`); switching: chapter 7's (the controller default, integrator held below
 # |T_ICE| 20 N·m and for ẋ_p,ref < −2 mm/s), which §6.4.2 describes for these runs. On §6.3's fixed table
-# instead (1.8 / 0.8 / 0.8 %): max |e_θmp| 0.71 rad, slip peak 1.2 %, servo peak 249 W.
+# instead (1.8 / 0.8 / 0.8 %): max |e_θmp| 0.80 rad, slip peak 1.2 %, servo peak 310 W (the higher slip
+# needs less clamping).
 name: shift-rig
 description: "shifts at −4, +4, −6, +2, −2 mm/s, ω_p 150 rad/s, T_S2 −20 N·m (§6.4.2)"
 config: rig-p2

@@ -51,10 +51,10 @@ class ControllerConfig:
     ``k1_lead_zero_hz``) and every gain and g_K3 row re-derived with ``empact control tune``; the variant
     comparisons in these docstrings are still those of the earlier corners, except where one says so. The
     ``disturbance`` and ``shift-rig`` figures here are on those scenarios' earlier slip reference, §6.3's fixed
-    table (``disturbance`` also with chapter 7's |T_ICE| hold); both now have the §7.2 reference
-    (``slip_ref: strategy``), and the README gives their figures on it. With that, ``safe_margin`` went from 50
-    to 30 N·m (its docstring gives what it changed); the run figures in the other docstrings are with 50
-    unless they say otherwise."""
+    table, except where a docstring names the §7.2 reference (``safe_margin``'s, the slip guard's); both
+    scenarios now have the §7.2 reference (``slip_ref: strategy``), and the README gives their figures on it.
+    With that, ``safe_margin`` went from 50 to 30 N·m (its docstring gives what it changed); the run figures
+    in the other docstrings are with 50 unless they say otherwise."""
 
     dt: float = 1e-3
     """Sample time T [s] (thesis §A.2: 1 kHz)."""
@@ -343,26 +343,29 @@ class ControllerConfig:
     safe_factor: float = 1.3
     """Conventional clamping where slip is not controlled [-]: while K3 is off (low speed, ``off-tp``
     strategies) or its integrator is held for low |T_ICE|, the clamping is at least this factor times the
-    force that carries |T_p| at the traction peak (thesis §1.2: the usual safety factor is 1.3–1.5).
+    force that carries |T_p| at the traction peak (thesis §1.3: the usual safety factor is 1.3–1.5).
     Without it the belt slipped grossly for 18 s at standstill with the TC open, and K3 chattered at
     1–15 kN on coast-downs (FTP72 on rig-p2-3rd, ν > 10 % for 4 % of the time with ω_p > 30 rad/s)."""
     safe_margin: float = 30.0
-    """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger (thesis §1.2:
-    for low input torques an absolute margin suppressing torque disturbances up to 30 or 50 N·m). 30 rather
-    than 50 since the ``disturbance`` scenario has §6.4.2's load-dependent §7.2 slip reference: at r_g 0.5 the
-    rig's 17 N·m input holds K3's integrator (|T_ICE| < 20 N·m) and the floor sets the clamping, T_ms 0.157
-    against 0.225 N·m with 50, so the slip sits 0.37 % under the 0.82 % reference instead of 0.55 % under
-    0.87 %, and the −50 N·m pulse is back within the row's 0.5 % after 0.18 s instead of never (peaks 1.70
-    and 1.08 %; step 1.59 / 1.26 %, back after 0.022 / 0.004 s; −100 N·m 6.0 / 3.2 %, below 3 % after 0.026 /
-    0.020 s).
-    On the rest, 30 against 50 (all measured with ``empact batch``): FTP72 P_ms 28.5 / 29.3 W, max / p99
-    |e_θmp| 2.34 / 0.95 against 2.32 / 0.96 rad, |ν| > 3 % for 0.033 / 0.030 % of the driving time, never
-    > 10 %, largest 6.7 / 6.4 %; Audi |ν| > 10 % for 0.023 / 0.019 % (the spread of a few marginal bursts,
-    see ``k1_stop_push``), largest 46.3 / 46.7 %, max |e_θmp| 2.36 / 2.30 rad; ``switching`` slip peaks
-    3.1 / 2.0 / 1.5 / 1.05 against 3.1 / 1.5 / 1.5 / 1.01 % (integrator switching still the smallest);
-    ``shift-rig`` 0.80 / 0.72 rad, slip 1.03 / 0.74 %. Earlier (§6.3's fixed reference in ``disturbance``,
-    where the floor clamped r_g 0.5 too): 50 against 30 took its −100 N·m pulse from 15.6 to 9.1 % (earlier
-    plant) and from 6.15 to 3.33 % (2026-12-17 plant), the reason 50 was the default then."""
+    """… or the force that carries |T_p| plus this absolute margin [N·m], whichever is larger. Assumed: thesis
+    §1.3 says conventional hydraulic CVTs use an absolute margin "large enough to suppress torque
+    disturbances up to 30 or 50 [Nm]" at low input torque; the thesis' own controller has no such floor
+    (§6.3: with K3 off the clamping "saturate[s] at 0 [N]"), it is this project's (FTP72 needs it while K3's
+    integrator is held: without it there 14 launches slip above 10 %). 30 rather than 50 is chosen for the
+    ``disturbance`` row at r_g 0.5, where the rig's 17 N·m holds K3's integrator (|T_ICE| < 20 N·m) and the
+    floor sets the clamping: T_ms 0.157 against 0.225 N·m with 50, the slip 0.37 % under its 0.82 %
+    reference instead of 0.55 % under 0.87 %, so the −50 N·m pulse is back within the row's 0.5 % band after
+    0.18 s instead of never. The harder floor of 50 rejects the load better there (pulse peak 1.08 against
+    1.70 %, step 1.26 / 1.59 %, −100 N·m 3.2 / 6.0 %): 30 passes the row by the band, not by regulating
+    to the reference. On the rest, 30 against 50 (all measured with ``empact batch``): FTP72 P_ms 28.5 / 29.3
+    W, η_Empact 80.1 / 79.8 %, max / p99 |e_θmp| 2.34 / 0.95 against 2.32 / 0.96 rad, |ν| > 3 % for 0.033 /
+    0.030 % of the driving time, never > 10 %, largest 6.7 / 6.4 %; Audi |ν| > 10 % for 0.023 / 0.019 % (the
+    spread of a few marginal bursts, see ``k1_stop_push``; the first up-shift's 21.4 / 19.8 %, 140.2 s's 25.2 /
+    20.4 %), largest 46.3 / 46.7 %, max |e_θmp| 2.36 / 2.30 rad; ``switching`` slip peaks 3.1 / 2.0 / 1.5 /
+    1.05 against 3.1 / 1.5 / 1.5 / 1.01 % (integrator switching still the smallest); ``shift-rig`` 0.80 /
+    0.72 rad, slip 1.03 / 0.74 %. Earlier (§6.3's fixed reference in ``disturbance``, where the floor
+    clamped r_g 0.5 too): 50 against 30 took its −100 N·m pulse from 15.6 to 9.1 % (earlier plant) and from
+    6.15 to 3.33 % (2026-12-17 plant), the reason 50 was the default then."""
     safe_rate: float = 2.0
     """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
     never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m

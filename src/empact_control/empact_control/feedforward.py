@@ -10,7 +10,7 @@ and, friction-free through the secondary actuation reduction (eq. B.2, F_s = r_s
 T_ms,ff = max(F_s,req / r_s, T_ms,ff,min).
 
 Where slip is not controlled (K3 off, or its integrator held at low torque) the clamping follows the
-conventional safety strategy of thesis §1.2 instead (:meth:`ClampingFeedforward.safe`): the force that
+conventional safety strategy of thesis §1.3 instead (:meth:`ClampingFeedforward.safe`): the force that
 carries max(S |T_p|, |T_p| + ΔT) at the traction *peak* μ_max(r_g), S = ``safe_factor``,
 ΔT = ``safe_margin``.
 """

@@ -130,6 +130,8 @@ class RigScriptSource:
         then be empty)."""
         if slip_reference is None and not len(slip_r_g):
             raise ConfigError("source.slip_ref", slip_r_g, "needs a table or a slip_reference")
+        if len(slip_r_g) != len(slip_nu):
+            raise ConfigError("source.slip_ref", (slip_r_g, slip_nu), "r_g and nu must match in length")
         self.params = params
         self.slip_reference = slip_reference
         self.omega_p_ref = omega_p
