@@ -451,8 +451,7 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
                 T_ms *= 1.1
                 continue
             meas, truth = plant.measure()
-            ref = float(source.nu_ref(r_g, meas.T_S1)) if hasattr(source, "nu_ref") else 0.01
-            return T_ms, float(truth.nu) - ref
+            return T_ms, float(truth.nu) - _source_nu_ref(source, r_g, meas.T_S1)
         raise ScenarioError(f"initial point {init}: no clamping torque carries the load")
 
     T0, e0 = error_at(_holding_T_ms(params, init, source) * 1.2)
@@ -465,6 +464,11 @@ def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: A
         T0, e0 = T1, e1
         T1, e1 = error_at(T2)
     return plant.settle(op_cls(**{**init, "T_ms": T1})), float(T1)
+
+
+def _source_nu_ref(source: Any, r_g: float, T_p: float) -> float:
+    """The source's slip reference at ratio r_g and input torque T_p [-]; 1 % for a source without one."""
+    return float(source.nu_ref(r_g, T_p)) if hasattr(source, "nu_ref") else 0.01
 
 
 def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
@@ -480,7 +484,7 @@ def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
     r_g = float(init["r_g"])
     d = params.driveline
     T_s = -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
-    nu = float(source.nu_ref(r_g, r_g * T_s)) if hasattr(source, "nu_ref") else 0.01
+    nu = _source_nu_ref(source, r_g, r_g * T_s)
     if T_s == 0.0 or nu <= 0.0:
         return 0.05
     x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from empact_control.config import SLIP_TABLE_6_3
 from empact_plant.params import load_params
 from empact_ws.batch import load_scenario, run_case, summarize
 
@@ -65,7 +66,7 @@ def test_slip_guard_lowers_the_pulse_peak() -> None:
     for guard in (False, True):
         c = copy.deepcopy(load_scenario("disturbance")["cases"][1])
         c["duration_s"] = 1.3
-        c["source"]["slip_ref"] = {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}
+        c["source"]["slip_ref"] = SLIP_TABLE_6_3
         c["source"]["load"] = [{"t": 0.5, "duration": 0.1, "T": -50.0, "label": "pulse-50"}]
         if not guard:
             c["controller"] = {**(c.get("controller") or {}), "slip_guard_gain": 0.0, "slip_guard_integral": 0.0}

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from empact_control.config import ControllerConfig
+from empact_control.config import SLIP_TABLE_6_3, ControllerConfig
 from empact_plant.params import load_params
 from empact_ws.batch import load_scenario, run_case, summarize
 
@@ -84,7 +84,7 @@ def _low_run(**change: Any) -> tuple[dict[str, Any], dict[str, float]]:
     return _phase(summarize(log, P, src.phases()), "pulse-50"), steady
 
 
-FIXED_TABLE = {"slip_ref": {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]}}
+FIXED_TABLE = {"slip_ref": SLIP_TABLE_6_3}
 """§6.3's fixed slip reference, as a rig-script ``source`` entry."""
 
 

@@ -20,7 +20,7 @@ import yaml
 from empact_control.errors import ConfigError
 from empact_plant.params import yaml_problem
 
-__all__ = ["NODE_PARAMETERS", "SCHEDULE_ROWS", "STRATEGIES", "ControllerConfig"]
+__all__ = ["NODE_PARAMETERS", "SCHEDULE_ROWS", "SLIP_TABLE_6_3", "STRATEGIES", "ControllerConfig"]
 
 STRATEGIES = ("none", "off-tp20", "off-tp30", "integrator")
 """The four K3 switching strategies of §6.3: no switching; K3 off for T_p < 20 N·m; off for T_p < 30 N·m;
@@ -30,6 +30,10 @@ NODE_PARAMETERS = ("config", "controller_params", "references_rate_hz", "stale_a
 """ROS parameters of the controller nodes that are not controller parameters (:mod:`empact_control.nodes`):
 a node's ``--params-file`` may carry them, and ROS' own ``use_sim_time``, beside the controller's, and
 :meth:`ControllerConfig.from_yaml` skips them there."""
+
+SLIP_TABLE_6_3: dict[str, tuple[float, ...]] = {"r_g": (0.5, 1.0, 2.0), "nu": (0.018, 0.008, 0.008)}
+"""The slip reference of the §6.3 / §6.4.1 simulations: 1.8 % at r_g 0.5, 0.8 % at 1 and 2, linear in between
+(the rig scripts' default table, and the references the loop analysis runs at)."""
 
 SCHEDULE_ROWS = ("schedule_low", "schedule_med", "schedule_med_curve", "schedule_od")
 """The g_K3 rows, in the order of ``schedule_ratios``."""

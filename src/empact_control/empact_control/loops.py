@@ -29,7 +29,7 @@ import control as ct
 import numpy as np
 import numpy.typing as npt
 
-from empact_control.config import SCHEDULE_ROWS, ControllerConfig
+from empact_control.config import SCHEDULE_ROWS, SLIP_TABLE_6_3, ControllerConfig
 from empact_control.design import k1_design, k2_design, k3_design
 from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
@@ -57,7 +57,7 @@ CArray = npt.NDArray[np.complex128]
 
 def slip_reference(r_g: float) -> float:
     """The §6.3 / §6.4.1 slip reference: 1.8 % at 0.5, 0.8 % at 1 and 2, linear in between."""
-    return float(np.interp(r_g, [0.5, 1.0, 2.0], [0.018, 0.008, 0.008]))
+    return float(np.interp(r_g, SLIP_TABLE_6_3["r_g"], SLIP_TABLE_6_3["nu"]))
 
 
 def _controller_ss(r: DiscreteRealization) -> tuple[Array, Array, Array, Array]:

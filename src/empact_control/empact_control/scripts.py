@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from empact_control.config import SLIP_TABLE_6_3
 from empact_control.errors import ConfigError
 from empact_control.estimator import Estimator
 from empact_msgs_py.types import (
@@ -168,7 +169,7 @@ class RigScriptSource:
         unknown = sorted(set(cfg) - set(_KEYS))
         if unknown:
             raise ConfigError(f"source.{unknown[0]}", cfg[unknown[0]], f"unknown key; known: {list(_KEYS)}")
-        slip = cfg.get("slip_ref", {"r_g": [0.5, 1.0, 2.0], "nu": [0.018, 0.008, 0.008]})
+        slip = cfg.get("slip_ref", SLIP_TABLE_6_3)
         strategy_ref: Callable[[float, float], float] | None = None
         r_g: tuple[float, ...] = ()
         nu: tuple[float, ...] = ()
