@@ -20,6 +20,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -102,7 +104,9 @@ class GraphResult:
     recorded: dict[str, int] = field(default_factory=dict)
     """Messages recorded per topic."""
     interrupted: bool = False
-    """Whether Ctrl-C stopped the run before its duration (the bag is valid, but shorter)."""
+    """Whether Ctrl-C or SIGTERM stopped the run before its duration (the bag is valid, but shorter)."""
+    signal: int = 0
+    """The signal that stopped the run (``signal.SIGINT`` or ``signal.SIGTERM``; 0 when it ran to its end)."""
 
     @property
     def real_time_factor(self) -> float:
@@ -242,15 +246,48 @@ class _Progress:
             self.bar.close()
 
 
+class _Stopped:
+    """Which signal asked the run to stop (0: none yet)."""
+
+    signum: int = 0
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[type[_Stopped]]:
+    """SIGTERM stops a run as Ctrl-C does (KeyboardInterrupt in the main thread), so the bag is closed, the
+    node processes are stopped and the temporary directory is removed; the signal is kept for the exit code."""
+    _Stopped.signum = 0
+    previous_int = signal.getsignal(signal.SIGINT)
+    previous_term = signal.getsignal(signal.SIGTERM)
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        if _Stopped.signum:
+            return  # already stopping: a second signal must not cut the clean-up short
+        _Stopped.signum = signum
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        yield _Stopped
+    finally:
+        signal.signal(signal.SIGINT, previous_int)
+        signal.signal(signal.SIGTERM, previous_term)
+
+
 def run_graph(opts: GraphOptions) -> GraphResult:
-    """Run the scenario through the graph and record it; Ctrl-C stops cleanly with a valid bag."""
+    """Run the scenario through the graph and record it; Ctrl-C or SIGTERM stops cleanly with a valid bag."""
     _environment(opts)
     plan = _plan(opts)
     bag = _bag_path(opts, plan)
-    with tempfile.TemporaryDirectory(prefix="empact_run_") as tmp:
+    with _sigterm_as_interrupt() as stopped, tempfile.TemporaryDirectory(prefix="empact_run_") as tmp:
         if opts.processes:
-            return _run_processes(opts, plan, bag, Path(tmp))
-        return _run_in_process(opts, plan, bag, Path(tmp))
+            result = _run_processes(opts, plan, bag, Path(tmp))
+        else:
+            result = _run_in_process(opts, plan, bag, Path(tmp))
+        if result.interrupted:
+            result.signal = stopped.signum or int(signal.SIGINT)
+        return result
 
 
 def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
@@ -405,14 +442,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     finally:
         progress.close()
         wall = time.monotonic() - start
-        for proc in procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in procs.values():
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        _stop_processes(procs)
         monitor.destroy_node()
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown(context=context)
@@ -420,6 +450,27 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         raise EmpactError("; ".join(failed))
     return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"], recorded=_recorded(bag),
                        interrupted=interrupted)
+
+
+def _stop_processes(procs: dict[str, subprocess.Popen[bytes]], timeout_s: float = 20.0) -> None:
+    """Stop the node processes with SIGINT: the plant (the clock) first, then the controllers and sources,
+    the recorder last, once nothing more can reach it, so that it records every message in flight."""
+    order = ["plant", *(n for n in procs if n not in ("plant", "recorder")), "recorder"]
+    for group in (order[:1], order[1:-1], order[-1:]):
+        running = [procs[n] for n in group if n in procs]
+        for proc in running:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout_s
+        for proc in running:
+            while True:
+                try:
+                    proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+                    break
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                except KeyboardInterrupt:
+                    continue  # a second Ctrl-C while stopping: keep stopping cleanly
 
 
 def _recorded(bag: Path) -> dict[str, int]:

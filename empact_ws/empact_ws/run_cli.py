@@ -59,10 +59,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     figures = {"bag": str(result.bag), "sim_s": round(result.sim_s, 6), "wall_s": round(result.wall_s, 3),
                "real_time_factor": round(result.real_time_factor, 3), "samples": result.samples,
                "recorded_messages": result.recorded, "out": None if out is None else str(out),
-               "summary": summary}
+               "summary": summary, "interrupted": result.interrupted}
+    # a run stopped by a signal exits as the shell reports one (128 + signal number), after its bag is closed
+    status = 128 + result.signal if result.interrupted else 0
     if args.json:
         print(json_dumps(figures))
-        return 0
+        return status
     print(f"{args.scenario}: {result.sim_s:.3f} s sim in {result.wall_s:.1f} s wall "
           f"(real-time factor {result.real_time_factor:.2f}); bag {result.bag}", file=sys.stderr)
     if summary is not None:
@@ -71,7 +73,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(line, file=sys.stderr)
     if note:
         print(note, file=sys.stderr)
-    return 0
+    return status
 
 
 def register(subparsers: Any) -> None:
@@ -83,9 +85,10 @@ def register(subparsers: Any) -> None:
         "run", help="run a scenario through the ROS graph and record a bag",
         description="Bring up plant, K1, K2, K3, the scenario's source (scenario script, or strategy + driver "
         "of a drive cycle) and the recorder; run in lockstep (deterministic, as fast as the graph allows) or "
-        "free-run at 1 kHz wall clock; record every topic to a rosbag2/MCAP bag. Ctrl-C stops cleanly and "
-        "leaves a valid bag. A rig-script scenario is then read back from the bag and summarized as "
-        "`empact batch` summarizes it: summary.json and <case>.png in --out.",
+        "free-run at 1 kHz wall clock; record every topic to a rosbag2/MCAP bag. A rig-script scenario is then read "
+        "back from the bag and summarized as `empact batch` summarizes it: summary.json and <case>.png in --out. "
+        "Ctrl-C or SIGTERM stops the run "
+        "cleanly (every node stopped, the bag closed) and exits with 130 or 143.",
         epilog=f"Scenarios: the names shipped in empact_ws/scenarios ({', '.join(shipped_scenarios())}) or a YAML "
         "file of the same format. Drive cycles (source.kind drive-cycle) get no summary here: "
         "empact analyze BAG [--report DIR]. The open-loop validation run of §3.5 commands the servo torques "

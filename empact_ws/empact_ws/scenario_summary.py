@@ -15,8 +15,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from empact_msgs_py.strict_json import dumps as json_dumps
-from empact_ws.errors import ScenarioError
+from empact_ws.errors import BagError, ScenarioError
 
 __all__ = ["RIG_SCRIPT", "summarize_bag"]
 
@@ -25,6 +27,30 @@ RIG_SCRIPT = "rig-script"
 
 _NEEDED = ("/empact/measurement", "/empact/ground_truth", "/empact/references")
 """Topics :func:`empact_ws.batch.summarize` reads."""
+
+
+def on_common_stamps(log: Mapping[str, Mapping[str, Any]], topics: tuple[str, ...] = _NEEDED
+                     ) -> tuple[dict[str, dict[str, Any]], dict[str, int]]:
+    """``topics`` of ``log`` cut to the samples every one of them has, and how many samples each lacks.
+
+    A lockstep bag has every topic at every sample; a free-run bag can lack a few (a sample the plant
+    skipped has no answers, an answer can come after the run stopped), and the summary pairs topics
+    sample by sample.
+    """
+    stamps = [np.asarray(log[t]["stamp_ns"], dtype=np.int64) for t in topics]
+    every = stamps[0]
+    for st in stamps[1:]:
+        every = np.union1d(every, st)
+    common = stamps[0]
+    for st in stamps[1:]:
+        common = np.intersect1d(common, st)
+    if common.size == 0:
+        raise BagError(f"topics {', '.join(topics)} share no sample stamp")
+    out: dict[str, dict[str, Any]] = {}
+    for topic, st in zip(topics, stamps, strict=True):
+        keep = np.isin(st, common)
+        out[topic] = {k: np.asarray(v)[keep] for k, v in log[topic].items()}
+    return out, {t: int(every.size - st.size) for t, st in zip(topics, stamps, strict=True) if st.size < every.size}
 
 
 def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[str, Any], *, config: str,
@@ -48,8 +74,10 @@ def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[st
     params = load_params(config)
     source = make_source(params, case)
     phases = source.phases() if hasattr(source, "phases") else []
-    log = read_bag(bag, topics=_NEEDED, require=_NEEDED)
+    log, missing = on_common_stamps(read_bag(bag, topics=_NEEDED, require=_NEEDED))
     summary = summarize(log, params, phases)
+    if missing:
+        summary["samples_missing"] = missing
     if wall_s is not None:
         summary["wall_s"] = float(wall_s)
     summary["controller"] = dict(case.get("controller") or {})

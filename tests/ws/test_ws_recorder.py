@@ -22,10 +22,12 @@ N = 3000
 
 
 def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
+    from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
     from empact_ws.nodes.recorder_node import RecorderNode
 
     recorder = RecorderNode(bag=tmp_path / "bag", context=ros_context, extra_topics=["/extra/joints"],
@@ -33,8 +35,16 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
     source = Node("source", context=ros_context)
     topics = ("/empact/measurement", "/empact/ratio_controller/command", "/empact/references", "/extra/joints")
     pubs = {t: source.create_publisher(JointState, t, ros.qos_profile(QosKind.STREAM)) for t in topics}
+    diag_pub = ros.create_publisher(source, "/diagnostics")
+    heard: list[Any] = []
+    source.create_subscription(DiagnosticArray, "/diagnostics", heard.append, ros.qos_profile(QosKind.DIAGNOSTICS))
+
+    def status(k: int, name: str) -> Any:
+        st = DiagnosticStatus(name=name, level=DiagnosticLevel.OK, message="ok", values={"k": str(k)})
+        return Diagnostics(stamp_ns=k * MS, status=(st,)).to_msg()
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(recorder)
+    executor.add_node(source)
     spin_until(executor, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), timeout_s=10,
                what="the recorder's subscriptions to match")
 
@@ -57,6 +67,9 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
                 pubs["/empact/references"].publish(ros.to_msg(references(k)))
             if k == 5:
                 pubs["/extra/joints"].publish(JointState(name=["x"], position=[1.0]))
+            if k % 1000 == 0:  # two nodes reporting at one stamp, in either order: recorded sorted
+                for name in (("b_node", "a_node") if k % 2000 else ("a_node", "b_node")):
+                    diag_pub.publish(status(k, name))
             # flow control as in lockstep: never more than a few hundred samples ahead of the recorder
             while k - recorder.stats().messages["/empact/measurement"] > 500:
                 time.sleep(0.0005)
@@ -64,13 +77,14 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
         deadline = time.monotonic() + 20
         while recorder.stats().messages["/empact/measurement"] < N and time.monotonic() < deadline:
             time.sleep(0.01)
-        deadline = time.monotonic() + 3  # the 1 Hz report reaches /diagnostics (recorded too)
-        while recorder.stats().messages["/diagnostics"] < 1 and time.monotonic() < deadline:
+        deadline = time.monotonic() + 3  # the recorder's 1 Hz report reaches /diagnostics
+        while not any(st.name == "recorder" for m in heard for st in m.status) and time.monotonic() < deadline:
             time.sleep(0.05)
     finally:
         stop.set()
         spinner.join(timeout=5)
     executor.remove_node(recorder)
+    executor.remove_node(source)
     stats = recorder.close()
     recorder.destroy_node()
     source.destroy_node()
@@ -88,10 +102,14 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
     info = bag_info(tmp_path / "bag")
     assert info.topics["/extra/joints"] == ("sensor_msgs/msg/JointState", 1)
     assert info.custom_data == {"empact.config": "rig-p2"}
-    diag = log["/diagnostics"]
-    mine = [i for i, name in enumerate(diag["name"]) if name == "recorder"]
+    mine = [st for m in heard for st in m.status if st.name == "recorder"]
     assert mine, "the recorder's own 1 Hz report is on /diagnostics"
-    assert int(diag["values"][mine[-1]]["/empact/measurement"]) <= N
+    assert int({kv.key: kv.value for kv in mine[-1].values}["/empact/measurement"]) <= N
+    diag = log["/diagnostics"]
+    # its own report describes the file (wall-clock flushes) and is not recorded; the others are, in
+    # (stamp, bytes) order whatever order they arrived in
+    assert list(diag["name"]) == ["a_node", "b_node"] * 3
+    np.testing.assert_array_equal(diag["stamp_ns"], np.repeat([0, 1000, 2000], 2) * MS)
     assert spec_for_topic("/empact/measurement").qos is QosKind.STREAM
 
 
@@ -129,7 +147,7 @@ def test_recorder_process_sigint_closes_the_bag(tmp_path: Path) -> None:
     assert "bag closed" in out
     info = bag_info(tmp_path / "bag")
     assert info.custom_data["empact.config"] == "rig-p2"
-    assert info.topics["/diagnostics"][1] >= 1  # its own report
+    assert info.topics["/diagnostics"][1] == 0  # its own report is not recorded: it describes the file
 
 
 def test_recorder_process_sigkill_loses_nothing_flushed(ros_context: Any, tmp_path: Path) -> None:

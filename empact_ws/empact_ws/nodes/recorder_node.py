@@ -5,15 +5,23 @@ deserialized) with the contract's QoS (reliable, keep-last 1000 for the 1 kHz st
 lost in lockstep. The log time of each message is its header stamp — simulation time — so a bag of a
 lockstep run is identical from run to run; topics without a header are logged at the node's clock.
 
+``/diagnostics`` has several publishers that report at the same sim-time stamps, in an order DDS does not
+fix; the node holds those messages until the measurement stream is ``DIAGNOSTICS_HOLD_NS`` past them and
+writes them sorted by stamp and bytes, so two lockstep runs give the same topic message for message.
+
 Once per second (``report_period_s``) the node flushes the pending chunk (so a kill loses at most that
 second, see :mod:`empact_ws.bag`) and publishes on ``/diagnostics`` what it wrote: messages per topic,
-payload bytes, file size. On close it logs the same per-topic table.
+payload bytes, file size. That status describes the file, which depends on wall-clock flushes, so it is
+not recorded itself. On close it logs the same per-topic table. As its own process (``main``) it stops on
+SIGINT or SIGTERM only after taking every message still in flight, then closes the bag.
 """
 
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
+import time
 from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
@@ -31,7 +39,13 @@ from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
 from empact_ws.errors import ConfigError
 
-__all__ = ["RecorderNode", "main"]
+__all__ = ["DIAGNOSTICS_HOLD_NS", "RecorderNode", "main"]
+
+DIAGNOSTICS_HOLD_NS = 500_000_000
+"""How far the measurement stream must be past a ``/diagnostics`` stamp before it is written [ns]."""
+_DIAGNOSTICS = "/diagnostics"
+_MEASUREMENT = TOPICS[0].name
+"""The 1 kHz stream whose stamps say how far the run is."""
 
 def _message_class(msgtype: str) -> Any:
     """The rclpy message class of ``pkg/msg/Type``."""
@@ -84,6 +98,9 @@ class RecorderNode(Node):
                               flush_period_s=float(self.get_parameter("flush_period_s").value),
                               custom_data=custom).open()
         self._last_stamp_ns = 0
+        self._held: list[tuple[int, bytes]] = []
+        """``/diagnostics`` messages not yet written: (stamp, CDR)."""
+        self._measurement_ns = -1
         self._closed: BagStats | None = None
         self._subs = []
         topics: list[tuple[str, str, Any]] = [(t.name, t.carrier, ros.qos_profile(t.qos)) for t in TOPICS]
@@ -112,6 +129,20 @@ class RecorderNode(Node):
 
     def _writer_for(self, topic: str, msgtype: str) -> Any:
         write = self._bag.write
+        if topic == _DIAGNOSTICS:
+            return self._on_diagnostics
+        if topic == _MEASUREMENT:
+            def on_measurement(data: bytes) -> None:
+                stamp = header_stamp_ns(data)
+                if stamp is None:
+                    stamp = self.get_clock().now().nanoseconds
+                else:
+                    self._last_stamp_ns = max(self._last_stamp_ns, stamp)
+                    self._measurement_ns = max(self._measurement_ns, stamp)
+                write(topic, data, stamp)
+                if self._held and self._held[0][0] <= self._measurement_ns - DIAGNOSTICS_HOLD_NS:
+                    self._write_held(self._measurement_ns - DIAGNOSTICS_HOLD_NS)
+            return on_measurement
         if _has_header(msgtype):
             def on_message(data: bytes) -> None:
                 stamp = header_stamp_ns(data)
@@ -125,6 +156,34 @@ class RecorderNode(Node):
                 write(topic, data, self.get_clock().now().nanoseconds)
         return on_message
 
+    def _on_diagnostics(self, data: bytes) -> None:
+        """Hold a ``/diagnostics`` message for ordered writing; the recorder's own status is not recorded."""
+        if self._is_own_status(data):
+            return
+        stamp = header_stamp_ns(data)
+        if stamp is None:
+            stamp = self.get_clock().now().nanoseconds
+        self._held.append((stamp, bytes(data)))
+        self._held.sort()
+
+    def _is_own_status(self, data: bytes) -> bool:
+        try:
+            msg: Any = TYPESTORE.deserialize_cdr(bytes(data), "diagnostic_msgs/msg/DiagnosticArray")
+        except Exception:  # not a valid DiagnosticArray: recorded as received, the reader reports it
+            return False
+        name = self.get_fully_qualified_name()
+        return bool(msg.status) and all(st.hardware_id == name for st in msg.status)
+
+    def _write_held(self, up_to_ns: int | None = None) -> None:
+        """Write the held ``/diagnostics`` messages stamped at or before ``up_to_ns`` (all if None)."""
+        keep = []
+        for stamp, data in self._held:
+            if up_to_ns is None or stamp <= up_to_ns:
+                self._bag.write(_DIAGNOSTICS, data, stamp)
+            else:
+                keep.append((stamp, data))
+        self._held = keep
+
     def stats(self) -> BagStats:
         """What has been written so far (final figures after :meth:`close`)."""
         return self._closed or self._bag.stats()
@@ -137,13 +196,15 @@ class RecorderNode(Node):
         values = {t: str(n) for t, n in sorted(st.messages.items())}
         values.update(total_messages=str(st.total_messages), payload_bytes=str(sum(st.payload_bytes.values())),
                       file_bytes=str(st.file_bytes), chunks=str(st.chunks), bag=str(st.path))
-        status = DiagnosticStatus(name="recorder", level=DiagnosticLevel.OK,
-                                  message=f"{st.total_messages} messages, {st.file_bytes} B", values=values)
+        status = DiagnosticStatus(name=self.get_name(), level=DiagnosticLevel.OK,
+                                  message=f"{st.total_messages} messages, {st.file_bytes} B", values=values,
+                                  hardware_id=self.get_fully_qualified_name())
         self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=self._last_stamp_ns, status=(status,))))
 
     def close(self) -> BagStats:
         """Close the bag (summary, footer, metadata.yaml) and log what was written."""
         if self._closed is None:
+            self._write_held()
             self._closed = self._bag.close()
             self.get_logger().info("bag closed:\n" + self._closed.summary())
         return self._closed
@@ -154,19 +215,57 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
+DRAIN_IDLE_S = 0.3
+"""On stop, the recorder keeps taking messages until none has come for this long [s] …"""
+DRAIN_MAX_S = 10.0
+"""… or for at most this long [s]."""
+
+
 def main(args: Sequence[str] | None = None) -> None:
-    """``ros2 run``-style entry point: record until Ctrl-C or shutdown; the bag is closed either way."""
-    rclpy.init(args=list(args) if args is not None else None)
+    """``ros2 run``-style entry point: record until SIGINT, SIGTERM or shutdown, take what is still in flight,
+    close the bag. A project error (the disk full) is one line on stderr and exit status 1."""
+    from rclpy.signals import SignalHandlerOptions
+
+    from empact_ws.errors import EmpactError
+    from empact_ws.executor import make_executor
+
+    stop: list[int] = []
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop.append(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    status = 0
     try:
         node = RecorderNode()
-        rclpy.spin(node)
+        executor = make_executor("lean")
+        executor.add_node(node)
+        while rclpy.ok() and not stop:
+            executor.spin_once(timeout_sec=0.1)
+        seen, idle_since, deadline = -1, time.monotonic(), time.monotonic() + DRAIN_MAX_S
+        while rclpy.ok() and time.monotonic() < deadline and time.monotonic() - idle_since < DRAIN_IDLE_S:
+            executor.spin_once(timeout_sec=0.05)
+            total = node.stats().total_messages
+            if total != seen:
+                seen, idle_since = total, time.monotonic()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except EmpactError as exc:
+        print(f"recorder: {exc}", file=sys.stderr)
+        status = 1
     finally:
         if node is not None:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except EmpactError as exc:
+                print(f"recorder: {exc}", file=sys.stderr)
+                status = 1
         rclpy.try_shutdown()
+    if status:
+        sys.exit(status)
 
 
 if __name__ == "__main__":  # pragma: no cover
