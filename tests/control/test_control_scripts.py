@@ -140,3 +140,10 @@ def test_a_source_built_directly_checks_its_slip_table() -> None:
     with pytest.raises(ConfigError, match="match in length"):
         RigScriptSource(P, omega_p=200.0, T_S2=-50.0, duration_s=1.0, slip_r_g=(0.5, 1.0), slip_nu=(0.018,),
                         moves=(), loads=())
+
+
+@pytest.mark.parametrize(("key", "value"), [("omega_p", -200.0), ("omega_p", 0.0), ("J_eq", -0.1), ("J_eq", 0.0),
+                                            ("J_eq", "heavy")])
+def test_a_rig_script_refuses_a_backward_primary_and_a_non_physical_inertia(key: str, value: object) -> None:
+    with pytest.raises(ConfigError, match=rf"source\.{key}"):
+        RigScriptSource.from_config(P, {"kind": "rig-script", key: value})

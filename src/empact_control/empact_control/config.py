@@ -485,9 +485,11 @@ class ControllerConfig:
         if not p.is_file():
             raise ConfigError("config", str(path), "no such controller parameter file")
         try:
-            data = yaml.safe_load(p.read_text())
+            data = yaml.safe_load(p.read_text(encoding="utf-8"))
         except yaml.YAMLError as exc:
             raise ConfigError("config", str(path), yaml_problem(exc)) from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError("config", str(path), f"cannot be read as UTF-8 YAML text: {exc}") from None
         if data is None:
             return cls()
         if not isinstance(data, dict):

@@ -29,6 +29,7 @@ def exported_design(path: str, *, scale: float = 1.0, key: str = "model") -> Con
     ``key`` is the parameter that named the file, for the error messages."""
     from pathlib import Path
 
+    import yaml
     from scipy import signal
 
     p = Path(path)
@@ -39,11 +40,9 @@ def exported_design(path: str, *, scale: float = 1.0, key: str = "model") -> Con
             with np.load(p) as z:
                 mats = [np.asarray(z[n], dtype=float) for n in ("A_c", "B_c", "C_c", "D_c")]
         else:
-            import yaml
-
-            doc = yaml.safe_load(p.read_text())
+            doc = yaml.safe_load(p.read_text(encoding="utf-8"))
             mats = [np.atleast_2d(np.asarray(doc[n], dtype=float)) for n in ("A_c", "B_c", "C_c", "D_c")]
-    except (KeyError, TypeError, ValueError, OSError) as exc:
+    except (KeyError, TypeError, ValueError, OSError, yaml.YAMLError) as exc:  # UnicodeDecodeError is a ValueError
         raise ConfigError(key, path, f"is not a controller exported by `empact design hinf` ({exc})") from None
     A, B, C, D = mats
     A = A.reshape(A.shape[0], -1) if A.size else np.zeros((0, 0))

@@ -206,7 +206,14 @@ class RigScriptSource:
         if bw <= 0:
             raise ConfigError("source.pi_bandwidth_hz", bw, "must be > 0")
         J_eq = cfg.get("J_eq")
-        return cls(params, omega_p=_num(cfg, "omega_p", 200.0), T_S2=_num(cfg, "T_S2", 0.0),
+        omega_p = _num(cfg, "omega_p", 200.0)
+        if omega_p <= 0.0:  # the slip ν = 1 − ω_s / (r_g ω_p) of eq. 3.3 and the PI's load estimate need ω_p > 0
+            raise ConfigError("source.omega_p", omega_p, "must be > 0 [rad/s]: the drive motor turns the primary "
+                              "forward")
+        if J_eq is not None and not (isinstance(J_eq, (int, float)) and not isinstance(J_eq, bool)
+                                     and math.isfinite(J_eq) and J_eq > 0.0):
+            raise ConfigError("source.J_eq", J_eq, "must be a finite number > 0 [kg m^2]")
+        return cls(params, omega_p=omega_p, T_S2=_num(cfg, "T_S2", 0.0),
                    duration_s=_num(cfg, "duration_s", 10.0), slip_r_g=r_g, slip_nu=nu, moves=tuple(moves),
                    loads=tuple(loads), pi_bandwidth_hz=bw, J_eq=None if J_eq is None else float(J_eq),
                    slip_reference=strategy_ref)

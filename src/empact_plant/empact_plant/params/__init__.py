@@ -230,7 +230,10 @@ def _read(name: str | Path) -> tuple[str, Any]:
     if path.suffix in (".yaml", ".yml") or path.exists():
         if not path.is_file():
             raise ParameterError("config", str(name), "no such parameter file")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError("config", str(name), f"cannot be read as UTF-8 YAML text: {exc}") from None
         label = path.stem
     else:
         if str(name) not in PARAMETER_SETS:
