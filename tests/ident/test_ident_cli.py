@@ -9,6 +9,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+import yaml
 
 from empact_control.ident.cli import register
 from empact_control.ident.errors import DataError
@@ -67,12 +68,17 @@ def test_design_hinf_plant_file_exports(tmp_path: Path, capsys: pytest.CaptureFi
     pd = control.sample_system(control.ss(p), 1e-3, method="tustin")
     plant = tmp_path / "plant.npz"
     np.savez(plant, A=pd.A, B=pd.B, C=pd.C, D=pd.D, dt=1e-3)
-    args = _parse(["design", "hinf", "--plant", str(plant), "--no-mimo", "--reduce", "4", "5", "--out",
+    args = _parse(["design", "hinf", "--plant", str(plant), "--no-mimo", "--reduce", "4", "999", "--out",
                    str(tmp_path), "--json"])
     assert args.func(args) == 0
     out = json.loads(capsys.readouterr().out)
     assert 0.5 < out["gamma"]["K1"] < 1.5
-    assert out["order"]["K3"] == 5
+    assert out["order"]["K1"] == 4
+    # 999 is above any K3 the synthesis gives: K3 is kept as designed and the summary says so.
+    n3 = out["order"]["K3"]
+    assert 3 < n3 < 999  # n(G22) + the 3 weight states
+    assert out["notes"] == [f"K3 has {n3} states: --reduce 999 keeps it unreduced"]
+    assert yaml.safe_load(Path(out["files"]["K3"]).read_text())["meta"]["order"] == n3
     assert Path(out["files"]["K1"]).is_file()
     assert "MIMO" not in out["gamma"]
     bare = _parse(["design", "hinf"])

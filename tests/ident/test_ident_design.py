@@ -12,21 +12,24 @@ import pytest
 import yaml
 
 from empact_control.ident.design import (
+    balanced_minimal,
     d2c_tustin,
     decentralized_hinf,
     export_controller,
+    hankel_singular_values,
     lead_lag,
     loop_margins,
     lowpass2,
     mimo_hinf,
     notch,
     reduce_controller,
+    reduction_note,
     reference_plant,
     wks,
     ws_ratio,
     ws_slip,
 )
-from empact_control.ident.errors import DataError
+from empact_control.ident.errors import DataError, DesignError
 from empact_control.ident.interaction import frequency_response
 
 F = np.logspace(-2, 3, 400)
@@ -102,6 +105,59 @@ def test_balanced_reduction_keeps_the_loop(designs: tuple) -> None:
     s_red = 1 / (1 + gf * frequency_response(k_red, f)[:, 0, 0])
     assert np.max(np.abs(20 * np.log10(np.abs(s_red / s_full)))) < 0.5  # dB
     assert np.max(control.feedback(g22 * k_red, 1).poles().real) < 0.0
+
+
+def _two_modes(eps: float) -> control.StateSpace:
+    """1/(s + 1) + eps/(s + 2): Hankel singular values σ_1 σ_2 = eps/72, σ_1² + σ_2² = 1/4 + 2eps/9 + eps²/16.
+
+    Realized in mixed coordinates x = T x_modal, so that the Gramians carry rounding errors as a loop
+    interconnection's do (in modal coordinates they come out exact).
+    """
+    t = np.array([[1.0, 2.0], [-3.0, 1.0]])
+    ti = np.linalg.inv(t)
+    a = t @ np.diag([-1.0, -2.0]) @ ti
+    return control.ss(a, t @ np.ones((2, 1)), np.array([[1.0, eps]]) @ ti, [[0.0]])
+
+
+@pytest.mark.parametrize("eps", [1e-9, 1e-6])
+def test_hankel_singular_values_resolve_a_weak_mode(eps: float) -> None:
+    """σ_2/σ_1 ≈ eps/18 is near or below √ε_mach, where the eigenvalues of Wo·Wc are noise (python-control's
+    ``hsvd`` gives 0 or NaN at 1e-9, 0.4 % off at 1e-6); the square-root method's error is about ε_mach·σ_1,
+    so rel 1e-3 leaves it a margin of 10⁴ or more."""
+    t = 0.25 + 2 * eps / 9 + eps**2 / 16
+    p = eps / 72
+    s1 = math.sqrt((t + math.sqrt(t * t - 4 * p * p)) / 2)
+    hs = hankel_singular_values(_two_modes(eps))
+    assert hs[0] == pytest.approx(s1, rel=1e-9)
+    assert hs[1] == pytest.approx(p / s1, rel=1e-3)
+
+
+def test_balanced_minimal_drops_states_below_the_relative_tolerance() -> None:
+    """rtol 1e-8: σ_2/σ_1 ≈ 5.6e-11 is dropped, 5.6e-8 kept (each at least a factor 5 from the threshold)."""
+    weak = balanced_minimal(_two_modes(1e-9))
+    assert weak.nstates == 1
+    f = np.array([0.01, 1.0, 100.0])
+    assert _mag(weak, f) == pytest.approx(_mag(_two_modes(1e-9), f), rel=1e-8)
+    assert balanced_minimal(_two_modes(1e-6)).nstates == 2
+    with pytest.raises(DesignError, match="order-2"):
+        hankel_singular_values(control.ss([[1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]]))
+
+
+def test_reduction_to_the_controllers_own_order_or_above_keeps_it() -> None:
+    """A controller of known order (3 states): ``order`` ≥ 3 returns it unchanged with a note, 2 truncates."""
+    k = control.ss(control.tf([30.0, 300.0, 1000.0], [1.0, 12.0, 47.0, 60.0]))
+    assert k.nstates == 3
+    for order in (3, 6):
+        kept = reduce_controller(k, order)
+        assert kept.nstates == 3
+        assert np.array_equal(kept.A, k.A)
+        assert np.array_equal(kept.C, k.C)
+        assert reduction_note("K3", k, order, kept) == f"K3 has 3 states: --reduce {order} keeps it unreduced"
+    red = reduce_controller(k, 2)
+    assert red.nstates == 2
+    assert reduction_note("K3", k, 2, red) is None
+    with pytest.raises(DataError, match="order = 0"):
+        reduce_controller(k, 0)
 
 
 def test_d2c_tustin_inverts_sample_system() -> None:

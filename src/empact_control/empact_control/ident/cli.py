@@ -152,7 +152,8 @@ def register(subparsers: Any) -> None:
     src.add_argument("--reference", action="store_true",
                      help="use the P_ω-shaped reference plant (assumed gains, see ident.design.reference_plant)")
     hi.add_argument("--reduce", type=int, nargs=2, metavar=("N1", "N3"), default=None,
-                    help="balanced reduction of K1 and K3 to these orders")
+                    help="balanced reduction of K1 and K3 to these orders (a controller with no more states "
+                    "is kept as designed, with a note)")
     hi.add_argument("--no-mimo", action="store_true", help="skip the MIMO design (the slowest synthesis)")
     hi.add_argument("--out", type=Path, default=Path("out/design"), help="output directory (default out/design)")
     hi.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -169,6 +170,10 @@ def _emit(summary: dict[str, Any], as_json: bool) -> None:
             print(f"{key}:")
             for k2, v2 in val.items():
                 print(f"  {k2}: {v2:.6g}" if isinstance(v2, float) else f"  {k2}: {v2}")
+        elif isinstance(val, list) and val and all(isinstance(v, str) for v in val):
+            print(f"{key}:")
+            for v in val:
+                print(f"  {v}")
         else:
             print(f"{key}: {val}")
 
@@ -384,6 +389,7 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         mimo_hinf,
         plot_design,
         reduce_controller,
+        reduction_note,
         reference_plant,
     )
 
@@ -416,8 +422,13 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
     d1, d3, g22 = decentralized_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
     dm = None if args.no_mimo else mimo_hinf(plant, f_bw1_hz=args.fbw1, f_bw3_hz=args.fbw3)
     k1, k3 = d1.k, d3.k
+    notes: list[str] = []
     if args.reduce is not None:
-        k1, k3 = reduce_controller(k1, args.reduce[0]), reduce_controller(k3, args.reduce[1])
+        k1, k3 = reduce_controller(d1.k, args.reduce[0]), reduce_controller(d3.k, args.reduce[1])
+        for name, k, n, kr in (("K1", d1.k, args.reduce[0], k1), ("K3", d3.k, args.reduce[1], k3)):
+            note = reduction_note(name, k, n, kr)
+            if note is not None:
+                notes.append(note)
     out = args.out
     files = {
         "K1": export_controller(k1, out / "k1_hinf.yaml", meta={"gamma": d1.gamma, "loop": "K1", "f_bw_hz": args.fbw1}),
@@ -437,5 +448,7 @@ def _cmd_hinf(args: argparse.Namespace) -> int:
         "files": {k: str(v) for k, v in files.items()},
         "figure": str(plot_design(plant, d1, d3, g22, out / "design_hinf.png", k1=k1, k3=k3)),
     }
+    if notes:
+        summary["notes"] = notes
     _emit(summary, args.json)
     return 0

@@ -5,7 +5,8 @@
 * The weights of eq. 6.3–6.5 (:func:`ws_ratio`, :func:`ws_slip`, :func:`wks`) and the 2-block
   mixed-sensitivity problem min ‖[W^S S; W^KS KS]‖∞ (Figure 6.1) via python-control ``mixsyn``
   (slycot): decentralized by sequential loop closing (K1 on P11, then K3 on the equivalent plant
-  G22 = P22 − P21 K1 S11 P12, §6.1.2) and MIMO (§6.1.3); balanced reduction (``balred``).
+  G22 = P22 − P21 K1 S11 P12, §6.1.2) and MIMO (§6.1.3); balanced reduction (``balred``) on
+  square-root Hankel singular values (:func:`hankel_singular_values`).
 * :func:`reference_plant`: a continuous 2×2 plant *shaped like* the identified P_ω of §5.4 (for tests
   and a demo; the rig's own model comes from :mod:`.closedloop` or the plant's linearization).
 * :func:`d2c_tustin` (identified discrete models to continuous) and :func:`export_controller`.
@@ -35,6 +36,7 @@ __all__ = [
     "d2c_tustin",
     "decentralized_hinf",
     "export_controller",
+    "hankel_singular_values",
     "hinf_mixsyn",
     "integrator",
     "lead_lag",
@@ -44,6 +46,7 @@ __all__ = [
     "notch",
     "plot_design",
     "reduce_controller",
+    "reduction_note",
     "reference_plant",
     "shift_axis_poles",
     "wks",
@@ -178,25 +181,56 @@ def hinf_mixsyn(plant: Any, ws: Any, wk: Any) -> HinfDesign:
     )
 
 
+def hankel_singular_values(sys: Any) -> Array:
+    """Hankel singular values σ_1 ≥ σ_2 ≥ … of a stable continuous system, by the square-root method.
+
+    slycot ``ab09ad`` takes the SVD of the product of the Gramians' Cholesky factors, accurate to about
+    ε·σ_1; python-control's ``hsvd`` takes the square roots of the eigenvalues of Wo·Wc instead, which
+    carry an error of about √ε·σ_1 and come out NaN (a negative eigenvalue) for the smallest values.
+    """
+    from slycot import ab09ad  # python-control's optional backend; mixsyn needs it too
+
+    ss_ = control.ss(sys)
+    a, b, c = (np.array(m, dtype=float) for m in (ss_.A, ss_.B, ss_.C))
+    try:
+        *_, hsv = ab09ad("C", "B", "N", ss_.nstates, ss_.ninputs, ss_.noutputs, a, b, c, nr=None, tol=0.0)
+    except Exception as exc:  # SlycotArithmeticError: unstable A, Schur or Lyapunov failure
+        raise DesignError(f"Hankel singular values of an order-{ss_.nstates} system: {exc}") from exc
+    return np.asarray(hsv, dtype=float)
+
+
+def _truncate(ss_: control.StateSpace, order: int) -> control.StateSpace:
+    """Balanced truncation to ``order`` states (python-control ``balred``: slycot ``ab09ad``, or ``ab09md``
+    keeping the unstable part); fewer states if the minimal realization has fewer."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # SlycotResultWarning: order above the minimal one, lowered
+            return control.ss(control.balred(ss_, order, method="truncate"))
+    except Exception as exc:  # SlycotArithmeticError, ValueError (order below the unstable part)
+        raise DesignError(f"balanced reduction of an order-{ss_.nstates} system to {order}: {exc}") from exc
+
+
 def balanced_minimal(sys: Any, *, rtol: float = 1e-8) -> control.StateSpace:
     """Balanced truncation of a stable system to the states with Hankel singular value > rtol·σ_1.
 
     Removes the numerically uncontrollable/unobservable states that loop interconnections and
     ``mixsyn`` leave (near pole-zero cancellations, very fast poles) and that would otherwise break
-    the rank conditions of the next synthesis.
+    the rank conditions of the next synthesis. The order is decided on square-root Hankel singular
+    values (:func:`hankel_singular_values`), whose error is far below ``rtol``·σ_1, so that it does
+    not depend on the BLAS or the CPU unless a value lies within rounding of the threshold.
     """
     ss_ = control.ss(sys)
     if ss_.nstates == 0:
         return ss_
     if np.max(ss_.poles().real) >= 0.0:
         return ss_
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        hs = np.abs(np.asarray(control.hsvd(ss_)))
-        n = max(1, int(np.sum(hs > rtol * hs[0])))
-        if n >= ss_.nstates:
-            return ss_
-        return control.ss(control.balred(ss_, n, method="truncate"))
+    hs = hankel_singular_values(ss_)
+    if not hs[0] > 0.0:
+        return ss_
+    n = max(1, int(np.sum(hs > rtol * hs[0])))
+    if n >= ss_.nstates:
+        return ss_
+    return _truncate(ss_, n)
 
 
 def shift_axis_poles(sys: Any, delta: float) -> control.StateSpace:
@@ -248,16 +282,28 @@ def mimo_hinf(
 
 
 def reduce_controller(k: Any, order: int) -> control.StateSpace:
-    """Balanced truncation of K to ``order`` states (python-control ``balred``, §6.1.2)."""
+    """Balanced truncation of K to ``order`` states (§6.1.2); K itself if it has no more than ``order``.
+
+    An order at or above K's own is no reduction, so K is returned unchanged (its state count after
+    the synthesis' minimal realizations may differ between machines by a state or two). The result
+    can have fewer than ``order`` states when K's minimal realization has fewer (slycot ``ab09ad``).
+    """
+    if order < 1:
+        raise DataError("order", order, "must be >= 1")
     ks = control.ss(k)
-    if not 1 <= order <= ks.nstates:
-        raise DataError("order", order, f"must be in [1, {ks.nstates}]")
-    if order == ks.nstates:
+    if order >= ks.nstates:
         return ks
-    try:
-        return control.ss(control.balred(ks, order, method="truncate"))
-    except Exception as exc:
-        raise DesignError(f"balanced reduction of an order-{ks.nstates} controller to {order}: {exc}") from exc
+    return _truncate(ks, order)
+
+
+def reduction_note(name: str, k: Any, order: int, reduced: Any) -> str | None:
+    """One line on a ``--reduce`` request that did not give ``order`` states, else None."""
+    n, n_red = int(control.ss(k).nstates), int(control.ss(reduced).nstates)
+    if order >= n:
+        return f"{name} has {n} states: --reduce {order} keeps it unreduced"
+    if n_red != order:
+        return f"{name} has a minimal realization of {n_red} states: --reduce {order} gives {n_red}"
+    return None
 
 
 def d2c_tustin(a: Array, b: Array, c: Array, d: Array, dt: float) -> control.StateSpace:
