@@ -44,6 +44,7 @@ __all__ = ["DIAGNOSTICS_HOLD_NS", "RecorderNode", "main"]
 DIAGNOSTICS_HOLD_NS = 500_000_000
 """How far the measurement stream must be past a ``/diagnostics`` stamp before it is written [ns]."""
 _DIAGNOSTICS = "/diagnostics"
+_DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 _MEASUREMENT = TOPICS[0].name
 """The 1 kHz stream whose stamps say how far the run is."""
 
@@ -157,22 +158,27 @@ class RecorderNode(Node):
         return on_message
 
     def _on_diagnostics(self, data: bytes) -> None:
-        """Hold a ``/diagnostics`` message for ordered writing; the recorder's own status is not recorded."""
-        if self._is_own_status(data):
-            return
+        """Hold a ``/diagnostics`` message for ordered writing; the recorder's own status is not recorded.
+
+        The message is written re-serialized with zeroed alignment padding: rclpy's serializer leaves
+        whatever was in memory in the padding bytes of a typed DiagnosticArray, so the same status would
+        otherwise differ byte for byte from run to run. Its content is unchanged.
+        """
+        data = bytes(data)
+        try:
+            msg: Any = TYPESTORE.deserialize_cdr(data, _DIAGNOSTIC_ARRAY)
+        except Exception:  # not a valid DiagnosticArray: recorded as received, the reader reports it
+            msg = None
+        if msg is not None:
+            name = self.get_fully_qualified_name()
+            if msg.status and all(st.hardware_id == name for st in msg.status):
+                return
+            data = bytes(TYPESTORE.serialize_cdr(msg, _DIAGNOSTIC_ARRAY))
         stamp = header_stamp_ns(data)
         if stamp is None:
             stamp = self.get_clock().now().nanoseconds
-        self._held.append((stamp, bytes(data)))
+        self._held.append((stamp, data))
         self._held.sort()
-
-    def _is_own_status(self, data: bytes) -> bool:
-        try:
-            msg: Any = TYPESTORE.deserialize_cdr(bytes(data), "diagnostic_msgs/msg/DiagnosticArray")
-        except Exception:  # not a valid DiagnosticArray: recorded as received, the reader reports it
-            return False
-        name = self.get_fully_qualified_name()
-        return bool(msg.status) and all(st.hardware_id == name for st in msg.status)
 
     def _write_held(self, up_to_ns: int | None = None) -> None:
         """Write the held ``/diagnostics`` messages stamped at or before ``up_to_ns`` (all if None)."""

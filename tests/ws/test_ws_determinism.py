@@ -1,0 +1,47 @@
+"""Two lockstep runs of one scenario and seed give the same bag: every topic, ``/diagnostics`` included,
+message for message (log time and bytes), as SPEC §3 promises for lockstep."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+from empact_ws.bag import mcap_path
+from empact_ws.graph import GraphOptions, run_graph
+
+pytestmark = pytest.mark.ros
+
+DURATION_S = 2.5
+"""Long enough for /diagnostics at 0, 1 and 2 s of sim time."""
+
+
+def _messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """``{topic: [(log time, CDR bytes), ...]}`` in file order, read by the ``mcap`` library itself."""
+    from mcap.reader import make_reader
+
+    out: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+    with mcap_path(bag).open("rb") as f:
+        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            out[channel.topic].append((message.log_time, bytes(message.data)))
+    return dict(out)
+
+
+@pytest.mark.parametrize("scenario", ["disturbance", "ftp72"])
+def test_two_lockstep_runs_give_identical_bags_on_every_topic(scenario: str, tmp_path: Path, ros_domain: int) -> None:
+    bags = []
+    for name in ("a", "b"):
+        bag = tmp_path / name
+        run_graph(GraphOptions(scenario=scenario, bag=bag, duration_s=DURATION_S, seed=7, progress=False,
+                               domain_id=ros_domain))
+        bags.append(_messages(bag))
+    a, b = bags
+    assert sorted(a) == sorted(b)
+    assert len(a["/diagnostics"]) >= 3 * 4, "every node reports at 0, 1 and 2 s of sim time"
+    for topic in a:
+        assert len(a[topic]) == len(b[topic]), topic
+        for i, (x, y) in enumerate(zip(a[topic], b[topic], strict=True)):
+            assert x == y, f"{topic}: message #{i} differs (log time {x[0]} vs {y[0]})"
+        times = [t for t, _ in a[topic]]
+        assert times == sorted(times), f"{topic}: log time goes back"
