@@ -485,7 +485,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--report", type=Path, metavar="DIR", help="write PNG panels and index.html into DIR")
     p.add_argument("--config", help="plant parameter set (default: the one named in the bag, else rig-p2)")
-    p.add_argument("--recover", action="store_true", help="first rebuild a bag whose recorder was killed")
+    p.add_argument("--recover", action="store_true",
+                   help="first check the bag and rebuild it if its recorder was killed or a chunk is corrupt")
     p.set_defaults(func=_cmd_analyze)
 
 
@@ -504,15 +505,8 @@ def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from empact_ws.bag import recover
 
-    if args.recover:
-        from empact_ws.bag import bag_info
-
-        try:
-            bag_info(args.bag)
-        except BagError:  # unclosed, truncated or corrupt: rebuild from the complete chunks
-            report = recover(args.bag)
-            print(f"recovered {report.total_messages} messages; dropped a {report.dropped_tail_bytes} B tail "
-                  f"({report.stopped_because})", file=sys.stderr)
+    if args.recover:  # checks every CRC; rebuilds an unclosed, truncated or corrupt bag from its good chunks
+        print(recover(args.bag).summary(), file=sys.stderr)
     summary, series, log = analyze_bag(args.bag, config=args.config)
     if args.report is not None:
         from empact_ws.report import write_report

@@ -151,8 +151,9 @@ def test_corrupt_chunk_data(tmp_path: Path) -> None:
     mid = len(data) // 3
     data[mid:mid + 64] = bytes(64)
     file.write_bytes(bytes(data))
-    # zstd frames carry no checksum here, so damage may surface as undecodable chunk data or as bad messages
-    with pytest.raises(BagError, match=rf"bag {file}: (cannot be read|corrupt|.*not a valid CDR|.*expected|.*finite)"):
+    # every chunk carries the CRC of its records: the damage is one error naming the chunk, never changed values
+    with pytest.raises(BagError, match=rf"bag {file}: chunk \d+ of \d+ \(bytes \d+–\d+\) is corrupt: .*; its "
+                                       rf"messages on /empact/.* from \d+\.\d+ s to \d+\.\d+ s"):
         read_bag(tmp_path / "bag")
 
 
@@ -305,3 +306,54 @@ def test_direct_joint_state_cdr_equals_the_generic_serializers() -> None:
                 list(back.effort)) == (stamp, names, pos, vel, eff)
 
     check()
+
+
+# -- what a read reports about a bag that lacks what is needed ---------------------------------------
+
+
+def test_a_contract_topic_of_another_type_is_named_with_both_types(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.add_topic("/empact/measurement", "std_msgs/msg/String")
+        bag.add_topic("/empact/references")
+        msg = TS.types["std_msgs/msg/String"](data="hello")
+        bag.write("/empact/measurement", bytes(TS.serialize_cdr(msg, "std_msgs/msg/String")), 0)
+        bag.write_message("/empact/references", references(0))
+    with pytest.raises(BagError, match=r"needed topic /empact/measurement has type std_msgs/msg/String, not the "
+                                       r"contract's sensor_msgs/msg/JointState") as err:
+        read_bag(tmp_path / "bag", require=["/empact/measurement"])
+    assert "missing" not in str(err.value)
+
+
+def test_a_bag_with_topics_but_no_messages_says_so(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.add_topic("/empact/measurement")
+        bag.add_topic("/empact/references")
+    with pytest.raises(BagError, match=r"needed topic /empact/measurement has no messages: the bag has 2 topics "
+                                       r"but no messages") as err:
+        read_bag(tmp_path / "bag", require=["/empact/measurement"])
+    assert "present: none" not in str(err.value)
+    assert bag_info(tmp_path / "bag").topics == {"/empact/measurement": ("sensor_msgs/msg/JointState", 0),
+                                                 "/empact/references": ("sensor_msgs/msg/JointState", 0)}
+    assert read_bag(tmp_path / "bag") == {}
+
+
+def test_a_needed_topic_without_messages_among_others_with_messages(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.add_topic("/empact/measurement")
+        bag.add_topic("/empact/references")
+        bag.write_message("/empact/references", references(0))
+    with pytest.raises(BagError, match=r"needed topic /empact/measurement has no messages \(contract topics with "
+                                       r"messages: /empact/references\)"):
+        read_bag(tmp_path / "bag", require=["/empact/measurement"])
+
+
+@pytest.mark.parametrize("content", [b"\xff\xfe\x00\x01binary\x80\x81", b"rosbag2_bagfile_information: [unclosed",
+                                     b"just a string", b"rosbag2_bagfile_information:\n  version: nine\n"])
+def test_a_bad_metadata_yaml_is_blamed_on_metadata_yaml(tmp_path: Path, content: bytes) -> None:
+    _write_sample_bag(tmp_path / "bag")
+    meta = tmp_path / "bag" / "metadata.yaml"
+    meta.write_bytes(content)
+    for call in (read_bag, bag_info):
+        with pytest.raises(BagError, match=rf"bag {meta}: ") as err:
+            call(tmp_path / "bag")
+        assert ".mcap" not in str(err.value)
