@@ -3,13 +3,15 @@
 Each package contributes its subcommands through a ``register(subparsers)`` function; a package
 whose module is not there (or not importable) contributes nothing, so ``--help`` lists only what works.
 Errors of the project's packages become one line on stderr and exit code 2; anything else is a bug and
-keeps its traceback.
+keeps its traceback. A reader that closes stdout early (``empact analyze BAG --json | head``) ends the
+command quietly with exit code 141, as a tool stopped by SIGPIPE.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -76,13 +78,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(func(args) or 0)
+        code = int(func(args) or 0)
+        sys.stdout.flush()  # a closed pipe surfaces here, not at exit
+        return code
+    except BrokenPipeError:
+        return _stdout_gone()
     except KeyboardInterrupt:
         print("empact: interrupted", file=sys.stderr)
         return 130
     except _project_errors() as exc:
         print(f"empact {args.command}: {exc}", file=sys.stderr)
         return 2
+
+
+_SIGPIPE_EXIT = 128 + 13
+"""Exit code of a command whose stdout reader went away (``... | head``): what a shell shows for SIGPIPE."""
+
+
+def _stdout_gone() -> int:
+    """The reader of stdout closed the pipe: point stdout at /dev/null, so that the interpreter's final flush
+    does not fail again, and end quietly (Python's documented recipe for SIGPIPE)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # stdout is no file (captured): nothing is left to flush into the pipe
+        pass
+    return _SIGPIPE_EXIT
 
 
 if __name__ == "__main__":
