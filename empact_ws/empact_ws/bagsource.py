@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from empact_msgs_py.topics import CONTROL_RATE_HZ, STRATEGY_RATE_HZ, spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, ShiftMode, _Base
-from empact_ws.bag import RunLog, read_bag
+from empact_ws.bag import RunLog, bag_info, read_bag
 from empact_ws.errors import BagError
 from empact_ws.protocols import SourceOutput
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
@@ -107,6 +107,12 @@ class BagSource:
     @classmethod
     def from_bag(cls, path: Path | str) -> BagSource:
         """Read the source topics and the measurement stamps of a bag (:class:`BagError` if any is missing)."""
+        info = bag_info(path)
+        for topic in (MEASUREMENT, *REQUIRED_TOPICS):
+            lacks = info.lacks(topic)
+            if lacks is not None:
+                raise BagError(f"bag {path}: needed topic {topic} {lacks}; a re-run needs "
+                               f"{', '.join((MEASUREMENT, *REQUIRED_TOPICS))}")
         log = read_bag(path, topics=[MEASUREMENT, *OUTPUT_TOPICS.values()])
         return cls(log, where=f"bag {path}")
 

@@ -69,6 +69,9 @@ def _selection(path: Path, topics: Sequence[str] | None, remap: Mapping[str, str
 
     info = bag_info(path)
     present = sorted(info.topics)
+    if not info.total_messages:
+        raise BagError(f"bag {info.path}: nothing to replay: the bag has {len(present)} topic"
+                       f"{'s' if len(present) != 1 else ''} but no messages")
     selected = list(dict.fromkeys(topics)) if topics else present
     for topic in selected:
         if topic not in info.topics:

@@ -302,3 +302,15 @@ def test_ctrl_c_stops_playback_cleanly(rig_bag: Path, ros_domain: int) -> None:
 
 def test_rerun_refuses_to_overwrite_a_bag(rig_bag: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _fails(["replay", str(rig_bag), "--rerun", "--batch", "--bag", str(rig_bag)], capsys, "already exists")
+
+
+def test_a_bag_without_messages_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from empact_ws.bag import BagWriter
+
+    with BagWriter(tmp_path / "empty") as bag:
+        bag.add_topic("/empact/measurement")
+        bag.add_topic("/empact/references")
+    err = _fails(["replay", str(tmp_path / "empty")], capsys, str(tmp_path / "empty"), "2 topics but no messages")
+    assert "e+09" not in err
+    assert "published" not in err
+    _fails(["replay", str(tmp_path / "empty"), "--lockstep"], capsys, "no messages")
