@@ -24,7 +24,8 @@ from typing import Generic, TypeVar
 
 from empact_msgs_py.errors import ContractError
 
-__all__ = ["AnswerBarrier", "FeedbackSynchronizer", "LockstepError", "SampleSynchronizer", "is_due", "period_ns"]
+__all__ = ["DIAGNOSTICS_STALL_S", "AnswerBarrier", "DiagnosticsSchedule", "FeedbackSynchronizer", "LockstepError",
+           "SampleSynchronizer", "is_due", "period_ns"]
 
 M = TypeVar("M")
 R = TypeVar("R")
@@ -106,6 +107,10 @@ class AnswerBarrier:
             return True
         raise LockstepError(f"{topic} answered sample {stamp_ns} ns, at which it is not due "
                             f"(period {stream.period_ns} ns)")
+
+    def waits_for(self, topic: str) -> bool:
+        """Whether the current sample still waits for ``topic``'s answer."""
+        return topic in self._pending
 
     def ready(self) -> bool:
         """Every due answer of the current sample is in."""
@@ -215,3 +220,58 @@ class FeedbackSynchronizer(Generic[M, R]):
             self._previous = stamp
             ready.append((meas, self._latest))
         return ready
+
+
+DIAGNOSTICS_STALL_S = 10.0
+"""Wall time without a new sample after which a node's periodic /diagnostics fall back to the wall clock
+[s], for nodes without a stale-input timeout of their own: far beyond any lockstep sample of a working
+run, and beyond the start-up of a graph of node processes."""
+
+
+class DiagnosticsSchedule:
+    """When a node's periodic ``/diagnostics`` are due: on sim time, with a wall-clock fallback.
+
+    :meth:`on_sample` is called with the stamp of every sample the node handles: a status is due at the
+    first sample and whenever the stamp crosses a whole ``period_ns`` of sim time, so two lockstep runs
+    give the same statuses at the same stamps (in free-run sim time is wall time anyway). Only while sim
+    time stands still — before the first sample, at a stopped input or a stalled run — does
+    :meth:`on_wall` make one due every ``period_ns`` of wall time once ``stall_s`` of wall time has passed
+    since the last sample (or since ``start_wall_s``), so an operator still sees the node's (safe) state.
+    """
+
+    def __init__(self, *, stall_s: float, start_wall_s: float, period_ns: int = 1_000_000_000) -> None:
+        if period_ns <= 0:
+            raise LockstepError(f"diagnostics period {period_ns} ns must be > 0")
+        self.period_ns = period_ns
+        self.stall_s = float(stall_s)
+        self._second: int | None = None
+        self._stamp_ns: int | None = None
+        self._sample_wall = float(start_wall_s)
+        self._last_wall: float | None = None
+
+    @property
+    def stamp_ns(self) -> int:
+        """The sim time of the last sample handled (0 before the first): the stamp of a status now."""
+        return self._stamp_ns if self._stamp_ns is not None else 0
+
+    def on_sample(self, stamp_ns: int, wall_s: float) -> bool:
+        """The node handled the sample stamped ``stamp_ns`` at wall time ``wall_s`` [s]; whether a status is due."""
+        self._sample_wall = wall_s
+        if self._stamp_ns is not None and stamp_ns <= self._stamp_ns:
+            return False
+        self._stamp_ns = stamp_ns
+        second = stamp_ns // self.period_ns
+        if second == self._second:
+            return False
+        self._second = second
+        return True
+
+    def on_wall(self, wall_s: float) -> bool:
+        """A wall-clock tick at ``wall_s`` [s]; whether a fallback status is due (sim time stands still)."""
+        if wall_s - self._sample_wall < self.stall_s:
+            self._last_wall = None
+            return False
+        if self._last_wall is not None and wall_s - self._last_wall < self.period_ns * 1e-9:
+            return False
+        self._last_wall = wall_s
+        return True

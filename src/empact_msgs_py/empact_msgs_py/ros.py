@@ -28,7 +28,8 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["carrier_type", "due_from_cdr", "from_cdr", "from_msg", "qos_profile", "stamp_from_ns", "stamp_to_ns",
+__all__ = ["RawTaker", "carrier_type", "create_input_subscription", "due_from_cdr", "from_cdr", "from_msg",
+           "is_foreign", "namespace_of", "parse_input", "qos_profile", "sender_of", "stamp_from_ns", "stamp_to_ns",
            "to_msg"]
 
 T = TypeVar("T", bound=_Base)
@@ -304,3 +305,213 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
         rclpy.try_shutdown(context=context)
     if status:
         sys.exit(status)
+
+
+# --------------------------------------------------------------------------------------------------
+# Who sent a message, and whether it belongs to this run (SPEC §11). Each run puts its nodes in a
+# namespace of its own (topic names stay absolute); a node outside ``/`` takes input only from its
+# own namespace. The sender is found from the message's publisher GID, which rmw reports with every
+# message: Jazzy's rclpy leaves it out of the message info, so :class:`RawTaker` takes raw messages
+# through rcl itself, and the project's executor passes the info on to two-argument callbacks.
+
+
+def namespace_of(sender: str) -> str:
+    """The node namespace of a node's full name (``/empact_run_1/plant`` → ``/empact_run_1``, ``/plant`` → ``/``)."""
+    head = sender.rpartition("/")[0]
+    return head or "/"
+
+
+def is_foreign(own_namespace: str, sender: str) -> bool:
+    """Whether a message from the node named ``sender`` (its full name) belongs to another run: a node in
+    ``/`` (or ``""``) accepts every sender; any other node only senders of its own namespace. A sender
+    that could not be identified (see :func:`sender_of`) counts as foreign there."""
+    if own_namespace in ("", "/"):
+        return False
+    return not sender.startswith("/") or namespace_of(sender) != own_namespace
+
+
+class _Senders:
+    """Per node: publisher GID → the publishing node's full name, per topic, from the ROS graph."""
+
+    def __init__(self, node: Any) -> None:
+        self.node = node
+        self.namespace = str(node.get_namespace())
+        self.by_topic: dict[str, dict[bytes, tuple[str, bool]]] = {}
+
+    def _refresh(self, topic: str) -> dict[bytes, tuple[str, bool]]:
+        table: dict[bytes, tuple[str, bool]] = {}
+        for ep in self.node.get_publishers_info_by_topic(topic):
+            ns = ep.node_namespace.rstrip("/")
+            name = f"{ns}/{ep.node_name}"
+            table[bytes(ep.endpoint_gid)] = (name, is_foreign(self.namespace, name))
+        self.by_topic[topic] = table
+        return table
+
+    def identify(self, topic: str, info: Any) -> tuple[str, bool]:
+        """(sender, foreign) of one message of ``topic`` with rclpy message info ``info``."""
+        gid = info.get("publisher_gid") if isinstance(info, dict) else None
+        if gid is None:  # the stock executors: Jazzy's message info has no GID
+            return self._inferred(topic)
+        gid = bytes(gid)
+        table = self.by_topic.get(topic)
+        if table is None or gid not in table:
+            table = self._refresh(topic)
+        found = table.get(gid)
+        if found is None:
+            name = f"unknown publisher {gid.hex()}"
+            return name, is_foreign(self.namespace, name)
+        return found
+
+    def _inferred(self, topic: str) -> tuple[str, bool]:
+        """Without a GID: the topic's only publisher, else its publishers; foreign if none is ours."""
+        table = self.by_topic.get(topic) or self._refresh(topic)
+        if len(table) != 1:
+            table = self._refresh(topic)
+        names = sorted(table.values())
+        if len(names) == 1:
+            return names[0]
+        sender = "one of " + ", ".join(n for n, _ in names) if names else "unknown publisher"
+        return sender, all(f for _, f in names) if names else is_foreign(self.namespace, sender)
+
+
+def _senders(node: Any) -> _Senders:
+    cache: _Senders | None = getattr(node, "_empact_senders", None)
+    if cache is None:
+        cache = _Senders(node)
+        node._empact_senders = cache
+    return cache
+
+
+def sender_of(node: Any, topic: str, info: Any) -> str:
+    """The full name (``/namespace/name``) of the node that published a message ``node`` received on
+    ``topic``, from the message info (its ``publisher_gid``) and the graph's publishers of the topic
+    (cached; refreshed for an unknown GID). Without a GID in ``info`` (rclpy's own executors) it is the
+    topic's only publisher, or ``one of <names>``."""
+    return _senders(node).identify(topic, info)[0]
+
+
+def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
+    """A raw subscription to a topic of the graph whose callback gets ``(data, sender, foreign)``:
+    the serialized bytes, the sender (:func:`sender_of`) and whether it belongs to another run
+    (:func:`is_foreign` against ``node``'s namespace)."""
+    senders = _senders(node)
+    identify = senders.identify
+
+    def on_message(data: bytes, info: Any) -> None:
+        sender, foreign = identify(topic, info)
+        callback(data, sender, foreign)
+
+    return create_subscription(node, topic, on_message, raw=True)
+
+
+def parse_input(cls: type[T], data: bytes) -> tuple[T | MessageError, int | None]:
+    """(the typed message or the :class:`MessageError` parsing raised, the stamp [ns] or ``None`` if even
+    the header is unreadable): what :meth:`empact_msgs_py.guard.InputGuard.check` takes."""
+    try:
+        msg = from_cdr(cls, data)
+    except MessageError as exc:
+        return exc, cdr.header_stamp_ns(data)
+    return msg, msg.stamp_ns
+
+
+class RawTaker:
+    """Takes one serialized message of a subscription with its full message info, GID included.
+
+    rclpy's ``take_message`` returns the info without ``publisher_gid``; this calls
+    ``rcl_take_serialized_message`` on the subscription's rcl handle (held by the caller) through ctypes
+    and returns ``(bytes, info)`` with the keys of rclpy's info plus ``publisher_gid`` (16 bytes), or
+    ``None`` when nothing is waiting. :meth:`available` says whether rcl could be loaded.
+    """
+
+    _lib: Any = None
+    _structs: Any = None
+
+    def __init__(self) -> None:
+        import ctypes
+
+        lib, (arr_t, info_t, alloc) = self._load()
+        self._ctypes = ctypes
+        self._take = lib.rcl_take_serialized_message
+        self._fini = self._lib[1].rcutils_uint8_array_fini
+        self._arr = arr_t()
+        self._info = info_t()
+        allocator = alloc()
+        if self._lib[1].rcutils_uint8_array_init(ctypes.byref(self._arr), 4096, ctypes.byref(allocator)):
+            raise MemoryError("RawTaker: cannot allocate the serialization buffer")
+        self._arr_ref = ctypes.byref(self._arr)
+        self._info_ref = ctypes.byref(self._info)
+
+    @classmethod
+    def available(cls) -> bool:
+        """Whether rcl's library could be loaded (the ROS wheels' ``lib/`` or the library path)."""
+        try:
+            cls._load()
+        except OSError:
+            return False
+        return True
+
+    @classmethod
+    def _load(cls) -> tuple[Any, Any]:
+        import ctypes
+        import sys
+
+        if cls._lib is None:
+            libdir = os.path.join(sys.prefix, "lib")
+
+            def open_lib(name: str) -> Any:
+                path = os.path.join(libdir, name)
+                return ctypes.CDLL(path if os.path.exists(path) else name)
+
+            rcutils, rcl = open_lib("librcutils.so"), open_lib("librcl.so")
+
+            class Allocator(ctypes.Structure):
+                _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p),
+                            ("reallocate", ctypes.c_void_p), ("zero_allocate", ctypes.c_void_p),
+                            ("state", ctypes.c_void_p)]
+
+            class Uint8Array(ctypes.Structure):
+                _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
+                            ("buffer_capacity", ctypes.c_size_t), ("allocator", Allocator)]
+
+            class Gid(ctypes.Structure):
+                _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * 16)]
+
+            class MessageInfo(ctypes.Structure):
+                _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
+                            ("publication_sequence_number", ctypes.c_uint64),
+                            ("reception_sequence_number", ctypes.c_uint64), ("publisher_gid", Gid),
+                            ("from_intra_process", ctypes.c_bool)]
+
+            rcutils.rcutils_get_default_allocator.restype = Allocator
+            rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(Uint8Array), ctypes.c_size_t,
+                                                         ctypes.POINTER(Allocator)]
+            rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(Uint8Array)]
+            rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(Uint8Array),
+                                                        ctypes.POINTER(MessageInfo), ctypes.c_void_p]
+            rcl.rcl_take_serialized_message.restype = ctypes.c_int
+            cls._lib = (rcl, rcutils)
+            cls._structs = (Uint8Array, MessageInfo, rcutils.rcutils_get_default_allocator)
+        return cls._lib[0], cls._structs
+
+    def take(self, pointer: int) -> tuple[bytes, dict[str, Any]] | None:
+        """The next message of the rcl subscription at ``pointer`` (``Subscription.handle.pointer``)."""
+        ret = self._take(pointer, self._arr_ref, self._info_ref, None)
+        if ret:
+            if ret == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+                return None
+            raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
+        arr, info = self._arr, self._info
+        data = self._ctypes.string_at(arr.buffer, arr.buffer_length)
+        return data, {"source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
+                      "publication_sequence_number": info.publication_sequence_number or None,
+                      "reception_sequence_number": info.reception_sequence_number or None,
+                      "publisher_gid": bytes(info.publisher_gid.data)}
+
+    def __del__(self) -> None:
+        arr = getattr(self, "_arr", None)
+        if arr is not None and self._lib is not None:
+            self._fini(self._ctypes.byref(arr))
+
+
+_RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
+"""rcl's return code when no message was waiting."""
