@@ -61,12 +61,15 @@ from rclpy.task import Future, Task
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
 
+from empact_msgs_py.ros import RawTaker
 from empact_ws.errors import ConfigError
 
 if TYPE_CHECKING:
     from rclpy.node import Node
 
 __all__ = ["COLD_POLL_NS", "EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+
+_HAS_TAKER = RawTaker.available()
 
 COLD_POLL_NS = 100_000_000
 """Polling period of the subscriptions' QoS events [ns] (10 Hz; see ``_Plan._cold_loop``). They only
@@ -92,9 +95,14 @@ def make_executor(kind: str, context: Context | None = None, *, timer_spin_us: f
 
 
 class _SubEntry:
-    """One subscription as the inline dispatch needs it."""
+    """One subscription as the inline dispatch needs it.
 
-    __slots__ = ("handle", "is_async", "msg_type", "raw", "sub", "with_info")
+    A raw subscription whose callback takes the message info is taken through
+    :class:`empact_msgs_py.ros.RawTaker`, whose info also carries the ``publisher_gid`` that Jazzy's
+    rclpy leaves out (the nodes name the sender of a rejected message and refuse other runs' from it).
+    """
+
+    __slots__ = ("handle", "is_async", "msg_type", "raw", "sub", "taker", "with_info")
 
     def __init__(self, sub: Subscription) -> None:
         self.sub = sub
@@ -103,6 +111,7 @@ class _SubEntry:
         self.raw = sub.raw
         self.with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
         self.is_async = inspect.iscoroutinefunction(sub.callback)
+        self.taker: RawTaker | None = RawTaker() if self.raw and self.with_info and _HAS_TAKER else None
 
 
 class _Plan:
@@ -536,8 +545,9 @@ class LeanExecutor(Executor):
                 take = entry.handle.take_message
                 msg_type, raw, with_info = entry.msg_type, entry.raw, entry.with_info
                 sub = entry.sub
+                taker, pointer = entry.taker, entry.handle.pointer
                 for _ in range(max_take):
-                    got = take(msg_type, raw)
+                    got = taker.take(pointer) if taker is not None else take(msg_type, raw)
                     if got is None:
                         break
                     if entry.is_async:

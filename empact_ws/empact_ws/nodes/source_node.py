@@ -8,50 +8,109 @@ disturbance on every due sample (a value the source did not renew is held and re
 signals whenever the source has produced any. Nothing bypasses the graph: the plant and the
 controllers get all of it over topics, so the same scenario drives a real rig whose driver publishes
 the plant's topics.
+
+The measurement goes through an :class:`~empact_msgs_py.guard.InputGuard`: a rejected one (non-finite,
+misnamed, duplicate, from another run's namespace) is counted and reported (topic, sender, count); one
+that stands for a new due sample is answered from the last good measurement (or raises under
+``input_policy: stop``). ``/diagnostics`` come at the first answered sample and whenever its sim time
+crosses a whole second, stamped with that sample, at the first rejection of each kind, and on the wall
+clock only while no sample comes for :data:`~empact_msgs_py.lockstep.DIAGNOSTICS_STALL_S`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import time
+
 from rclpy.context import Context
 from rclpy.node import Node
 
-from empact_msgs_py import ros
-from empact_msgs_py.lockstep import period_ns
-from empact_msgs_py.types import Measurement
+from empact_msgs_py import cdr, ros
+from empact_msgs_py.guard import InputGuard, Policy, Verdict
+from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
+from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_ws.errors import ScenarioError
 from empact_ws.protocols import Source
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["SourceNode", "main", "make_node"]
 
+_MEASUREMENT = "/empact/measurement"
 
 
 class SourceNode(Node):
     """Publishes a source's outputs in answer to the measurements at its rate."""
 
     def __init__(self, name: str, source: Source, context: Context | None = None, *,
-                 tc_lock_initial: bool = True, control_period_ns: int = 1_000_000) -> None:
-        super().__init__(name, context=context)
+                 tc_lock_initial: bool = True, control_period_ns: int = 1_000_000, namespace: str = "",
+                 input_policy: str = "hold") -> None:
+        super().__init__(name, context=context, namespace=namespace or None)
+        if input_policy not in tuple(Policy):
+            raise ScenarioError(f"{name}: input_policy {input_policy!r} must be 'hold' or 'stop'")
         self.outputs = SourceOutputs(source, tc_lock_initial=tc_lock_initial)
         self.period_ns = period_ns(source.rate_hz, control_period_ns)
+        self.guard = InputGuard(name, policy=input_policy)
         self.pubs = {name: ros.create_publisher(self, topic) for name, topic in OUTPUT_TOPICS.items()}
+        self.pub_diag = ros.create_publisher(self, "/diagnostics")
         # Raw: a source due at 100 Hz parses the 1 kHz measurement only on the samples it answers.
-        ros.create_subscription(self, "/empact/measurement", self._on_raw_measurement, raw=True)
+        ros.create_input_subscription(self, _MEASUREMENT, self._on_raw_measurement)
         self.answered = 0
         self.finished = False
+        self._last_stamp = -1
+        self._reported_rejections = 0
+        self.diagnostics = DiagnosticsSchedule(stall_s=DIAGNOSTICS_STALL_S, start_wall_s=time.monotonic())
+        self.create_timer(0.25, self._diagnostics_fallback)
 
-    def _on_raw_measurement(self, data: bytes) -> None:
-        meas = ros.due_from_cdr(Measurement, data, self.period_ns)
-        if meas is None:
+    def _on_raw_measurement(self, data: bytes, sender: str = "", foreign: bool = False) -> None:
+        if not foreign:  # only the due samples are parsed (and checked): the others are not this node's
+            stamp = cdr.header_stamp_ns(data)
+            if stamp is not None and not is_due(stamp, self.period_ns):
+                return
+        parsed, stamp = ros.parse_input(Measurement, data)
+        d = self.guard.check(_MEASUREMENT, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
+        if d.verdict is Verdict.ACCEPT:
+            meas = d.message
+        else:
+            if d.verdict is Verdict.STOP:
+                raise self.guard.error(d)
+            new = self.guard.take_new()
+            for r in new:
+                self.get_logger().warning(f"rejected input {r}; using the last good value")
+            if new:
+                self._publish_diagnostics(stamp if stamp is not None else self._last_stamp)
+            if d.verdict is not Verdict.HOLD or d.held is None:
+                return
+            meas = dataclasses.replace(d.held, stamp_ns=stamp)
+        if not is_due(meas.stamp_ns, self.period_ns):
             return
         for name, value in self.outputs.answer(meas).items():
             self.pubs[name].publish(ros.to_cdr(value))
         self.answered += 1
+        self._last_stamp = meas.stamp_ns
         self.finished = self.outputs.source.done(meas.stamp_ns)
+        if self.diagnostics.on_sample(meas.stamp_ns, time.monotonic()):
+            self._publish_diagnostics(meas.stamp_ns)
+
+    def _diagnostics_fallback(self) -> None:
+        """No sample for :data:`DIAGNOSTICS_STALL_S` (a stopped input): report on the wall clock."""
+        if self.diagnostics.on_wall(time.monotonic()):
+            self._publish_diagnostics(self._last_stamp)
+
+    def _publish_diagnostics(self, stamp_ns: int) -> None:
+        """OK, or WARN with the rejections since the last status; values: rate, answered, rejections."""
+        rejected = self.guard.rejected()
+        fresh = rejected != self._reported_rejections
+        self._reported_rejections = rejected
+        level, message = (DiagnosticLevel.WARN, self.guard.summary()) if fresh else (DiagnosticLevel.OK, "ok")
+        values = {"rate_hz": f"{self.outputs.source.rate_hz:g}", "answered": str(self.answered),
+                  "input_policy": self.guard.policy.value, **self.guard.diagnostic_values()}
+        status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
+        self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())
 
 
-def make_node(context: Context | None = None) -> SourceNode:
-    """A source node built from ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
+def make_node(context: Context | None = None, *, namespace: str = "") -> SourceNode:
+    """A source node built from ROS parameters ``scenario``, ``case``, ``config``, ``name`` and
+    ``input_policy`` (process mode)."""
     from rclpy.parameter import Parameter
 
     from empact_plant.params import load_params
@@ -60,7 +119,7 @@ def make_node(context: Context | None = None) -> SourceNode:
 
     probe = Node("_source_params", context=context, automatically_declare_parameters_from_overrides=True)
     try:
-        get = {p.name: p.value for p in probe.get_parameters(["scenario", "case", "config", "name"])
+        get = {p.name: p.value for p in probe.get_parameters(["scenario", "case", "config", "name", "input_policy"])
                if p.type_ != Parameter.Type.NOT_SET}
     finally:
         probe.destroy_node()
@@ -75,7 +134,8 @@ def make_node(context: Context | None = None) -> SourceNode:
     params = load_params(str(get.get("config") or scenario["config"]))
     source = make_source(params, case)
     tc = bool(case["initial"].get("tc_locked", True))
-    return SourceNode(str(get.get("name") or "scenario"), source, context, tc_lock_initial=tc)
+    return SourceNode(str(get.get("name") or "scenario"), source, context, tc_lock_initial=tc, namespace=namespace,
+                      input_policy=str(get.get("input_policy") or "hold"))
 
 
 def main(args: list[str] | None = None) -> None:

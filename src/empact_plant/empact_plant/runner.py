@@ -100,6 +100,13 @@ class PlantRunner:
         self.samples_published += 1
         return meas, truth
 
+    def expected_ns(self, topic: str, *, lockstep: bool) -> int | None:
+        """The only stamp a message of ``topic`` may carry now: in lockstep the current sample's for a
+        topic the sample still waits for, -1 (none) for one it does not; ``None`` (any) otherwise."""
+        if not lockstep or topic not in self.barrier.topics:
+            return None
+        return self.barrier.stamp_ns if self.barrier.waits_for(topic) else -1
+
     def offer(self, topic: str, msg: Any, *, lockstep: bool) -> bool:
         """Take a message; in lockstep return whether the current sample is complete."""
         self.inputs.update(topic, msg)
@@ -107,6 +114,16 @@ class PlantRunner:
             return False
         if topic in self.barrier.topics:
             self.barrier.offer(topic, msg.stamp_ns)
+        return self.barrier.ready()
+
+    def hold(self, topic: str, stamp_ns: int, *, lockstep: bool) -> bool:
+        """A rejected message of ``topic`` stands for the sample stamped ``stamp_ns``: the latched value is
+        kept (zero-order hold) and, in lockstep, counts as that sample's answer; return whether the
+        current sample is complete."""
+        if not lockstep:
+            return False
+        if topic in self.barrier.topics:
+            self.barrier.offer(topic, stamp_ns)
         return self.barrier.ready()
 
     def finished(self) -> bool:

@@ -18,19 +18,31 @@ measurement (and at least ``watchdog_periods`` · ``dt``) the input counts as st
 says so on /diagnostics (WARN) and answers the next ``watchdog_recover`` measurements with the safe
 torque, then resumes bumplessly.
 
-/diagnostics (once a second and when the watchdog trips): level OK, or WARN in a safe state; the
+Inputs: every message goes through an :class:`~empact_msgs_py.guard.InputGuard`. A non-finite or
+misnamed message, K3's command beyond the secondary servo's ±T_max, a duplicate or out-of-order stamp,
+or a message from another run's namespace is rejected, counted and reported (topic, sender, count). A
+rejected measurement of a new sample is answered with the last good one held (the watchdog sees no fresh
+measurement, so the safe torque follows after ``watchdog_periods``), rejected references of a new sample
+are replaced by the last good ones, a rejected K3 command leaves K2's clamping command as it was; under
+``input_policy: stop`` the node raises instead (one line: topic, sender, what was wrong).
+
+/diagnostics: at the first sample and whenever the sim time of the answered samples crosses a whole
+second, stamped with that sample (deterministic in lockstep); when the watchdog trips and at the first
+rejection of each kind, stamped with the sample concerned; on the wall clock only while no sample comes
+for ``stale_after_s`` (a stopped input). Level OK, or WARN in a safe state or after rejected inputs; the
 message is the mode — ``on``, ``saturated``, K3's switching reason, ``safe: <why>`` — and the values
-carry the mode, the controller's gains (configured and scheduled), the core's snapshot and the
-watchdog's counters.
+carry the mode, the controller's gains (configured and scheduled), the core's snapshot, the watchdog's
+counters and the rejections.
 
 Parameters: every field of :class:`~empact_control.config.ControllerConfig` (read-only), and
 ``config`` (plant parameter set), ``controller_params`` (YAML of ControllerConfig keys under the node's
 own parameters, or empty), ``references_rate_hz``, ``stale_after_s``, ``preset_T``
-(:mod:`empact_control.nodes.parameters`).
+(:mod:`empact_control.nodes.parameters`), ``input_policy`` (``hold`` | ``stop``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
@@ -39,10 +51,12 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 from empact_control.config import ControllerConfig
+from empact_control.errors import ConfigError
 from empact_control.nodes import parameters
 from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py import ros
-from empact_msgs_py.lockstep import SampleSynchronizer, period_ns
+from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, servo_bounds
+from empact_msgs_py.lockstep import DiagnosticsSchedule, SampleSynchronizer, period_ns
 from empact_msgs_py.types import (
     DiagnosticLevel,
     Diagnostics,
@@ -82,16 +96,23 @@ def _parse(cls: type[_M], msg: Any) -> _M:
     return cls.from_msg(msg)  # type: ignore[attr-defined, no-any-return]
 
 
+def _held_stamp(decision: Decision) -> int:
+    """The stamp of the sample a ``HOLD`` decision stands for (always readable: the guard holds no other)."""
+    assert decision.rejection is not None
+    assert decision.rejection.stamp_ns is not None
+    return decision.rejection.stamp_ns
+
+
 class ControllerNode(Node):
     """Generic K-node: ``make(params, cfg)`` builds the core controller object, ``gains(core, cfg)`` names
     its gains for /diagnostics."""
 
     def __init__(self, name: str, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
                  context: Context | None = None, *, gains: Gains | None = None, previous_slip_command: bool = False,
-                 **overrides: Any) -> None:
+                 namespace: str = "", **overrides: Any) -> None:
         from rclpy.parameter import Parameter
 
-        super().__init__(name, context=context,
+        super().__init__(name, context=context, namespace=namespace or None,
                          parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
         try:
             self._setup(out_topic, out_cls, make, gains, previous_slip_command)
@@ -101,7 +122,7 @@ class ControllerNode(Node):
 
     def _setup(self, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
                gains: Gains | None, previous_slip_command: bool) -> None:
-        parameters.check_overrides(self, (*parameters.NODE_PARAMETERS, *parameters.field_kinds()))
+        parameters.check_overrides(self, (*parameters.NODE_PARAMETERS, "input_policy", *parameters.field_kinds()))
         config = parameters.declare(self, "config", "rig-p2", str, "plant parameter set name or YAML file")
         cfg_file = parameters.declare(
             self, "controller_params", "", str,
@@ -114,6 +135,11 @@ class ControllerNode(Node):
         preset = parameters.declare(self, "preset_T", 0.0, float,
                                     "torque the controller starts from (the settled plant's holding torque) "
                                     "[N·m]; 0 = none")
+        policy = parameters.declare(self, "input_policy", "hold", str,
+                                    "a rejected input of a new sample: 'hold' (the last good value is used) or "
+                                    "'stop' (the node raises, ending a lockstep run)")
+        if policy not in tuple(Policy):
+            raise ConfigError(f"{self.get_name()}.input_policy", policy, "must be 'hold' or 'stop'")
         self.params = load_params(config)
         self.cfg = parameters.controller_config(self, cfg_file)
         self.core = make(self.params, self.cfg)
@@ -123,23 +149,28 @@ class ControllerNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.out_cls = out_cls
         self.period_ns = round(self.cfg.dt * 1e9)
-        self.sync: SampleSynchronizer[Measurement, References] = SampleSynchronizer(period_ns(rate, self.period_ns))
+        self.sync: SampleSynchronizer[Measurement, References | None] = SampleSynchronizer(
+            period_ns(rate, self.period_ns))
+        self.guard = InputGuard(self.get_name(), policy=policy, bounds={
+            "/empact/slip_controller/command": servo_bounds(self.params.servo_s.T_max)})
+        self._held: set[int] = set()
+        """Stamps of the measurements answered from a held value (no fresh measurement for the watchdog)."""
         self.watchdog = Watchdog(period_ns=self.period_ns, max_periods=self.cfg.watchdog_periods,
                                  recover=self.cfg.watchdog_recover)
         self.pub = ros.create_publisher(self, out_topic)
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         # Raw subscriptions: the node parses the CDR itself (ros.from_cdr, same checks as from_msg) instead of
         # having rclpy build a JointState first — a third of the per-tick cost of the graph (SPEC §10).
-        ros.create_subscription(self, "/empact/measurement", self._on_measurement, raw=True)
-        ros.create_subscription(self, "/empact/references", self._on_references, raw=True)
+        ros.create_input_subscription(self, "/empact/measurement", self._on_measurement)
+        ros.create_input_subscription(self, "/empact/references", self._on_references)
         # K2 feeds the slip controller's previous command forward (VelocityController.set_clamping_command);
         # the measurement of sample k waits for K3's answer to sample k-1, exactly as in the batch runner.
-        self._k3: dict[int, float] | None = None
+        self._k3: dict[int, float | None] | None = None
         self._queue: list[tuple[Measurement, References | None]] = []
         self._first_stamp: int | None = None
         if previous_slip_command:
             self._k3 = {}
-            ros.create_subscription(self, "/empact/slip_controller/command", self._on_slip_command, raw=True)
+            ros.create_input_subscription(self, "/empact/slip_controller/command", self._on_slip_command)
         self.answered = 0
         self.safe_reason = ""
         """Why the node answers with the safe torque when the watchdog does not ('' = it does not)."""
@@ -147,27 +178,65 @@ class ControllerNode(Node):
         self._last_stamp = -1
         self._trips = 0
         self._tripped = False
+        self._reported_rejections = 0
+        self.diagnostics = DiagnosticsSchedule(stall_s=self.stale_after_s, start_wall_s=self._last_wall)
         self.create_timer(WATCH_PERIOD_S, self._watch)
-        self.create_timer(1.0, self._publish_diagnostics)
 
     def _on_parameters_set(self, changed: list[Any]) -> None:
         for p in changed:
             if p.name == "stale_after_s":  # the only writable one (range-checked by its descriptor)
-                self.stale_after_s = float(p.value)
+                self.stale_after_s = self.diagnostics.stall_s = float(p.value)
 
-    def _on_measurement(self, msg: Any) -> None:
-        meas = _parse(Measurement, msg)
+    def _check(self, topic: str, cls: type[_M], msg: Any, sender: str, foreign: bool) -> Decision:
+        """The guard's verdict on one input (a ``STOP`` raises); a new kind of rejection is reported."""
+        if isinstance(msg, (bytes, bytearray, memoryview)):
+            parsed, stamp = ros.parse_input(cls, bytes(msg))  # type: ignore[type-var]
+        else:  # a carrier message, as tests pass
+            parsed = _parse(cls, msg)
+            stamp = parsed.stamp_ns  # type: ignore[attr-defined]
+        decision = self.guard.check(topic, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
+        if decision.verdict is not Verdict.ACCEPT:
+            if decision.verdict is Verdict.STOP:
+                raise self.guard.error(decision)
+            new = self.guard.take_new()
+            for r in new:
+                self.get_logger().warning(f"rejected input {r}; using the last good value")
+            if new:
+                r = new[-1]
+                self._publish_diagnostics(r.stamp_ns if r.stamp_ns is not None else self._last_stamp)
+        return decision
+
+    def _on_measurement(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
+        d = self._check("/empact/measurement", Measurement, msg, sender, foreign)
         self._last_wall = time.monotonic()
+        if d.verdict is Verdict.ACCEPT:
+            meas = d.message
+        elif d.verdict is Verdict.HOLD and d.held is not None:
+            stamp = _held_stamp(d)
+            meas = dataclasses.replace(d.held, stamp_ns=stamp)
+            self._held.add(stamp)
+        else:
+            return
         self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
 
-    def _on_references(self, msg: Any) -> None:
-        refs = _parse(References, msg)
-        self._answer(self.sync.offer_references(refs.stamp_ns, refs))
+    def _on_references(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
+        d = self._check("/empact/references", References, msg, sender, foreign)
+        if d.verdict is Verdict.ACCEPT:
+            self._answer(self.sync.offer_references(d.message.stamp_ns, d.message))
+        elif d.verdict is Verdict.HOLD:  # the last good references (none yet: the safe torque) stand for it
+            stamp = _held_stamp(d)
+            held = dataclasses.replace(d.held, stamp_ns=stamp) if d.held is not None else None
+            self._answer(self.sync.offer_references(stamp, held))  # type: ignore[arg-type]
 
-    def _on_slip_command(self, msg: Any) -> None:
+    def _on_slip_command(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
         assert self._k3 is not None
-        cmd = _parse(SecondaryServoCommand, msg)
-        self._k3[cmd.stamp_ns] = cmd.T
+        d = self._check("/empact/slip_controller/command", SecondaryServoCommand, msg, sender, foreign)
+        if d.verdict is Verdict.ACCEPT:
+            self._k3[d.message.stamp_ns] = d.message.T
+        elif d.verdict is Verdict.HOLD:  # K2's clamping command stays as it was
+            self._k3[_held_stamp(d)] = None
+        else:
+            return
         self._answer([])
 
     def _answer(self, ready: list[tuple[Measurement, References | None]]) -> None:
@@ -180,11 +249,17 @@ class ControllerNode(Node):
                 previous = meas.stamp_ns - self.period_ns
                 if previous not in self._k3:
                     return  # K3's answer to the previous sample is still on its way
-                self.core.set_clamping_command(self._k3.pop(previous))
+                clamping = self._k3.pop(previous)
+                if clamping is not None:
+                    self.core.set_clamping_command(clamping)
             self._queue.pop(0)
             t = meas.stamp_s
-            healthy = self.watchdog.observe(meas.stamp_ns)  # answered at its own stamp, as in lockstep
-            self._report_watchdog()
+            if self._held and meas.stamp_ns in self._held:  # no fresh measurement: the watchdog's clock runs on
+                self._held.discard(meas.stamp_ns)
+                healthy = self.watchdog.check(meas.stamp_ns)
+            else:
+                healthy = self.watchdog.observe(meas.stamp_ns)  # answered at its own stamp, as in lockstep
+            self._report_watchdog(meas.stamp_ns)
             if not healthy:
                 torque = self.core.safe(t)
             elif refs is None:
@@ -201,9 +276,13 @@ class ControllerNode(Node):
             # measurements queued behind it, which is not a stopped input
             self._last_wall = time.monotonic()
             self.answered += 1
+            if self.diagnostics.on_sample(meas.stamp_ns, self._last_wall):
+                self._publish_diagnostics(meas.stamp_ns)
 
     def _watch(self) -> None:
         """No measurement for ``stale_after_s`` of wall time: trip the watchdog (nothing is published)."""
+        if self.diagnostics.on_wall(time.monotonic()):  # sim time stands still: report on the wall clock
+            self._publish_diagnostics(self._last_stamp)
         last = self.watchdog.last_stamp_ns
         # armed from the second sample on: between the first two the plant waits for every node's first
         # answer (free-run) or the slowest answer (lockstep), which is start-up, not a stopped input
@@ -216,16 +295,16 @@ class ControllerNode(Node):
         if not self.watchdog.check(last + round(waited * 1e9)):
             self.watchdog.reason = (f"stale measurement: none for {waited:.3g} s of wall time "
                                     f"(stale_after_s {self.stale_after_s:g} s)")
-            self._report_watchdog()
+            self._report_watchdog(self._last_stamp)
 
-    def _report_watchdog(self) -> None:
-        """Log a trip (and publish /diagnostics) and the recovery, once each."""
+    def _report_watchdog(self, stamp_ns: int) -> None:
+        """Log a trip (and publish /diagnostics stamped with the sample concerned) and the recovery, once each."""
         wd = self.watchdog
         if wd.trips != self._trips:
             self._trips = wd.trips
             self.get_logger().warning(f"{wd.reason}; answering with the safe torque until {wd.recover} fresh "
                                       "measurements in a row have come")
-            self._publish_diagnostics()
+            self._publish_diagnostics(stamp_ns)
         elif self._tripped and not wd.tripped:
             self.get_logger().info(f"{wd.recover} fresh measurements in a row: safe state left")
         self._tripped = wd.tripped
@@ -240,10 +319,15 @@ class ControllerNode(Node):
             return DiagnosticLevel.OK, "waiting for the first measurement"
         return level, mode
 
-    def diagnostic_status(self) -> DiagnosticStatus:
-        """The node's /diagnostics status: mode as the message; mode, gains, state and watchdog as values."""
+    def diagnostic_status(self, *, fresh_rejections: bool = False) -> DiagnosticStatus:
+        """The node's /diagnostics status: mode as the message; mode, gains, state, watchdog and rejections
+        as values. ``fresh_rejections``: inputs were rejected since the last status (WARN, and the message
+        names them after the mode)."""
         snap = dict(self.core.snapshot())
         level, mode = self.mode(snap)
+        message = mode
+        if fresh_rejections:
+            level, message = max(level, DiagnosticLevel.WARN), f"{mode}; {self.guard.summary()}"
         values = {"mode": mode}
         values.update({k: diagnostic_text(v) for k, v in self.gains(self.core, self.cfg).items()})
         if "mode" in snap:
@@ -252,9 +336,12 @@ class ControllerNode(Node):
         wd = self.watchdog
         values.update(answered=str(self.answered), watchdog_trips=str(wd.trips),
                       watchdog_periods=str(wd.max_periods), watchdog_recover=str(wd.recover),
-                      stale_after_s=diagnostic_text(self.stale_after_s))
-        return DiagnosticStatus(name=self.get_name(), level=level, message=mode, values=values)
+                      stale_after_s=diagnostic_text(self.stale_after_s), input_policy=self.guard.policy.value)
+        values.update(self.guard.diagnostic_values())
+        return DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
 
-    def _publish_diagnostics(self) -> None:
-        status = self.diagnostic_status()
-        self.pub_diag.publish(Diagnostics(stamp_ns=max(self._last_stamp, 0), status=(status,)).to_msg())
+    def _publish_diagnostics(self, stamp_ns: int) -> None:
+        rejected = self.guard.rejected()
+        status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections)
+        self._reported_rejections = rejected
+        self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())

@@ -23,10 +23,10 @@ def gains(core: RatioController, cfg: ControllerConfig) -> dict[str, Any]:
             "k1_stop_release": cfg.k1_stop_release, "k1_stop_push": cfg.k1_stop_push, "k1_model": cfg.k1_model}
 
 
-def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
-    """The K1 node on ``/empact/ratio_controller/command``."""
+def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
+    """The K1 node on ``/empact/ratio_controller/command`` (in ``namespace``: the run's, or ``/``)."""
     return ControllerNode("ratio_controller", "/empact/ratio_controller/command", PrimaryServoCommand,
-                          RatioController, context, gains=gains, **overrides)
+                          RatioController, context, gains=gains, namespace=namespace, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -25,10 +25,10 @@ def gains(core: SlipController, cfg: ControllerConfig) -> dict[str, Any]:
     return out
 
 
-def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
-    """The K3 node on ``/empact/slip_controller/command``."""
+def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
+    """The K3 node on ``/empact/slip_controller/command`` (in ``namespace``: the run's, or ``/``)."""
     return ControllerNode("slip_controller", "/empact/slip_controller/command", SecondaryServoCommand,
-                          SlipController, context, gains=gains, **overrides)
+                          SlipController, context, gains=gains, namespace=namespace, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -21,10 +21,11 @@ def gains(core: VelocityController, cfg: ControllerConfig) -> dict[str, Any]:
     return {"k2_gain": cfg.k2_gain, "k2_clamping_compliance": cfg.k2_clamping_compliance}
 
 
-def make_node(context: Context | None = None, **overrides: Any) -> ControllerNode:
-    """The K2 node on ``/empact/velocity_controller/command``."""
+def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
+    """The K2 node on ``/empact/velocity_controller/command`` (in ``namespace``: the run's, or ``/``)."""
     return ControllerNode("velocity_controller", "/empact/velocity_controller/command", SecondaryServoCommand,
-                          VelocityController, context, gains=gains, previous_slip_command=True, **overrides)
+                          VelocityController, context, gains=gains, previous_slip_command=True,
+                          namespace=namespace, **overrides)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -11,9 +11,20 @@ Modes (parameter ``mode``):
   wall time the node raises :class:`~empact_msgs_py.lockstep.LockstepError` naming the silent topics.
 * ``free-run`` — step on a 1 kHz wall-clock timer with the latest commands (the real-time rig mode).
 
+Every input goes through an :class:`~empact_msgs_py.guard.InputGuard`: a non-finite or misnamed message,
+a servo torque beyond the servo's ±T_max, a duplicate or out-of-step answer, a message from another
+run's namespace is rejected, counted and reported (topic, sender, count) on ``/diagnostics``; the
+latched value is held. In lockstep a rejected answer of this run to the current sample counts as its
+answer with the held value (WARN), or ends the run under ``input_policy: stop``.
+
+``/diagnostics``: at the first sample and whenever sim time crosses a whole second, stamped with that
+sample (deterministic in lockstep), once per new kind of rejection, at a lockstep stall, and on the
+wall clock only while sim time stands still.
+
 Parameters: ``config`` (parameter set or YAML path), ``seed``, ``mode``, ``answers`` (``topic@rate_hz``
 strings), ``duration_s`` (0 = run until stopped), ``lockstep_timeout_s``, ``min_subscribers``
-(measurement subscribers to wait for before the first sample), ``start_delay_s``, ``initial`` (operating point, YAML).
+(measurement subscribers to wait for before the first sample), ``start_delay_s``, ``initial`` (operating
+point, YAML), ``input_policy`` (``hold`` | ``stop``).
 """
 
 from __future__ import annotations
@@ -26,7 +37,8 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 from empact_msgs_py import ros
-from empact_msgs_py.lockstep import LockstepError
+from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, servo_bounds
+from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, LockstepError
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_plant.runner import INPUT_TOPICS, PlantRunner
 
@@ -52,8 +64,9 @@ def parse_answers(items: list[str]) -> dict[str, float]:
 class PlantNode(Node):
     """ROS wrapper of :class:`empact_plant.runner.PlantRunner` over the plant core."""
 
-    def __init__(self, context: Context | None = None, *, plant: Any = None, **overrides: Any) -> None:
-        super().__init__("plant", context=context,
+    def __init__(self, context: Context | None = None, *, plant: Any = None, namespace: str = "",
+                 **overrides: Any) -> None:
+        super().__init__("plant", context=context, namespace=namespace or None,
                          parameter_overrides=[_param(k, v) for k, v in overrides.items()])
         from empact_plant.model import OperatingPoint, Plant, PlantCommand
         from empact_plant.params import load_params
@@ -82,7 +95,17 @@ class PlantNode(Node):
         initial = yaml.safe_load(initial_text)
         if not isinstance(initial, dict):
             raise ValueError(f"parameter initial = {initial_text!r}: must be a YAML mapping")
+        policy = ros.declare(self, "input_policy", "hold",
+                             "a rejected lockstep answer: 'hold' (the last good value answers) or 'stop' (the run "
+                             "ends); free-run always holds", read_only=True)
         self.params = load_params(config)
+        if policy not in tuple(Policy):
+            raise ValueError(f"parameter input_policy = {policy!r}: must be 'hold' or 'stop'")
+        servo_p, servo_s = servo_bounds(self.params.servo_p.T_max), servo_bounds(self.params.servo_s.T_max)
+        self.guard = InputGuard("plant", policy=policy if self.mode == "lockstep" else Policy.HOLD, bounds={
+            "/empact/ratio_controller/command": servo_p, "/empact/velocity_controller/command": servo_s,
+            "/empact/slip_controller/command": servo_s,
+            "/empact/disturbance": {"p1": servo_p["T"], "p2": servo_s["T"]}})
         if plant is None:
             plant = Plant(self.params, seed=int(seed))
             plant.settle(OperatingPoint(**initial))
@@ -97,30 +120,69 @@ class PlantNode(Node):
         self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         for topic, cls in INPUT_TOPICS.items():
-            ros.create_subscription(self, topic, self._make_callback(topic, cls), raw=True)
+            ros.create_input_subscription(self, topic, self._make_callback(topic, cls))
         self.started = False
         self.finished = False
         self.error: LockstepError | None = None
         self._last_progress = time.monotonic()
+        self._held: Rejection | None = None
+        self._reported_rejections = 0
+        self.diagnostics = DiagnosticsSchedule(
+            stall_s=self.timeout_s if self.mode == "lockstep" else DIAGNOSTICS_STALL_S, start_wall_s=time.monotonic())
         self.create_timer(0.05, self._supervise)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(0.25, self._diagnostics_fallback)
         if self.mode == "free-run":
             self.create_timer(self.runner.plant.dt, self._free_run_tick)
 
     def _make_callback(self, topic: str, cls: type) -> Any:
-        def callback(msg: Any) -> None:
+        lockstep = self.mode == "lockstep"
+        check, runner, accept = self.guard.check, self.runner, Verdict.ACCEPT
+
+        def callback(data: bytes, sender: str, foreign: bool) -> None:
             if self.finished:
                 return  # the run is over: late answers (or a controller's safe command) change nothing
-            typed: Any = ros.from_cdr(cls, msg)
-            if self.runner.offer(topic, typed, lockstep=self.mode == "lockstep") and self.started:
+            parsed, stamp = ros.parse_input(cls, data)
+            decision = check(topic, parsed, stamp_ns=stamp, sender=sender, foreign=foreign,
+                             expected_ns=runner.expected_ns(topic, lockstep=lockstep))
+            if decision.verdict is accept:
+                complete = runner.offer(topic, decision.message, lockstep=lockstep)
+            else:
+                complete = self._rejected(topic, decision, lockstep)
+            if complete and self.started:
                 self._step()
 
         return callback
+
+    def _rejected(self, topic: str, decision: Any, lockstep: bool) -> bool:
+        """Count and report a rejected input; hold (a lockstep answer: the last good value answers) or stop."""
+        rejection = decision.rejection
+        if decision.verdict is Verdict.STOP:
+            self.error = self.guard.error(decision)
+            self.get_logger().error(str(self.error))
+            self._publish_diagnostics(rejection.stamp_ns)
+            raise self.error
+        complete = False
+        if decision.verdict is Verdict.HOLD:
+            self._held = rejection
+            complete = self.runner.hold(topic, rejection.stamp_ns, lockstep=lockstep)
+        new = self.guard.take_new()
+        if new:
+            for r in new:
+                self.get_logger().warning(f"rejected input {r}; holding the last good value")
+            self._publish_diagnostics(rejection.stamp_ns if rejection.stamp_ns is not None else self.runner.plant.t_ns)
+        return complete
 
     def _publish(self, meas: Any, truth: Any) -> None:
         self.pub_meas.publish(ros.to_cdr(meas))  # serialized here: no JointState for rclpy to convert
         self.pub_truth.publish(ros.to_cdr(truth))
         self._last_progress = time.monotonic()
+        if self.diagnostics.on_sample(meas.stamp_ns, self._last_progress):
+            self._publish_diagnostics(meas.stamp_ns)
+
+    def _diagnostics_fallback(self) -> None:
+        """Sim time stands still (a stopped input in free-run, a stalled lockstep run): report on the wall clock."""
+        if not self.finished and self.diagnostics.on_wall(time.monotonic()):
+            self._publish_diagnostics(self.diagnostics.stamp_ns)
 
     def _step(self) -> None:
         if self.finished:
@@ -163,7 +225,7 @@ class PlantNode(Node):
                     f"lockstep stalled at t = {self.runner.barrier.stamp_ns * 1e-9:.3f} s: no answer from "
                     f"{', '.join(missing)} within {self.timeout_s:g} s")
                 self.get_logger().error(str(self.error))
-                self._publish_diagnostics()
+                self._publish_diagnostics(self.runner.barrier.stamp_ns)
                 raise self.error
 
     def _graph_ready(self) -> bool:
@@ -179,16 +241,30 @@ class PlantNode(Node):
         missing += [f"no publisher on {t}" for t in sorted(self.runner.barrier.topics) if self.count_publishers(t) < 1]
         return "; ".join(missing)
 
-    def _publish_diagnostics(self) -> None:
+    def _publish_diagnostics(self, stamp_ns: int | None = None) -> None:
+        """The plant's status stamped ``stamp_ns`` (default: the plant's time): ERROR after a failure; WARN
+        while commands are saturated or non-finite or inputs have been rejected since the last status."""
         counters = dict(getattr(self.runner.plant, "counters", {}) or {})
+        rejected = self.guard.rejected()
+        fresh = rejected != self._reported_rejections
+        self._reported_rejections = rejected
         level = DiagnosticLevel.ERROR if self.error else (
-            DiagnosticLevel.WARN if any(counters.values()) else DiagnosticLevel.OK)
-        message = str(self.error) if self.error else ("commands rejected or saturated" if level else "ok")
+            DiagnosticLevel.WARN if any(counters.values()) or fresh else DiagnosticLevel.OK)
+        if self.error:
+            message = str(self.error)
+        elif fresh:
+            held = f"; held for a lockstep answer: {self._held}" if self._held is not None else ""
+            message = self.guard.summary() + held
+        else:
+            message = "commands saturated or non-finite" if level else "ok"
+        self._held = None
         values = {"mode": self.mode, "t_s": f"{self.runner.plant.t_ns * 1e-9:.3f}",
-                  "samples": str(self.runner.samples_published)}
+                  "samples": str(self.runner.samples_published), "input_policy": self.guard.policy.value}
         values.update({k: str(v) for k, v in counters.items()})
-        status = DiagnosticStatus(name="plant", level=level, message=message, values=values)
-        self.pub_diag.publish(Diagnostics(stamp_ns=self.runner.plant.t_ns, status=(status,)).to_msg())
+        values.update(self.guard.diagnostic_values())
+        status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
+        stamp = self.runner.plant.t_ns if stamp_ns is None else stamp_ns
+        self.pub_diag.publish(Diagnostics(stamp_ns=stamp, status=(status,)).to_msg())
 
 
 def _param(name: str, value: Any) -> Any:

@@ -7,7 +7,9 @@ like the measurement. It answers each sample *first*, from the strategy's refere
 sample (a :class:`~empact_msgs_py.lockstep.FeedbackSynchronizer` holds the measurement until they are
 in; the first sample goes without); the strategy then answers the same sample from these driver
 signals. The disturbance is zero throughout — a drive cycle injects none — and published so the plant
-and the bag see the same topics as for a rig script. Health goes to ``/diagnostics`` once a second.
+and the bag see the same topics as for a rig script.
+Health goes to ``/diagnostics`` every second of sim time; rejected inputs are counted and reported
+(:class:`~empact_strategy.nodes.common.CycleNode`).
 
 Run alone: ``python -m empact_strategy.nodes.driver_node --ros-args --params-file driver.yaml`` with
 ``scenario``, ``case`` and ``config`` parameters.
@@ -30,19 +32,19 @@ class DriverNode(CycleNode):
     """Answers each due measurement from the strategy's references of the previous sample."""
 
     WAITING = "waiting for the strategy's references of the previous sample"
+    PARTNER = ("/empact/references", References)
 
     def __init__(self, core: DriverCore | None = None, context: Context | None = None, *,
-                 name: str = "driver", control_period_ns: int = 1_000_000) -> None:
-        super().__init__(name, context, core, DriverCore, control_period_ns)
-        self.sync: FeedbackSynchronizer[Measurement, References] = FeedbackSynchronizer()
+                 name: str = "driver", control_period_ns: int = 1_000_000, namespace: str = "") -> None:
+        super().__init__(name, context, core, DriverCore, control_period_ns, namespace=namespace)
+        self.sync: FeedbackSynchronizer[Measurement, References | None] = FeedbackSynchronizer()
         self.pub_motor = ros.create_publisher(self, "/empact/motor_command")
         self.pub_driver = ros.create_publisher(self, "/empact/driver")
         self.pub_dist = ros.create_publisher(self, "/empact/disturbance")
-        ros.create_subscription(self, "/empact/references", self._on_references, raw=True)
 
-    def _on_references(self, msg: bytes) -> None:
-        refs = ros.from_cdr(References, msg)
-        self._answer(self.sync.offer_feedback(refs.stamp_ns, refs))
+    def offer_partner(self, stamp_ns: int, partner: References | None) -> list[tuple[Measurement, References | None]]:
+        """The strategy's references (``None``: rejected before any good one; the driver goes without)."""
+        return self.sync.offer_feedback(stamp_ns, partner)
 
     def publish_answer(self, meas: Measurement, refs: References | None) -> None:
         """The driver's answer to one sample."""
@@ -57,9 +59,9 @@ class DriverNode(CycleNode):
         return {"cycle": self.core.config.cycle, "rate_hz": f"{self.core.rate_hz:g}"}
 
 
-def make_node(context: Context | None = None) -> DriverNode:
+def make_node(context: Context | None = None, *, namespace: str = "") -> DriverNode:
     """A driver node built from its ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
-    return DriverNode(context=context)
+    return DriverNode(context=context, namespace=namespace)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -6,7 +6,8 @@ by default) it answers ``/empact/references`` and ``/empact/tc_command`` stamped
 once the driver's :class:`DriverSignals` of that very stamp have arrived (a
 :class:`~empact_msgs_py.lockstep.SampleSynchronizer` buffers either side by stamp, so the answer never
 depends on which topic the middleware delivers first and never uses a stale driver sample). Modes and
-health go to ``/diagnostics`` once a second.
+health go to ``/diagnostics`` every second of sim time; rejected inputs are counted and reported
+(:class:`~empact_strategy.nodes.common.CycleNode`).
 
 Run alone: ``python -m empact_strategy.nodes.strategy_node --ros-args --params-file strategy.yaml`` with
 ``scenario``, ``case`` and ``config`` parameters.
@@ -22,7 +23,10 @@ from empact_msgs_py.types import DriverSignals, Measurement
 from empact_strategy.nodes.common import CycleNode
 from empact_strategy.strategy_core import StrategyCore
 
-__all__ = ["StrategyNode", "main", "make_node"]
+__all__ = ["THROTTLE_BOUNDS", "StrategyNode", "main", "make_node"]
+
+THROTTLE_BOUNDS = {"throttle": (0.0, 1.0)}
+"""The driver signals' physical bound: the throttle position φ is 0…1 (:class:`DriverSignals`)."""
 
 
 class StrategyNode(CycleNode):
@@ -30,18 +34,21 @@ class StrategyNode(CycleNode):
     set: the strategy answers until it is shut down (the driver ends with the cycle)."""
 
     WAITING = "waiting for the driver's signals of a due sample"
+    PARTNER = ("/empact/driver", DriverSignals)
 
     def __init__(self, core: StrategyCore | None = None, context: Context | None = None, *,
-                 name: str = "strategy", control_period_ns: int = 1_000_000) -> None:
-        super().__init__(name, context, core, StrategyCore, control_period_ns)
+                 name: str = "strategy", control_period_ns: int = 1_000_000, namespace: str = "") -> None:
+        super().__init__(name, context, core, StrategyCore, control_period_ns, namespace=namespace,
+                         bounds=THROTTLE_BOUNDS)
         self.sync: SampleSynchronizer[Measurement, DriverSignals] = SampleSynchronizer(self.period_ns)
         self.pub_refs = ros.create_publisher(self, "/empact/references")
         self.pub_tc = ros.create_publisher(self, "/empact/tc_command")
-        ros.create_subscription(self, "/empact/driver", self._on_driver, raw=True)
 
-    def _on_driver(self, msg: bytes) -> None:
-        signals = ros.from_cdr(DriverSignals, msg)
-        self._answer(self.sync.offer_references(signals.stamp_ns, signals))
+    def offer_partner(self, stamp_ns: int, partner: DriverSignals | None
+                      ) -> list[tuple[Measurement, DriverSignals | None]]:
+        """The driver's signals of a sample; rejected ones before any good one leave the sample waiting
+        (the strategy cannot answer without them)."""
+        return self.sync.offer_references(stamp_ns, partner) if partner is not None else []
 
     def publish_answer(self, meas: Measurement, signals: DriverSignals | None) -> None:
         """The strategy's answer to one sample."""
@@ -55,9 +62,9 @@ class StrategyNode(CycleNode):
         return {k: str(v) for k, v in self.core.snapshot().items()}
 
 
-def make_node(context: Context | None = None) -> StrategyNode:
+def make_node(context: Context | None = None, *, namespace: str = "") -> StrategyNode:
     """A strategy node built from its ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
-    return StrategyNode(context=context)
+    return StrategyNode(context=context, namespace=namespace)
 
 
 def main(args: list[str] | None = None) -> None:
