@@ -45,7 +45,7 @@ def _pulse_responses(sysd: control.StateSpace, n: int, l: int, amp: float) -> np
     return out
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(l=st.integers(1, 30), amp=st.floats(0.1, 5.0))
 def test_reconstructions_invert_the_pulse(l: int, amp: float) -> None:
     rng = np.random.default_rng(l)

@@ -30,7 +30,7 @@ def _generic_cdr(stamp: int, names: list[str], cols: list[list[float]]) -> bytes
     return bytes(t.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(names=NAMES, stamp=st.integers(0, 2**31 * 10**9 - 1), data=st.data())
 def test_encoder_equals_the_generic_encoder(names: list[str], stamp: int, data: Any) -> None:
     names = [n.replace("\x00", "") for n in names]  # a NUL inside a CDR string has no meaning

@@ -56,7 +56,7 @@ def test_period_must_be_a_multiple_of_the_control_period() -> None:
         period_ns(300.0, MS)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.integers(min_value=0, max_value=2**32))
 def test_pairing_does_not_depend_on_arrival_order(seed: int) -> None:
     """Whatever order the two streams interleave in, each measurement gets the same references."""
@@ -113,7 +113,7 @@ def test_feedback_waits_for_the_answer_to_the_previous_measurement() -> None:
         sync.offer_measurement(20 * MS, "again")
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.integers(min_value=0, max_value=2**32))
 def test_feedback_pairing_does_not_depend_on_arrival_order(seed: int) -> None:
     """A loop over another node (it answers each released measurement): each measurement k gets the

@@ -37,7 +37,7 @@ def _strategy_for(cls: type) -> st.SearchStrategy[typing.Any]:
 
 @pytest.mark.parametrize("cls", MESSAGE_TYPES, ids=lambda c: c.__name__)
 def test_round_trip_every_message_type(cls: typing.Any) -> None:
-    @settings(max_examples=60, deadline=None)
+    @settings(max_examples=60, deadline=None, derandomize=True)
     @given(_strategy_for(cls))
     def check(obj: typing.Any) -> None:
         msg: typing.Any = obj.to_msg()
@@ -59,7 +59,7 @@ statuses = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(stamps, st.lists(statuses, max_size=4))
 def test_round_trip_diagnostics(stamp_ns: int, status: list[DiagnosticStatus]) -> None:
     obj = Diagnostics(stamp_ns=stamp_ns, status=tuple(status))
@@ -93,7 +93,7 @@ def test_raw_cdr_parse_equals_deserialize_then_from_msg(cls: typing.Any) -> None
     """``ros.from_cdr`` (the raw subscriptions' fast path) gives what rclpy's deserializer + from_msg give."""
     from rclpy.serialization import serialize_message
 
-    @settings(max_examples=40, deadline=None)
+    @settings(max_examples=40, deadline=None, derandomize=True)
     @given(_strategy_for(cls))
     def check(obj: typing.Any) -> None:
         data = serialize_message(obj.to_msg())

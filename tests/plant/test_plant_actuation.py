@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from empact_plant import actuation as act
@@ -46,6 +46,7 @@ def test_rigid_reconstruction_eq_4_2() -> None:
     assert x_s == pytest.approx(x_p)
 
 
+@settings(derandomize=True)
 @given(st.floats(-200.0, 200.0), st.floats(-500.0, 500.0))
 def test_servo_position_round_trip(theta_mp: float, theta_ms: float) -> None:
     a = P.actuation

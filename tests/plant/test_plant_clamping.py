@@ -37,7 +37,7 @@ def _at(r_g: float, dxs: float) -> tuple[float, float]:
 
 # ---------------------------------------------------------------------------------------- geometry
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.floats(0.4, 2.26))
 def test_positions_from_ratio_round_trip(r_g: float) -> None:
     x_p, x_s = positions_from_ratio(G, r_g)
@@ -46,7 +46,7 @@ def test_positions_from_ratio_round_trip(r_g: float) -> None:
     assert secondary_from_primary(G, x_p) == pytest.approx(x_s, abs=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.floats(-9e-3, 7e-3), st.floats(-7.5e-3, 8e-3))
 def test_elongation_eq_3_10_equals_length_change(x_p: float, x_s: float) -> None:
     R_p, R_s = radii(G, x_p, x_s)
@@ -238,7 +238,7 @@ def test_torque_sensitivities_match_finite_differences(r_g: float, T: float) -> 
         assert out[d] == pytest.approx((up[i] - dn[i]) / (2 * h), rel=1e-5, abs=1e-3)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(st.floats(0.4, 2.26), st.floats(-5e-6, 6e-5), st.floats(-300.0, 300.0), st.floats(-500.0, 500.0))
 def test_fast_kernel_matches_exact_solver_anywhere(r_g: float, dxs: float, T: float, w: float) -> None:
     x_p, x_s = _at(r_g, dxs)

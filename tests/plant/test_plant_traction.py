@@ -47,7 +47,7 @@ def test_lower_peak_slip_in_med_and_od_than_in_low() -> None:
     assert TP.nu_peak[2] < TP.nu_peak[0]
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True)
 @given(st.floats(-0.1, 0.1), st.floats(0.3, 2.5))
 def test_odd_and_slope_matches_finite_difference(nu: float, r_g: float) -> None:
     assert tr.traction(TP, -nu, r_g) == pytest.approx(-tr.traction(TP, nu, r_g), abs=1e-15)
@@ -65,7 +65,7 @@ def test_interpolation_in_ratio_between_the_curves() -> None:
     assert tr.curve_parameters(TP, 2.5) == tr.curve_parameters(TP, NODES[2])
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True)
 @given(st.floats(-1.0, 1.0), st.floats(0.4, 2.26))
 def test_inverse_on_the_stable_branch(frac: float, r_g: float) -> None:
     _, nu_pk, _ = tr.curve_parameters(TP, r_g)

@@ -161,7 +161,7 @@ def test_standstill_and_reverse_are_finite(omega_p: float, omega_s: float) -> No
     assert abs(out[V.VO_NU]) == pytest.approx(slip_speed / max(abs(out[V.VO_R_P] * omega_p), TP.v_reg))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(st.floats(-1.2e-2, 1.0e-2), st.floats(-1.2e-2, 1.2e-2), st.floats(-0.05, 0.05),
        st.floats(-800.0, 800.0), st.floats(-800.0, 800.0))
 def test_kernel_never_produces_nan(x_p: float, x_s: float, xd_p: float, omega_p: float, omega_s: float) -> None:

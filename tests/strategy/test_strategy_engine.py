@@ -49,7 +49,7 @@ def test_torque_map_monotone_in_throttle_and_bounded() -> None:
         assert T[0] < 0.0  # engine braking at closed throttle
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.floats(0.0, 1.0), st.floats(764.0, 6800.0))
 def test_throttle_inverse_round_trip(phi: float, n: float) -> None:
     T = ENGINE.torque(phi, n * RPM)

@@ -67,7 +67,7 @@ def test_rate_limits_hold_and_are_nearly_used(mode: ShiftMode, limit: float) -> 
     assert s.theta_mp_ref == pytest.approx(s.x_p_ref * PARAMS.actuation.r_w / (PARAMS.actuation.s * PARAMS.actuation.z))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, derandomize=True)
 @given(st.lists(st.tuples(st.floats(0.4, 2.26), st.sampled_from(list(ShiftMode))), min_size=5, max_size=40))
 def test_limits_hold_for_any_target_sequence(seq: list[tuple[float, ShiftMode]]) -> None:
     ref = make()
