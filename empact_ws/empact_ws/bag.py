@@ -81,6 +81,7 @@ __all__ = [
     "read_bag",
     "recover",
     "serialize",
+    "verify",
     "write_runlog",
 ]
 
@@ -266,7 +267,7 @@ class BagWriter:
         self._flushed_bytes: dict[str, int] = {}
         self._unflushed = 0
         self._chunks = 0
-        self._start_ns: int | None = None
+        self._start_ns = 2**63 - 1
         self._end_ns = 0
         self._last_flush = 0.0
         self._sink: _Sink | None = None
@@ -310,12 +311,15 @@ class BagWriter:
         return self.path / f"{self.path.name}.mcap"
 
     def _writer(self, what: str) -> McapWriter:
-        if self._failed is not None:
-            raise BagError(f"bag {self.path}: {what} refused, an earlier write failed: {self._failed}")
         if self._mcap is None:
-            raise BagError(f"bag {self.path}: {what} before open()" if self._closed_stats is None
-                           else f"bag {self.path}: {what} after close()")
+            raise self._refused(what)
         return self._mcap
+
+    def _refused(self, what: str) -> BagError:
+        if self._failed is not None:
+            return BagError(f"bag {self.path}: {what} refused, an earlier write failed: {self._failed}")
+        return BagError(f"bag {self.path}: {what} before open()" if self._closed_stats is None
+                        else f"bag {self.path}: {what} after close()")
 
     def _commit(self) -> None:
         """Write the records the MCAP writer produced to the file; a failure ends the bag (see the module docs)."""
@@ -364,19 +368,18 @@ class BagWriter:
 
         ``sequence`` (MCAP's per-channel message number) defaults to the channel's count so far plus one.
         """
-        writer = self._writer(f"write to {topic!r}")
-        entry = self._topics.get(topic)
+        writer, entry, sink = self._mcap, self._topics.get(topic), self._sink
+        if writer is None or sink is None:  # not open, closed, or failed
+            raise self._refused(f"write to {topic!r}")
         if entry is None:
             raise BagError(f"bag {self.path}: write to topic {topic!r} that was not added")
         stamp = int(stamp_ns)
         entry.sequence = entry.sequence + 1 if sequence is None else int(sequence)
-        sink = self._sink
-        assert sink is not None
         writer.add_message(entry.channel_id, stamp, cast(bytes, data), stamp, entry.sequence & 0xFFFF_FFFF)
         self._counts[topic] += 1
         self._bytes[topic] += len(data)
         self._unflushed += 1
-        self._start_ns = stamp if self._start_ns is None else min(self._start_ns, stamp)
+        self._start_ns = min(self._start_ns, stamp)
         self._end_ns = max(self._end_ns, stamp)
         if sink.pending:  # the mcap writer closed a chunk of chunk_bytes
             self._chunks += 1
@@ -445,8 +448,8 @@ class BagWriter:
 
     def _metadata(self) -> dict[str, Any]:
         topics = [(name, t.msgtype, t.qos, t.type_hash, self._counts[name]) for name, t in self._topics.items()]
-        return _rosbag2_metadata(self.mcap_file.name, topics, self._start_ns or 0,
-                                 self._end_ns - (self._start_ns or 0), self._custom)
+        start = self._start_ns if sum(self._counts.values()) else 0
+        return _rosbag2_metadata(self.mcap_file.name, topics, start, max(self._end_ns - start, 0), self._custom)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -590,6 +593,7 @@ class BagInfo:
 
 _RECORD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<HIQ")  # channel id, sequence, log time (publish time and data follow)
+_MESSAGE_RECORD = struct.Struct("<BQHIQ")  # opcode, length, then a message's channel id, sequence, log time
 _CHUNK_HEAD = struct.Struct("<QQQI")  # start, end, uncompressed size, uncompressed CRC
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
@@ -660,25 +664,27 @@ def _chunk_content(rec: bytes) -> bytes:
 def _split(raw: bytes, wanted: Mapping[int, Any]) -> dict[int, tuple[list[int], list[bytes]]]:
     """``{channel: (log times, message data)}`` of the messages of a chunk's records on ``wanted`` channels."""
     out: dict[int, tuple[list[int], list[bytes]]] = {}
-    unpack_record, unpack_message = _RECORD.unpack_from, _MESSAGE.unpack_from
+    unpack = _MESSAGE_RECORD.unpack_from
     pos, end = 0, len(raw)
     while pos < end:
-        if pos + 9 > end:
-            raise _Corrupt(f"a record is cut at byte {pos} of {end}")
-        op, length = unpack_record(raw, pos)
+        try:  # the fields past the length are a message's; other records are skipped below
+            op, length, cid, _seq, log_time = unpack(raw, pos)
+        except struct.error:  # a record shorter than a message header at the chunk's end
+            if pos + 9 > end:
+                raise _Corrupt(f"a record is cut at byte {pos} of {end}") from None
+            op, length = _RECORD.unpack_from(raw, pos)
+            cid, log_time = -1, 0
         nxt = pos + 9 + length
         if nxt > end:
             raise _Corrupt(f"a record at byte {pos} runs past the chunk's {end} B")
-        if op == 0x05:
+        if op == 0x05 and cid in wanted:
             if length < 22:
                 raise _Corrupt(f"a message record at byte {pos} is {length} B long, shorter than its header")
-            cid, _seq, log_time = unpack_message(raw, pos + 9)
-            if cid in wanted:
-                entry = out.get(cid)
-                if entry is None:
-                    entry = out[cid] = ([], [])
-                entry[0].append(log_time)
-                entry[1].append(raw[pos + 31:nxt])
+            entry = out.get(cid)
+            if entry is None:
+                entry = out[cid] = ([], [])
+            entry[0].append(log_time)
+            entry[1].append(raw[pos + 31:nxt])
         pos = nxt
     return out
 
@@ -823,6 +829,19 @@ def _info(d: Path, mf: _McapFile, custom: dict[str, str]) -> BagInfo:
     start = int(stats.message_start_time) if stats is not None and stats.message_count else 0
     end = int(stats.message_end_time) if stats is not None and stats.message_count else 0
     return BagInfo(d, topics, start, end, custom)
+
+
+def verify(path: Path | str) -> BagInfo:
+    """Check a closed bag whole — metadata.yaml, summary and every chunk's CRC — and describe it.
+
+    :class:`BagError` names what is wrong: for a damaged chunk, its topics and the time span lost.
+    """
+    d = _bag_dir(path)
+    meta = _load_metadata(d)
+    with _McapFile(mcap_path(d)) as mf:
+        for ref in mf.chunks:
+            mf.content(ref)
+        return _info(d, mf, {str(k): str(v) for k, v in (meta.get("custom_data") or {}).items()})
 
 
 # --------------------------------------------------------------------------------------------------

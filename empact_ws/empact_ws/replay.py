@@ -194,6 +194,9 @@ def play(path: Path | str, *, topics: Sequence[str] | None = None, remap: Mappin
         except (BagError, ConfigError):
             raise
         except Exception as exc:  # truncated chunk, CRC or zstd error inside the data section
+            from empact_ws.bag import verify
+
+            verify(info.path)  # names the damaged chunk, its topics and time span
             raise BagError(f"bag {info.path}: corrupt data: {type(exc).__name__}: {exc}") from None
     finally:
         if bar is not None:

@@ -314,3 +314,22 @@ def test_a_bag_without_messages_is_one_line(tmp_path: Path, capsys: pytest.Captu
     assert "e+09" not in err
     assert "published" not in err
     _fails(["replay", str(tmp_path / "empty"), "--lockstep"], capsys, "no messages")
+
+
+@pytest.mark.ros
+def test_playing_a_bag_with_a_corrupt_chunk_names_the_chunk(rig_bag: Path, tmp_path: Path, ros_domain: int,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from mcap.reader import make_reader
+
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(rig_bag, corrupt)
+    file = mcap_path(corrupt)
+    with file.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    chunk = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)[1]
+    data = bytearray(file.read_bytes())
+    data[chunk.chunk_start_offset + chunk.chunk_length // 2] ^= 0x20
+    file.write_bytes(bytes(data))
+    _fails(["replay", str(corrupt), "--lockstep", "--no-progress", "--domain", str(ros_domain)], capsys, str(file),
+           "chunk 2 of", "is corrupt", "/empact/measurement", "--recover")
