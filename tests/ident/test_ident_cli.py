@@ -117,7 +117,7 @@ def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
 ) -> None:
     """§6.1.2 designs checked by `control loops`: a K3 designed on P_ω with the controllers' K3 → K2
     clamping-rate path (the default) gives stable slip loops at LOW, MED and OD; designed on the thesis' P_ω
-    (c = 0), the same synthesis is unstable once that path is in the loop (measured: unstable at LOW/MED)."""
+    (c = 0), the same synthesis is unstable at one or more of those ratios once that path is in the loop."""
     import dataclasses
 
     from empact_control.config import ControllerConfig
