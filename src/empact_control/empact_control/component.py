@@ -14,7 +14,7 @@ from typing import Any
 from empact_control.config import ControllerConfig
 from empact_control.controllers import RatioController, SlipController, VelocityController
 from empact_control.estimator import Estimator
-from empact_control.feedforward import TractionCurve
+from empact_control.feedforward import ClampingFeedforward, TractionCurve
 from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py.types import (
     STAMP_NS_MAX,
@@ -42,8 +42,9 @@ class ComponentController:
         self.cfg = cfg if cfg is not None else ControllerConfig()
         self.estimator = Estimator(params)
         self.k1 = RatioController(params, self.cfg)
-        self.k2 = VelocityController(params, self.cfg, self.estimator)
-        self.k3 = SlipController(params, self.cfg, mu=mu, estimator=self.estimator)
+        ff = ClampingFeedforward(params, self.cfg, mu)  # one traction table for K2's floor and K3's
+        self.k2 = VelocityController(params, self.cfg, self.estimator, feedforward=ff)
+        self.k3 = SlipController(params, self.cfg, estimator=self.estimator, feedforward=ff)
         self.watchdog = Watchdog(period_ns=round(self.cfg.dt * 1e9), max_periods=self.cfg.watchdog_periods,
                                  recover=self.cfg.watchdog_recover)
         self._refs: References | None = None

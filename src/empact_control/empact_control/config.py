@@ -374,6 +374,28 @@ class ControllerConfig:
     """Rate [N·m/s] at which that clamping floor follows its target, so entering or leaving a safe mode
     never steps the servo torque (assumed: 2 mN·m per sample, the bumpless bound of the K3 tests; 0.4 N·m
     ≈ 20 kN in 0.2 s)."""
+    carry_factor: float = 1.0
+    """Torque-carrying floor [-] (0 = none): while the slip alarm stands (|ν̂| has passed ``slip_error_factor`` ×
+    the traction peak's slip ν_peak(r_g,ref) and is not yet back below ν_peak), the secondary clamping torque,
+    K3's command and K2's with K3's previous one, is at least this times the clamping that carries |T_p,est| (the
+    largest since the alarm) at the traction peak μ_max (eq. 3.24–3.25,
+    :meth:`~empact_control.feedforward.ClampingFeedforward.carry`). Below that force no slip carries the estimated
+    torque, so no combination of commands may take the clamping there once the belt has run off the stable side
+    of μ(ν) (§3.2.3). Assumed: 1, the force itself; a range 1–1.3 (up to ``safe_factor``). Not as a floor at
+    all times: with the belt on the stable side it carries the torque, and the commanded torque then lies well
+    below the friction-free force at times (actuation friction holds the sheave; T_p,est may exceed T_p), and
+    the thesis' own switching lets the clamping fall to 0 N (§6.3)."""
+    slip_error_factor: float = 3.0
+    """A slip error (``/diagnostics`` ERROR, with a recovery) is an estimated |ν̂| above this times the slip at
+    the traction peak ν_peak(r_g,ref) for ``slip_error_time_s`` [-]. Assumed: at 3 ν_peak the traction curve
+    of :mod:`empact_plant.traction` (shape 1.6) has fallen to 0.83 μ_max, far on its unstable side (the slip
+    runs away there unless the clamping rises); a range 2–5 (at 2 μ is 0.93 μ_max, close to the peak)."""
+    slip_error_time_s: float = 0.1
+    """How long the slip must stay above ``slip_error_factor`` ν_peak for a slip error, and below ν_peak to
+    clear it [s] (thesis §4.2: the slip events of road disturbances last less than 0.1 s, and short slip
+    events are allowed; longer ones are not). While the error stands, K3's clamping floor is raised to the
+    recovery clamping (:meth:`~empact_control.feedforward.ClampingFeedforward.recovery`) within ``fade_s``
+    and K2 fills in for a K3 command below it; afterwards the floor decays at ``safe_rate`` (bumpless)."""
     watchdog_periods: int = 5
     """Safe state when no fresh measurement for this many periods [-] (assumed: 5 ms, half the 10 Hz loops'
     rise time)."""
@@ -412,6 +434,12 @@ class ControllerConfig:
                               (self.T_ice_hold, self.omega_s_off, self.omega_s_hysteresis), "must be >= 0")
         if self.safe_factor < 1.0 or self.safe_margin < 0.0:
             raise ConfigError("safe_factor/safe_margin", (self.safe_factor, self.safe_margin), "must be >= 1 / >= 0")
+        if self.carry_factor < 0.0:
+            raise ConfigError("carry_factor", self.carry_factor, "must be >= 0 (0 = no floor)")
+        if not self.slip_error_factor > 1.0:
+            raise ConfigError("slip_error_factor", self.slip_error_factor, "must be > 1 (beyond the traction peak)")
+        if not self.slip_error_time_s >= self.dt:
+            raise ConfigError("slip_error_time_s", self.slip_error_time_s, f"must be at least one sample ({self.dt} s)")
         if self.k1_accel_ff < 0:
             raise ConfigError("k1_accel_ff", self.k1_accel_ff, "must be >= 0")
         if self.k1_stop_release < 0:

@@ -8,6 +8,11 @@ with Tustin + prewarping (:func:`empact_control.lti.discretize`).
 Bumpless transfer: every (re)activation starts from the controller's last output (the integrator state
 is initialized so that the first output equals it); switching K3 off fades its feedback part to zero
 over ``fade_s``; holding the integrator freezes its state, so the output stays continuous.
+
+Clamping floor (thesis §1.3, §6.3, eq. 3.24): once the slip is far beyond the traction peak (the slip alarm of
+:class:`~empact_control.watchdog.SlipMonitor`, until the slip is back below the peak), neither K3's command nor
+K2's with K3's previous one takes the secondary clamping below the force that carries |T_p,est| at the peak; an
+alarm longer than §4.2's short slip events is a slip error (ERROR), recovered from at the safety clamping.
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ from empact_control.estimator import Estimator
 from empact_control.feedforward import ClampingFeedforward, TractionCurve
 from empact_control.lti import DiscreteController, discretize
 from empact_control.scheduling import GainSchedule
-from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState, unregulated
+from empact_control.switching import NOT_STARTED, SlipSwitch, SwitchState, speed_ok, unregulated
+from empact_control.watchdog import SlipMonitor
 from empact_msgs_py.types import Measurement, References
 from empact_plant import geometry
 from empact_plant.params import PlantParams
@@ -37,6 +43,12 @@ STOP_RELEASE_WINDOW_S = 0.5
 ``k1_stop_release`` away within this time [s] (assumed: a shift from the stop at 4 mm/s covers 1 rad in
 ≈ 15 ms plus the reference filter's lag; a reference that creeps away slower is followed by the integrator,
 whose push has then unwound by itself)."""
+
+
+def _held_torque(held: float, T_p_est: float, alarm: bool) -> float:
+    """|T_p| [N·m] the clamping floor carries while the slip alarm stands: the largest |T_p,est| since it was raised
+    (a T_p estimated from the drive torque falls as the belt slips, and so would the floor); 0 without an alarm."""
+    return max(held, abs(T_p_est)) if alarm else 0.0
 
 
 class _Base:
@@ -236,24 +248,31 @@ class RatioController(_Base):
 class VelocityController(_Base):
     """K2: secondary servo speed ω_ms → secondary servo torque T_ms (K2 part), §5.4.1.
 
-    Reads: References.theta_mp_ref, x_p_dot_ref (→ ω_ms,ref, eq. 3.28/4.2); Measurement.omega_ms.
-    Writes: SecondaryServoCommand.T [N·m]. Error e = ω_ms,ref − ω_ms [rad/s]. No integral action.
+    Reads: References.theta_mp_ref, x_p_dot_ref (→ ω_ms,ref, eq. 3.28/4.2), T_p_est, r_g_ref; Measurement.omega_ms
+    (and θ_mp, θ_ms, ω_p, ω_s → ν̂, §4.1); K3's previous command. Writes: SecondaryServoCommand.T [N·m].
+    Error e = ω_ms,ref − ω_ms [rad/s]. No integral action.
+
+    K2 fills in for K3 (:meth:`_fill`): while its slip alarm stands (ν̂ far beyond the traction peak, until back
+    below it) its command is at least the torque-carrying floor less K3's previous command, during a slip error
+    the recovery clamping less it, so a K3 command stuck low or K2's own filters cannot take the clamping below.
     """
 
     name = "velocity_controller"
 
-    def __init__(self, params: PlantParams, cfg: ControllerConfig, estimator: Estimator | None = None) -> None:
+    def __init__(self, params: PlantParams, cfg: ControllerConfig, estimator: Estimator | None = None, *,
+                 feedforward: ClampingFeedforward | None = None, mu: TractionCurve | None = None) -> None:
         self.design = k2_design(cfg)
         self.realization = discretize(self.design, cfg.dt, cfg.prewarp_hz)
         limit = params.servo_s.T_max
         super().__init__(DiscreteController(self.realization), -limit, limit)
+        self.cfg = cfg
         self.estimator = estimator if estimator is not None else Estimator(params)
+        self.feedforward = feedforward if feedforward is not None else ClampingFeedforward(params, cfg, mu)
+        self.monitor = SlipMonitor(factor=cfg.slip_error_factor, samples=round(cfg.slip_error_time_s / cfg.dt))
         self.compliance = cfg.k2_clamping_compliance
         self.dt = cfg.dt
-        self.omega_ms_ref = 0.0
-        self._ref_key: tuple[float, float] | None = None
-        self._clamp_prev: float | None = None
-        self.omega_clamp = 0.0
+        self._k3_range = (cfg.T_ms_min, limit)
+        self.reset()
 
     def reset(self) -> None:
         """Zero state, output and reference."""
@@ -261,21 +280,43 @@ class VelocityController(_Base):
         self.u = self.e = 0.0
         self.in_safe = False
         self.omega_ms_ref = 0.0
-        self._ref_key = None
-        self._clamp_prev = None
+        self._ref_key: tuple[float, float] | None = None
+        self._clamp_prev: float | None = None
         self.omega_clamp = 0.0
+        self.T_k3: float | None = None  # K3's previous command as it came [N·m] (clipped to the servo's range)
+        self.T_p_est = 0.0
+        self.r_g_ref = 1.0
+        self._floor_key: float | None = None
+        self._alarm_nu = 0.0
+        self._nu_peak = 1.0
+        self.nu_hat = 0.0
+        self.fill = 0.0
+        self.T_hold = 0.0
+        self.monitor.reset()
 
     def set_clamping_command(self, T_ms_k3: float) -> None:
         """The slip controller's latest command [N·m] (``/empact/slip_controller/command``): its rate times
-        ``k2_clamping_compliance`` is the servo speed a clamping change needs, added to ω_ms,ref."""
+        ``k2_clamping_compliance`` is the servo speed a clamping change needs, added to ω_ms,ref.
+
+        The rate is taken of the command within K3's own range [``T_ms_min``, T_max], so no value, whatever its
+        source, winds K2's filters beyond what K3 itself could command; a non-finite one is ignored."""
+        T = float(T_ms_k3)
+        if T - T != 0.0:  # not finite
+            return
+        lo, hi = self._k3_range
+        self.T_k3 = T if -hi <= T <= hi else math.copysign(hi, T)
+        T = min(max(T, lo), hi)
         if self._clamp_prev is not None and self.compliance:
-            self.omega_clamp = self.compliance * (T_ms_k3 - self._clamp_prev) / self.dt
-        self._clamp_prev = T_ms_k3
+            self.omega_clamp = self.compliance * (T - self._clamp_prev) / self.dt
+        self._clamp_prev = T
 
     def set_reference(self, refs: References) -> None:
         """ω_ms,ref = r_s (f(x_p) − 1) ẋ_p,ref [rad/s] from the ratio trajectory."""
-        key = (refs.theta_mp_ref, refs.x_p_dot_ref)
-        if key == self._ref_key:  # a pure function of the two: the same references give the same speed
+        key = (refs.theta_mp_ref, refs.x_p_dot_ref)  # ω_ms,ref is a pure function of the two
+        T_p, r_g = float(refs.T_p_est), float(refs.r_g_ref)
+        if math.isfinite(T_p) and math.isfinite(r_g):
+            self.T_p_est, self.r_g_ref = T_p, r_g
+        if key == self._ref_key:
             return
         if math.isfinite(refs.theta_mp_ref):
             self.omega_ms_ref = self.estimator.omega_ms_ref(refs.theta_mp_ref, refs.x_p_dot_ref)
@@ -291,8 +332,46 @@ class VelocityController(_Base):
             self.ctrl.reset()
             self.in_safe = False
         self.e = e
-        self.u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
-        return self.u
+        u = self.ctrl.step(e, u_min=self.u_min, u_max=self.u_max)
+        self.fill = self._fill(meas)
+        if u < self.fill:
+            # K2's filters would pull the clamping below the floor: restart them from zero (K2 has no
+            # integrator to keep), so that they do not wind against K3 while the floor holds them
+            self.ctrl.reset()
+            u = self.fill
+        self.u = u
+        return u
+
+    def _fill(self, meas: Measurement) -> float:
+        """The least K2 command [N·m] that, with K3's previous command, gives the clamping floor: the torque-
+        carrying floor while the slip alarm stands, the recovery clamping during a slip error (both of
+        :class:`~empact_control.feedforward.ClampingFeedforward`, at the held |T_p,est|), ≤ T_max; −∞ without an
+        alarm or a K3 command."""
+        if self.r_g_ref != self._floor_key:
+            self._nu_peak = self.feedforward.peak_slip(self.r_g_ref)
+            self._alarm_nu = self.monitor.factor * self._nu_peak
+            self._floor_key = self.r_g_ref
+        nu = abs(self.estimator.nu(meas.theta_mp, meas.theta_ms, meas.omega_p, meas.omega_s))
+        self.nu_hat = nu
+        monitor = self.monitor
+        if not monitor.alarm and nu <= self._alarm_nu:  # the per-sample path: no alarm, none to raise
+            self.T_hold = 0.0
+            return -math.inf
+        # ν̂ is defined while the variator turns (K3's speed condition, :mod:`empact_control.switching`)
+        active = max(abs(meas.omega_s), abs(meas.omega_p) * self.r_g_ref) >= self.cfg.omega_s_off
+        if not monitor.update(nu, self._nu_peak, active):
+            self.T_hold = 0.0
+            return -math.inf
+        self.T_hold = T = _held_torque(self.T_hold, self.T_p_est, True)
+        if self.T_k3 is None:
+            return -math.inf
+        if self.monitor.error:
+            floor = self.feedforward.recovery(T, self.r_g_ref, nu)
+        elif self.cfg.carry_factor:
+            floor = self.feedforward.carry(T, self.r_g_ref)
+        else:
+            return -math.inf
+        return min(floor - self.T_k3, self.u_max)
 
     def preset(self, T: float) -> None:
         """K2 has no integral action: nothing to preset (kept for a uniform controller interface)."""
@@ -306,8 +385,9 @@ class VelocityController(_Base):
         return 0.0
 
     def snapshot(self) -> dict[str, Any]:
-        """Reference and state for /diagnostics and logs."""
-        return {"omega_ms_ref": self.omega_ms_ref, **self._common()}
+        """Reference, state, the floor K2 fills to and the slip error (``''`` if none) for /diagnostics and logs."""
+        return {"omega_ms_ref": self.omega_ms_ref, "T_ms_fill": self.fill, "nu_hat": self.nu_hat,
+                "slip_error": self.monitor.reason, **self._common()}
 
 
 class SlipController(_Base):
@@ -318,18 +398,24 @@ class SlipController(_Base):
     saturated at [T_ms,min, T_max]. Error e = |ν̂| − ν_ref [-] (more slip asks for more clamping).
     Scheduled gain g_K3(ν_ref, r_g,ref) (§6.2); switching per :class:`SlipSwitch` (§6.3). Above
     ν_ref + ``slip_guard_band`` a slip guard adds to the linear K3 (:meth:`_guard`; not in the thesis).
+    While the slip alarm stands (:class:`SlipMonitor`) the command is at least the torque-carrying floor
+    (:meth:`ClampingFeedforward.carry`); a slip error raises the clamping floor to the
+    recovery clamping (:meth:`ClampingFeedforward.recovery`) within ``fade_s``, and once it clears the floor
+    decays at ``safe_rate`` with K3's integrator taking over the clamping held (bumpless, as off the safety floor).
     """
 
     name = "slip_controller"
 
     def __init__(self, params: PlantParams, cfg: ControllerConfig, *, mu: TractionCurve | None = None,
-                 estimator: Estimator | None = None) -> None:
+                 estimator: Estimator | None = None, feedforward: ClampingFeedforward | None = None) -> None:
         self.cfg = cfg
         self.design = k3_design(cfg)
         self.realization = discretize(self.design, cfg.dt, cfg.prewarp_hz)
         super().__init__(DiscreteController(self.realization), cfg.T_ms_min, params.servo_s.T_max)
         self.estimator = estimator if estimator is not None else Estimator(params)
-        self.feedforward = ClampingFeedforward(params, cfg, mu)
+        self.feedforward = feedforward if feedforward is not None else ClampingFeedforward(params, cfg, mu)
+        self.monitor = SlipMonitor(factor=cfg.slip_error_factor, samples=round(cfg.slip_error_time_s / cfg.dt))
+        self._recover_step = params.servo_s.T_max * cfg.dt / cfg.fade_s  # the whole torque range in fade_s
         self.schedule = GainSchedule(cfg)
         self.switch = SlipSwitch(cfg)
         self.reset()
@@ -361,6 +447,11 @@ class SlipController(_Base):
         self.floor = 0.0
         self.guard = 0.0
         self._floored = False
+        self._nu_peak = 1.0
+        self._alarm_nu = 0.0
+        self.carry = 0.0
+        self.T_hold = 0.0
+        self.monitor.reset()
 
     def set_reference(self, refs: References) -> None:
         """Slip and ratio references, the T_p estimate and T_ICE for feedforward, scheduling, switching."""
@@ -383,6 +474,8 @@ class SlipController(_Base):
             self._ff_value = self.feedforward(T_p_est, nu_ref, r_g_ref)
             self._safe_value = self.feedforward.safe(T_p_est, r_g_ref)
             self._gain_value = self.schedule(nu_ref, r_g_ref)
+            self._nu_peak = self.feedforward.peak_slip(r_g_ref)
+            self._alarm_nu = self.monitor.factor * self._nu_peak
             self._ff_key = key
         ff = self.ff = self._ff_value
         k = self._gain_value
@@ -395,13 +488,29 @@ class SlipController(_Base):
         w_variator = max(abs(omega_s), abs(meas.omega_p) * r_g_ref)
         mode = self.switch.mode(self.x_p_dot_ref, self.T_ice, T_p_est, w_variator)
         enabled, integrate = mode[0], mode[1]
-        # conventional safety floor where slip is not regulated, moving at safe_rate (no torque step)
-        floored = unregulated(mode)
+        # a slip far beyond the traction peak (ν̂ defined while the variator turns): recover at the safety clamping
+        monitor = self.monitor
+        if monitor.alarm or abs(nu_hat) > self._alarm_nu:
+            alarm = monitor.update(abs(nu_hat), self._nu_peak, speed_ok(mode))
+        else:  # the per-sample path: no alarm, none to raise
+            alarm = False
+        error = monitor.error
+        self.T_hold = T_held = _held_torque(self.T_hold, T_p_est, alarm)
+        # conventional safety floor where slip is not regulated, moving at safe_rate (no torque step); during a
+        # slip error it rises to the recovery clamping within fade_s
+        free = not unregulated(mode)
+        floored = not free or error
+        target = 0.0 if free else self._safe_value
+        if error:
+            target = max(target, self.feedforward.recovery(T_held, r_g_ref, nu_hat))
         if floored and not self._floored:
-            self.floor = min(self.u, self._safe_value)
+            self.floor = min(self.u, target)
         step = cfg.safe_rate * cfg.dt
-        target = self._safe_value if floored else 0.0
-        self.floor = floor = min(max(target, self.floor - step), self.floor + step)
+        up = self._recover_step if error else step
+        self.floor = floor = min(max(target, self.floor - step), self.floor + up)
+        # the belt far beyond the traction peak: not below the clamping that carries T_p there (no fade below it)
+        carry = self.feedforward.carry(T_held, r_g_ref) if alarm else 0.0
+        self.carry = carry
         leaving_floor = self._floored and not floored
         self._floored = floored
         if self.in_safe:
@@ -428,8 +537,8 @@ class SlipController(_Base):
             if below > 0.0:
                 self.ctrl.x_i += below
         if enabled:
-            self.u = self.ctrl.step(e, gain=k, integrate=integrate, u_min=min(max(self.u_min, floor), self.u_max),
-                                    u_max=self.u_max, offset=ff)
+            self.u = self.ctrl.step(e, gain=k, integrate=integrate,
+                                    u_min=min(max(self.u_min, floor, carry), self.u_max), u_max=self.u_max, offset=ff)
             if not integrate and cfg.integrator_reset:
                 x = self.ctrl.x_i
                 self.ctrl.x_i = math.copysign(max(abs(x) - self._leak, 0.0), x)
@@ -440,7 +549,7 @@ class SlipController(_Base):
             if self._fade_left > 0:
                 self._fade_left -= 1
                 fb = self._fade_from * self._fade_left / cfg.fade_samples
-            self.u = min(max(max(ff, floor) + fb, self.u_min), self.u_max)
+            self.u = min(max(max(ff, floor) + fb, carry, self.u_min), self.u_max)
         return self.u
 
     def _guard(self, e: float, omega_p: float, integrate: bool) -> float:
@@ -487,6 +596,5 @@ class SlipController(_Base):
         """Mode (on/off/integrator held and why), gain, feedforward and state."""
         return {"enabled": self.enabled, "integrate": self.state.integrate, "mode": self.state.reason,
                 "g_K3": self.gain, "T_ms_ff": self.ff, "T_ms_floor": self.floor, "T_ms_guard": self.guard,
-                "nu_hat": self.nu_hat,
-                "nu_ref": self.nu_ref,
-                **self._common()}
+                "T_ms_carry": self.carry, "nu_hat": self.nu_hat, "nu_ref": self.nu_ref,
+                "slip_error": self.monitor.reason, **self._common()}

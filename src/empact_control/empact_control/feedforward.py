@@ -13,6 +13,12 @@ Where slip is not controlled (K3 off, or its integrator held at low torque) the 
 conventional safety strategy of thesis §1.3 instead (:meth:`ClampingFeedforward.safe`): the force that
 carries max(S |T_p|, |T_p| + ΔT) at the traction *peak* μ_max(r_g), S = ``safe_factor``,
 ΔT = ``safe_margin``.
+
+Two more clampings guard the belt against a clamping that does not carry the torque (thesis §1.3, §6.3):
+:meth:`ClampingFeedforward.carry`, the force that carries |T_p| at the traction peak (eq. 3.24 with μ_max, times
+``carry_factor``), the floor while the slip alarm stands; and :meth:`ClampingFeedforward.recovery`, the
+conventional safety clamping at the traction μ(ν) the belt has at the slip it runs at, the target of a recovery
+from a slip far beyond the peak.
 """
 
 from __future__ import annotations
@@ -83,9 +89,12 @@ class ClampingFeedforward:
         # traction peak μ_max(r_g) over slip, tabulated on a coarser ratio grid (the curve is smooth in r_g)
         self._peak_r = np.linspace(g.r_g_min, g.r_g_max, 61)
         nus = np.linspace(1e-3, 0.2, 400)
-        self._peak_mu = np.array([max(self.mu(float(n), float(r)) for n in nus) for r in self._peak_r])
+        curves = np.array([[self.mu(float(n), float(r)) for n in nus] for r in self._peak_r])
+        self._peak_mu = curves.max(axis=1)
+        self._peak_nu = nus[curves.argmax(axis=1)]
         self._Rp_of = table(self._r_grid, self._Rp_grid)  # float(np.interp(·, grid)), bit for bit
         self._peak_of = table(self._peak_r, self._peak_mu)
+        self._peak_nu_of = table(self._peak_r, self._peak_nu)
 
     def _R_p(self, r_g_ref: float) -> tuple[float, float]:
         g = self.params.geometry
@@ -113,3 +122,28 @@ class ClampingFeedforward:
         T_design = max(self.cfg.safe_factor * T, T + self.cfg.safe_margin)
         F = T_design * self.cos_beta / (2.0 * self._peak_of(r_g) * R_p)
         return min(max(F / self.r_s, self.cfg.T_ms_ff_min), self.params.servo_s.T_max)
+
+    def peak_slip(self, r_g_ref: float) -> float:
+        """Slip ν at the traction peak μ_max(r_g) [-] (Figure 3.6a; the traction curve's maximum over slip)."""
+        return self._peak_nu_of(self._R_p(r_g_ref)[0])
+
+    def _at_traction(self, T: float, mu: float, R_p: float) -> float:
+        """T_ms [N·m] whose force carries the torque T [N·m] at traction μ (eq. 3.24–3.25, B.2), ≤ the peak torque."""
+        return min(T * self.cos_beta / (2.0 * mu * R_p) / self.r_s, self.params.servo_s.T_max)
+
+    def carry(self, T_p_est: float, r_g_ref: float) -> float:
+        """Torque-carrying floor T_ms [N·m]: ``carry_factor`` × the clamping that carries |T_p,est| at the traction
+        peak μ_max(r_g) (eq. 3.24–3.25); below it the belt cannot carry the estimated torque at any slip."""
+        r_g, R_p = self._R_p(r_g_ref)
+        return self._at_traction(self.cfg.carry_factor * abs(float(T_p_est)), self._peak_of(r_g), R_p)
+
+    def recovery(self, T_p_est: float, r_g_ref: float, nu: float) -> float:
+        """Recovery clamping T_ms [N·m] for a belt slipping at |ν| beyond the peak: the conventional safety
+        clamping (:meth:`safe`) at the traction μ(|ν|, r_g) the belt has there instead of μ_max (eq. 3.24; the
+        tail of Figure 3.6a falls towards μ_max sin(Cπ/2)), so that it carries S |T_p| where the belt is."""
+        r_g, R_p = self._R_p(r_g_ref)
+        peak = self._peak_of(r_g)
+        mu = min(max(float(self.mu(max(abs(float(nu)), self.peak_slip(r_g)), r_g)), 1e-3 * peak), peak)
+        T = abs(float(T_p_est))
+        T_design = max(self.cfg.safe_factor * T, T + self.cfg.safe_margin)
+        return max(self._at_traction(T_design, mu, R_p), self.safe(T_p_est, r_g_ref))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from empact_control.config import ControllerConfig
 
-__all__ = ["NOT_STARTED", "SlipSwitch", "SwitchState", "unregulated"]
+__all__ = ["NOT_STARTED", "SlipSwitch", "SwitchState", "speed_ok", "unregulated"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +106,12 @@ def unregulated(mode: tuple[bool, bool, int, float]) -> bool:
     not started) or its integrator held for low |T_ICE|; the clamping then has the conventional safety
     floor of :meth:`empact_control.feedforward.ClampingFeedforward.safe`."""
     return not mode[0] or mode[2] == _TICE
+
+
+def speed_ok(mode: tuple[bool, bool, int, float]) -> bool:
+    """The variator turns fast enough for slip to be defined in this :meth:`SlipSwitch.mode` (App. B.2): any mode
+    but K3 off for low speed (or not started)."""
+    return mode[2] not in (_SPEED, _NOT_STARTED)
 
 
 NOT_STARTED: tuple[bool, bool, int, float] = (False, False, _NOT_STARTED, 0.0)
