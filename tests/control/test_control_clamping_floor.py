@@ -52,6 +52,10 @@ class Run:
     """The floor the core holds the sum to while K2's slip alarm stands [N·m] (NaN without the alarm)."""
     level_k3: np.ndarray
     level_k2: np.ndarray
+    T_k3: np.ndarray
+    """K3's own command (before the fault replaces it) [N·m]."""
+    error_k3: np.ndarray
+    """K3's slip error standing (1) or not (0)."""
     trips: int
 
 
@@ -81,6 +85,7 @@ def _run(case_name: str, fault: str | None, value: float, duration_s: float = 5.
                 k.set_reference(refs)  # type: ignore[arg-type]
             held = refs
         u1, u2, u3 = ctl.k1.update(t, meas), ctl.k2.update(t, meas), ctl.k3.update(t, meas)
+        own = u3
         if fault and FAULT_T0 <= t < RELEASE:
             if fault == "k3":
                 u3 = value
@@ -95,9 +100,11 @@ def _run(case_name: str, fault: str | None, value: float, duration_s: float = 5.
         truth = plant.measure()[1]
         levels = [part_status(k.snapshot(), ctl.watchdog)[0] for k in (ctl.k3, ctl.k2)]
         rec.append((t, truth.nu, float(refs.nu_ref), truth.F_s, F_carry, u2 + u3, floor,  # type: ignore[attr-defined]
-                    float(levels[0]), float(levels[1])))
+                    float(levels[0]), float(levels[1]), own, float(ctl.k3.monitor.error)))
     a = np.array(rec)
-    return Run(*(a[:, i] for i in range(a.shape[1])), trips=ctl.k3.monitor.trips)  # type: ignore[misc]
+    c = a.T
+    return Run(t=c[0], nu=c[1], nu_ref=c[2], F_s=c[3], F_carry=c[4], T_sum=c[5], T_floor=c[6], level_k3=c[7],
+               level_k2=c[8], T_k3=c[9], error_k3=c[10], trips=ctl.k3.monitor.trips)
 
 
 def _time_back(run: Run, after: float) -> float:
@@ -178,6 +185,10 @@ def test_a_command_that_cancels_the_clamping_is_an_error_and_is_recovered_from(f
     assert run.level_k3[-1] == DiagnosticLevel.OK
     assert run.level_k2[-1] == DiagnosticLevel.OK
     assert _ms((run.t >= RELEASE + 0.2) & (run.F_s < 0.5 * run.F_carry)) == 0
+    # the hand-back is bumpless: K3's command does not step where the error clears (the floor decays at
+    # safe_rate, K3's integrator takes over the clamping held)
+    cleared = int(np.nonzero(np.diff(run.error_k3) < 0)[0][-1]) + 1
+    assert np.abs(np.diff(run.T_k3[cleared - 5:cleared + 50])).max() < 0.01
 
 
 def test_the_disturbance_scenario_raises_no_slip_error() -> None:
