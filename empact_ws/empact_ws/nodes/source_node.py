@@ -119,7 +119,8 @@ def make_node(context: Context | None = None, *, namespace: str = "") -> SourceN
 
     probe = Node("_source_params", context=context, automatically_declare_parameters_from_overrides=True)
     try:
-        get = {p.name: p.value for p in probe.get_parameters(["scenario", "case", "config", "name", "input_policy"])
+        names = ["scenario", "case", "config", "name", "input_policy"]
+        get = {p.name: p.value for p in probe.get_parameters([n for n in names if probe.has_parameter(n)])
                if p.type_ != Parameter.Type.NOT_SET}
     finally:
         probe.destroy_node()
