@@ -111,7 +111,8 @@ class _SubEntry:
         self.raw = sub.raw
         self.with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
         self.is_async = inspect.iscoroutinefunction(sub.callback)
-        self.taker: RawTaker | None = RawTaker() if self.raw and self.with_info and _HAS_TAKER else None
+        self.taker: RawTaker | None = (RawTaker(sub.handle.pointer) if self.raw and self.with_info and _HAS_TAKER
+                                       else None)
 
 
 class _Plan:
@@ -545,9 +546,9 @@ class LeanExecutor(Executor):
                 take = entry.handle.take_message
                 msg_type, raw, with_info = entry.msg_type, entry.raw, entry.with_info
                 sub = entry.sub
-                taker, pointer = entry.taker, entry.handle.pointer
+                taker = entry.taker
                 for _ in range(max_take):
-                    got = taker.take(pointer) if taker is not None else take(msg_type, raw)
+                    got = taker.take() if taker is not None else take(msg_type, raw)
                     if got is None:
                         break
                     if entry.is_async:

@@ -26,7 +26,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import Enum, StrEnum
-from typing import Any
+from typing import Any, NamedTuple
 
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.lockstep import LockstepError
@@ -87,15 +87,18 @@ class Rejection:
         return f"{self.topic} from {self.sender}{at}: {self.reason}: {self.detail}"
 
 
-@dataclass(frozen=True, slots=True)
-class Decision:
+class Decision(NamedTuple):
     """The guard's verdict on one message; ``message`` is the accepted one, ``held`` the topic's last good
-    value (for ``HOLD``), ``rejection`` what was wrong (``None`` when accepted)."""
+    value (for ``HOLD``), ``rejection`` what was wrong (``None`` when accepted). A named tuple: one is
+    made per message a node receives."""
 
     verdict: Verdict
     message: Any = None
     held: Any = None
     rejection: Rejection | None = None
+
+
+_ACCEPT = Verdict.ACCEPT
 
 
 class InputGuard:
@@ -158,7 +161,7 @@ class InputGuard:
                                 hold=False)
         self._last_stamp[topic] = stamp_ns
         self._last[topic] = parsed
-        return Decision(Verdict.ACCEPT, parsed)
+        return Decision(_ACCEPT, parsed)
 
     def _reject(self, topic: str, sender: str, reason: str, detail: str, stamp_ns: int | None,
                 expected_ns: int | None, *, hold: bool = True) -> Decision:

@@ -415,31 +415,34 @@ def parse_input(cls: type[T], data: bytes) -> tuple[T | MessageError, int | None
 
 
 class RawTaker:
-    """Takes one serialized message of a subscription with its full message info, GID included.
+    """Takes the serialized messages of one subscription with their full message info, GID included.
 
     rclpy's ``take_message`` returns the info without ``publisher_gid``; this calls
-    ``rcl_take_serialized_message`` on the subscription's rcl handle (held by the caller) through ctypes
-    and returns ``(bytes, info)`` with the keys of rclpy's info plus ``publisher_gid`` (16 bytes), or
-    ``None`` when nothing is waiting. :meth:`available` says whether rcl could be loaded.
+    ``rcl_take_serialized_message`` through ctypes on the rcl subscription at ``pointer``
+    (``Subscription.handle.pointer``; the caller holds the handle while it takes). :meth:`take` returns
+    ``(bytes, info)`` with the keys of rclpy's info plus ``publisher_gid`` (16 bytes), or ``None`` when
+    nothing is waiting. :meth:`available` says whether rcl could be loaded.
     """
 
     _lib: Any = None
-    _structs: Any = None
 
-    def __init__(self) -> None:
+    def __init__(self, pointer: int) -> None:
         import ctypes
 
-        lib, (arr_t, info_t, alloc) = self._load()
-        self._ctypes = ctypes
-        self._take = lib.rcl_take_serialized_message
-        self._fini = self._lib[1].rcutils_uint8_array_fini
+        rcl, rcutils, (arr_t, info_t, default_allocator) = self._load()
+        self._string_at = ctypes.string_at
+        self._byref = ctypes.byref
+        self._fini = rcutils.rcutils_uint8_array_fini
         self._arr = arr_t()
         self._info = info_t()
-        allocator = alloc()
-        if self._lib[1].rcutils_uint8_array_init(ctypes.byref(self._arr), 4096, ctypes.byref(allocator)):
+        allocator = default_allocator()
+        if rcutils.rcutils_uint8_array_init(ctypes.byref(self._arr), 4096, ctypes.byref(allocator)):
             raise MemoryError("RawTaker: cannot allocate the serialization buffer")
-        self._arr_ref = ctypes.byref(self._arr)
-        self._info_ref = ctypes.byref(self._info)
+        # arguments converted once: the call per message passes ready-made pointers
+        take = rcl.rcl_take_serialized_message
+        args = (ctypes.c_void_p(pointer), ctypes.byref(self._arr), ctypes.byref(self._info), None)
+        self._call = lambda: take(*args)
+        self._gid_at = ctypes.addressof(self._info) + info_t.publisher_gid.offset + info_t.gid_data_offset
 
     @classmethod
     def available(cls) -> bool:
@@ -451,7 +454,7 @@ class RawTaker:
         return True
 
     @classmethod
-    def _load(cls) -> tuple[Any, Any]:
+    def _load(cls) -> tuple[Any, Any, Any]:
         import ctypes
         import sys
 
@@ -469,48 +472,46 @@ class RawTaker:
                             ("reallocate", ctypes.c_void_p), ("zero_allocate", ctypes.c_void_p),
                             ("state", ctypes.c_void_p)]
 
-            class Uint8Array(ctypes.Structure):
-                _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
+            class Uint8Array(ctypes.Structure):  # rcutils_uint8_array_t (rcl_serialized_message_t)
+                _fields_ = [("buffer", ctypes.c_void_p), ("buffer_length", ctypes.c_size_t),
                             ("buffer_capacity", ctypes.c_size_t), ("allocator", Allocator)]
 
-            class Gid(ctypes.Structure):
+            class Gid(ctypes.Structure):  # rmw_gid_t
                 _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * 16)]
 
-            class MessageInfo(ctypes.Structure):
+            class MessageInfo(ctypes.Structure):  # rmw_message_info_t
                 _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
                             ("publication_sequence_number", ctypes.c_uint64),
                             ("reception_sequence_number", ctypes.c_uint64), ("publisher_gid", Gid),
                             ("from_intra_process", ctypes.c_bool)]
+                gid_data_offset = Gid.data.offset
 
             rcutils.rcutils_get_default_allocator.restype = Allocator
             rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(Uint8Array), ctypes.c_size_t,
                                                          ctypes.POINTER(Allocator)]
             rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(Uint8Array)]
-            rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(Uint8Array),
-                                                        ctypes.POINTER(MessageInfo), ctypes.c_void_p]
             rcl.rcl_take_serialized_message.restype = ctypes.c_int
-            cls._lib = (rcl, rcutils)
-            cls._structs = (Uint8Array, MessageInfo, rcutils.rcutils_get_default_allocator)
-        return cls._lib[0], cls._structs
+            cls._lib = (rcl, rcutils, (Uint8Array, MessageInfo, rcutils.rcutils_get_default_allocator))
+        return cls._lib  # type: ignore[no-any-return]
 
-    def take(self, pointer: int) -> tuple[bytes, dict[str, Any]] | None:
-        """The next message of the rcl subscription at ``pointer`` (``Subscription.handle.pointer``)."""
-        ret = self._take(pointer, self._arr_ref, self._info_ref, None)
+    def take(self) -> tuple[bytes, dict[str, Any]] | None:
+        """The next message and its info, or ``None`` when nothing is waiting."""
+        ret = self._call()
         if ret:
             if ret == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
                 return None
             raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
         arr, info = self._arr, self._info
-        data = self._ctypes.string_at(arr.buffer, arr.buffer_length)
-        return data, {"source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
-                      "publication_sequence_number": info.publication_sequence_number or None,
-                      "reception_sequence_number": info.reception_sequence_number or None,
-                      "publisher_gid": bytes(info.publisher_gid.data)}
+        return self._string_at(arr.buffer, arr.buffer_length), {
+            "source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
+            "publication_sequence_number": info.publication_sequence_number or None,
+            "reception_sequence_number": info.reception_sequence_number or None,
+            "publisher_gid": self._string_at(self._gid_at, 16)}
 
     def __del__(self) -> None:
         arr = getattr(self, "_arr", None)
-        if arr is not None and self._lib is not None:
-            self._fini(self._ctypes.byref(arr))
+        if arr is not None:
+            self._fini(self._byref(arr))
 
 
 _RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
