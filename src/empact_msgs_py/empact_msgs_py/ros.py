@@ -394,11 +394,17 @@ def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
     """A raw subscription to a topic of the graph whose callback gets ``(data, sender, foreign)``:
     the serialized bytes, the sender (:func:`sender_of`) and whether it belongs to another run
     (:func:`is_foreign` against ``node``'s namespace)."""
-    senders = _senders(node)
-    identify = senders.identify
+    identify = _senders(node).identify
+    last: list[Any] = [None, None]  # the last GID and its (sender, foreign): one publisher per topic, mostly
 
     def on_message(data: bytes, info: Any) -> None:
-        sender, foreign = identify(topic, info)
+        gid = info.get("publisher_gid") if info.__class__ is dict else None
+        if gid is not None and gid == last[0]:
+            sender, foreign = last[1]
+        else:
+            sender, foreign = identify(topic, info)
+            if not sender.startswith("unknown"):  # looked up again until discovery knows it
+                last[0], last[1] = gid, (sender, foreign)
         callback(data, sender, foreign)
 
     return create_subscription(node, topic, on_message, raw=True)
