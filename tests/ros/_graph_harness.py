@@ -16,7 +16,7 @@ from empact_msgs_py import ros
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.types import Diagnostics, DiagnosticStatus, Measurement
 from empact_ws.executor import LeanExecutor
-from empact_ws.graph import CONTROLLERS, SPLIT_SOURCE, GraphOptions, _plan
+from empact_ws.graph import CONTROLLERS, FREE_RUN_TIMER_SPIN_US, SPLIT_SOURCE, GraphOptions, _plan
 
 NAMESPACE = "/empact_run_0000test"
 """The run's namespace: every node of the graph, the monitor and the in-run injectors."""
@@ -72,19 +72,21 @@ class Graph:
 
 @contextmanager
 def graph(context: Any, scenario: str, duration_s: float, *, namespace: str = NAMESPACE,
-          without: tuple[str, ...] = (), plant: dict[str, Any] | None = None) -> Iterator[Graph]:
-    """The graph of ``empact run SCENARIO --duration duration_s`` in ``namespace``, without the nodes
-    named in ``without`` (a test node answers for them), plant parameters overridden by ``plant``."""
+          without: tuple[str, ...] = (), plant: dict[str, Any] | None = None, lockstep: bool = True,
+          ) -> Iterator[Graph]:
+    """The graph of ``empact run SCENARIO --duration duration_s`` (``--realtime`` unless ``lockstep``) in
+    ``namespace``, without the nodes named in ``without`` (a test node answers for them), plant parameters
+    overridden by ``plant``."""
     from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
     from empact_plant.nodes.plant_node import PlantNode
     from empact_strategy.nodes.driver_node import DriverNode
     from empact_strategy.nodes.strategy_node import StrategyNode
     from empact_ws.nodes.source_node import SourceNode
 
-    plan = _plan(GraphOptions(scenario=scenario, duration_s=duration_s, progress=False))
+    plan = _plan(GraphOptions(scenario=scenario, duration_s=duration_s, progress=False, lockstep=lockstep))
     rate = float(plan["source"].rate_hz)
     nodes: dict[str, Any] = {}
-    executor = LeanExecutor(context=context)
+    executor = LeanExecutor(context=context, timer_spin_us=0.0 if lockstep else FREE_RUN_TIMER_SPIN_US)
     monitor_node = rclpy.create_node("monitor", namespace=namespace, context=context)
     monitor = Monitor(monitor_node)
 

@@ -218,6 +218,24 @@ def test_injected_bad_messages_are_rejected_counted_and_reported(ros_context: An
             assert sender in periodic[-1].values[f"last rejected {topic}"]
 
 
+@pytest.mark.parametrize("topic", ["/empact/references", "/empact/slip_controller/command", "/empact/measurement"])
+def test_free_run_keeps_running_through_bad_messages(ros_context: Any, topic: str) -> None:
+    """``empact run disturbance --realtime``: NaN, inf, a wrong joint name and a duplicate do not stop it."""
+    plan = _plan_injections(topic)
+    with graph(ros_context, "disturbance", DURATION_S, lockstep=False) as g:
+        sent = _injector(g, topic, plan)
+        g.spin()
+        assert len(sent) == len(plan)  # every injection moment was reached: the run went on
+        assert g.plant.runner.plant.t_ns >= round(DURATION_S * 1e9)
+        sender = f"{NAMESPACE}/injector"
+        for name in CONSUMERS[topic]:
+            statuses = g.monitor.of(name)
+            assert _reports(statuses, topic, "malformed", sender), name
+            counted = g.nodes[name].guard.counts
+            assert counted[(topic, "malformed")] == 3, (name, counted)
+            assert counted[(topic, "duplicate")] >= 1, (name, counted)
+
+
 # -- another run's publishers -------------------------------------------------------------------------
 
 

@@ -19,7 +19,7 @@ says so on /diagnostics (WARN) and answers the next ``watchdog_recover`` measure
 torque, then resumes bumplessly.
 
 Inputs: every message goes through an :class:`~empact_msgs_py.guard.InputGuard`. A non-finite or
-misnamed message, K3's command beyond the secondary servo's ±T_max, a duplicate or out-of-order stamp,
+misnamed message, K3's command beyond the secondary servo's ±T_max, a duplicate (a sample already taken),
 or a message from another run's namespace is rejected, counted and reported (topic, sender, count). A
 rejected measurement of a new sample is answered with the last good one held (the watchdog sees no fresh
 measurement, so the safe torque follows after ``watchdog_periods``), rejected references of a new sample
