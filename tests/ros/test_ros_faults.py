@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from typing import Any
 
 import pytest
@@ -317,3 +318,41 @@ def test_the_drive_cycle_nodes_reject_count_and_report(ros_context: Any, topic: 
             assert periodic[-1].values[f"rejected {topic}"] == counts, name
             if topic == "/empact/driver":
                 assert "DriverSignals.throttle = 7.0 outside [0, 1]" in periodic[-1].values[f"last rejected {topic}"]
+
+
+# -- a controller on its own: held, then safe ---------------------------------------------------------
+
+
+def test_held_measurements_turn_into_the_safe_torque_after_watchdog_periods(ros_context: Any, ros_executor: Any
+                                                                             ) -> None:
+    """Bad measurements are answered from the last good one until the watchdog's ``watchdog_periods``
+    have passed without a fresh one; then the safe torque goes out, until ``watchdog_recover`` good ones."""
+    from empact_control.nodes import ratio_controller
+    from tests.ros.test_ros_controller_params import _meas, _refs, _run
+
+    node = ratio_controller.make_node(ros_context, watchdog_periods=5, watchdog_recover=2)
+    rig = _run(ros_executor, node, "ratio_controller", samples=2)
+    raw = rig.pub["/empact/measurement"]
+
+    def answer(data: bytes, n: int) -> float:
+        raw.publish(data)
+        deadline = time.monotonic() + 5.0
+        while len(rig.commands) < n and time.monotonic() < deadline:
+            ros_executor.spin_once(timeout_sec=0.01)
+        assert len(rig.commands) == n, rig.commands
+        return float(rig.commands[-1].T)
+
+    held = [answer(_message("/empact/measurement", k * MS, math.nan), k + 1) for k in range(2, 7)]
+    assert all(t != 0.0 for t in held)  # K1 acts on the held measurement (θ_mp,ref = 1 rad)
+    assert not node.watchdog.tripped
+    assert answer(_message("/empact/measurement", 7 * MS, math.nan), 8) == 0.0  # 6 ms without a fresh one
+    assert node.watchdog.tripped
+    assert node.mode()[1] == "safe: no measurement for 6.0 ms (limit 5.0 ms)"
+    assert [c.stamp_ns for c in rig.commands] == [k * MS for k in range(8)]  # one answer per sample
+    # the first fresh one closes the gap of 7 ms (still safe); watchdog_recover = 2 more: on again
+    assert [answer(ros.to_cdr(_meas(k * MS)), k + 1) for k in (8, 9)] == [0.0, 0.0]
+    rig.send("/empact/references", _refs(10 * MS))  # 10 ms: a sample of the references too
+    answer(ros.to_cdr(_meas(10 * MS)), 11)
+    assert not node.watchdog.tripped
+    assert answer(ros.to_cdr(_meas(11 * MS)), 12) != 0.0  # bumplessly from the safe torque
+    assert node.guard.counts == {("/empact/measurement", "malformed"): 6}
