@@ -1224,7 +1224,7 @@ def _scan(file: Path, emit: _Emit | None, known: _McapFile | None) -> _Scan:
     resume = sorted(ref.offset for ref in known.chunks) if known is not None else []
     size = file.stat().st_size
 
-    def deliver(body: bytes, from_chunk: bool) -> None:
+    def deliver(body: bytes) -> None:
         cid, seq, log_time = _MESSAGE.unpack_from(body, 0)
         channel = out.channels.get(cid)
         if channel is None:
@@ -1242,7 +1242,7 @@ def _scan(file: Path, emit: _Emit | None, known: _McapFile | None) -> _Scan:
             rec = _parse(body, opcode)
             out.channels.setdefault(rec.id, rec)
         elif opcode == 0x05 and len(body) >= 22:
-            deliver(body, False)
+            deliver(body)
 
     with file.open("rb") as f:
         if f.read(8) != _MAGIC:
