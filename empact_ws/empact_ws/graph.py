@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import secrets
 import signal
 import subprocess
 import sys
@@ -91,6 +92,9 @@ class GraphOptions:
     """A ready-made Source answering instead of the scenario's (the case still gives the initial point)."""
     controller: dict[str, Any] | None = None
     """Controller parameters merged over the case's ``controller:`` mapping."""
+    run_id: str | None = None
+    """The run's tag: every node runs in the namespace ``/empact_run_<run_id>`` and takes input only from
+    its own namespace, so a second graph on the same domain is kept out (``None``: random 8 hex digits)."""
 
 
 @dataclass(slots=True)
@@ -107,6 +111,8 @@ class GraphResult:
     """Whether Ctrl-C or SIGTERM stopped the run before its duration (the bag is valid, but shorter)."""
     signal: int = 0
     """The signal that stopped the run (``signal.SIGINT`` or ``signal.SIGTERM``; 0 when it ran to its end)."""
+    kept_out: str = ""
+    """Messages of another graph on the domain that the recorder kept out of the bag ('' = none; in-process)."""
 
     @property
     def real_time_factor(self) -> float:
@@ -192,7 +198,11 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     }
     presets = {"ratio_controller": float(prep.hold.T_mp), "velocity_controller": 0.0,
                "slip_controller": float(prep.hold.T_ms)}
+    run_id = opts.run_id if opts.run_id is not None else secrets.token_hex(4)
+    if not run_id or not all(c.isalnum() or c == "_" for c in run_id):
+        raise ConfigError(f"--run-id {run_id!r}: letters, digits and '_' only")
     return {"scenario": scenario, "case": case, "config": str(config), "params": params, "source": source,
+            "run_id": run_id, "namespace": f"/empact_run_{run_id}",
             "prepared": prep, "plant": plant, "presets": presets, "duration": float(duration),
             # In lockstep the plant's own timeout catches a stall; the controllers go safe only when it is dead.
             # In free-run 0.1 s (100 samples): the watchdog_periods x dt = 5 ms floor tripped ~90 times in 8 s
@@ -310,29 +320,31 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
     interrupted = False
     try:
         cfg_file = _controller_params_file(plan, workdir)
-        recorder = RecorderNode(bag=bag, context=context,
+        ns = plan["namespace"]
+        recorder = RecorderNode(bag=bag, context=context, namespace=ns,
                                 custom_data={"empact.config": plan["config"],
                                              "empact.scenario": plan["scenario"]["name"],
                                              "empact.case": plan["case"]["name"],
-                                             "empact.seed": str(plan["plant"]["seed"])})
+                                             "empact.seed": str(plan["plant"]["seed"]),
+                                             "empact.run_id": plan["run_id"]})
         nodes.append(recorder)
         rate = plan["source"].rate_hz
         for name, make in (("ratio_controller", ratio_controller.make_node),
                            ("velocity_controller", velocity_controller.make_node),
                            ("slip_controller", slip_controller.make_node)):
-            nodes.append(make(context, config=plan["config"], controller_params=cfg_file,
+            nodes.append(make(context, namespace=ns, config=plan["config"], controller_params=cfg_file,
                               references_rate_hz=float(rate), preset_T=plan["presets"][name],
                               stale_after_s=plan["stale_after_s"]))
         if plan["source_nodes"] == SPLIT_SOURCE:
             from empact_strategy.nodes.driver_node import DriverNode
             from empact_strategy.nodes.strategy_node import StrategyNode
 
-            nodes.append(DriverNode(plan["source"].driver_core, context))
-            nodes.append(StrategyNode(plan["source"].strategy_core, context))
+            nodes.append(DriverNode(plan["source"].driver_core, context, namespace=ns))
+            nodes.append(StrategyNode(plan["source"].strategy_core, context, namespace=ns))
         else:
-            nodes.append(SourceNode(plan["source_nodes"][0], plan["source"], context,
+            nodes.append(SourceNode(plan["source_nodes"][0], plan["source"], context, namespace=ns,
                                     tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
-        plant = PlantNode(context, plant=plan["prepared"].plant, **plan["plant"])
+        plant = PlantNode(context, plant=plan["prepared"].plant, namespace=ns, **plan["plant"])
         nodes.append(plant)
         executor = make_executor(opts.executor, context, timer_spin_us=timer_spin_us(opts))
         for n in nodes:
@@ -351,14 +363,16 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         progress.close()
         wall = time.monotonic() - start
         recorded: dict[str, int] = {}
+        kept_out = ""
         if recorder is not None:
             recorded = dict(recorder.close().messages)
+            kept_out = recorder.foreign_summary()
         for n in nodes:
             n.destroy_node()
         rclpy.try_shutdown(context=context)
     sim = plant.runner.plant.t_ns * 1e-9 if plant is not None else 0.0
     return GraphResult(bag=bag, sim_s=sim, wall_s=wall, samples=plant.runner.samples_published if plant else 0,
-                       recorded=recorded, interrupted=interrupted)
+                       recorded=recorded, interrupted=interrupted, kept_out=kept_out)
 
 
 def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
@@ -372,54 +386,60 @@ def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -
         executor.spin_once(timeout_sec=0.01)
 
 
-def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path) -> list[str]:
+def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path, namespace: str) -> list[str]:
     path = workdir / f"{name}.yaml"
     path.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
-    return [sys.executable, "-m", module, "--ros-args", "--params-file", str(path)]
+    return [sys.executable, "-m", module, "--ros-args", "-r", f"__ns:={namespace}", "--params-file", str(path)]
 
 
 def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
     import rclpy
 
     from empact_msgs_py import ros
-    from empact_msgs_py.types import Measurement
+    from empact_msgs_py.cdr import header_stamp_ns
+    from empact_ws.executor import make_executor
 
     cfg_file = _controller_params_file(plan, workdir)
     rate = float(plan["source"].rate_hz)
+    ns = plan["namespace"]
     specs: list[tuple[str, list[str]]] = [
         ("recorder", _node_command("empact_ws.nodes.recorder_node",
                                    {"bag": str(bag), "config": plan["config"],
                                     "scenario": plan["scenario"]["name"], "case": plan["case"]["name"],
-                                    "seed": str(plan["plant"]["seed"])}, "recorder", workdir)),
+                                    "seed": str(plan["plant"]["seed"]), "run_id": plan["run_id"]},
+                                   "recorder", workdir, ns)),
     ]
     for name, (module, _) in CONTROLLERS.items():
         specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,
                                                    "references_rate_hz": rate, "preset_T": plan["presets"][name],
                                                    "stale_after_s": plan["stale_after_s"]},
-                                          name, workdir)))
+                                          name, workdir, ns)))
     case_params = {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"], "config": plan["config"]}
     if plan["source_nodes"] == SPLIT_SOURCE:
         for name in SPLIT_SOURCE:
-            specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", case_params, name, workdir)))
+            specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", case_params, name, workdir, ns)))
     else:
         name = plan["source_nodes"][0]
         specs.append((name, _node_command("empact_ws.nodes.source_node", {**case_params, "name": name},
-                                          name, workdir)))
-    specs.append(("plant", _node_command("empact_plant.nodes.plant_node", plan["plant"], "plant", workdir)))
+                                          name, workdir, ns)))
+    specs.append(("plant", _node_command("empact_plant.nodes.plant_node", plan["plant"], "plant", workdir, ns)))
     procs: dict[str, subprocess.Popen[bytes]] = {}
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0")))
-    monitor = rclpy.create_node("run_monitor", context=context)
-    last: dict[str, Any] = {"t": 0.0, "n": 0}
+    monitor = rclpy.create_node("run_monitor", context=context, namespace=ns)
+    last: dict[str, Any] = {"t": 0.0, "n": 0, "wall": time.monotonic()}
 
-    def on_meas(msg: Any) -> None:
-        last["t"] = Measurement.from_msg(msg).stamp_s
+    def on_meas(data: bytes, _sender: str, foreign: bool) -> None:  # raw: only the stamp is needed
+        if foreign:
+            return
+        stamp = header_stamp_ns(data)
+        if stamp is not None:
+            last["t"] = stamp * 1e-9
         last["n"] += 1
+        last["wall"] = time.monotonic()
 
-    ros.create_subscription(monitor, "/empact/measurement", on_meas)
-    from rclpy.executors import SingleThreadedExecutor
-
-    executor = SingleThreadedExecutor(context=context)
+    ros.create_input_subscription(monitor, "/empact/measurement", on_meas)
+    executor = make_executor("lean", context)
     executor.add_node(monitor)
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
     start = time.monotonic()
@@ -427,15 +447,24 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     interrupted = False
     try:
         for name, cmd in specs:
-            procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))})
+            # a process group of its own: a Ctrl-C at the terminal reaches the parent only, which stops the
+            # nodes in order (the recorder last), instead of every node at once
+            procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))},
+                                           process_group=0)
         while procs["plant"].poll() is None:
             executor.spin_once(timeout_sec=0.1)
             progress.update(last["t"])
             for name, proc in procs.items():
                 if name != "plant" and proc.poll() is not None:
-                    raise EmpactError(f"node {name} exited with status {proc.returncode} mid-run")
+                    raise EmpactError(f"node {name} {_exit_text(proc.returncode)} mid-run")
+            # a plant that stopped publishing (stopped or hung) is caught here: its own lockstep timeout
+            # cannot fire when the plant itself is what stalls
+            if last["n"] and time.monotonic() - last["wall"] > plan["plant"]["lockstep_timeout_s"]:
+                raise EmpactError(f"node plant published no measurement for {time.monotonic() - last['wall']:.1f} s "
+                                  f"(after t = {last['t']:.3f} s; --lockstep-timeout "
+                                  f"{plan['plant']['lockstep_timeout_s']:g} s)")
         if procs["plant"].returncode:
-            failed.append(f"plant exited with status {procs['plant'].returncode}")
+            failed.append(f"plant {_exit_text(procs['plant'].returncode)}")
     except KeyboardInterrupt:
         interrupted = True
         print("empact run: interrupted; closing the bag", file=sys.stderr)
@@ -446,21 +475,36 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         monitor.destroy_node()
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown(context=context)
+        _recover_if_unclosed(bag)
     if failed:
         raise EmpactError("; ".join(failed))
     return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"], recorded=_recorded(bag),
                        interrupted=interrupted)
 
 
+def _exit_text(returncode: int) -> str:
+    """``exited with status 1`` or ``was killed by SIGKILL``."""
+    if returncode < 0:
+        try:
+            return f"was killed by {signal.Signals(-returncode).name}"
+        except ValueError:
+            return f"was killed by signal {-returncode}"
+    return f"exited with status {returncode}"
+
+
 def _stop_processes(procs: dict[str, subprocess.Popen[bytes]], timeout_s: float = 20.0) -> None:
-    """Stop the node processes with SIGINT: the plant (the clock) first, then the controllers and sources,
-    the recorder last, once nothing more can reach it, so that it records every message in flight."""
+    """Stop the node processes with SIGTERM: the plant (the clock) first, then the controllers and sources,
+    the recorder last, once nothing more can reach it, so that it records every message in flight (it
+    takes SIGTERM as SIGINT: drain, close the bag). SIGTERM ends a node that is still starting quietly,
+    where SIGINT would print a KeyboardInterrupt traceback. A stopped process (SIGSTOP) is continued
+    first, so that it can take the signal."""
     order = ["plant", *(n for n in procs if n not in ("plant", "recorder")), "recorder"]
     for group in (order[:1], order[1:-1], order[-1:]):
         running = [procs[n] for n in group if n in procs]
         for proc in running:
             if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
+                proc.send_signal(signal.SIGCONT)
+                proc.send_signal(signal.SIGTERM)
         deadline = time.monotonic() + timeout_s
         for proc in running:
             while True:
@@ -471,6 +515,22 @@ def _stop_processes(procs: dict[str, subprocess.Popen[bytes]], timeout_s: float 
                     proc.kill()
                 except KeyboardInterrupt:
                     continue  # a second Ctrl-C while stopping: keep stopping cleanly
+
+
+def _recover_if_unclosed(bag: Path) -> None:
+    """Rebuild the bag from its complete chunks if its recorder died before closing it (SIGKILL)."""
+    from empact_ws.bag import mcap_path, recover
+
+    if not mcap_path(bag).exists() or (bag / "metadata.yaml").exists():
+        return
+    try:
+        report = recover(bag)
+    except BagError as exc:
+        print(f"empact run: the recorder did not close the bag and it cannot be rebuilt: {exc}", file=sys.stderr)
+        return
+    print(f"empact run: the recorder did not close the bag; rebuilt it from its complete chunks "
+          f"({report.total_messages} messages kept, {report.dropped_tail_bytes} B of an unfinished chunk dropped)",
+          file=sys.stderr)
 
 
 def _recorded(bag: Path) -> dict[str, int]:

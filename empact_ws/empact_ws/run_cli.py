@@ -56,10 +56,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out = _summary_dir(args, result.bag)
         summary = summarize_bag(result.bag, scenario, case, config=str(opts.config or scenario["config"]),
                                 out_dir=out, wall_s=result.wall_s)
+    # every sample the plant published should be in the bag; a recorder that fell behind (or was stopped)
+    # is said so, not left for the analysis to discover
+    lost = max(0, result.samples - result.recorded.get("/empact/measurement", 0)) if result.recorded else 0
+    if lost:
+        note = (note + "\n" if note else "") + (f"warning: the bag lacks {lost} of the {result.samples} measurements "
+                                                f"the plant published (the recorder fell behind or was stopped)")
+    if result.kept_out:
+        note = (note + "\n" if note else "") + (f"warning: another graph publishes on this domain; kept out of the "
+                                                f"bag: {result.kept_out}")
     figures = {"bag": str(result.bag), "sim_s": round(result.sim_s, 6), "wall_s": round(result.wall_s, 3),
                "real_time_factor": round(result.real_time_factor, 3), "samples": result.samples,
                "recorded_messages": result.recorded, "out": None if out is None else str(out),
-               "summary": summary, "interrupted": result.interrupted}
+               "summary": summary, "interrupted": result.interrupted, "measurements_not_recorded": lost,
+               "kept_out": result.kept_out}
     # a run stopped by a signal exits as the shell reports one (128 + signal number), after its bag is closed
     status = 128 + result.signal if result.interrupted else 0
     if args.json:

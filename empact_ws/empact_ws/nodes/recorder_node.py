@@ -11,9 +11,15 @@ writes them sorted by stamp and bytes, so two lockstep runs give the same topic 
 
 Once per second (``report_period_s``) the node flushes the pending chunk (so a kill loses at most that
 second, see :mod:`empact_ws.bag`) and publishes on ``/diagnostics`` what it wrote: messages per topic,
-payload bytes, file size. That status describes the file, which depends on wall-clock flushes, so it is
-not recorded itself. On close it logs the same per-topic table. As its own process (``main``) it stops on
-SIGINT or SIGTERM only after taking every message still in flight, then closes the bag.
+payload bytes, file size, and the messages it kept out. That status describes the file, which depends on
+wall-clock flushes, so it is not recorded itself. On close it logs the same per-topic table. As its own
+process (``main``) it stops on SIGINT or SIGTERM only after taking every message still in flight, then
+closes the bag.
+
+A recorder in a run's namespace (``namespace``, as ``empact run`` starts it) records a contract topic's
+message only from a publisher of that namespace: another graph on the same domain is counted per topic
+and sender, reported (a warning once per sender, WARN on ``/diagnostics``, a table on close) and kept
+out of the bag. Extra topics are recorded from any publisher.
 """
 
 from __future__ import annotations
@@ -71,8 +77,8 @@ class RecorderNode(Node):
 
     def __init__(self, *, bag: Path | str | None = None, extra_topics: Sequence[str] = (),
                  compression: str = "zstd", custom_data: dict[str, str] | None = None,
-                 context: Context | None = None, node_name: str = "recorder") -> None:
-        super().__init__(node_name, context=context)
+                 context: Context | None = None, node_name: str = "recorder", namespace: str = "") -> None:
+        super().__init__(node_name, context=context, namespace=namespace or None)
         default_bag = bag or f"empact_{datetime.now(UTC).strftime('%Y%m%d_%H%M%S')}"
         self.declare_parameter("bag", str(default_bag))
         self.declare_parameter("extra_topics", list(extra_topics) or [""])
@@ -84,13 +90,14 @@ class RecorderNode(Node):
         self.declare_parameter("scenario", "")
         self.declare_parameter("case", "")
         self.declare_parameter("seed", "")
+        self.declare_parameter("run_id", "")
         path = Path(self.get_parameter("bag").value)
         extras = [t for t in self.get_parameter("extra_topics").value if t]
         period = float(self.get_parameter("report_period_s").value)
         if not period > 0.0:
             raise ConfigError(f"recorder: report_period_s = {period!r}: must be > 0")
         custom = dict(custom_data or {})
-        for key in ("config", "scenario", "case", "seed"):  # the analysis reads the parameter set's name from the bag
+        for key in ("config", "scenario", "case", "seed", "run_id"):  # provenance the analysis and replay read
             value = str(self.get_parameter(key).value)
             if value:
                 custom[f"empact.{key}"] = value
@@ -103,6 +110,8 @@ class RecorderNode(Node):
         """``/diagnostics`` messages not yet written: (stamp, CDR)."""
         self._measurement_ns = -1
         self._closed: BagStats | None = None
+        self.foreign: dict[tuple[str, str], int] = {}
+        """Messages kept out of the bag because another run published them: (topic, sender) → count."""
         self._subs = []
         topics: list[tuple[str, str, Any]] = [(t.name, t.carrier, ros.qos_profile(t.qos)) for t in TOPICS]
         for extra in extras:
@@ -114,10 +123,14 @@ class RecorderNode(Node):
                 topics.append((name, spec.carrier, ros.qos_profile(spec.qos)))
             except KeyError:
                 topics.append((name, msgtype or "sensor_msgs/msg/JointState", ros.qos_profile(QosKind.STREAM)))
+        contract = {t.name for t in TOPICS}
         for name, msgtype, qos in topics:
             self._bag.add_topic(name, msgtype)
-            self._subs.append(self.create_subscription(_message_class(msgtype), name, self._writer_for(name, msgtype),
-                                                       qos, raw=True))
+            write = self._writer_for(name, msgtype)
+            if name in contract:
+                self._subs.append(ros.create_input_subscription(self, name, self._ours(name, write)))
+            else:
+                self._subs.append(self.create_subscription(_message_class(msgtype), name, write, qos, raw=True))
         self._diag_pub = self.create_publisher(_message_class("diagnostic_msgs/msg/DiagnosticArray"), "/diagnostics",
                                                ros.qos_profile(QosKind.DIAGNOSTICS))
         self._timer = self.create_timer(period, self._report)
@@ -156,6 +169,24 @@ class RecorderNode(Node):
             def on_message(data: bytes) -> None:
                 write(topic, data, self.get_clock().now().nanoseconds)
         return on_message
+
+    def _ours(self, topic: str, write: Any) -> Any:
+        """``write`` for the messages of this run only; another run's are counted and reported."""
+        def on_message(data: bytes, sender: str, foreign: bool) -> None:
+            if not foreign:
+                write(data)
+                return
+            key = (topic, sender)
+            n = self.foreign.get(key, 0)
+            self.foreign[key] = n + 1
+            if not n:
+                self.get_logger().warning(f"{topic}: messages from {sender}, which is not of this run "
+                                          f"({self.get_namespace()}), are kept out of the bag")
+        return on_message
+
+    def foreign_summary(self) -> str:
+        """One line of what was kept out (``''`` when nothing was)."""
+        return "; ".join(f"{n} on {topic} from {sender}" for (topic, sender), n in sorted(self.foreign.items()))
 
     def _on_diagnostics(self, data: bytes) -> None:
         """Hold a ``/diagnostics`` message for ordered writing; the recorder's own status is not recorded.
@@ -202,8 +233,13 @@ class RecorderNode(Node):
         values = {t: str(n) for t, n in sorted(st.messages.items())}
         values.update(total_messages=str(st.total_messages), payload_bytes=str(sum(st.payload_bytes.values())),
                       file_bytes=str(st.file_bytes), chunks=str(st.chunks), bag=str(st.path))
-        status = DiagnosticStatus(name=self.get_name(), level=DiagnosticLevel.OK,
-                                  message=f"{st.total_messages} messages, {st.file_bytes} B", values=values,
+        kept_out = self.foreign_summary()
+        if kept_out:
+            values["kept_out"] = kept_out
+        status = DiagnosticStatus(name=self.get_name(), level=DiagnosticLevel.WARN if kept_out else DiagnosticLevel.OK,
+                                  message=f"{st.total_messages} messages, {st.file_bytes} B"
+                                  + (f"; kept out another run's {sum(self.foreign.values())}" if kept_out else ""),
+                                  values=values,
                                   hardware_id=self.get_fully_qualified_name())
         self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=self._last_stamp_ns, status=(status,))))
 
@@ -213,6 +249,8 @@ class RecorderNode(Node):
             self._write_held()
             self._closed = self._bag.close()
             self.get_logger().info("bag closed:\n" + self._closed.summary())
+            if self.foreign:
+                self.get_logger().warning(f"kept out of the bag, not of this run: {self.foreign_summary()}")
         return self._closed
 
     def destroy_node(self) -> None:

@@ -6,6 +6,7 @@ This is the only module of :mod:`empact_msgs_py` that imports ROS message packag
 from __future__ import annotations
 
 import os
+import struct
 from array import array as _array
 from typing import Any, TypeVar
 
@@ -315,6 +316,10 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
 # through rcl itself, and the project's executor passes the info on to two-argument callbacks.
 
 
+_UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+"""rmw's node name for an endpoint whose node it has not discovered yet."""
+
+
 def namespace_of(sender: str) -> str:
     """The node namespace of a node's full name (``/empact_run_1/plant`` → ``/empact_run_1``, ``/plant`` → ``/``)."""
     head = sender.rpartition("/")[0]
@@ -341,6 +346,8 @@ class _Senders:
     def _refresh(self, topic: str) -> dict[bytes, tuple[str, bool]]:
         table: dict[bytes, tuple[str, bool]] = {}
         for ep in self.node.get_publishers_info_by_topic(topic):
+            if ep.node_name == _UNKNOWN_NODE:  # matched, but its node's name has not been discovered yet
+                continue
             ns = ep.node_namespace.rstrip("/")
             name = f"{ns}/{ep.node_name}"
             table[bytes(ep.endpoint_gid)] = (name, is_foreign(self.namespace, name))
@@ -358,8 +365,11 @@ class _Senders:
             table = self._refresh(topic)
         found = table.get(gid)
         if found is None:
-            name = f"unknown publisher {gid.hex()}"
-            return name, is_foreign(self.namespace, name)
+            # DDS delivers a matched publisher's data before the graph names its node (that comes on a
+            # discovery topic of its own, later, by seconds on a loaded machine): taken as this run's until
+            # it is named, and looked up again with every message, so that a run's own first samples are
+            # not rejected as foreign and a foreign publisher is recognised as soon as discovery names it
+            return f"unknown publisher {gid.hex()} (not yet discovered)", False
         return found
 
     def _inferred(self, topic: str) -> tuple[str, bool]:
@@ -449,6 +459,10 @@ class RawTaker:
         args = (ctypes.c_void_p(pointer), ctypes.byref(self._arr), ctypes.byref(self._info), None)
         self._call = lambda: take(*args)
         self._gid_at = ctypes.addressof(self._info) + info_t.publisher_gid.offset + info_t.gid_data_offset
+        # the fields read per message in one unpack each (buffer pointer and length; the four numbers)
+        self._arr_view, self._info_view = memoryview(self._arr).cast("B"), memoryview(self._info).cast("B")
+        self._unpack_arr = struct.Struct("PN").unpack_from
+        self._unpack_info = struct.Struct("qqQQ").unpack_from
 
     @classmethod
     def available(cls) -> bool:
@@ -507,11 +521,11 @@ class RawTaker:
             if ret == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
                 return None
             raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
-        arr, info = self._arr, self._info
-        return self._string_at(arr.buffer, arr.buffer_length), {
-            "source_timestamp": info.source_timestamp, "received_timestamp": info.received_timestamp,
-            "publication_sequence_number": info.publication_sequence_number or None,
-            "reception_sequence_number": info.reception_sequence_number or None,
+        buffer, length = self._unpack_arr(self._arr_view)
+        source, received, publication, reception = self._unpack_info(self._info_view)
+        return self._string_at(buffer, length), {
+            "source_timestamp": source, "received_timestamp": received,
+            "publication_sequence_number": publication or None, "reception_sequence_number": reception or None,
             "publisher_gid": self._string_at(self._gid_at, 16)}
 
     def __del__(self) -> None:

@@ -1,0 +1,55 @@
+"""A second graph on the same DDS domain: each run is tagged by its namespace, and the other run's messages
+are detected, reported and kept out of the bag, which equals the batch runner's run bit for bit."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from empact_plant.params import load_params
+from empact_ws.bag import bag_info, read_bag
+from empact_ws.batch import load_scenario, run_case
+from empact_ws.graph import GraphOptions, run_graph
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+TOPICS = ("/empact/measurement", "/empact/ground_truth", "/empact/references", "/empact/ratio_controller/command",
+          "/empact/velocity_controller/command", "/empact/slip_controller/command")
+
+
+def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros_domain: int) -> None:
+    other_bag = tmp_path / "other"
+    env = {**os.environ, "ROS_DOMAIN_ID": str(ros_domain)}
+    other = subprocess.Popen([sys.executable, "-m", "empact_ws.cli", "run", "shift", "--duration", "120", "--bag",
+                              str(other_bag), "--no-progress", "--domain", str(ros_domain)],
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while not (other_bag / "other.mcap").exists() or (other_bag / "other.mcap").stat().st_size < 300_000:
+            if other.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"the other graph did not start: {other.communicate()[1][-2000:]}")
+            time.sleep(0.2)
+        bag = tmp_path / "mine"
+        result = run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=1.0, seed=5, progress=False,
+                                        domain_id=ros_domain, run_id="mine"))
+    finally:
+        other.send_signal(signal.SIGTERM)
+        other.communicate(timeout=60)
+    assert result.kept_out, "the other graph's messages were not noticed"
+    assert "/empact/measurement" in result.kept_out and "/empact_run_" in result.kept_out
+    assert "/empact_run_mine/" not in result.kept_out
+    assert bag_info(bag).custom_data["empact.run_id"] == "mine"
+    log = read_bag(bag)
+    scenario = load_scenario("shift")
+    case = dict(scenario["cases"][0], duration_s=1.0)
+    batch, _ = run_case(load_params(scenario["config"]), case, seed=5, progress=False)
+    for topic in TOPICS:
+        for name, values in batch[topic].items():
+            np.testing.assert_array_equal(log[topic][name], values, err_msg=f"{topic}.{name}")
