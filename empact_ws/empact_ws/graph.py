@@ -353,6 +353,8 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
             while not plant.finished:
                 executor.spin_once(timeout_sec=0.1)
                 progress.update(plant.runner.plant.t_ns * 1e-9)
+                if recorder.error is not None:  # the bag cannot be written (a full disk): the run stops here
+                    raise recorder.error
             _drain(executor, recorder, plant.runner.samples_published)
         except KeyboardInterrupt:
             interrupted = True

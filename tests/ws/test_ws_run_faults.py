@@ -131,7 +131,8 @@ def test_a_killed_node_stops_the_run_with_one_line_and_a_readable_bag(node: str,
     assert code == 2, err[-3000:]
     last = err.strip().splitlines()[-1]
     assert last.startswith("empact run: "), last
-    assert node in last and "SIGKILL" in last, last
+    assert node in last, last
+    assert "SIGKILL" in last, last
     if node == "recorder":
         assert "rebuilt it from its complete chunks" in err
     assert _readable(bag) > 100

@@ -43,7 +43,8 @@ def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros
         other.send_signal(signal.SIGTERM)
         other.communicate(timeout=60)
     assert result.kept_out, "the other graph's messages were not noticed"
-    assert "/empact/measurement" in result.kept_out and "/empact_run_" in result.kept_out
+    assert "/empact/measurement" in result.kept_out
+    assert "/empact_run_" in result.kept_out
     assert "/empact_run_mine/" not in result.kept_out
     assert bag_info(bag).custom_data["empact.run_id"] == "mine"
     log = read_bag(bag)

@@ -101,3 +101,27 @@ def test_common_stamps_pair_the_topics_of_a_bag_that_lacks_samples() -> None:
         np.testing.assert_array_equal(out[topic]["stamp_ns"], expected)
     np.testing.assert_array_equal(out["/empact/measurement"]["x"], [1, 2, 4, 5, 6, 7, 8])
     assert missing == {"/empact/ground_truth": 2, "/empact/references": 1}
+
+
+def test_a_full_disk_stops_the_run_with_one_line_and_leaves_a_recoverable_bag(tmp_path: Path, ros_domain: int) -> None:
+    """The bag cannot grow past 3 MB (RLIMIT_FSIZE, as a full disk): the recorder stops, the run ends with one
+    line naming the bag and the cause, and the file ends on its last complete chunk, which recover() keeps."""
+    import resource
+
+    from empact_ws.bag import recover
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (3_000_000, 3_000_000))
+
+    bag = tmp_path / "bag"
+    env = {**os.environ, "ROS_DOMAIN_ID": str(ros_domain)}
+    cmd = [sys.executable, "-m", "empact_ws.cli", "run", "shift", "--duration", "30", "--bag", str(bag),
+           "--no-progress", "--domain", str(ros_domain)]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600, preexec_fn=limit, check=False)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr, proc.stderr[-3000:]
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"empact run: bag {bag}: cannot write bag.mcap: File too large"), last
+    report = recover(bag)
+    assert report.messages["/empact/measurement"] > 1000
+    assert bag_info(bag).custom_data["empact.scenario"] == "shift"

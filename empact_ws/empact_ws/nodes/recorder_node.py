@@ -43,7 +43,7 @@ from empact_msgs_py.cdr import header_stamp_ns
 from empact_msgs_py.topics import TOPICS, QosKind, spec_for_topic
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
-from empact_ws.errors import ConfigError
+from empact_ws.errors import BagError, ConfigError
 
 __all__ = ["DIAGNOSTICS_HOLD_NS", "RecorderNode", "main"]
 
@@ -110,6 +110,8 @@ class RecorderNode(Node):
         """``/diagnostics`` messages not yet written: (stamp, CDR)."""
         self._measurement_ns = -1
         self._closed: BagStats | None = None
+        self.error: BagError | None = None
+        """Why the recorder stopped writing (the bag could not be written), or None."""
         self.foreign: dict[tuple[str, str], int] = {}
         """Messages kept out of the bag because another run published them: (topic, sender) → count."""
         self._subs = []
@@ -174,7 +176,11 @@ class RecorderNode(Node):
         """``write`` for the messages of this run only; another run's are counted and reported."""
         def on_message(data: bytes, sender: str, foreign: bool) -> None:
             if not foreign:
-                write(data)
+                if self.error is None:
+                    try:
+                        write(data)
+                    except BagError as exc:
+                        self._fail(exc)
                 return
             key = (topic, sender)
             n = self.foreign.get(key, 0)
@@ -183,6 +189,12 @@ class RecorderNode(Node):
                 self.get_logger().warning(f"{topic}: messages from {sender}, which is not of this run "
                                           f"({self.get_namespace()}), are kept out of the bag")
         return on_message
+
+    def _fail(self, exc: BagError) -> None:
+        """The bag cannot be written (a full disk): stop recording, say so once; the bag keeps what it had."""
+        self.error = exc
+        self._timer.cancel()
+        self.get_logger().error(f"{exc}; recording stopped")
 
     def foreign_summary(self) -> str:
         """One line of what was kept out (``''`` when nothing was)."""
@@ -226,9 +238,13 @@ class RecorderNode(Node):
         return self._closed or self._bag.stats()
 
     def _report(self) -> None:
-        if self._closed is not None:
+        if self._closed is not None or self.error is not None:
             return
-        self._bag.flush()
+        try:
+            self._bag.flush()
+        except BagError as exc:
+            self._fail(exc)
+            return
         st = self._bag.stats()
         values = {t: str(n) for t, n in sorted(st.messages.items())}
         values.update(total_messages=str(st.total_messages), payload_bytes=str(sum(st.payload_bytes.values())),
@@ -246,7 +262,11 @@ class RecorderNode(Node):
     def close(self) -> BagStats:
         """Close the bag (summary, footer, metadata.yaml) and log what was written."""
         if self._closed is None:
-            self._write_held()
+            if self.error is None:
+                try:
+                    self._write_held()
+                except BagError as exc:
+                    self._fail(exc)
             self._closed = self._bag.close()
             self.get_logger().info("bag closed:\n" + self._closed.summary())
             if self.foreign:
@@ -287,8 +307,10 @@ def main(args: Sequence[str] | None = None) -> None:
         node = RecorderNode()
         executor = make_executor("lean")
         executor.add_node(node)
-        while rclpy.ok() and not stop:
+        while rclpy.ok() and not stop and node.error is None:
             executor.spin_once(timeout_sec=0.1)
+        if node.error is not None:
+            raise node.error
         seen, idle_since, deadline = -1, time.monotonic(), time.monotonic() + DRAIN_MAX_S
         while rclpy.ok() and time.monotonic() < deadline and time.monotonic() - idle_since < DRAIN_IDLE_S:
             executor.spin_once(timeout_sec=0.05)
