@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
@@ -203,3 +204,89 @@ def test_the_wall_clock_reports_only_while_sim_time_stands_still() -> None:
     assert sched.on_wall(105.2)
     with pytest.raises(LockstepError, match="must be > 0"):
         DiagnosticsSchedule(stall_s=1.0, start_wall_s=0.0, period_ns=0)
+
+
+class _FakeNode:
+    """What create_input_subscription asks of a node: its namespace, the topic's publishers (as discovery
+    names them so far), a subscription and a timer (both captured, called by the test)."""
+
+    def __init__(self, namespace: str) -> None:
+        self.namespace = namespace
+        self.publishers: list[object] = []
+        self.callback: object = None
+        self.timers: list[object] = []
+
+    def get_namespace(self) -> str:
+        return self.namespace
+
+    def get_publishers_info_by_topic(self, topic: str) -> list[object]:
+        del topic
+        return list(self.publishers)
+
+    def create_subscription(self, msg_type: object, topic: str, callback: object, qos: object, *,
+                            raw: bool) -> object:
+        del msg_type, topic, qos, raw
+        self.callback = callback
+        return object()
+
+    def create_timer(self, period_s: float, callback: object) -> object:
+        del period_s
+        self.timers.append(callback)
+        return object()
+
+
+def _endpoint(name: str, namespace: str, gid: bytes) -> object:
+    from types import SimpleNamespace
+
+    return SimpleNamespace(node_name=name, node_namespace=namespace, endpoint_gid=list(gid))
+
+
+@pytest.mark.parametrize(("publisher_ns", "foreign"), [("/empact_run_1", False), ("/empact_run_2", True)])
+def test_a_message_of_an_undiscovered_publisher_waits_for_its_name(publisher_ns: str, foreign: bool) -> None:
+    from empact_msgs_py import ros
+
+    node = _FakeNode("/empact_run_1")
+    got: list[tuple[bytes, str, bool]] = []
+    ros.create_input_subscription(node, TOPIC, lambda data, sender, f: got.append((data, sender, f)))
+    on_message = node.callback
+    gid = bytes(range(16))
+    on_message(b"first", {"publisher_gid": gid})  # type: ignore[operator]
+    on_message(b"second", {"publisher_gid": gid})  # type: ignore[operator]
+    assert got == []  # held, in order, until discovery names the node
+    assert len(node.timers) == 1
+    node.publishers = [_endpoint("slip_controller", publisher_ns, gid)]
+    node.timers[0]()  # type: ignore[operator]
+    sender = f"{publisher_ns}/slip_controller"
+    assert got == [(b"first", sender, foreign), (b"second", sender, foreign)]
+    on_message(b"third", {"publisher_gid": gid})  # type: ignore[operator]
+    assert got[-1] == (b"third", sender, foreign)
+
+
+def test_an_undiscovered_publisher_counts_as_foreign_after_the_wait(monkeypatch: pytest.MonkeyPatch) -> None:
+    from empact_msgs_py import ros
+
+    clock = [100.0]
+    monkeypatch.setattr(time, "monotonic", lambda: clock[0])
+    node = _FakeNode("/empact_run_1")
+    got: list[tuple[bytes, str, bool]] = []
+    ros.create_input_subscription(node, TOPIC, lambda data, sender, f: got.append((data, sender, f)))
+    node.callback(b"m", {"publisher_gid": bytes(16)})  # type: ignore[operator]
+    clock[0] += ros.UNDISCOVERED_S - 0.1
+    node.timers[0]()  # type: ignore[operator]
+    assert got == []
+    clock[0] += 0.2
+    node.timers[0]()  # type: ignore[operator]
+    assert len(got) == 1
+    assert got[0][2] is True
+    assert got[0][1].startswith("unknown publisher 0000")
+
+
+def test_a_node_in_the_root_namespace_never_waits() -> None:
+    from empact_msgs_py import ros
+
+    node = _FakeNode("/")
+    got: list[tuple[bytes, str, bool]] = []
+    ros.create_input_subscription(node, TOPIC, lambda data, sender, f: got.append((data, sender, f)))
+    node.callback(b"m", {"publisher_gid": bytes(16)})  # type: ignore[operator]
+    assert got == [(b"m", f"unknown publisher {bytes(16).hex()} (not yet discovered)", False)]
+    assert node.timers == []

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import os
 import struct
+import time
 from array import array as _array
+from collections import deque
 from typing import Any, TypeVar
 
 from builtin_interfaces.msg import Time
@@ -29,9 +31,9 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["RawTaker", "carrier_type", "create_input_subscription", "due_from_cdr", "from_cdr", "from_msg",
-           "is_foreign", "namespace_of", "parse_input", "qos_profile", "sender_of", "stamp_from_ns", "stamp_to_ns",
-           "to_msg"]
+__all__ = ["UNDISCOVERED_S", "RawTaker", "carrier_type", "create_input_subscription", "due_from_cdr", "from_cdr",
+           "from_msg", "is_foreign", "namespace_of", "parse_input", "qos_profile", "sender_of", "stamp_from_ns",
+           "stamp_to_ns", "to_msg"]
 
 T = TypeVar("T", bound=_Base)
 _new = object.__new__
@@ -354,22 +356,25 @@ class _Senders:
         self.by_topic[topic] = table
         return table
 
+    def lookup(self, topic: str, gid: bytes) -> tuple[str, bool] | None:
+        """(sender, foreign) of the publisher ``gid`` of ``topic``; ``None`` while discovery has not named
+        its node (the graph is asked again each time)."""
+        table = self.by_topic.get(topic)
+        if table is None or gid not in table:
+            table = self._refresh(topic)
+        return table.get(gid)
+
     def identify(self, topic: str, info: Any) -> tuple[str, bool]:
         """(sender, foreign) of one message of ``topic`` with rclpy message info ``info``."""
         gid = info.get("publisher_gid") if isinstance(info, dict) else None
         if gid is None:  # the stock executors: Jazzy's message info has no GID
             return self._inferred(topic)
-        gid = bytes(gid)
-        table = self.by_topic.get(topic)
-        if table is None or gid not in table:
-            table = self._refresh(topic)
-        found = table.get(gid)
+        found = self.lookup(topic, bytes(gid))
         if found is None:
             # DDS delivers a matched publisher's data before the graph names its node (that comes on a
-            # discovery topic of its own, later, by seconds on a loaded machine): taken as this run's until
-            # it is named, and looked up again with every message, so that a run's own first samples are
-            # not rejected as foreign and a foreign publisher is recognised as soon as discovery names it
-            return f"unknown publisher {gid.hex()} (not yet discovered)", False
+            # discovery topic of its own, later, by seconds on a loaded machine): not foreign by this
+            # answer; create_input_subscription holds such messages until discovery names the sender
+            return f"unknown publisher {bytes(gid).hex()} (not yet discovered)", False
         return found
 
     def _inferred(self, topic: str) -> tuple[str, bool]:
@@ -400,24 +405,80 @@ def sender_of(node: Any, topic: str, info: Any) -> str:
     return _senders(node).identify(topic, info)[0]
 
 
+UNDISCOVERED_S = 10.0
+"""Wall time a message of a publisher that discovery has not named yet waits for its name [s]; after
+that it counts as foreign (in a node outside ``/``)."""
+
+
 def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
     """A raw subscription to a topic of the graph whose callback gets ``(data, sender, foreign)``:
     the serialized bytes, the sender (:func:`sender_of`) and whether it belongs to another run
-    (:func:`is_foreign` against ``node``'s namespace)."""
-    identify = _senders(node).identify
+    (:func:`is_foreign` against ``node``'s namespace).
+
+    In a node outside ``/`` a message whose publisher discovery has not named yet (DDS delivers data
+    before the node names: the first messages of a graph started next to another) is held, with every
+    later message of the topic behind it to keep their order, until the name is known — then it is
+    delivered as the run's or as foreign — or :data:`UNDISCOVERED_S` has passed (then it is foreign). A
+    timer of the node re-checks while messages wait. A node in ``/`` accepts everyone and never waits.
+    """
+    senders = _senders(node)
+    identify, lookup = senders.identify, senders.lookup
+    strict = senders.namespace not in ("", "/")
     last: list[Any] = [None, None]  # the last GID and its (sender, foreign): one publisher per topic, mostly
+    waiting: deque[tuple[bytes, bytes, float]] = deque()
+
+    def release(now: float) -> bool:
+        """Deliver the held messages whose sender is known (or that waited too long); whether none is left."""
+        while waiting:
+            data, gid, since = waiting[0]
+            found = lookup(topic, gid)
+            if found is None:
+                if now - since < UNDISCOVERED_S:
+                    return False
+                found = (f"unknown publisher {gid.hex()} (not discovered in {UNDISCOVERED_S:g} s)", True)
+            waiting.popleft()
+            callback(data, *found)
+        return True
 
     def on_message(data: bytes, info: Any) -> None:
         gid = info.get("publisher_gid") if info.__class__ is dict else None
-        if gid is not None and gid == last[0]:
+        if gid is not None and gid == last[0] and not waiting:
             sender, foreign = last[1]
+        elif gid is not None and strict:
+            if waiting and not release(time.monotonic()):
+                waiting.append((data, gid, time.monotonic()))
+                return
+            found = lookup(topic, gid)
+            if found is None:
+                waiting.append((data, gid, time.monotonic()))
+                _watch_waiting(node, release)
+                return
+            sender, foreign = found
+            last[0], last[1] = gid, found
         else:
             sender, foreign = identify(topic, info)
-            if not sender.startswith("unknown"):  # looked up again until discovery knows it
+            if gid is not None and not sender.startswith("unknown"):
                 last[0], last[1] = gid, (sender, foreign)
         callback(data, sender, foreign)
 
     return create_subscription(node, topic, on_message, raw=True)
+
+
+def _watch_waiting(node: Any, release: Any) -> None:
+    """Make ``node``'s timer re-check ``release`` (a subscription's held messages) every 20 ms until they
+    are delivered; the timer is created the first time a message is held."""
+    watch: dict[int, Any] | None = getattr(node, "_empact_waiting", None)
+    if watch is None:
+        watch = node._empact_waiting = {}
+
+        def tick() -> None:
+            now = time.monotonic()
+            for key, fn in list(watch.items()):
+                if fn(now):
+                    del watch[key]
+
+        node.create_timer(0.02, tick)
+    watch[id(release)] = release
 
 
 def parse_input(cls: type[T], data: bytes) -> tuple[T | MessageError, int | None]:
