@@ -6,9 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+from _graph_harness import graph
 
 from empact_msgs_py.types import DiagnosticLevel
-from tests.ros._graph_harness import graph
 
 pytestmark = pytest.mark.ros
 

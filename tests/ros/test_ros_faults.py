@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 import rclpy
+from _graph_harness import NAMESPACE, Graph, graph
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
@@ -25,7 +26,6 @@ from empact_msgs_py.types import (
     SecondaryServoCommand,
     unchecked,
 )
-from tests.ros._graph_harness import NAMESPACE, Graph, graph
 
 pytestmark = pytest.mark.ros
 
@@ -327,8 +327,9 @@ def test_held_measurements_turn_into_the_safe_torque_after_watchdog_periods(ros_
                                                                              ) -> None:
     """Bad measurements are answered from the last good one until the watchdog's ``watchdog_periods``
     have passed without a fresh one; then the safe torque goes out, until ``watchdog_recover`` good ones."""
+    from test_ros_controller_params import _meas, _refs, _run
+
     from empact_control.nodes import ratio_controller
-    from tests.ros.test_ros_controller_params import _meas, _refs, _run
 
     node = ratio_controller.make_node(ros_context, watchdog_periods=5, watchdog_recover=2)
     rig = _run(ros_executor, node, "ratio_controller", samples=2)
