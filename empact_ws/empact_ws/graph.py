@@ -92,6 +92,9 @@ class GraphOptions:
     """A ready-made Source answering instead of the scenario's (the case still gives the initial point)."""
     controller: dict[str, Any] | None = None
     """Controller parameters merged over the case's ``controller:`` mapping."""
+    input_policy: str = "hold"
+    """What a node does with a rejected input message of a new sample: ``hold`` (the last good value, counted
+    and reported on /diagnostics) or ``stop`` (the run ends with one line naming topic and sender; lockstep)."""
     run_id: str | None = None
     """The run's tag: every node runs in the namespace ``/empact_run_<run_id>`` and takes input only from
     its own namespace, so a second graph on the same domain is kept out (``None``: random 8 hex digits)."""
@@ -195,9 +198,12 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
         # Over DDS between processes, endpoints match a little after they appear in the graph.
         "start_delay_s": 1.0 if opts.processes else 0.0,
         "initial": yaml.safe_dump(dict(prep.initial), default_flow_style=True).strip(),
+        "input_policy": opts.input_policy,
     }
     presets = {"ratio_controller": float(prep.hold.T_mp), "velocity_controller": 0.0,
                "slip_controller": float(prep.hold.T_ms)}
+    if opts.input_policy not in ("hold", "stop"):
+        raise ConfigError(f"--input-policy {opts.input_policy!r}: must be 'hold' or 'stop'")
     run_id = opts.run_id if opts.run_id is not None else secrets.token_hex(4)
     if not run_id or not all(c.isalnum() or c == "_" for c in run_id):
         raise ConfigError(f"--run-id {run_id!r}: letters, digits and '_' only")
@@ -332,17 +338,21 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         for name, make in (("ratio_controller", ratio_controller.make_node),
                            ("velocity_controller", velocity_controller.make_node),
                            ("slip_controller", slip_controller.make_node)):
-            nodes.append(make(context, namespace=ns, config=plan["config"], controller_params=cfg_file,
+            nodes.append(make(context, namespace=ns, input_policy=opts.input_policy, config=plan["config"],
+                              controller_params=cfg_file,
                               references_rate_hz=float(rate), preset_T=plan["presets"][name],
                               stale_after_s=plan["stale_after_s"]))
         if plan["source_nodes"] == SPLIT_SOURCE:
             from empact_strategy.nodes.driver_node import DriverNode
             from empact_strategy.nodes.strategy_node import StrategyNode
 
-            nodes.append(DriverNode(plan["source"].driver_core, context, namespace=ns))
-            nodes.append(StrategyNode(plan["source"].strategy_core, context, namespace=ns))
+            nodes.append(DriverNode(plan["source"].driver_core, context, namespace=ns,
+                                    input_policy=opts.input_policy))
+            nodes.append(StrategyNode(plan["source"].strategy_core, context, namespace=ns,
+                                      input_policy=opts.input_policy))
         else:
             nodes.append(SourceNode(plan["source_nodes"][0], plan["source"], context, namespace=ns,
+                                    input_policy=opts.input_policy,
                                     tc_lock_initial=bool(plan["case"]["initial"].get("tc_locked", True))))
         plant = PlantNode(context, plant=plan["prepared"].plant, namespace=ns, **plan["plant"])
         nodes.append(plant)
@@ -414,9 +424,11 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     for name, (module, _) in CONTROLLERS.items():
         specs.append((name, _node_command(module, {"config": plan["config"], "controller_params": cfg_file,
                                                    "references_rate_hz": rate, "preset_T": plan["presets"][name],
-                                                   "stale_after_s": plan["stale_after_s"]},
+                                                   "stale_after_s": plan["stale_after_s"],
+                                                   "input_policy": opts.input_policy},
                                           name, workdir, ns)))
-    case_params = {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"], "config": plan["config"]}
+    case_params = {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"], "config": plan["config"],
+                   "input_policy": opts.input_policy}
     if plan["source_nodes"] == SPLIT_SOURCE:
         for name in SPLIT_SOURCE:
             specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", case_params, name, workdir, ns)))

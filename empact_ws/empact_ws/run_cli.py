@@ -32,7 +32,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         seed=args.seed, lockstep=not args.realtime, processes=args.processes, executor=args.executor,
         timer_spin_us=args.timer_spin_us,
         domain_id=args.domain, discovery=args.discovery, progress=not args.no_progress,
-        lockstep_timeout_s=args.lockstep_timeout,
+        lockstep_timeout_s=args.lockstep_timeout, input_policy=args.input_policy,
     )
     # what to summarize is known before the run, so a bad --out fails before anything is recorded
     scenario, case = scenario_case(opts)
@@ -129,6 +129,10 @@ def register(subparsers: Any) -> None:
                    help="DDS discovery range (default: localhost)")
     p.add_argument("--lockstep-timeout", type=float, default=30.0, metavar="S",
                    help="wall time an answer may take before the run fails (default: 30)")
+    p.add_argument("--input-policy", choices=("hold", "stop"), default="hold",
+                   help="a node's answer to a bad input message (non-finite, misnamed, out of range, a duplicate): "
+                   "hold the last good value, count it and report topic and sender on /diagnostics (default), or "
+                   "stop the run with one line naming them (lockstep; free-run always holds)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the run's figures, and the summary, as JSON")
     p.set_defaults(func=_cmd_run)

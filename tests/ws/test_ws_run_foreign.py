@@ -54,3 +54,17 @@ def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros
     for topic in TOPICS:
         for name, values in batch[topic].items():
             np.testing.assert_array_equal(log[topic][name], values, err_msg=f"{topic}.{name}")
+
+
+@pytest.mark.parametrize("processes", [False, True])
+def test_the_input_policy_reaches_every_node(processes: bool, tmp_path: Path, ros_domain: int) -> None:
+    """``--input-policy stop`` is every node's policy, in one process or one per node (their /diagnostics say)."""
+    from empact_ws.cli import main
+
+    bag = tmp_path / "bag"
+    assert main(["run", "ftp72", "--duration", "0.3", "--bag", str(bag), "--no-progress", "--domain", str(ros_domain),
+                 "--input-policy", "stop", *(["--processes"] if processes else [])]) == 0
+    diag = read_bag(bag, topics=["/diagnostics"])["/diagnostics"]
+    policy = {name: values.get("input_policy") for name, values in zip(diag["name"], diag["values"], strict=True)}
+    assert set(policy) >= {"plant", "ratio_controller", "velocity_controller", "slip_controller", "driver", "strategy"}
+    assert set(policy.values()) == {"stop"}, policy

@@ -72,8 +72,12 @@ class CycleNode(Node, metaclass=ABCMeta):
     """The partner message's topic and class."""
 
     def __init__(self, name: str, context: Context | None, core: Any, core_cls: type,
-                 control_period_ns: int, *, namespace: str = "", bounds: Bounds | None = None) -> None:
-        super().__init__(name, context=context, namespace=namespace or None)
+                 control_period_ns: int, *, namespace: str = "", bounds: Bounds | None = None,
+                 input_policy: str | None = None) -> None:
+        from rclpy.parameter import Parameter
+
+        overrides = [] if input_policy is None else [Parameter("input_policy", value=input_policy)]
+        super().__init__(name, context=context, namespace=namespace or None, parameter_overrides=overrides)
         self.core = core if core is not None else core_from_parameters(self, core_cls)
         self.period_ns = period_ns(self.core.rate_hz, control_period_ns)
         policy = str(ros.declare(self, "input_policy", "hold", "a rejected input of a new sample: 'hold' (the "

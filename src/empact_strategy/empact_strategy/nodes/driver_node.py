@@ -35,8 +35,10 @@ class DriverNode(CycleNode):
     PARTNER = ("/empact/references", References)
 
     def __init__(self, core: DriverCore | None = None, context: Context | None = None, *,
-                 name: str = "driver", control_period_ns: int = 1_000_000, namespace: str = "") -> None:
-        super().__init__(name, context, core, DriverCore, control_period_ns, namespace=namespace)
+                 name: str = "driver", control_period_ns: int = 1_000_000, namespace: str = "",
+                 input_policy: str | None = None) -> None:
+        super().__init__(name, context, core, DriverCore, control_period_ns, namespace=namespace,
+                         input_policy=input_policy)
         self.sync: FeedbackSynchronizer[Measurement, References | None] = FeedbackSynchronizer()
         self.pub_motor = ros.create_publisher(self, "/empact/motor_command")
         self.pub_driver = ros.create_publisher(self, "/empact/driver")

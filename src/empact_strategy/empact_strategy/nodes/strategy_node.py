@@ -37,9 +37,10 @@ class StrategyNode(CycleNode):
     PARTNER = ("/empact/driver", DriverSignals)
 
     def __init__(self, core: StrategyCore | None = None, context: Context | None = None, *,
-                 name: str = "strategy", control_period_ns: int = 1_000_000, namespace: str = "") -> None:
+                 name: str = "strategy", control_period_ns: int = 1_000_000, namespace: str = "",
+                 input_policy: str | None = None) -> None:
         super().__init__(name, context, core, StrategyCore, control_period_ns, namespace=namespace,
-                         bounds=THROTTLE_BOUNDS)
+                         bounds=THROTTLE_BOUNDS, input_policy=input_policy)
         self.sync: SampleSynchronizer[Measurement, DriverSignals] = SampleSynchronizer(self.period_ns)
         self.pub_refs = ros.create_publisher(self, "/empact/references")
         self.pub_tc = ros.create_publisher(self, "/empact/tc_command")
