@@ -54,13 +54,17 @@ def _bad_k3(kind: str, stamp_ns: int) -> bytes:
         return _joint_state(stamp_ns, ["secondary_servo"], [], [], [math.inf])
     if kind == "joint":
         return _joint_state(stamp_ns, ["primary_servo"], [], [], [0.1])
+    if kind == "negative":  # in the servo's range, but K3 never opens the clamping
+        return ros.to_cdr(SecondaryServoCommand(stamp_ns=stamp_ns, T=-0.5))
     assert kind == "huge"
     return ros.to_cdr(SecondaryServoCommand(stamp_ns=stamp_ns, T=1e3))
 
 
-REASON = {"nan": "malformed", "inf": "malformed", "joint": "malformed", "huge": "out of range"}
+REASON = {"nan": "malformed", "inf": "malformed", "joint": "malformed", "huge": "out of range",
+          "negative": "out of range"}
 DETAIL = {"nan": "= nan: is not finite", "inf": "= inf: is not finite", "joint": "expected joints",
-          "huge": "SecondaryServoCommand.T = 1000.0 outside [-0.829, 0.829]"}
+          "huge": "SecondaryServoCommand.T = 1000.0 outside [0, 0.829]",
+          "negative": "SecondaryServoCommand.T = -0.5 outside [0, 0.829]"}
 
 
 class FakeK3:
@@ -90,7 +94,7 @@ def _reports(statuses: list[tuple[int, DiagnosticStatus]], topic: str, reason: s
             and f"{topic} from {sender}" in s.values.get(f"last rejected {topic}", "")]
 
 
-@pytest.mark.parametrize("kind", ["nan", "inf", "joint", "huge"])
+@pytest.mark.parametrize("kind", ["nan", "inf", "joint", "huge", "negative"])
 def test_a_bad_lockstep_answer_is_held_and_the_run_goes_on(ros_context: Any, kind: str) -> None:
     with graph(ros_context, "disturbance", DURATION_S, without=("slip_controller",)) as g:
         FakeK3(g, kind)

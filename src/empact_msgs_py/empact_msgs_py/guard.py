@@ -31,8 +31,18 @@ from typing import Any, NamedTuple
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.lockstep import LockstepError
 
-__all__ = ["REASONS", "Bounds", "Decision", "InputError", "InputGuard", "Policy", "Rejection", "Verdict",
-           "servo_bounds"]
+__all__ = [
+    "REASONS",
+    "Bounds",
+    "Decision",
+    "InputError",
+    "InputGuard",
+    "Policy",
+    "Rejection",
+    "Verdict",
+    "clamping_bounds",
+    "servo_bounds",
+]
 
 REASONS = ("foreign", "malformed", "out of range", "duplicate", "out of step")
 """Why a message is rejected: another run's namespace, not a valid message (non-finite, wrong joints,
@@ -49,6 +59,13 @@ def servo_bounds(t_max: float) -> Bounds:
     if not (math.isfinite(t_max) and t_max > 0):
         raise ValueError(f"servo torque limit T_max = {t_max!r} N·m: must be finite and > 0")
     return {"T": (-t_max, t_max)}
+
+
+def clamping_bounds(t_max: float) -> Bounds:
+    """Bounds of the slip controller's command ``T``: a clamping torque in [0, T_max] [N·m]. K3 only ever
+    clamps (its output is limited to [T_ms_min ≥ 0, T_max]), so a negative one is a fault, and taking it
+    would let one faulty K3 cancel K2's torque on the same servo and unclamp the belt."""
+    return {"T": (0.0, servo_bounds(t_max)["T"][1])}
 
 
 class Policy(StrEnum):

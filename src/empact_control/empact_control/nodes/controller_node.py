@@ -55,7 +55,7 @@ from empact_control.errors import ConfigError
 from empact_control.nodes import parameters
 from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py import ros
-from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, servo_bounds
+from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, clamping_bounds
 from empact_msgs_py.lockstep import DiagnosticsSchedule, SampleSynchronizer, period_ns
 from empact_msgs_py.types import (
     DiagnosticLevel,
@@ -152,7 +152,7 @@ class ControllerNode(Node):
         self.sync: SampleSynchronizer[Measurement, References | None] = SampleSynchronizer(
             period_ns(rate, self.period_ns))
         self.guard = InputGuard(self.get_name(), policy=policy, bounds={
-            "/empact/slip_controller/command": servo_bounds(self.params.servo_s.T_max)})
+            "/empact/slip_controller/command": clamping_bounds(self.params.servo_s.T_max)})
         self._held: set[int] = set()
         """Stamps of the measurements answered from a held value (no fresh measurement for the watchdog)."""
         self.watchdog = Watchdog(period_ns=self.period_ns, max_periods=self.cfg.watchdog_periods,

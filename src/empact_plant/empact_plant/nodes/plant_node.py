@@ -37,7 +37,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 from empact_msgs_py import ros
-from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, servo_bounds
+from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, clamping_bounds, servo_bounds
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, LockstepError
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_plant.runner import INPUT_TOPICS, PlantRunner
@@ -104,7 +104,7 @@ class PlantNode(Node):
         servo_p, servo_s = servo_bounds(self.params.servo_p.T_max), servo_bounds(self.params.servo_s.T_max)
         self.guard = InputGuard("plant", policy=policy if self.mode == "lockstep" else Policy.HOLD, bounds={
             "/empact/ratio_controller/command": servo_p, "/empact/velocity_controller/command": servo_s,
-            "/empact/slip_controller/command": servo_s,
+            "/empact/slip_controller/command": clamping_bounds(self.params.servo_s.T_max),
             "/empact/disturbance": {"p1": servo_p["T"], "p2": servo_s["T"]}})
         if plant is None:
             plant = Plant(self.params, seed=int(seed))
