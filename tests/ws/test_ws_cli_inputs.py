@@ -36,3 +36,24 @@ def test_a_binary_controller_file_is_one_line(binary_file: Path, capsys: pytest.
 
 def test_a_binary_scenario_is_one_line(binary_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
     cli_fails(["batch", str(binary_file)], capsys, str(binary_file))
+
+
+@pytest.mark.parametrize("module", ["empact_plant.nodes.plant_node", "empact_ws.nodes.recorder_node",
+                                    "empact_control.nodes.slip_controller"])
+@pytest.mark.parametrize("text", ["this is not a parameter file\n", "- a\n- list\n", "plant: 3\n"])
+def test_a_params_file_that_is_no_parameter_file_stops_the_node_with_one_line(module: str, text: str, tmp_path: Path,
+                                                                            ros_domain: int) -> None:
+    """rcl skips such a file silently: the node would run without the parameters it was given."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    proc = subprocess.run([sys.executable, "-m", module, "--ros-args", "--params-file", str(path)],
+                          env={**os.environ, "ROS_DOMAIN_ID": str(ros_domain)}, capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert f"--params-file {path}: not a ROS parameter file" in lines[0]

@@ -298,6 +298,10 @@ def main(args: Sequence[str] | None = None) -> None:
     def on_signal(signum: int, _frame: Any) -> None:
         stop.append(signum)
 
+    problem = ros.params_file_problem(list(args if args is not None else sys.argv))
+    if problem:
+        print(f"recorder: {problem}", file=sys.stderr)
+        sys.exit(1)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)

@@ -259,6 +259,29 @@ def declare(node: Any, name: str, default: Any, description: str, *, read_only: 
     return node.declare_parameter(name, default, descriptor, ignore_override=ignore_override).value
 
 
+def params_file_problem(args: list[str]) -> str:
+    """What is wrong with a ``--params-file`` of a node's command line (``''`` if nothing): rcl skips a file
+    that parses as YAML but is no parameter file (plain text, a list), so the node would run silently
+    without the parameters it was given."""
+    import yaml
+
+    for i, arg in enumerate(args):
+        if arg != "--params-file" or i + 1 >= len(args):
+            continue
+        path = args[i + 1]
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = yaml.safe_load(f)
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+            return f"--params-file {path}: cannot be read as YAML: {str(exc).splitlines()[0]}"
+        sections = data.values() if isinstance(data, dict) else ()
+        if not isinstance(data, dict) or not data or not all(
+                isinstance(v, dict) and isinstance(v.get("ros__parameters", {}), dict) for v in sections):
+            return (f"--params-file {path}: not a ROS parameter file (a YAML mapping of node names to "
+                    f"{{ros__parameters: {{name: value}}}}), but {type(data).__name__} {str(data)[:60]!r}")
+    return ""
+
+
 def run_node(factory: Any, args: list[str] | None = None) -> None:
     """``main()`` of a node executable, in the ros2/demos style.
 
@@ -273,6 +296,10 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
 
     from empact_msgs_py.errors import ContractError
 
+    problem = params_file_problem(list(args if args is not None else sys.argv))
+    if problem:
+        print(problem, file=sys.stderr)
+        sys.exit(1)
     context = rclpy.Context()
     try:
         rclpy.init(args=args if args is not None else sys.argv, context=context)
