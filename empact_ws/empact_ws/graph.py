@@ -114,6 +114,8 @@ class GraphResult:
     """Whether Ctrl-C or SIGTERM stopped the run before its duration (the bag is valid, but shorter)."""
     signal: int = 0
     """The signal that stopped the run (``signal.SIGINT`` or ``signal.SIGTERM``; 0 when it ran to its end)."""
+    samples_skipped: int | None = None
+    """Free-run: the 1 ms periods in which the plant could not step (None in lockstep, or not known)."""
     kept_out: str = ""
     """Messages of another graph on the domain that the recorder kept out of the bag ('' = none; in-process)."""
 
@@ -384,7 +386,8 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         rclpy.try_shutdown(context=context)
     sim = plant.runner.plant.t_ns * 1e-9 if plant is not None else 0.0
     return GraphResult(bag=bag, sim_s=sim, wall_s=wall, samples=plant.runner.samples_published if plant else 0,
-                       recorded=recorded, interrupted=interrupted, kept_out=kept_out)
+                       recorded=recorded, interrupted=interrupted, kept_out=kept_out,
+                       samples_skipped=None if opts.lockstep or plant is None else plant.samples_skipped)
 
 
 def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
@@ -493,7 +496,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     if failed:
         raise EmpactError("; ".join(failed))
     return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"], recorded=_recorded(bag),
-                       interrupted=interrupted)
+                       interrupted=interrupted, samples_skipped=None if opts.lockstep else _skipped(bag))
 
 
 def _exit_text(returncode: int) -> str:
@@ -545,6 +548,21 @@ def _recover_if_unclosed(bag: Path) -> None:
     print(f"empact run: the recorder did not close the bag; rebuilt it from its complete chunks "
           f"({report.total_messages} messages kept, {report.dropped_tail_bytes} B of an unfinished chunk dropped)",
           file=sys.stderr)
+
+
+def _skipped(bag: Path) -> int | None:
+    """The free-run plant's last ``samples_skipped`` from the bag's /diagnostics (None if it has none)."""
+    from empact_ws.bag import read_bag
+
+    try:
+        diag = read_bag(bag, topics=["/diagnostics"]).get("/diagnostics")
+    except BagError:
+        return None
+    if not diag:
+        return None
+    found = [v["samples_skipped"] for n, v in zip(diag["name"], diag["values"], strict=True)
+             if n == "plant" and "samples_skipped" in v]
+    return int(found[-1]) if found else None
 
 
 def _recorded(bag: Path) -> dict[str, int]:

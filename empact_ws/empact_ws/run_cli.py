@@ -62,6 +62,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if lost:
         note = (note + "\n" if note else "") + (f"warning: the bag lacks {lost} of the {result.samples} measurements "
                                                 f"the plant published (the recorder fell behind or was stopped)")
+    if result.samples_skipped:
+        note = (note + "\n" if note else "") + (f"free-run: the plant could not step in {result.samples_skipped} of "
+                                                f"its 1 ms periods (a late timer): its sim time fell "
+                                                f"{result.samples_skipped} ms behind the wall clock")
     if result.kept_out:
         note = (note + "\n" if note else "") + (f"warning: another graph publishes on this domain; kept out of the "
                                                 f"bag: {result.kept_out}")
@@ -69,6 +73,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                "real_time_factor": round(result.real_time_factor, 3), "samples": result.samples,
                "recorded_messages": result.recorded, "out": None if out is None else str(out),
                "summary": summary, "interrupted": result.interrupted, "measurements_not_recorded": lost,
+               "samples_skipped": result.samples_skipped,
                "kept_out": result.kept_out}
     # a run stopped by a signal exits as the shell reports one (128 + signal number), after its bag is closed
     status = 128 + result.signal if result.interrupted else 0

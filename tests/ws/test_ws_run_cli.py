@@ -225,3 +225,9 @@ def test_free_run_processes_start_clamped_and_never_go_safe_while_running(tmp_pa
     # (with 5 ms: ~90 trips in 8 s); bounded at two trips so one scheduling stall of a loaded machine passes
     k1 = log["/empact/ratio_controller/command"]["T"]
     assert np.count_nonzero(k1[1:] == 0.0) <= 20
+    # nothing the plant published is missing from the bag, and the plant says how often it could not step
+    figures = _strict(captured.out)
+    assert figures["measurements_not_recorded"] == 0
+    assert figures["recorded_messages"]["/empact/measurement"] == figures["samples"] == 1500
+    assert isinstance(figures["samples_skipped"], int)
+    assert figures["samples_skipped"] >= 0

@@ -122,6 +122,10 @@ class PlantNode(Node):
         for topic, cls in INPUT_TOPICS.items():
             ros.create_input_subscription(self, topic, self._make_callback(topic, cls))
         self.started = False
+        self.samples_skipped = 0
+        """Free-run: 1 ms periods of wall time in which the plant could not step (a late timer), so its sim
+        time fell behind the wall clock by as many samples."""
+        self._last_tick: float | None = None
         self.finished = False
         self.error: LockstepError | None = None
         self._last_progress = time.monotonic()
@@ -199,6 +203,10 @@ class PlantNode(Node):
                 if not self.runner.inputs.has(self._first_inputs):
                     return
                 self._first_inputs = ()
+            now = time.monotonic()
+            if self._last_tick is not None:
+                self.samples_skipped += max(0, round((now - self._last_tick) / self.runner.plant.dt) - 1)
+            self._last_tick = now
             self._step()
 
     def _supervise(self) -> None:
@@ -260,6 +268,8 @@ class PlantNode(Node):
         self._held = None
         values = {"mode": self.mode, "t_s": f"{self.runner.plant.t_ns * 1e-9:.3f}",
                   "samples": str(self.runner.samples_published), "input_policy": self.guard.policy.value}
+        if self.mode == "free-run":
+            values["samples_skipped"] = str(self.samples_skipped)
         values.update({k: str(v) for k, v in counters.items()})
         values.update(self.guard.diagnostic_values())
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
