@@ -265,9 +265,12 @@ class _Progress:
 
 
 class _Stopped:
-    """Which signal asked the run to stop (0: none yet)."""
+    """Which signal asked the run to stop (0: none yet), and whether the handler raises at once."""
 
     signum: int = 0
+    raising: bool = True
+    """False while the in-process graph spins: a KeyboardInterrupt inside a callback could cut a sample
+    short (its measurement published, its ground truth not); the spin loop checks ``signum`` instead."""
 
 
 @contextmanager
@@ -275,6 +278,7 @@ def _sigterm_as_interrupt() -> Iterator[type[_Stopped]]:
     """SIGTERM stops a run as Ctrl-C does (KeyboardInterrupt in the main thread), so the bag is closed, the
     node processes are stopped and the temporary directory is removed; the signal is kept for the exit code."""
     _Stopped.signum = 0
+    _Stopped.raising = True
     previous_int = signal.getsignal(signal.SIGINT)
     previous_term = signal.getsignal(signal.SIGTERM)
 
@@ -282,7 +286,8 @@ def _sigterm_as_interrupt() -> Iterator[type[_Stopped]]:
         if _Stopped.signum:
             return  # already stopping: a second signal must not cut the clean-up short
         _Stopped.signum = signum
-        raise KeyboardInterrupt
+        if _Stopped.raising:
+            raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
@@ -362,16 +367,22 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
         for n in nodes:
             executor.add_node(n)
         try:
+            _Stopped.raising = False
+            if _Stopped.signum:
+                raise KeyboardInterrupt
             while not plant.finished:
                 executor.spin_once(timeout_sec=0.1)
                 progress.update(plant.runner.plant.t_ns * 1e-9)
                 if recorder.error is not None:  # the bag cannot be written (a full disk): the run stops here
                     raise recorder.error
+                if _Stopped.signum:
+                    raise KeyboardInterrupt
             _drain(executor, recorder, plant.runner.samples_published)
         except KeyboardInterrupt:
             interrupted = True
             print("empact run: interrupted; closing the bag", file=sys.stderr)
         finally:
+            _Stopped.raising = True
             executor.shutdown(timeout_sec=1.0)
     finally:
         progress.close()
@@ -482,6 +493,13 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
                                   f"{plan['plant']['lockstep_timeout_s']:g} s)")
         if procs["plant"].returncode:
             failed.append(f"plant {_exit_text(procs['plant'].returncode)}")
+        else:  # the last samples may still be on their way to the monitor
+            deadline = time.monotonic() + 1.0
+            while last["t"] + 1.5e-3 < plan["duration"] and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            if last["t"] + 1.5e-3 < plan["duration"]:
+                failed.append(f"plant stopped at t = {last['t']:.3f} s, before the end of the run "
+                              f"({plan['duration']:g} s): stopped from outside?")
     except KeyboardInterrupt:
         interrupted = True
         print("empact run: interrupted; closing the bag", file=sys.stderr)

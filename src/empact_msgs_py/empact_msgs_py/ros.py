@@ -285,10 +285,13 @@ def params_file_problem(args: list[str]) -> str:
 def run_node(factory: Any, args: list[str] | None = None) -> None:
     """``main()`` of a node executable, in the ros2/demos style.
 
-    ``factory(context)`` builds the node; it spins on the project's executor until Ctrl-C, shutdown,
-    or the node sets ``finished``. A project error (a lockstep stall, a malformed message, a bad
-    parameter) is logged as one line and the process exits with status 1.
+    ``factory(context)`` builds the node; it spins on the project's executor until SIGINT (Ctrl-C),
+    SIGTERM, shutdown, or the node sets ``finished``. A signal stops the node between two passes of
+    the executor, never inside a callback (the plant publishes a sample's measurement and ground truth
+    together), and the process exits with status 0. A project error (a lockstep stall, a malformed
+    message, a bad parameter) is logged as one line and the process exits with status 1.
     """
+    import signal
     import sys
 
     import rclpy
@@ -319,7 +322,14 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
         except ImportError:
             executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        while context.ok() and not getattr(node, "finished", False):
+        stop: list[int] = []
+
+        def on_signal(signum: int, _frame: Any) -> None:
+            stop.append(signum)
+
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+        while context.ok() and not stop and not getattr(node, "finished", False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
