@@ -109,6 +109,10 @@ _MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_BYTES = 1 + 8 + 8 + 8 + 4
 _LIBRARY = f"empact_ws, mcap-python {mcap.__version__}"
 _RECOVER_HINT = "rebuild it with recover() / `empact analyze --recover`"
+RESERVE_BYTES = 1 << 20
+"""Disk space a writer holds in ``<bag>/.reserve`` while it writes, given back when a write fails so that
+the summary, footer and metadata.yaml of the chunks already written still fit on a full disk [bytes]."""
+_RESERVE = ".reserve"
 
 
 # --------------------------------------------------------------------------------------------------
@@ -219,6 +223,12 @@ class _Sink:
             os.ftruncate(self._fd, self.committed)
         self.close()
 
+    def reopen(self) -> None:
+        """Open the file again to append after its last complete write (see :meth:`BagWriter._close_in_place`)."""
+        self._buf.clear()
+        self._fd = os.open(self.file, os.O_WRONLY)
+        os.lseek(self._fd, self.committed, os.SEEK_SET)
+
     def close(self) -> None:
         if self._fd >= 0:
             fd, self._fd = self._fd, -1
@@ -288,6 +298,7 @@ class BagWriter:
             self._sink = _Sink(self.mcap_file)
         except OSError as exc:
             raise BagError(f"bag {self.path}: cannot create {self.mcap_file.name}: {_errno_text(exc)}") from None
+        _make_reserve(self.path / _RESERVE)
         # chunk_size one below: the mcap writer closes a chunk once it holds *more* than chunk_size bytes
         self._mcap = McapWriter(cast(IO[Any], self._sink), chunk_size=self._chunk_bytes - 1,
                                 compression=self._compression, enable_crcs=True, enable_data_crcs=True)
@@ -334,12 +345,65 @@ class BagWriter:
 
     def _fail(self, exc: OSError) -> None:
         assert self._sink is not None
+        writer = self._mcap
         self._sink.abandon()
         self._mcap = None
         self._failed = f"{_errno_text(exc)} (writing {self.mcap_file.name})"
         kept = sum(self._flushed_counts.values())
+        if writer is not None and self._close_in_place(writer):
+            raise BagError(f"bag {self.path}: cannot write {self.mcap_file.name}: {_errno_text(exc)}; the bag is "
+                           f"closed with its {kept} messages up to the last complete chunk") from None
         raise BagError(f"bag {self.path}: cannot write {self.mcap_file.name}: {_errno_text(exc)}; the file keeps its "
                        f"{kept} messages up to the last complete chunk, {_RECOVER_HINT}") from None
+
+    def _close_in_place(self, writer: McapWriter) -> bool:
+        """After a failed write: give back the reserve and close the bag as it stands, its last complete
+        chunk the last one (summary, footer, metadata.yaml); False (the file as it was cut) if even that
+        cannot be written.
+
+        The index and the statistics are the mcap writer's, less the chunk that did not reach the file
+        (pinned mcap 1.6: its private ``Writer`` state); the data-section CRC is taken from the file."""
+        from mcap._chunk_builder import ChunkBuilder
+
+        sink = self._sink
+        assert sink is not None
+        (self.path / _RESERVE).unlink(missing_ok=True)
+        end = sink.committed
+        w: Any = writer
+        try:
+            indices = [i for i in w._Writer__chunk_indices
+                       if i.chunk_start_offset + i.chunk_length + i.message_index_length <= end]
+            w._Writer__chunk_indices[:] = indices
+            w._Writer__metadata_indexes[:] = [m for m in w._Writer__metadata_indexes if m.offset + m.length <= end]
+            w._Writer__chunk_builder = ChunkBuilder()  # the messages after the last complete chunk are gone
+            self._counts, self._bytes = dict(self._flushed_counts), dict(self._flushed_bytes)
+            self._chunks = len(indices)
+            stats = w._Writer__statistics
+            stats.chunk_count = len(indices)
+            stats.channel_message_counts = {self._topics[t].channel_id: n for t, n in self._counts.items() if n}
+            stats.message_count = sum(self._counts.values())
+            stats.message_start_time = min((i.message_start_time for i in indices), default=0)
+            stats.message_end_time = max((i.message_end_time for i in indices), default=0)
+            self._start_ns = stats.message_start_time if indices else self._start_ns
+            self._end_ns = stats.message_end_time
+            crc = 0
+            with self.mcap_file.open("rb") as f:
+                for block in iter(lambda: f.read(1 << 20), b""):
+                    crc = zlib.crc32(block, crc)
+            w._Writer__data_section_crc = crc
+            sink.reopen()
+            meta = self._metadata()
+            writer.add_metadata(_ROSBAG2_RECORD, {"serialized_metadata": yaml.safe_dump(
+                meta["rosbag2_bagfile_information"], default_flow_style=False, sort_keys=False).strip()})
+            writer.finish()
+            sink.flush()
+            sink.close()
+            _write_text(self.path / "metadata.yaml", _dump_metadata(meta))
+        except (OSError, AttributeError, KeyError):  # still no room (or another mcap version): as it was cut
+            sink.committed = end
+            sink.abandon()
+            return False
+        return True
 
     def add_topic(self, name: str, msgtype: str | None = None, *, qos: QosKind | Qos | None = None) -> None:
         """Register topic ``name``; type and QoS default to the contract's (``TOPICS``) or JointState/STREAM."""
@@ -431,6 +495,7 @@ class BagWriter:
         self.flush()
         writer.add_metadata(_ROSBAG2_RECORD, {"serialized_metadata": yaml.safe_dump(
             self._metadata()["rosbag2_bagfile_information"], default_flow_style=False, sort_keys=False).strip()})
+        self._mcap = None  # finished: a failure from here on leaves the file as it was cut (no second finish)
         writer.finish()
         try:
             sink.flush()
@@ -439,6 +504,7 @@ class BagWriter:
         sink.close()
         self._mcap = None
         self._closed_stats = BagStats(self.path, dict(self._counts), dict(self._bytes), self._chunks, sink.committed)
+        (self.path / _RESERVE).unlink(missing_ok=True)
         try:
             _write_text(self.path / "metadata.yaml", _dump_metadata(self._metadata()))
         except OSError as exc:
@@ -479,6 +545,21 @@ def _rosbag2_metadata(file_name: str, topics: Sequence[tuple[str, str, Sequence[
         "custom_data": dict(custom) or None,
         "ros_distro": ROS_DISTRO,
     }}
+
+
+def _make_reserve(path: Path) -> None:
+    """Hold :data:`RESERVE_BYTES` of disk in ``path`` (allocated, not sparse); nothing if the disk has not."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    except OSError:
+        return
+    try:
+        os.posix_fallocate(fd, 0, RESERVE_BYTES)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+    finally:
+        os.close(fd)
 
 
 def _dump_metadata(meta: Mapping[str, Any]) -> str:
@@ -1451,6 +1532,7 @@ def recover(path: Path | str) -> RecoveryReport:
                else _errno_text(exc) if isinstance(exc, OSError) else str(exc))
         raise BagError(f"bag {file}: cannot recover: {why}; the bag is left as it was") from None
     shutil.rmtree(work, ignore_errors=True)
+    (d / _RESERVE).unlink(missing_ok=True)  # the disk a killed writer held
     assert scan is not None
     size = damaged.stat().st_size
     return RecoveryReport(d, dict(scan.counts), max(0, size - scan.good_end), scan.reason, tuple(scan.lost),

@@ -188,3 +188,42 @@ def test_a_file_size_limit_gives_one_traceback_of_one_bag_error(tmp_path: Path) 
     file = mcap_path(tmp_path / "bag")
     assert file.stat().st_size <= limit
     assert recover(tmp_path / "bag").total_messages > 0
+
+
+def test_disk_full_closes_the_bag_in_place_with_the_reserve_given_back(tmp_path: Path, disk: _Disk,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """The writer holds RESERVE_BYTES while it writes; given back after the failed write, they take the
+    summary, footer and metadata.yaml of the chunks on disk, so the bag is closed without recover()."""
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
+    from empact_ws.bag import RESERVE_BYTES, bag_info, verify
+
+    real_unlink = os.unlink
+
+    def unlink(path: object, *args: object, **kwargs: object) -> None:
+        real_unlink(path, *args, **kwargs)  # type: ignore[arg-type]
+        if str(path).endswith(".reserve") and disk.budget is not None:
+            disk.budget += RESERVE_BYTES  # the blocks the reserve held are free again
+
+    monkeypatch.setattr(os, "unlink", unlink)
+    bag = BagWriter(tmp_path / "bag", chunk_bytes=8 * 1024, custom_data={"empact.scenario": "shift"}).open()
+    assert (tmp_path / "bag" / ".reserve").stat().st_size == RESERVE_BYTES
+    bag.add_topic(TOPIC)
+    disk.budget = 60_000
+    with pytest.raises(BagError, match="the bag is closed with its") as err:
+        _fill(bag)
+    assert "recover" not in str(err.value)
+    kept = bag.flushed_messages
+    assert bag.close().messages == {TOPIC: kept}
+    disk.budget = None
+    assert sorted(p.name for p in (tmp_path / "bag").iterdir()) == ["bag.mcap", "metadata.yaml"]
+    info = bag_info(tmp_path / "bag")  # closed: no recover needed
+    assert info.topics[TOPIC][1] == kept
+    assert info.custom_data["empact.scenario"] == "shift"
+    verify(tmp_path / "bag")  # chunk, data-section and summary CRCs hold
+    assert list(read_bag(tmp_path / "bag")[TOPIC]["stamp_ns"]) == [k * MS for k in range(kept)]
+    with mcap_path(tmp_path / "bag").open("rb") as f:
+        assert sum(1 for _ in make_reader(f, validate_crcs=True).iter_messages()) == kept
+    with AnyReader([tmp_path / "bag"]) as reader:
+        assert sum(1 for _ in reader.messages()) == kept
