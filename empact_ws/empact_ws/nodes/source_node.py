@@ -71,13 +71,8 @@ class SourceNode(Node):
         if d.verdict is Verdict.ACCEPT:
             meas = d.message
         else:
-            if d.verdict is Verdict.STOP:
-                raise self.guard.error(d)
-            new = self.guard.take_new()
-            for r in new:
-                self.get_logger().warning(f"rejected input {r}; using the last good value")
-            if new:
-                self._publish_diagnostics(stamp if stamp is not None else self._last_stamp)
+            ros.report_rejection(self, self.guard, d, self._publish_diagnostics,
+                                 stamp if stamp is not None else self._last_stamp)
             if d.verdict is not Verdict.HOLD or d.held is None:
                 return
             meas = dataclasses.replace(d.held, stamp_ns=stamp)

@@ -518,6 +518,22 @@ def _watch_waiting(node: Any, release: Any) -> None:
     watch[id(release)] = release
 
 
+def report_rejection(node: Any, guard: Any, decision: Any, publish_diagnostics: Any, fallback_stamp_ns: int) -> None:
+    """What every node does with an input its :class:`~empact_msgs_py.guard.InputGuard` did not accept: a
+    ``STOP`` raises the guard's error; a new kind of rejection is logged once and published on /diagnostics
+    (``publish_diagnostics(stamp_ns)``), stamped with the sample it concerns (else ``fallback_stamp_ns``)."""
+    from empact_msgs_py.guard import Verdict
+
+    if decision.verdict is Verdict.STOP:
+        raise guard.error(decision)
+    new = guard.take_new()
+    for r in new:
+        node.get_logger().warning(f"rejected input {r}; using the last good value")
+    if new:
+        r = new[-1]
+        publish_diagnostics(r.stamp_ns if r.stamp_ns is not None else fallback_stamp_ns)
+
+
 def parse_input(cls: type[T], data: bytes) -> tuple[T | MessageError, int | None]:
     """(the typed message or the :class:`MessageError` parsing raised, the stamp [ns] or ``None`` if even
     the header is unreadable): what :meth:`empact_msgs_py.guard.InputGuard.check` takes."""

@@ -196,14 +196,7 @@ class ControllerNode(Node):
             stamp = parsed.stamp_ns  # type: ignore[attr-defined]
         decision = self.guard.check(topic, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
         if decision.verdict is not Verdict.ACCEPT:
-            if decision.verdict is Verdict.STOP:
-                raise self.guard.error(decision)
-            new = self.guard.take_new()
-            for r in new:
-                self.get_logger().warning(f"rejected input {r}; using the last good value")
-            if new:
-                r = new[-1]
-                self._publish_diagnostics(r.stamp_ns if r.stamp_ns is not None else self._last_stamp)
+            ros.report_rejection(self, self.guard, decision, self._publish_diagnostics, self._last_stamp)
         return decision
 
     def _on_measurement(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
