@@ -412,9 +412,18 @@ def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -
         executor.spin_once(timeout_sec=0.01)
 
 
+class _QuotedStrings(yaml.SafeDumper):
+    """Writes every string double-quoted: rcl's parameter parser reads a plain scalar that strtod accepts as
+    a double (a run id ``7810774e`` as 7810774.0), whatever YAML itself says it is."""
+
+
+_QuotedStrings.add_representer(str, lambda dumper, value: dumper.represent_scalar("tag:yaml.org,2002:str", value,
+                                                                                  style='"'))
+
+
 def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path, namespace: str) -> list[str]:
     path = workdir / f"{name}.yaml"
-    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
+    path.write_text(yaml.dump({"/**": {"ros__parameters": params}}, Dumper=_QuotedStrings))
     return [sys.executable, "-m", module, "--ros-args", "-r", f"__ns:={namespace}", "--params-file", str(path)]
 
 

@@ -138,14 +138,20 @@ def test_a_killed_node_stops_the_run_with_one_line_and_a_readable_bag(node: str,
     assert _readable(bag) > 100
 
 
-@pytest.mark.parametrize("node", ["plant", "slip_controller"])
+ANSWERS = {"ratio_controller": "/empact/ratio_controller/command",
+           "velocity_controller": "/empact/velocity_controller/command",
+           "slip_controller": "/empact/slip_controller/command", "scenario": "/empact/motor_command"}
+"""The answer the plant waits for from each node (the scenario's motor command stands for its three)."""
+
+
+@pytest.mark.parametrize("node", ["plant", *ANSWERS])
 def test_a_stopped_node_is_named_when_the_lockstep_times_out(node: str, tmp_path: Path, ros_domain: int) -> None:
     code, err, bag = _run_with_fault(tmp_path, ros_domain, node, signal.SIGSTOP)
     assert code == 2, err[-3000:]
     last = err.strip().splitlines()[-1]
     assert last.startswith("empact run: "), last
-    # K3 stopped: the plant's lockstep timeout names K3's topic; the plant stopped: the run's monitor names it
-    assert ("/empact/slip_controller/command" in err) if node == "slip_controller" else ("node plant" in last), err
+    # a node stopped: the plant's lockstep timeout names its topic; the plant stopped: the run's monitor names it
+    assert (ANSWERS[node] in err) if node != "plant" else ("node plant" in last), err
     assert _readable(bag) > 100
 
 
@@ -159,7 +165,7 @@ def test_a_stopped_recorder_is_continued_and_closes_the_bag_with_what_it_missed_
         assert f"lacks {8000 - n} of the 8000 measurements" in err, err[-3000:]
 
 
-@pytest.mark.parametrize("node", ["plant", "recorder"])
+@pytest.mark.parametrize("node", sorted(MODULES))
 def test_a_terminated_node_stops_the_run_with_one_line(node: str, tmp_path: Path, ros_domain: int) -> None:
     code, err, bag = _run_with_fault(tmp_path, ros_domain, node, signal.SIGTERM)
     assert code == 2, err[-3000:]

@@ -62,9 +62,20 @@ def test_the_input_policy_reaches_every_node(processes: bool, tmp_path: Path, ro
     from empact_ws.cli import main
 
     bag = tmp_path / "bag"
-    assert main(["run", "ftp72", "--duration", "0.3", "--bag", str(bag), "--no-progress", "--domain", str(ros_domain),
+    # 1.2 s: over DDS between processes a node's first status (t = 0) can go out before the recorder's
+    # /diagnostics subscription has matched it; the one at 1 s cannot
+    assert main(["run", "ftp72", "--duration", "1.2", "--bag", str(bag), "--no-progress", "--domain", str(ros_domain),
                  "--input-policy", "stop", *(["--processes"] if processes else [])]) == 0
     diag = read_bag(bag, topics=["/diagnostics"])["/diagnostics"]
     policy = {name: values.get("input_policy") for name, values in zip(diag["name"], diag["values"], strict=True)}
     assert set(policy) >= {"plant", "ratio_controller", "velocity_controller", "slip_controller", "driver", "strategy"}
     assert set(policy.values()) == {"stop"}, policy
+
+
+def test_a_run_id_that_reads_as_a_number_reaches_the_node_processes_as_text(tmp_path: Path, ros_domain: int) -> None:
+    """rcl's parameter parser takes a plain ``7810774e`` for the double 7810774.0 (the recorder then refused
+    its run_id): every string goes to the node processes quoted."""
+    bag = tmp_path / "bag"
+    run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=0.2, progress=False, domain_id=ros_domain,
+                           processes=True, run_id="7810774e"))
+    assert bag_info(bag).custom_data["empact.run_id"] == "7810774e"
