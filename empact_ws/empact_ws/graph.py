@@ -432,6 +432,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
 
     from empact_msgs_py import ros
     from empact_msgs_py.cdr import header_stamp_ns
+    from empact_msgs_py.errors import MessageError
+    from empact_msgs_py.types import Diagnostics
     from empact_ws.executor import make_executor
 
     cfg_file = _controller_params_file(plan, workdir)
@@ -464,7 +466,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0")))
     monitor = rclpy.create_node("run_monitor", context=context, namespace=ns)
-    last: dict[str, Any] = {"t": 0.0, "n": 0, "wall": time.monotonic()}
+    last: dict[str, Any] = {"t": 0.0, "n": 0, "wall": time.monotonic(), "skipped": None}
 
     def on_meas(data: bytes, _sender: str, foreign: bool) -> None:  # raw: only the stamp is needed
         if foreign:
@@ -475,7 +477,20 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         last["n"] += 1
         last["wall"] = time.monotonic()
 
+    def on_diag(data: bytes, _sender: str, foreign: bool) -> None:  # the free-run plant's samples_skipped
+        if foreign:
+            return
+        try:
+            statuses = ros.from_cdr(Diagnostics, data).status
+        except MessageError:
+            return  # another node's bad status is that node's problem, not the monitor's
+        for status in statuses:
+            if status.name == "plant" and "samples_skipped" in status.values:
+                last["skipped"] = int(status.values["samples_skipped"])
+
     ros.create_input_subscription(monitor, "/empact/measurement", on_meas)
+    if not opts.lockstep:
+        ros.create_input_subscription(monitor, "/diagnostics", on_diag)
     executor = make_executor("lean", context)
     executor.add_node(monitor)
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
@@ -523,7 +538,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     if failed:
         raise EmpactError("; ".join(failed))
     return GraphResult(bag=bag, sim_s=last["t"] + 1e-3, wall_s=wall, samples=last["n"], recorded=_recorded(bag),
-                       interrupted=interrupted, samples_skipped=None if opts.lockstep else _skipped(bag))
+                       interrupted=interrupted, samples_skipped=last["skipped"])
 
 
 def _exit_text(returncode: int) -> str:
@@ -575,21 +590,6 @@ def _recover_if_unclosed(bag: Path) -> None:
     print(f"empact run: the recorder did not close the bag; rebuilt it from its complete chunks "
           f"({report.total_messages} messages kept, {report.dropped_tail_bytes} B of an unfinished chunk dropped)",
           file=sys.stderr)
-
-
-def _skipped(bag: Path) -> int | None:
-    """The free-run plant's last ``samples_skipped`` from the bag's /diagnostics (None if it has none)."""
-    from empact_ws.bag import read_bag
-
-    try:
-        diag = read_bag(bag, topics=["/diagnostics"]).get("/diagnostics")
-    except BagError:
-        return None
-    if not diag:
-        return None
-    found = [v["samples_skipped"] for n, v in zip(diag["name"], diag["values"], strict=True)
-             if n == "plant" and "samples_skipped" in v]
-    return int(found[-1]) if found else None
 
 
 def _recorded(bag: Path) -> dict[str, int]:

@@ -47,11 +47,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"scenario {scenario['name']}: the run recorded no bag")
     summary: dict[str, Any] | None = None
     out: Path | None = None
-    note = ""
+    notes: list[str] = []
     if kind != RIG_SCRIPT:
-        note = f"drive cycle: its figures come from `empact analyze {result.bag}` (--report DIR for the panels)"
+        notes.append(f"drive cycle: its figures come from `empact analyze {result.bag}` (--report DIR for the panels)")
     elif result.interrupted or not result.samples:
-        note = f"interrupted: no summary written (the bag is valid: `empact analyze {result.bag}`)"
+        notes.append(f"interrupted: no summary written (the bag is valid: `empact analyze {result.bag}`)")
     else:
         out = _summary_dir(args, result.bag)
         summary = summarize_bag(result.bag, scenario, case, config=str(opts.config or scenario["config"]),
@@ -60,15 +60,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     # is said so, not left for the analysis to discover
     lost = max(0, result.samples - result.recorded.get("/empact/measurement", 0)) if result.recorded else 0
     if lost:
-        note = (note + "\n" if note else "") + (f"warning: the bag lacks {lost} of the {result.samples} measurements "
-                                                f"the plant published (the recorder fell behind or was stopped)")
+        notes.append(f"warning: the bag lacks {lost} of the {result.samples} measurements "
+                     f"the plant published (the recorder fell behind or was stopped)")
     if result.samples_skipped:
-        note = (note + "\n" if note else "") + (f"free-run: the plant could not step in {result.samples_skipped} of "
-                                                f"its 1 ms periods (a late timer): its sim time fell "
-                                                f"{result.samples_skipped} ms behind the wall clock")
+        notes.append(f"free-run: the plant could not step in {result.samples_skipped} of "
+                     f"its 1 ms periods (a late timer): its sim time fell "
+                     f"{result.samples_skipped} ms behind the wall clock")
     if result.kept_out:
-        note = (note + "\n" if note else "") + (f"warning: another graph publishes on this domain; kept out of the "
-                                                f"bag: {result.kept_out}")
+        notes.append(f"warning: another graph publishes on this domain; kept out of the "
+                     f"bag: {result.kept_out}")
     figures = {"bag": str(result.bag), "sim_s": round(result.sim_s, 6), "wall_s": round(result.wall_s, 3),
                "real_time_factor": round(result.real_time_factor, 3), "samples": result.samples,
                "recorded_messages": result.recorded, "out": None if out is None else str(out),
@@ -86,7 +86,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"summary.json and {case['name']}.png written to {out}", file=sys.stderr)
         for line in format_case(case["name"], summary["cases"][case["name"]]):
             print(line, file=sys.stderr)
-    if note:
+    for note in notes:
         print(note, file=sys.stderr)
     return status
 

@@ -12,6 +12,7 @@ from array import array as _array
 from collections import deque
 from typing import Any, TypeVar
 
+import yaml
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from diagnostic_msgs.msg import DiagnosticStatus as RosDiagnosticStatus
@@ -20,6 +21,7 @@ from std_msgs.msg import Header
 
 from empact_msgs_py import cdr
 from empact_msgs_py.errors import MessageError
+from empact_msgs_py.guard import Verdict
 from empact_msgs_py.lockstep import is_due
 from empact_msgs_py.topics import QosKind
 from empact_msgs_py.types import (
@@ -263,8 +265,6 @@ def params_file_problem(args: list[str]) -> str:
     """What is wrong with a ``--params-file`` of a node's command line (``''`` if nothing): rcl skips a file
     that parses as YAML but is no parameter file (plain text, a list), so the node would run silently
     without the parameters it was given."""
-    import yaml
-
     for i, arg in enumerate(args):
         if arg != "--params-file" or i + 1 >= len(args):
             continue
@@ -522,8 +522,6 @@ def report_rejection(node: Any, guard: Any, decision: Any, publish_diagnostics: 
     """What every node does with an input its :class:`~empact_msgs_py.guard.InputGuard` did not accept: a
     ``STOP`` raises the guard's error; a new kind of rejection is logged once and published on /diagnostics
     (``publish_diagnostics(stamp_ns)``), stamped with the sample it concerns (else ``fallback_stamp_ns``)."""
-    from empact_msgs_py.guard import Verdict
-
     if decision.verdict is Verdict.STOP:
         raise guard.error(decision)
     new = guard.take_new()
