@@ -105,10 +105,10 @@ class RecorderNode(Node):
                               chunk_bytes=int(self.get_parameter("chunk_bytes").value),
                               flush_period_s=float(self.get_parameter("flush_period_s").value),
                               custom_data=custom).open()
-        self._last_stamp_ns = 0
         self._held: list[tuple[int, bytes]] = []
         """``/diagnostics`` messages not yet written: (stamp, CDR)."""
         self._measurement_ns = -1
+        """The newest measurement stamp [ns]: how far the run is (-1 before the first)."""
         self._closed: BagStats | None = None
         self.error: BagError | None = None
         """Why the recorder stopped writing (the bag could not be written), or None."""
@@ -153,7 +153,6 @@ class RecorderNode(Node):
                 if stamp is None:
                     stamp = self.get_clock().now().nanoseconds
                 else:
-                    self._last_stamp_ns = max(self._last_stamp_ns, stamp)
                     self._measurement_ns = max(self._measurement_ns, stamp)
                 write(topic, data, stamp)
                 if self._held and self._held[0][0] <= self._measurement_ns - DIAGNOSTICS_HOLD_NS:
@@ -164,8 +163,6 @@ class RecorderNode(Node):
                 stamp = header_stamp_ns(data)
                 if stamp is None:  # not little-endian CDR: log it at receive time
                     stamp = self.get_clock().now().nanoseconds
-                else:
-                    self._last_stamp_ns = max(self._last_stamp_ns, stamp)
                 write(topic, data, stamp)
         else:
             def on_message(data: bytes) -> None:
@@ -257,7 +254,7 @@ class RecorderNode(Node):
                                   + (f"; kept out another run's {sum(self.foreign.values())}" if kept_out else ""),
                                   values=values,
                                   hardware_id=self.get_fully_qualified_name())
-        self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=self._last_stamp_ns, status=(status,))))
+        self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=max(self._measurement_ns, 0), status=(status,))))
 
     def close(self) -> BagStats:
         """Close the bag (summary, footer, metadata.yaml) and log what was written."""
