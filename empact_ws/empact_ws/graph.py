@@ -402,14 +402,20 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
 
 
 def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
-    """Spin until the recorder holds every 1 kHz message of the run (the last answers are in flight)."""
+    """Spin until the recorder holds every 1 kHz message of the run (the last answers are in flight) and no
+    message whose publisher discovery has not named yet (another run's, started beside this one)."""
+    from empact_msgs_py import ros
+
     deadline = time.monotonic() + timeout_s
     topics = ["/empact/measurement", "/empact/ground_truth", *(t for _, t in CONTROLLERS.values())]
     while time.monotonic() < deadline:
         counts = recorder.stats().messages
         if all(counts.get(t, 0) >= samples for t in topics):
-            return
+            break
         executor.spin_once(timeout_sec=0.01)
+    deadline = time.monotonic() + ros.UNDISCOVERED_S
+    while ros.holding(recorder) and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
 
 
 class _QuotedStrings(yaml.SafeDumper):

@@ -281,6 +281,23 @@ def test_an_undiscovered_publisher_counts_as_foreign_after_the_wait(monkeypatch:
     assert got[0][1].startswith("unknown publisher 0000")
 
 
+def test_the_held_messages_are_released_at_the_end_of_a_run_not_dropped() -> None:
+    """A run shorter than discovery (a 1 s graph started beside another): what is held when the recorder
+    closes is delivered — a named sender's as usual, an unnamed one's as foreign."""
+    from empact_msgs_py import ros
+
+    node = _FakeNode("/empact_run_1")
+    got: list[tuple[bytes, str, bool]] = []
+    ros.create_input_subscription(node, TOPIC, lambda data, sender, f: got.append((data, sender, f)))
+    node.callback(b"m", {"publisher_gid": bytes(16)})  # type: ignore[operator]
+    assert ros.holding(node)
+    ros.release_held(node)
+    assert not ros.holding(node)
+    assert got == [(b"m", f"unknown publisher {bytes(16).hex()} (not discovered by the end of the run)", True)]
+    ros.release_held(node)  # nothing left: nothing delivered twice
+    assert len(got) == 1
+
+
 def test_a_node_in_the_root_namespace_never_waits() -> None:
     from empact_msgs_py import ros
 

@@ -22,6 +22,9 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 TOPICS = ("/empact/measurement", "/empact/ground_truth", "/empact/references", "/empact/ratio_controller/command",
           "/empact/velocity_controller/command", "/empact/slip_controller/command")
+DURATION_S = 3.0
+"""This run's length [s sim]: long enough for DDS to match the other graph's publishers on a loaded machine
+(a 1 s run, 0.6 s of wall time, sometimes ended before they matched)."""
 
 
 def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros_domain: int) -> None:
@@ -37,7 +40,7 @@ def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros
                 pytest.fail(f"the other graph did not start: {other.communicate()[1][-2000:]}")
             time.sleep(0.2)
         bag = tmp_path / "mine"
-        result = run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=1.0, seed=5, progress=False,
+        result = run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=DURATION_S, seed=5, progress=False,
                                         domain_id=ros_domain, run_id="mine"))
     finally:
         other.send_signal(signal.SIGTERM)
@@ -49,7 +52,7 @@ def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros
     assert bag_info(bag).custom_data["empact.run_id"] == "mine"
     log = read_bag(bag)
     scenario = load_scenario("shift")
-    case = dict(scenario["cases"][0], duration_s=1.0)
+    case = dict(scenario["cases"][0], duration_s=DURATION_S)
     batch, _ = run_case(load_params(scenario["config"]), case, seed=5, progress=False)
     for topic in TOPICS:
         for name, values in batch[topic].items():

@@ -259,6 +259,7 @@ class RecorderNode(Node):
     def close(self) -> BagStats:
         """Close the bag (summary, footer, metadata.yaml) and log what was written."""
         if self._closed is None:
+            ros.release_held(self)  # a publisher discovery never named: kept out as foreign, not dropped
             if self.error is None:
                 try:
                     self._write_held()
@@ -316,7 +317,7 @@ def main(args: Sequence[str] | None = None) -> None:
         while rclpy.ok() and time.monotonic() < deadline and time.monotonic() - idle_since < DRAIN_IDLE_S:
             executor.spin_once(timeout_sec=0.05)
             total = node.stats().total_messages
-            if total != seen:
+            if total != seen or ros.holding(node):  # held messages wait for discovery to name their sender
                 seen, idle_since = total, time.monotonic()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

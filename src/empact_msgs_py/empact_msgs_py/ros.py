@@ -5,6 +5,7 @@ This is the only module of :mod:`empact_msgs_py` that imports ROS message packag
 
 from __future__ import annotations
 
+import math
 import os
 import struct
 import time
@@ -34,8 +35,8 @@ from empact_msgs_py.types import (
 )
 
 __all__ = ["UNDISCOVERED_S", "RawTaker", "carrier_type", "create_input_subscription", "due_from_cdr", "from_cdr",
-           "from_msg", "is_foreign", "namespace_of", "parse_input", "qos_profile", "sender_of", "stamp_from_ns",
-           "stamp_to_ns", "to_msg"]
+           "from_msg", "holding", "is_foreign", "namespace_of", "parse_input", "qos_profile", "release_held",
+           "sender_of", "stamp_from_ns", "stamp_to_ns", "to_msg"]
 
 T = TypeVar("T", bound=_Base)
 _new = object.__new__
@@ -472,7 +473,8 @@ def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
             if found is None:
                 if now - since < UNDISCOVERED_S:
                     return False
-                found = (f"unknown publisher {gid.hex()} (not discovered in {UNDISCOVERED_S:g} s)", True)
+                found = (f"unknown publisher {gid.hex()} (not discovered "
+                         + (f"in {UNDISCOVERED_S:g} s)" if now != math.inf else "by the end of the run)"), True)
             waiting.popleft()
             callback(data, *found)
         return True
@@ -499,6 +501,20 @@ def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
         callback(data, sender, foreign)
 
     return create_subscription(node, topic, on_message, raw=True)
+
+
+def holding(node: Any) -> bool:
+    """Whether an input subscription of ``node`` holds messages whose publisher discovery has not named."""
+    return bool(getattr(node, "_empact_waiting", None))
+
+
+def release_held(node: Any) -> None:
+    """Deliver every message ``node``'s input subscriptions still hold: a named sender's as usual, the
+    others as foreign (the end of a run: nothing held is silently dropped)."""
+    watch: dict[int, Any] = getattr(node, "_empact_waiting", None) or {}
+    for key, fn in list(watch.items()):
+        fn(math.inf)
+        del watch[key]
 
 
 def _watch_waiting(node: Any, release: Any) -> None:
