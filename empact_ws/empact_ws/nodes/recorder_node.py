@@ -12,7 +12,10 @@ writes them sorted by stamp and bytes, so two lockstep runs give the same topic 
 Once per second (``report_period_s``) the node flushes the pending chunk (so a kill loses at most that
 second, see :mod:`empact_ws.bag`) and publishes on ``/diagnostics`` what it wrote: messages per topic,
 payload bytes, file size, and the messages it kept out. That status describes the file, which depends on
-wall-clock flushes, so it is not recorded itself. On close it logs the same per-topic table. As its own
+wall-clock flushes, so it is not recorded itself; it carries the execution time of the node's write
+callbacks over the last second too (:mod:`empact_msgs_py.timing`, thresholds the ROS parameters
+``diagnostics.execution_time.warn_us`` / ``error_us``, defaults for the 1 kHz streams). On close it
+logs the same per-topic table. As its own
 process (``main``) it stops on SIGINT or SIGTERM only after taking every message still in flight, then
 closes the bag.
 
@@ -31,6 +34,7 @@ import time
 from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
+from time import perf_counter_ns
 from typing import Any
 
 import rclpy
@@ -40,6 +44,7 @@ from rclpy.node import Node
 
 from empact_msgs_py import ros
 from empact_msgs_py.cdr import header_stamp_ns
+from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.topics import TOPICS, QosKind, spec_for_topic
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
@@ -96,6 +101,12 @@ class RecorderNode(Node):
         period = float(self.get_parameter("report_period_s").value)
         if not period > 0.0:
             raise ConfigError(f"recorder: report_period_s = {period!r}: must be > 0")
+        self.timing = CallbackTiming(declare_thresholds(
+            lambda key, default, description: ros.declare(self, key, default, description, read_only=True,
+                                                          floating_range=(1.0, 1e7)),
+            TimingThresholds(), node=node_name))
+        """Execution time of the callbacks that record a contract topic's message."""
+        self.timing.open()
         custom = dict(custom_data or {})
         for key in ("config", "scenario", "case", "seed", "run_id"):  # provenance the analysis and replay read
             value = str(self.get_parameter(key).value)
@@ -174,10 +185,12 @@ class RecorderNode(Node):
         def on_message(data: bytes, sender: str, foreign: bool) -> None:
             if not foreign:
                 if self.error is None:
+                    start = perf_counter_ns()
                     try:
                         write(data)
                     except BagError as exc:
                         self._fail(exc)
+                    self.timing.record(start)
                 return
             key = (topic, sender)
             n = self.foreign.get(key, 0)
@@ -249,10 +262,12 @@ class RecorderNode(Node):
         kept_out = self.foreign_summary()
         if kept_out:
             values["kept_out"] = kept_out
-        status = DiagnosticStatus(name=self.get_name(), level=DiagnosticLevel.WARN if kept_out else DiagnosticLevel.OK,
-                                  message=f"{st.total_messages} messages, {st.file_bytes} B"
-                                  + (f"; kept out another run's {sum(self.foreign.values())}" if kept_out else ""),
-                                  values=values,
+        window = self.timing.take()
+        values.update(window.values())
+        level, message = window.apply(
+            DiagnosticLevel.WARN if kept_out else DiagnosticLevel.OK, f"{st.total_messages} messages, {st.file_bytes} B"
+            + (f"; kept out another run's {sum(self.foreign.values())}" if kept_out else ""))
+        status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values,
                                   hardware_id=self.get_fully_qualified_name())
         self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=max(self._measurement_ns, 0), status=(status,))))
 

@@ -14,13 +14,18 @@ misnamed, duplicate, from another run's namespace) is counted and reported (topi
 that stands for a new due sample is answered from the last good measurement (or raises under
 ``input_policy: stop``). ``/diagnostics`` come at the first answered sample and whenever its sim time
 crosses a whole second, stamped with that sample, at the first rejection of each kind, and on the wall
-clock only while no sample comes for :data:`~empact_msgs_py.lockstep.DIAGNOSTICS_STALL_S`.
+clock only while no sample comes for :data:`~empact_msgs_py.lockstep.DIAGNOSTICS_STALL_S`. The periodic
+statuses carry the execution time of the callbacks of the due samples over the last window
+(:mod:`empact_msgs_py.timing`, from the end of the first answer on), which raises the level by the ROS
+parameters ``diagnostics.execution_time.warn_us`` / ``error_us`` (defaults: half and all of the source's
+period).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
+from time import perf_counter_ns
 
 from rclpy.context import Context
 from rclpy.node import Node
@@ -28,6 +33,7 @@ from rclpy.node import Node
 from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
+from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_ws.errors import ScenarioError
 from empact_ws.protocols import Source
@@ -50,6 +56,10 @@ class SourceNode(Node):
         self.outputs = SourceOutputs(source, tc_lock_initial=tc_lock_initial)
         self.period_ns = period_ns(source.rate_hz, control_period_ns)
         self.guard = InputGuard(name, policy=input_policy)
+        self.timing = CallbackTiming(declare_thresholds(
+            lambda key, default, description: ros.declare(self, key, default, description, read_only=True,
+                                                          floating_range=(1.0, 1e7)),
+            TimingThresholds.for_period(self.period_ns), node=name))
         self.pubs = {name: ros.create_publisher(self, topic) for name, topic in OUTPUT_TOPICS.items()}
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         # Raw: a source due at 100 Hz parses the 1 kHz measurement only on the samples it answers.
@@ -66,6 +76,13 @@ class SourceNode(Node):
             stamp = cdr.header_stamp_ns(data)
             if stamp is not None and not is_due(stamp, self.period_ns):
                 return
+        start = perf_counter_ns()  # timed: the callbacks of the due samples
+        try:
+            self._on_due_measurement(data, sender, foreign)
+        finally:
+            self.timing.record(start)
+
+    def _on_due_measurement(self, data: bytes, sender: str, foreign: bool) -> None:
         parsed, stamp = ros.parse_input(Measurement, data)
         d = self.guard.check(_MEASUREMENT, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
         if d.verdict is Verdict.ACCEPT:
@@ -81,24 +98,32 @@ class SourceNode(Node):
         for name, value in self.outputs.answer(meas).items():
             self.pubs[name].publish(ros.to_cdr(value))
         self.answered += 1
+        if self.answered == 1:  # the first answer is start-up: what follows is measured
+            self.timing.open()
         self._last_stamp = meas.stamp_ns
         self.finished = self.outputs.source.done(meas.stamp_ns)
         if self.diagnostics.on_sample(meas.stamp_ns, time.monotonic()):
-            self._publish_diagnostics(meas.stamp_ns)
+            self._publish_diagnostics(meas.stamp_ns, timing=True)
 
     def _diagnostics_fallback(self) -> None:
         """No sample for :data:`DIAGNOSTICS_STALL_S` (a stopped input): report on the wall clock."""
         if self.diagnostics.on_wall(time.monotonic()):
-            self._publish_diagnostics(self._last_stamp)
+            self._publish_diagnostics(self._last_stamp, timing=True)
 
-    def _publish_diagnostics(self, stamp_ns: int) -> None:
-        """OK, or WARN with the rejections since the last status; values: rate, answered, rejections."""
+    def _publish_diagnostics(self, stamp_ns: int, *, timing: bool = False) -> None:
+        """OK, or WARN with the rejections since the last status; values: rate, answered, rejections;
+        ``timing`` (the periodic statuses): and the timing window since the last one, whose verdict raises
+        the level (an event's status reports the event only)."""
         rejected = self.guard.rejected()
         fresh = rejected != self._reported_rejections
         self._reported_rejections = rejected
         level, message = (DiagnosticLevel.WARN, self.guard.summary()) if fresh else (DiagnosticLevel.OK, "ok")
         values = {"rate_hz": f"{self.outputs.source.rate_hz:g}", "answered": str(self.answered),
                   "input_policy": self.guard.policy.value, **self.guard.diagnostic_values()}
+        if timing:
+            window = self.timing.take()
+            values.update(window.values())
+            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
         self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())
 

@@ -32,12 +32,17 @@ rejection of each kind, stamped with the sample concerned; on the wall clock onl
 for ``stale_after_s`` (a stopped input). Level OK, or WARN in a safe state or after rejected inputs; the
 message is the mode — ``on``, ``saturated``, K3's switching reason, ``safe: <why>`` — and the values
 carry the mode, the controller's gains (configured and scheduled), the core's snapshot, the watchdog's
-counters and the rejections.
+counters and the rejections. The periodic statuses also carry the execution time of the node's input
+callbacks over the last window (:mod:`empact_msgs_py.timing`; measured from the end of the first answer,
+which loads the compiled kernels), which raises the level to WARN or ERROR by the
+``diagnostics.execution_time.*`` thresholds. The node has no period of its own: it answers the plant's
+samples, so its periodicity is the plant's.
 
 Parameters: every field of :class:`~empact_control.config.ControllerConfig` (read-only), and
 ``config`` (plant parameter set), ``controller_params`` (YAML of ControllerConfig keys under the node's
 own parameters, or empty), ``references_rate_hz``, ``stale_after_s``, ``preset_T``
-(:mod:`empact_control.nodes.parameters`), ``input_policy`` (``hold`` | ``stop``).
+(:mod:`empact_control.nodes.parameters`), ``input_policy`` (``hold`` | ``stop``),
+``diagnostics.execution_time.warn_us`` / ``error_us`` (:data:`empact_msgs_py.timing.PARAMETERS`).
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Mapping
+from time import perf_counter_ns
 from typing import Any, TypeVar
 
 from rclpy.context import Context
@@ -57,6 +63,7 @@ from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py import ros
 from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, clamping_bounds
 from empact_msgs_py.lockstep import DiagnosticsSchedule, SampleSynchronizer, period_ns
+from empact_msgs_py.timing import PARAMETERS, CallbackTiming, TimingThresholds, TimingWindow
 from empact_msgs_py.types import (
     DiagnosticLevel,
     Diagnostics,
@@ -70,6 +77,9 @@ from empact_plant.params import load_params
 __all__ = ["WATCH_PERIOD_S", "ControllerNode", "Gains"]
 
 _M = TypeVar("_M")
+
+_TIMING = (PARAMETERS["execution_warn_us"][0], PARAMETERS["execution_error_us"][0])
+"""The timing thresholds a controller node declares (it has no periodic callback of its own)."""
 
 Gains = Callable[[Any, ControllerConfig], Mapping[str, Any]]
 """``gains(core, cfg)``: a node's gains for /diagnostics (configured, and scheduled where they are)."""
@@ -122,7 +132,8 @@ class ControllerNode(Node):
 
     def _setup(self, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
                gains: Gains | None, previous_slip_command: bool) -> None:
-        parameters.check_overrides(self, (*parameters.NODE_PARAMETERS, "input_policy", *parameters.field_kinds()))
+        parameters.check_overrides(self, (*parameters.NODE_PARAMETERS, "input_policy", *_TIMING,
+                                          *parameters.field_kinds()))
         config = parameters.declare(self, "config", "rig-p2", str, "plant parameter set name or YAML file")
         cfg_file = parameters.declare(
             self, "controller_params", "", str,
@@ -149,6 +160,8 @@ class ControllerNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.out_cls = out_cls
         self.period_ns = round(self.cfg.dt * 1e9)
+        self.timing = CallbackTiming(self._timing_thresholds())
+        """Execution time of the input callbacks: opened after the first answer (it loads the kernels)."""
         self.sync: SampleSynchronizer[Measurement, References | None] = SampleSynchronizer(
             period_ns(rate, self.period_ns))
         self.guard = InputGuard(self.get_name(), policy=policy, bounds={
@@ -182,6 +195,18 @@ class ControllerNode(Node):
         self.diagnostics = DiagnosticsSchedule(stall_s=self.stale_after_s, start_wall_s=self._last_wall)
         self.create_timer(WATCH_PERIOD_S, self._watch)
 
+    def _timing_thresholds(self) -> TimingThresholds:
+        """The ``diagnostics.execution_time.*`` parameters (defaults for the node's sample period)."""
+        defaults = TimingThresholds.for_period(self.period_ns)
+        given = {attr: parameters.declare(self, PARAMETERS[attr][0], getattr(defaults, attr), float,
+                                          PARAMETERS[attr][1], floating_range=(1.0, 1e7))
+                 for attr in ("execution_warn_us", "execution_error_us")}
+        warn, error = given["execution_warn_us"], given["execution_error_us"]
+        if warn > error:  # the range of each is checked by its declaration
+            raise ConfigError(f"{self.get_name()}.{PARAMETERS['execution_warn_us'][0]}", warn,
+                              f"above {PARAMETERS['execution_error_us'][0]} = {error:g} µs")
+        return dataclasses.replace(defaults, **given)
+
     def _on_parameters_set(self, changed: list[Any]) -> None:
         for p in changed:
             if p.name == "stale_after_s":  # the only writable one (range-checked by its descriptor)
@@ -200,37 +225,49 @@ class ControllerNode(Node):
         return decision
 
     def _on_measurement(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
-        d = self._check("/empact/measurement", Measurement, msg, sender, foreign)
-        self._last_wall = time.monotonic()
-        if d.verdict is Verdict.ACCEPT:
-            meas = d.message
-        elif d.verdict is Verdict.HOLD and d.held is not None:
-            stamp = _held_stamp(d)
-            meas = dataclasses.replace(d.held, stamp_ns=stamp)
-            self._held.add(stamp)
-        else:
-            return
-        self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
+        start = perf_counter_ns()
+        try:
+            d = self._check("/empact/measurement", Measurement, msg, sender, foreign)
+            self._last_wall = time.monotonic()
+            if d.verdict is Verdict.ACCEPT:
+                meas = d.message
+            elif d.verdict is Verdict.HOLD and d.held is not None:
+                stamp = _held_stamp(d)
+                meas = dataclasses.replace(d.held, stamp_ns=stamp)
+                self._held.add(stamp)
+            else:
+                return
+            self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
+        finally:
+            self.timing.record(start)
 
     def _on_references(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
-        d = self._check("/empact/references", References, msg, sender, foreign)
-        if d.verdict is Verdict.ACCEPT:
-            self._answer(self.sync.offer_references(d.message.stamp_ns, d.message))
-        elif d.verdict is Verdict.HOLD:  # the last good references (none yet: the safe torque) stand for it
-            stamp = _held_stamp(d)
-            held = dataclasses.replace(d.held, stamp_ns=stamp) if d.held is not None else None
-            self._answer(self.sync.offer_references(stamp, held))  # type: ignore[arg-type]
+        start = perf_counter_ns()
+        try:
+            d = self._check("/empact/references", References, msg, sender, foreign)
+            if d.verdict is Verdict.ACCEPT:
+                self._answer(self.sync.offer_references(d.message.stamp_ns, d.message))
+            elif d.verdict is Verdict.HOLD:  # the last good references (none yet: the safe torque) stand for it
+                stamp = _held_stamp(d)
+                held = dataclasses.replace(d.held, stamp_ns=stamp) if d.held is not None else None
+                self._answer(self.sync.offer_references(stamp, held))  # type: ignore[arg-type]
+        finally:
+            self.timing.record(start)
 
     def _on_slip_command(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
         assert self._k3 is not None
-        d = self._check("/empact/slip_controller/command", SecondaryServoCommand, msg, sender, foreign)
-        if d.verdict is Verdict.ACCEPT:
-            self._k3[d.message.stamp_ns] = d.message.T
-        elif d.verdict is Verdict.HOLD:  # K2's clamping command stays as it was
-            self._k3[_held_stamp(d)] = None
-        else:
-            return
-        self._answer([])
+        start = perf_counter_ns()
+        try:
+            d = self._check("/empact/slip_controller/command", SecondaryServoCommand, msg, sender, foreign)
+            if d.verdict is Verdict.ACCEPT:
+                self._k3[d.message.stamp_ns] = d.message.T
+            elif d.verdict is Verdict.HOLD:  # K2's clamping command stays as it was
+                self._k3[_held_stamp(d)] = None
+            else:
+                return
+            self._answer([])
+        finally:
+            self.timing.record(start)
 
     def _answer(self, ready: list[tuple[Measurement, References | None]]) -> None:
         self._queue.extend(ready)
@@ -269,13 +306,15 @@ class ControllerNode(Node):
             # measurements queued behind it, which is not a stopped input
             self._last_wall = time.monotonic()
             self.answered += 1
+            if self.answered == 1:  # the first answer is start-up: what follows is measured
+                self.timing.open()
             if self.diagnostics.on_sample(meas.stamp_ns, self._last_wall):
-                self._publish_diagnostics(meas.stamp_ns)
+                self._publish_diagnostics(meas.stamp_ns, timing=True)
 
     def _watch(self) -> None:
         """No measurement for ``stale_after_s`` of wall time: trip the watchdog (nothing is published)."""
         if self.diagnostics.on_wall(time.monotonic()):  # sim time stands still: report on the wall clock
-            self._publish_diagnostics(self._last_stamp)
+            self._publish_diagnostics(self._last_stamp, timing=True)
         last = self.watchdog.last_stamp_ns
         # armed from the second sample on: between the first two the plant waits for every node's first
         # answer (free-run) or the slowest answer (lockstep), which is start-up, not a stopped input
@@ -312,10 +351,12 @@ class ControllerNode(Node):
             return DiagnosticLevel.OK, "waiting for the first measurement"
         return level, mode
 
-    def diagnostic_status(self, *, fresh_rejections: bool = False) -> DiagnosticStatus:
+    def diagnostic_status(self, *, fresh_rejections: bool = False,
+                          timing: TimingWindow | None = None) -> DiagnosticStatus:
         """The node's /diagnostics status: mode as the message; mode, gains, state, watchdog and rejections
         as values. ``fresh_rejections``: inputs were rejected since the last status (WARN, and the message
-        names them after the mode)."""
+        names them after the mode). ``timing``: a timing window, whose values are added and whose
+        verdict raises the level."""
         snap = dict(self.core.snapshot())
         level, mode = self.mode(snap)
         message = mode
@@ -331,10 +372,16 @@ class ControllerNode(Node):
                       watchdog_periods=str(wd.max_periods), watchdog_recover=str(wd.recover),
                       stale_after_s=diagnostic_text(self.stale_after_s), input_policy=self.guard.policy.value)
         values.update(self.guard.diagnostic_values())
+        if timing is not None:
+            values.update(timing.values())
+            level, message = timing.apply(level, message)
         return DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
 
-    def _publish_diagnostics(self, stamp_ns: int) -> None:
+    def _publish_diagnostics(self, stamp_ns: int, *, timing: bool = False) -> None:
+        """Publish the status stamped ``stamp_ns``; ``timing`` (the periodic statuses): with the timing
+        window since the last one (an event's status reports the event only)."""
         rejected = self.guard.rejected()
-        status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections)
+        status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections,
+                                        timing=self.timing.take() if timing else None)
         self._reported_rejections = rejected
         self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())

@@ -19,17 +19,22 @@ answer with the held value (WARN), or ends the run under ``input_policy: stop``.
 
 ``/diagnostics``: at the first sample and whenever sim time crosses a whole second, stamped with that
 sample (deterministic in lockstep), once per new kind of rejection, at a lockstep stall, and on the
-wall clock only while sim time stands still.
+wall clock only while sim time stands still. The periodic statuses carry the timing of the last window
+(:mod:`empact_msgs_py.timing`): the execution time of the plant's step and, in free-run, the period of
+its tick, which raise the level to WARN or ERROR by the ``diagnostics.*`` thresholds.
 
 Parameters: ``config`` (parameter set or YAML path), ``seed``, ``mode``, ``answers`` (``topic@rate_hz``
 strings), ``duration_s`` (0 = run until stopped), ``lockstep_timeout_s``, ``min_subscribers``
 (measurement subscribers to wait for before the first sample), ``start_delay_s``, ``initial`` (operating
-point, YAML), ``input_policy`` (``hold`` | ``stop``).
+point, YAML), ``input_policy`` (``hold`` | ``stop``), ``diagnostics.execution_time.warn_us`` /
+``error_us`` and ``diagnostics.period.warn_us`` / ``error_us``
+(:data:`empact_msgs_py.timing.PARAMETERS`).
 """
 
 from __future__ import annotations
 
 import time
+from time import perf_counter_ns
 from typing import Any
 
 import yaml
@@ -39,6 +44,7 @@ from rclpy.node import Node
 from empact_msgs_py import ros
 from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, clamping_bounds, servo_bounds
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, LockstepError
+from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_plant.runner import INPUT_TOPICS, PlantRunner
 
@@ -98,6 +104,10 @@ class PlantNode(Node):
         policy = ros.declare(self, "input_policy", "hold",
                              "a rejected lockstep answer: 'hold' (the last good value answers) or 'stop' (the run "
                              "ends); free-run always holds", read_only=True)
+        thresholds = declare_thresholds(
+            lambda name, default, description: ros.declare(self, name, default, description, read_only=True,
+                                                           floating_range=(1.0, 1e7)),
+            TimingThresholds(), period=True, node=self.get_name())
         self.params = load_params(config)
         if policy not in tuple(Policy):
             raise ValueError(f"parameter input_policy = {policy!r}: must be 'hold' or 'stop'")
@@ -111,6 +121,10 @@ class PlantNode(Node):
             plant.settle(OperatingPoint(**initial))
         self.runner = PlantRunner(plant, PlantCommand, answers if self.mode == "lockstep" else {},
                                   duration_s=duration or None, tc_lock_initial=bool(initial.get("tc_locked", True)))
+        self.timing = CallbackTiming(thresholds, period_ns=round(self.runner.plant.dt * 1e9)
+                                     if self.mode == "free-run" else None)
+        """The step's execution time and, in free-run, the tick's period: opened after the first step (it
+        loads the plant core's compiled kernels)."""
         # free-run: the wall-clock ticks begin once every answering node has sent its first command (a
         # missing input counts as zero torque: stepping before the controllers answered unclamped the belt,
         # 35-76 % slip at the start of `empact run --realtime --processes`, whose nodes answer their first
@@ -153,7 +167,9 @@ class PlantNode(Node):
             else:
                 complete = self._rejected(topic, decision, lockstep)
             if complete and self.started:
+                start = perf_counter_ns()
                 self._step()
+                self.timing.record(start)
 
         return callback
 
@@ -180,13 +196,15 @@ class PlantNode(Node):
         self.pub_meas.publish(ros.to_cdr(meas))  # serialized here: no JointState for rclpy to convert
         self.pub_truth.publish(ros.to_cdr(truth))
         self._last_progress = time.monotonic()
+        if self.runner.samples_published == 2:  # the first step is over: what follows is measured
+            self.timing.open()
         if self.diagnostics.on_sample(meas.stamp_ns, self._last_progress):
-            self._publish_diagnostics(meas.stamp_ns)
+            self._publish_diagnostics(meas.stamp_ns, timing=True)
 
     def _diagnostics_fallback(self) -> None:
         """Sim time stands still (a stopped input in free-run, a stalled lockstep run): report on the wall clock."""
         if not self.finished and self.diagnostics.on_wall(time.monotonic()):
-            self._publish_diagnostics(self.diagnostics.stamp_ns)
+            self._publish_diagnostics(self.diagnostics.stamp_ns, timing=True)
 
     def _step(self) -> None:
         if self.finished:
@@ -199,6 +217,7 @@ class PlantNode(Node):
 
     def _free_run_tick(self) -> None:
         if self.started and not self.finished:
+            start = perf_counter_ns()
             if self._first_inputs:
                 if not self.runner.inputs.has(self._first_inputs):
                     return
@@ -208,6 +227,7 @@ class PlantNode(Node):
                 self.samples_skipped += max(0, round((now - self._last_tick) / self.runner.plant.dt) - 1)
             self._last_tick = now
             self._step()
+            self.timing.record_tick(start)
 
     def _supervise(self) -> None:
         if not self.started:
@@ -249,9 +269,11 @@ class PlantNode(Node):
         missing += [f"no publisher on {t}" for t in sorted(self.runner.barrier.topics) if self.count_publishers(t) < 1]
         return "; ".join(missing)
 
-    def _publish_diagnostics(self, stamp_ns: int | None = None) -> None:
+    def _publish_diagnostics(self, stamp_ns: int | None = None, *, timing: bool = False) -> None:
         """The plant's status stamped ``stamp_ns`` (default: the plant's time): ERROR after a failure; WARN
-        while commands are saturated or non-finite or inputs have been rejected since the last status."""
+        while commands are saturated or non-finite or inputs have been rejected since the last status.
+        ``timing`` (the periodic statuses): with the timing window since the last one, whose verdict
+        raises the level (an event's status reports the event only)."""
         counters = dict(getattr(self.runner.plant, "counters", {}) or {})
         rejected = self.guard.rejected()
         fresh = rejected != self._reported_rejections
@@ -272,6 +294,10 @@ class PlantNode(Node):
             values["samples_skipped"] = str(self.samples_skipped)
         values.update({k: str(v) for k, v in counters.items()})
         values.update(self.guard.diagnostic_values())
+        if timing:
+            window = self.timing.take()
+            values.update(window.values())
+            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
         stamp = self.runner.plant.t_ns if stamp_ns is None else stamp_ns
         self.pub_diag.publish(Diagnostics(stamp_ns=stamp, status=(status,)).to_msg())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from abc import ABCMeta, abstractmethod
+from time import perf_counter_ns
 from typing import Any, TypeVar
 
 from rclpy.context import Context
@@ -13,6 +14,7 @@ from rclpy.node import Node
 from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import Bounds, Decision, InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
+from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_strategy.config import CycleConfig
 from empact_strategy.errors import ParameterError
@@ -60,7 +62,10 @@ class CycleNode(Node, metaclass=ABCMeta):
     the sim time of the answered samples crosses a whole second, stamped with that sample, at the first
     rejection of each kind, and on the wall clock only while no sample comes for
     :data:`~empact_msgs_py.lockstep.DIAGNOSTICS_STALL_S`; WARN while a due sample waits for its partner
-    (:data:`WAIT_WARN_S`) or after rejected inputs.
+    (:data:`WAIT_WARN_S`) or after rejected inputs. The periodic statuses carry the execution time of the
+    callbacks of the due samples over the last window (:mod:`empact_msgs_py.timing`, from the end of the
+    first answer on), which raises the level by the ``diagnostics.execution_time.*`` parameters (defaults:
+    half and all of the node's period).
 
     A subclass sets ``self.sync`` and its publishers, sets :attr:`WAITING` and :attr:`PARTNER`, and
     implements the abstract :meth:`offer_partner`, :meth:`publish_answer` and :meth:`diagnostic_values`.
@@ -87,6 +92,10 @@ class CycleNode(Node, metaclass=ABCMeta):
             raise ParameterError(f"{name}.input_policy", policy, "must be 'hold' or 'stop'")
         topic = self.PARTNER[0]
         self.guard = InputGuard(name, policy=policy, bounds={topic: bounds} if bounds else None)
+        self.timing = CallbackTiming(declare_thresholds(
+            lambda key, default, description: ros.declare(self, key, default, description, read_only=True,
+                                                          floating_range=(1.0, 1e7)),
+            TimingThresholds.for_period(self.period_ns), node=name))
         self.sync: Any = None
         self.pub_diag = ros.create_publisher(self, "/diagnostics")
         ros.create_input_subscription(self, "/empact/measurement", self._on_raw_measurement)
@@ -124,40 +133,52 @@ class CycleNode(Node, metaclass=ABCMeta):
             stamp = cdr.header_stamp_ns(data)
             if stamp is not None and not is_due(stamp, self.period_ns):
                 return
-        d = self._check("/empact/measurement", Measurement, data, sender, foreign)
-        if d.verdict is Verdict.ACCEPT:
-            meas = d.message
-        elif d.verdict is Verdict.HOLD and d.held is not None:
-            meas = dataclasses.replace(d.held, stamp_ns=d.rejection.stamp_ns)  # type: ignore[union-attr]
-        else:
-            return
-        if is_due(meas.stamp_ns, self.period_ns):
-            self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
+        start = perf_counter_ns()  # timed: the callbacks of the due samples
+        try:
+            d = self._check("/empact/measurement", Measurement, data, sender, foreign)
+            if d.verdict is Verdict.ACCEPT:
+                meas = d.message
+            elif d.verdict is Verdict.HOLD and d.held is not None:
+                meas = dataclasses.replace(d.held, stamp_ns=d.rejection.stamp_ns)  # type: ignore[union-attr]
+            else:
+                return
+            if is_due(meas.stamp_ns, self.period_ns):
+                self._answer(self.sync.offer_measurement(meas.stamp_ns, meas))
+        finally:
+            self.timing.record(start)
 
     def _on_raw_partner(self, data: bytes, sender: str = "", foreign: bool = False) -> None:
-        d = self._check(self.PARTNER[0], self.PARTNER[1], data, sender, foreign)
-        if d.verdict is Verdict.ACCEPT:
-            self._answer(self.offer_partner(d.message.stamp_ns, d.message))
-        elif d.verdict is Verdict.HOLD:
-            stamp = d.rejection.stamp_ns  # type: ignore[union-attr]
-            held = dataclasses.replace(d.held, stamp_ns=stamp) if d.held is not None else None
-            self._answer(self.offer_partner(stamp, held))  # type: ignore[arg-type]
+        start = perf_counter_ns()
+        try:
+            d = self._check(self.PARTNER[0], self.PARTNER[1], data, sender, foreign)
+            if d.verdict is Verdict.ACCEPT:
+                self._answer(self.offer_partner(d.message.stamp_ns, d.message))
+            elif d.verdict is Verdict.HOLD:
+                stamp = d.rejection.stamp_ns  # type: ignore[union-attr]
+                held = dataclasses.replace(d.held, stamp_ns=stamp) if d.held is not None else None
+                self._answer(self.offer_partner(stamp, held))  # type: ignore[arg-type]
+        finally:
+            self.timing.record(start)
 
     def _answer(self, ready: list[tuple[Measurement, Any]]) -> None:
         for meas, partner in ready:
             self.publish_answer(meas, partner)
             self.answered += 1
+            if self.answered == 1:  # the first answer is start-up: what follows is measured
+                self.timing.open()
             self._last_stamp = meas.stamp_ns
             if self.diagnostics.on_sample(meas.stamp_ns, time.monotonic()):
-                self._publish_diagnostics(meas.stamp_ns)
+                self._publish_diagnostics(meas.stamp_ns, timing=True)
         self._waiting_since = (self._waiting_since or time.monotonic()) if self.sync.pending() else None
 
     def _diagnostics_fallback(self) -> None:
         """No sample for :data:`DIAGNOSTICS_STALL_S` (a stopped input): report on the wall clock."""
         if self.diagnostics.on_wall(time.monotonic()):
-            self._publish_diagnostics(self._last_stamp)
+            self._publish_diagnostics(self._last_stamp, timing=True)
 
-    def _publish_diagnostics(self, stamp_ns: int) -> None:
+    def _publish_diagnostics(self, stamp_ns: int, *, timing: bool = False) -> None:
+        """Publish the status stamped ``stamp_ns``; ``timing`` (the periodic statuses): with the timing
+        window since the last one (an event's status reports the event only)."""
         values = self.diagnostic_values()
         values.update(answered=str(self.answered), waiting=str(self.sync.pending()),
                       input_policy=self.guard.policy.value)
@@ -170,5 +191,9 @@ class CycleNode(Node, metaclass=ABCMeta):
             self._reported_rejections = rejected
             level = DiagnosticLevel.WARN
             message = self.guard.summary() if message == "ok" else f"{message}; {self.guard.summary()}"
+        if timing:
+            window = self.timing.take()
+            values.update(window.values())
+            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
         self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())
