@@ -12,7 +12,9 @@ few constants of the plant parameter set named in the bag (servo k and R, geomet
   from the clamping force each strategy needs, pump power ``ω_e p_line c_pump`` on the engine.
 
 The result is a flat JSON-able summary whose keys are documented in :data:`KEYS` and a
-:class:`Series` of time series for the report (:mod:`empact_ws.report`).
+:class:`Series` of time series for the report (:mod:`empact_ws.report`). Beside the physics it
+summarizes the nodes' timing from ``/diagnostics`` (:func:`timing_summary`): how long their callbacks
+ran and how many deadlines they missed, on the wall clock of the machine that ran the graph.
 """
 
 from __future__ import annotations
@@ -43,9 +45,11 @@ __all__ = [
     "analyze",
     "analyze_bag",
     "format_summary",
+    "format_timing",
     "json_safe",
     "register",
     "servo_power",
+    "timing_summary",
     "with_ck2",
 ]
 
@@ -101,6 +105,9 @@ KEYS: dict[str, tuple[str, str]] = {
     "mode_fractions": ("share of time per controller mode, by diagnostics component (and TC lock / shift mode)",
                        "-"),
     "mode_changes": ("controller-mode timeline: [t_s, component, mode] at every change (first 200)", "-"),
+    "timing": ("per node, from its periodic /diagnostics (wall clock): mean and worst execution time of its timed "
+               "callbacks [µs], missed deadlines and, for the free-run plant, the longest period [µs] and the late "
+               "periods; empty for a bag without them", "-"),
 }
 """Every key of the summary: description and unit. A figure that is undefined for a run (no references, no
 driving sample) is NaN in the summary and ``null`` in the ``--json`` output."""
@@ -408,6 +415,7 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
     summary["eta_distribution"] = {f"{lo:g}-{hi:g}": (float(n) / etas.size if etas.size else 0.0)
                                    for lo, hi, n in zip(ETA_BINS_PCT[:-1], ETA_BINS_PCT[1:], hist, strict=True)}
     summary["mode_fractions"], summary["mode_changes"] = _modes(log, float(t_ns[0]), float(t_ns[-1]))
+    summary["timing"] = timing_summary(log)
 
     if DRIVER in log:
         t_drv = (np.asarray(log[DRIVER]["stamp_ns"], dtype=np.int64) - t_ns[0]) * 1e-9
@@ -472,6 +480,56 @@ def _modes(log: RunLog, t0_ns: float, t1_ns: float) -> tuple[dict[str, dict[str,
     return fractions, changes[:200]
 
 
+def timing_summary(log: RunLog) -> dict[str, dict[str, float | int]]:
+    """Per node, from the timing values of its ``/diagnostics`` statuses (:mod:`empact_msgs_py.timing`):
+    ``exec_mean_us`` (over every measured callback), ``exec_max_us`` (the worst), ``deadline_misses`` and,
+    where the node reports its period (the free-run plant), ``period_max_us`` and ``period_late``. A node
+    whose statuses carry none (a bag recorded before they existed) is not listed."""
+    if DIAG not in log or not len(log[DIAG].get("stamp_ns", ())):
+        return {}
+    acc: dict[str, dict[str, float | int]] = {}
+    for name, values in zip(log[DIAG]["name"], log[DIAG]["values"], strict=True):
+        if not isinstance(values, dict) or "exec_count" not in values:
+            continue
+        try:
+            count, mean, worst = int(values["exec_count"]), float(values["exec_mean_us"]), float(values["exec_max_us"])
+            misses, total = int(values["deadline_misses"]), int(values.get("deadline_misses_total", 0))
+            period = float(values["period_max_us"]) if "period_max_us" in values else None
+            late = int(values.get("period_late", 0))
+        except (KeyError, ValueError):
+            continue  # a status that is not the timing's: nothing to add up
+        a = acc.setdefault(str(name), {"callbacks": 0, "exec_sum_us": 0.0, "exec_max_us": 0.0, "misses": 0,
+                                       "misses_total": 0})
+        a["callbacks"] += count
+        a["exec_sum_us"] += count * mean
+        a["exec_max_us"] = max(a["exec_max_us"], worst)
+        a["misses"] += misses
+        a["misses_total"] = max(a["misses_total"], total)
+        if period is not None:
+            a["period_max_us"] = max(a.get("period_max_us", 0.0), period)
+            a["period_late"] = a.get("period_late", 0) + late
+    out: dict[str, dict[str, float | int]] = {}
+    for name, a in sorted(acc.items()):
+        row: dict[str, float | int] = {
+            "exec_mean_us": a["exec_sum_us"] / a["callbacks"] if a["callbacks"] else float("nan"),
+            "exec_max_us": a["exec_max_us"], "deadline_misses": max(int(a["misses"]), int(a["misses_total"]))}
+        if "period_max_us" in a:
+            row.update(period_max_us=a["period_max_us"], period_late=int(a["period_late"]))
+        out[name] = row
+    return out
+
+
+def format_timing(timing: dict[str, dict[str, float | int]]) -> str:
+    """The :func:`timing_summary` as a table (``''`` when there is none)."""
+    if not timing:
+        return ""
+    lines = ["timing (wall clock, from /diagnostics)   exec mean µs  exec max µs  deadline misses  period max µs",
+             *(f"  {name:38s} {row['exec_mean_us']:12.1f} {row['exec_max_us']:12.1f} {row['deadline_misses']:16d} "
+               + (f"{row['period_max_us']:14.1f}" if "period_max_us" in row else f"{'-':>14s}")
+               for name, row in timing.items())]
+    return "\n".join(lines)
+
+
 # --------------------------------------------------------------------------------------------------
 # CLI: empact analyze BAG [--json] [--report DIR] [--config C] [--recover]
 
@@ -520,7 +578,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def format_summary(summary: dict[str, Any]) -> str:
-    """Human-readable table of the scalar figures (key, value, unit, description)."""
+    """Human-readable table of the scalar figures (key, value, unit, description), then the nodes' timing
+    if the run has it."""
     lines = []
     for key, (desc, unit) in KEYS.items():
         value = summary.get(key)
@@ -528,6 +587,9 @@ def format_summary(summary: dict[str, Any]) -> str:
             lines.append(f"{key:30s} {value:12.4g} {unit:6s} {desc}")
         elif isinstance(value, str):
             lines.append(f"{key:30s} {value:>12s} {unit:6s} {desc}")
+    timing = format_timing(summary.get("timing") or {})
+    if timing:
+        lines += ["", timing]
     return "\n".join(lines)
 
 
