@@ -42,14 +42,17 @@ Use :func:`make_executor` to choose between ``"lean"`` (default for ``empact run
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import inspect
 import math
+import sys
 import threading
 import time
 import warnings
 from collections.abc import Callable
 from contextlib import ExitStack, suppress
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from rclpy.context import Context
 from rclpy.event_handler import EventHandler, QoSSubscriptionEventType
@@ -67,7 +70,7 @@ from empact_ws.errors import ConfigError
 if TYPE_CHECKING:
     from rclpy.node import Node
 
-__all__ = ["COLD_POLL_NS", "EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+__all__ = ["COLD_POLL_NS", "DEFAULT_EXECUTOR", "EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
 
 _HAS_TAKER = RawTaker.available()
 
@@ -75,8 +78,16 @@ COLD_POLL_NS = 100_000_000
 """Polling period of the subscriptions' QoS events [ns] (10 Hz; see ``_Plan._cold_loop``). They only
 report QoS/type mismatches and lost messages, which the default callbacks log."""
 
-EXECUTOR_KINDS: tuple[str, ...] = ("lean", "single")
-"""Executor kinds :func:`make_executor` knows: ``lean`` (:class:`LeanExecutor`), ``single`` (rclpy's)."""
+EXECUTOR_KINDS: tuple[str, ...] = ("lean", "events", "single")
+"""Executor kinds :func:`make_executor` knows: ``lean`` (:class:`LeanExecutor`, the default), ``events``
+(rclpy's C++ ``rclpy.experimental.EventsExecutor``) and ``single`` (rclpy's ``SingleThreadedExecutor``)."""
+
+DEFAULT_EXECUTOR = "lean"
+"""The executor of ``empact run`` and the node executables. Not rclpy's EventsExecutor, though it is the
+faster (bench/bench_all.py): Jazzy's passes no message info, so a node cannot tell which publisher sent a
+message, and DDS delivers a second run's messages on the same domain seconds before the ROS graph lists
+its publishers — they would be taken as this run's. The lean executor reads each message's publisher id
+and keeps them out (tests/ws/test_ws_run_foreign.py)."""
 
 
 def make_executor(kind: str, context: Context | None = None, *, timer_spin_us: float = 0.0) -> Executor:
@@ -91,7 +102,72 @@ def make_executor(kind: str, context: Context | None = None, *, timer_spin_us: f
         raise ConfigError(f"timer_spin_us={timer_spin_us:g} needs the lean executor, not {kind!r}")
     if kind == "single":
         return SingleThreadedExecutor(context=context)
+    if kind == "events":
+        return cast(Executor, _EventsExecutor(context))
     raise ConfigError(f"executor kind {kind!r} is unknown; choose one of {', '.join(EXECUTOR_KINDS)}")
+
+
+class _EventsExecutor:
+    """rclpy's C++ ``EventsExecutor`` with the subscriptions it cannot serve adapted as nodes are added.
+
+    Jazzy's EventsExecutor (rclpy 7.1) passes no message info: a callback that takes one
+    (``Subscription.CallbackType.WithMessageInfo``) gets a null argument and the spin fails. Such a
+    subscription is switched to message-only with a wrapper that passes ``None`` for the info, so the
+    project's input subscriptions fall back to naming the sender from the topic's publishers
+    (:func:`empact_msgs_py.ros.sender_of`). Everything else is the upstream executor's.
+    """
+
+    def __init__(self, context: Context | None) -> None:
+        from rclpy.experimental import EventsExecutor
+
+        # it enables faulthandler on sys.stderr, which needs a file descriptor (pytest's capsys has none)
+        with contextlib.redirect_stderr(sys.stderr if _has_fileno(sys.stderr) else sys.__stderr__):
+            self._ex = EventsExecutor(context=context)
+
+    def add_node(self, node: Node) -> bool:
+        """Adapt ``node``'s subscriptions that take message info, then add it."""
+        _adapt(node)
+        return bool(self._ex.add_node(node))
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Run every event that comes within ``timeout_sec`` (not one callback, as the C++ ``spin_once``: a
+        Python round trip per callback costs the 1 kHz graph a share of every tick), like the lean
+        executor's pass; ``None`` waits for one event. Subscriptions created since the last pass are adapted."""
+        for node in self._ex.get_nodes():
+            _adapt(node)
+        if timeout_sec is None:
+            self._ex.spin_once()
+        else:
+            self._ex.spin_until_future_complete(Future(), timeout_sec=timeout_sec)
+
+    def spin_until_future_complete(self, future: Future, timeout_sec: float | None = None) -> None:
+        """As rclpy's, with the subscriptions adapted first."""
+        for node in self._ex.get_nodes():
+            _adapt(node)
+        self._ex.spin_until_future_complete(future, timeout_sec=timeout_sec)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._ex, name)
+
+
+def _has_fileno(stream: Any) -> bool:
+    try:
+        stream.fileno()
+    except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is both an OSError and a ValueError
+        return False
+    return True
+
+
+def _without_info(callback: Callable[[Any, Any], None], msg: Any) -> None:
+    callback(msg, None)
+
+
+def _adapt(node: Node) -> None:
+    """Switch ``node``'s subscriptions that take message info to message-only, passing ``None`` for it."""
+    for sub in node.subscriptions:
+        if sub._callback_type is Subscription.CallbackType.WithMessageInfo:
+            sub.callback = functools.partial(_without_info, sub.callback)
+            sub._callback_type = Subscription.CallbackType.MessageOnly
 
 
 class _SubEntry:

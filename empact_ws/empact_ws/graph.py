@@ -56,10 +56,10 @@ earlier than that; p99 period error 0.30 ms with 0, 0.23 with 300, 0.17-0.23 wit
 
 def timer_spin_us(opts: GraphOptions) -> float:
     """The executor's busy-wait margin [µs] for ``opts``: the one asked for, else
-    :data:`FREE_RUN_TIMER_SPIN_US` in free-run on the lean executor (always that of the node processes of
-    ``--processes``) and 0 otherwise (the stock executor has no margin:
-    :func:`empact_ws.executor.make_executor` refuses one for it)."""
-    lean = opts.processes or opts.executor == "lean"
+    :data:`FREE_RUN_TIMER_SPIN_US` in free-run on the lean executor (in one process or in the node processes
+    of ``--processes``) and 0 otherwise (rclpy's executors have no margin:
+    :func:`empact_ws.executor.make_executor` refuses one for them)."""
+    lean = opts.executor == "lean"
     if opts.timer_spin_us is not None:
         if opts.timer_spin_us and not lean:
             raise ConfigError(f"--timer-spin-us {opts.timer_spin_us:g}: needs the lean executor, not {opts.executor!r}")
@@ -80,6 +80,8 @@ class GraphOptions:
     lockstep: bool = True
     processes: bool = False
     executor: str = "lean"
+    """The executor kind (:data:`empact_ws.executor.EXECUTOR_KINDS`); only ``lean`` keeps a second run on the
+    domain out."""
     timer_spin_us: float | None = None
     """Busy-wait margin of the lean executor before a timer is due [µs] (see ``LeanExecutor``); ``None``:
     :data:`FREE_RUN_TIMER_SPIN_US` in free-run, 0 in lockstep (no timer is on the lockstep path)."""
@@ -497,7 +499,7 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     ros.create_input_subscription(monitor, "/empact/measurement", on_meas)
     if not opts.lockstep:
         ros.create_input_subscription(monitor, "/diagnostics", on_diag)
-    executor = make_executor("lean", context)
+    executor = make_executor(opts.executor, context)
     executor.add_node(monitor)
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])
     start = time.monotonic()
@@ -507,7 +509,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
         for name, cmd in specs:
             # a process group of its own: a Ctrl-C at the terminal reaches the parent only, which stops the
             # nodes in order (the recorder last), instead of every node at once
-            procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))},
+            procs[name] = subprocess.Popen(cmd, env={**os.environ, "EMPACT_EXECUTOR": opts.executor,
+                                                     "EMPACT_TIMER_SPIN_US": str(timer_spin_us(opts))},
                                            process_group=0)
         while procs["plant"].poll() is None:
             executor.spin_once(timeout_sec=0.1)

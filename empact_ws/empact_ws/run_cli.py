@@ -124,8 +124,10 @@ def register(subparsers: Any) -> None:
                       help="plant waits for every answer each sample (default)")
     mode.add_argument("--realtime", action="store_true", help="free-run: plant steps on a 1 kHz wall-clock timer")
     p.add_argument("--processes", action="store_true", help="one process per node over DDS (default: one process)")
-    p.add_argument("--executor", choices=("lean", "single"), default="lean",
-                   help="executor of the in-process graph (default: lean)")
+    p.add_argument("--executor", choices=("lean", "events", "single"), default="lean",
+                   help="executor of every node (default: lean, the project's, which names each message's "
+                   "publisher and so keeps a second run on the same domain out; events: rclpy's EventsExecutor, "
+                   "faster, for a domain of one run)")
     p.add_argument("--timer-spin-us", type=float, metavar="US",
                    help="lean executor: busy-wait this long before a timer is due, for punctual 1 kHz ticks "
                    "(default: 600 with --realtime, 0 in lockstep)")

@@ -26,7 +26,7 @@ from std_msgs.msg import Int32
 from std_srvs.srv import SetBool
 
 from empact_ws.errors import ConfigError
-from empact_ws.executor import EXECUTOR_KINDS, LeanExecutor, make_executor
+from empact_ws.executor import LeanExecutor, make_executor
 
 pytestmark = pytest.mark.ros
 
@@ -67,7 +67,12 @@ class Env:
             self.executor.spin_once(timeout_sec=0.01)
 
 
-@pytest.fixture(params=EXECUTOR_KINDS)
+SEMANTICS_KINDS = ("lean", "single")
+"""The lean executor's semantics are checked against the stock one's; rclpy's EventsExecutor is upstream
+(with limits of its own: no guard conditions, no message info) and has its own tests below."""
+
+
+@pytest.fixture(params=SEMANTICS_KINDS)
 def env(request: pytest.FixtureRequest, context: Any) -> Iterator[Env]:
     e = Env(make_executor(request.param, context), context)
     try:
@@ -152,14 +157,16 @@ def test_graph_timer_spin_default_follows_the_mode() -> None:
     from empact_ws.graph import FREE_RUN_TIMER_SPIN_US, GraphOptions, timer_spin_us
 
     assert timer_spin_us(GraphOptions(scenario="shift")) == 0.0
-    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False)) == FREE_RUN_TIMER_SPIN_US
-    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, timer_spin_us=50.0)) == 50.0
-    # the stock executor has no margin: none by default, a clear error (before bring-up) when asked for one
-    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single")) == 0.0
-    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single",
-                                      processes=True)) == FREE_RUN_TIMER_SPIN_US  # the node processes are lean
-    with pytest.raises(ConfigError, match="--timer-spin-us 50: needs the lean executor"):
-        timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="single", timer_spin_us=50.0))
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="lean")) == FREE_RUN_TIMER_SPIN_US
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="lean",
+                                      processes=True)) == FREE_RUN_TIMER_SPIN_US
+    assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="lean", timer_spin_us=50.0)) == 50.0
+    # rclpy's executors have no margin: none by default, a clear error (before bring-up) when asked for one
+    for kind in ("events", "single"):
+        assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor=kind)) == 0.0
+        assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor=kind, processes=True)) == 0.0
+        with pytest.raises(ConfigError, match=f"--timer-spin-us 50: needs the lean executor, not '{kind}'"):
+            timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor=kind, timer_spin_us=50.0))
 
 
 def test_wall_timer_fires_at_its_period(env: Env) -> None:
@@ -208,6 +215,73 @@ def test_subscription_gets_every_message_in_order(env: Env) -> None:
         pub.publish(Int32(data=i))
     env.spin_until(lambda: len(got) >= 600)
     assert got == list(range(600))
+
+
+@pytest.fixture
+def events(context: Any) -> Iterator[Env]:
+    e = Env(make_executor("events", context), context)
+    try:
+        yield e
+    finally:
+        e.executor.shutdown(timeout_sec=2.0)
+        for node in e.nodes:
+            node.destroy_node()
+
+
+def test_events_serves_timers_and_subscriptions_in_order(events: Env) -> None:
+    node = events.node("pubsub")
+    got: list[int] = []
+    ticks: list[float] = []
+    node.create_subscription(Int32, "/seq", lambda m: got.append(cast(Any, m).data), RELIABLE)
+    node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
+    pub = node.create_publisher(Int32, "/seq", RELIABLE)
+    _matched(pub)
+    for i in range(600):
+        pub.publish(Int32(data=i))
+    events.spin_until(lambda: len(got) >= 600 and len(ticks) >= 5)
+    assert got == list(range(600))
+
+
+def test_events_spin_once_runs_every_ready_callback_not_one(events: Env) -> None:
+    """One ``spin_once`` is a pass over what comes within its timeout, like the lean executor's."""
+    node = events.node("burst")
+    got: list[int] = []
+    node.create_subscription(Int32, "/burst", lambda m: got.append(cast(Any, m).data), RELIABLE)
+    pub = node.create_publisher(Int32, "/burst", RELIABLE)
+    _matched(pub)
+    for i in range(50):
+        pub.publish(Int32(data=i))
+    events.executor.spin_once(timeout_sec=0.2)
+    assert got == list(range(50))
+
+
+def test_events_gives_a_message_info_callback_none_for_the_info(events: Env) -> None:
+    """Jazzy's EventsExecutor passes no message info (a callback that takes one got a null argument and
+    the spin failed): such a subscription gets ``None`` instead, in order, raw bytes as they came."""
+    node = events.node("info")
+    got: list[tuple[bytes, Any]] = []
+    def on_message(data: bytes, info: Any) -> None:
+        got.append((data, info))
+
+    node.create_subscription(Int32, "/info", cast(Any, on_message), RELIABLE, raw=True)
+    pub = node.create_publisher(Int32, "/info", RELIABLE)
+    _matched(pub)
+    for i in range(3):
+        pub.publish(Int32(data=i))
+    events.spin_until(lambda: len(got) >= 3)
+    assert [info for _, info in got] == [None, None, None]
+    assert [int.from_bytes(data[4:8], "little") for data, _ in got] == [0, 1, 2]
+
+
+def test_events_propagates_a_callback_exception(events: Env) -> None:
+    node = events.node("raiser")
+
+    def boom() -> None:
+        raise ValueError("from the callback")
+
+    node.create_timer(0.01, boom)
+    with pytest.raises(ValueError, match="from the callback"):
+        events.spin_until(lambda: False, timeout_s=2.0)
 
 
 def test_lean_drains_a_burst_in_one_pass(lean: Env) -> None:
@@ -550,7 +624,7 @@ except KeyboardInterrupt:
 """
 
 
-@pytest.mark.parametrize("kind", EXECUTOR_KINDS)
+@pytest.mark.parametrize("kind", SEMANTICS_KINDS)  # rclpy 7.1's EventsExecutor.spin() does not return at SIGINT
 def test_sigint_stops_spin_like_the_stock_executor(kind: str) -> None:
     import signal
     import subprocess

@@ -28,6 +28,7 @@ out of the bag. Extra topics are recorded from any publisher.
 from __future__ import annotations
 
 import importlib
+import os
 import signal
 import sys
 import time
@@ -304,7 +305,7 @@ def main(args: Sequence[str] | None = None) -> None:
     from rclpy.signals import SignalHandlerOptions
 
     from empact_ws.errors import EmpactError
-    from empact_ws.executor import make_executor
+    from empact_ws.executor import DEFAULT_EXECUTOR, make_executor
 
     stop: list[int] = []
 
@@ -322,7 +323,7 @@ def main(args: Sequence[str] | None = None) -> None:
     status = 0
     try:
         node = RecorderNode()
-        executor = make_executor("lean")
+        executor = make_executor(os.environ.get("EMPACT_EXECUTOR") or DEFAULT_EXECUTOR)
         executor.add_node(node)
         while rclpy.ok() and not stop and node.error is None:
             executor.spin_once(timeout_sec=0.1)
