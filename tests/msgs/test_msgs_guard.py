@@ -298,6 +298,33 @@ def test_the_held_messages_are_released_at_the_end_of_a_run_not_dropped() -> Non
     assert len(got) == 1
 
 
+def test_without_publisher_ids_the_topics_publishers_name_the_sender() -> None:
+    """rclpy's own executors pass no publisher id: the topic's publishers decide — one run's are accepted or
+    kept out, unnamed ones are waited for, and this run's beside another's stop the run with one line."""
+    from empact_msgs_py import ros
+
+    node = _FakeNode("/empact_run_1")
+    got: list[tuple[bytes, str, bool]] = []
+    ros.create_input_subscription(node, TOPIC, lambda data, sender, f: got.append((data, sender, f)))
+    node.publishers = [_endpoint("_NODE_NAME_UNKNOWN_", "/", bytes(16))]
+    node.callback(b"held", None)  # type: ignore[operator]
+    assert got == []
+    assert ros.holding(node)
+    node.publishers = [_endpoint("plant", "/empact_run_1", bytes(16))]
+    node.timers[0]()  # type: ignore[operator]
+    assert got == [(b"held", "/empact_run_1/plant", False)]
+    node.publishers.append(_endpoint("plant", "/empact_run_2", bytes(range(16))))
+    senders = ros._senders(node)
+    senders.refreshed[TOPIC] = -1e9  # the publishers are asked again
+    with pytest.raises(ros.AmbiguousSenderError, match=r"another run publishes on this domain too "
+                       r"\(/empact_run_2/plant, beside /empact_run_1\).*--executor lean"):
+        node.callback(b"mixed", None)  # type: ignore[operator]
+    node.publishers = [_endpoint("plant", "/empact_run_2", bytes(range(16)))]
+    senders.refreshed[TOPIC] = -1e9
+    node.callback(b"theirs", None)  # type: ignore[operator]
+    assert got[-1] == (b"theirs", "/empact_run_2/plant", True)
+
+
 def test_a_node_in_the_root_namespace_never_waits() -> None:
     from empact_msgs_py import ros
 

@@ -3,11 +3,13 @@ are detected, reported and kept out of the bag, which equals the batch runner's 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +29,9 @@ DURATION_S = 3.0
 (a 1 s run, 0.6 s of wall time, sometimes ended before they matched)."""
 
 
-def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros_domain: int) -> None:
+@contextlib.contextmanager
+def _other_graph(tmp_path: Path, ros_domain: int) -> Iterator[None]:
+    """Another ``empact run`` on the same domain, recording already, for the length of the block."""
     other_bag = tmp_path / "other"
     env = {**os.environ, "ROS_DOMAIN_ID": str(ros_domain)}
     other = subprocess.Popen([sys.executable, "-m", "empact_ws.cli", "run", "shift", "--duration", "120", "--bag",
@@ -39,12 +43,18 @@ def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros
             if other.poll() is not None or time.monotonic() > deadline:
                 pytest.fail(f"the other graph did not start: {other.communicate()[1][-2000:]}")
             time.sleep(0.2)
-        bag = tmp_path / "mine"
-        result = run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=DURATION_S, seed=5, progress=False,
-                                        domain_id=ros_domain, run_id="mine"))
+        yield
     finally:
         other.send_signal(signal.SIGTERM)
         other.communicate(timeout=60)
+
+
+def test_a_second_graph_on_the_domain_is_kept_out_of_the_bag(tmp_path: Path, ros_domain: int) -> None:
+    """The lean executor names each message's publisher: the other run's messages are kept out."""
+    bag = tmp_path / "mine"
+    with _other_graph(tmp_path, ros_domain):
+        result = run_graph(GraphOptions(scenario="shift", bag=bag, duration_s=DURATION_S, seed=5, progress=False,
+                                        domain_id=ros_domain, run_id="mine", executor="lean"))
     assert result.kept_out, "the other graph's messages were not noticed"
     assert "/empact/measurement" in result.kept_out
     assert "/empact_run_" in result.kept_out

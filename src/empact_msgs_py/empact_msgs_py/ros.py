@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from empact_msgs_py import cdr
-from empact_msgs_py.errors import MessageError
+from empact_msgs_py.errors import ContractError, MessageError
 from empact_msgs_py.guard import Verdict
 from empact_msgs_py.lockstep import is_due
 from empact_msgs_py.topics import QosKind
@@ -34,9 +34,9 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["UNDISCOVERED_S", "RawTaker", "carrier_type", "create_input_subscription", "due_from_cdr", "from_cdr",
-           "from_msg", "holding", "is_foreign", "namespace_of", "parse_input", "qos_profile", "release_held",
-           "sender_of", "stamp_from_ns", "stamp_to_ns", "to_msg"]
+__all__ = ["UNDISCOVERED_S", "AmbiguousSenderError", "RawTaker", "carrier_type", "create_input_subscription",
+           "due_from_cdr", "from_cdr", "from_msg", "holding", "is_foreign", "namespace_of", "parse_input",
+           "qos_profile", "release_held", "sender_of", "stamp_from_ns", "stamp_to_ns", "to_msg"]
 
 T = TypeVar("T", bound=_Base)
 _new = object.__new__
@@ -315,11 +315,12 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     try:
         node = factory(context)
         try:
-            from empact_ws.executor import LeanExecutor
+            from empact_ws.executor import make_executor
 
-            # free-run graphs ask for punctual timers (empact_ws.graph.timer_spin_us)
-            spin_us = float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0)
-            executor: Any = LeanExecutor(context=context, timer_spin_us=spin_us)
+            # empact run --processes passes its executor kind and, in free-run, the lean executor's
+            # busy-wait margin for punctual timers (empact_ws.graph.timer_spin_us)
+            executor: Any = make_executor(os.environ.get("EMPACT_EXECUTOR") or "lean", context,
+                                          timer_spin_us=float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0))
         except ImportError:
             executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
@@ -382,16 +383,24 @@ class _Senders:
         self.node = node
         self.namespace = str(node.get_namespace())
         self.by_topic: dict[str, dict[bytes, tuple[str, bool]]] = {}
+        self.unnamed: dict[str, int] = {}
+        """Per topic: publishers matched whose node discovery has not named yet."""
+        self.refreshed: dict[str, float] = {}
+        """Per topic: when the publishers were last asked for [s, monotonic]."""
 
     def _refresh(self, topic: str) -> dict[bytes, tuple[str, bool]]:
         table: dict[bytes, tuple[str, bool]] = {}
+        unnamed = 0
         for ep in self.node.get_publishers_info_by_topic(topic):
             if ep.node_name == _UNKNOWN_NODE:  # matched, but its node's name has not been discovered yet
+                unnamed += 1
                 continue
             ns = ep.node_namespace.rstrip("/")
             name = f"{ns}/{ep.node_name}"
             table[bytes(ep.endpoint_gid)] = (name, is_foreign(self.namespace, name))
         self.by_topic[topic] = table
+        self.unnamed[topic] = unnamed
+        self.refreshed[topic] = time.monotonic()
         return table
 
     def lookup(self, topic: str, gid: bytes) -> tuple[str, bool] | None:
@@ -415,16 +424,50 @@ class _Senders:
             return f"unknown publisher {bytes(gid).hex()} (not yet discovered)", False
         return found
 
-    def _inferred(self, topic: str) -> tuple[str, bool]:
-        """Without a GID: the topic's only publisher, else its publishers; foreign if none is ours."""
-        table = self.by_topic.get(topic) or self._refresh(topic)
-        if len(table) != 1:
+    def inferred(self, topic: str, *, final: bool = False) -> tuple[str, bool] | None:
+        """Without a GID (rclpy's own executors pass none): the sender of a message of ``topic`` from the
+        topic's publishers, asked again every :data:`INFER_REFRESH_S`. Their one namespace tells whether it
+        is foreign; ``None`` (hold it) while none is known or some are not named yet.
+
+        Raises :class:`AmbiguousSenderError` when the publishers are of this run *and* another — or, with
+        ``final`` (the wait for names is over), of this run and unnamed ones: then no message can be told
+        to be this run's.
+        """
+        table = self.by_topic.get(topic)
+        if table is None or time.monotonic() - self.refreshed[topic] > INFER_REFRESH_S or self.unnamed[topic]:
             table = self._refresh(topic)
-        names = sorted(table.values())
+        names = sorted(set(table.values()))
+        foreign = [n for n, f in names if f]
+        ours = len(names) - len(foreign)
+        if ours and foreign:
+            raise AmbiguousSenderError(topic, foreign, self.namespace)
+        if self.unnamed[topic] or not names:
+            if final and ours:
+                raise AmbiguousSenderError(topic, [f"{self.unnamed[topic]} not named by discovery"], self.namespace)
+            return None
         if len(names) == 1:
             return names[0]
-        sender = "one of " + ", ".join(n for n, _ in names) if names else "unknown publisher"
-        return sender, all(f for _, f in names) if names else is_foreign(self.namespace, sender)
+        return "one of " + ", ".join(n for n, _ in names), bool(foreign)
+
+    def _inferred(self, topic: str) -> tuple[str, bool]:
+        found = self.inferred(topic)
+        return found if found is not None else ("unknown publisher", is_foreign(self.namespace, "unknown publisher"))
+
+
+INFER_REFRESH_S = 0.1
+"""How often a node without publisher ids asks the graph for a topic's publishers again [s]: a second run's
+publisher that appears later is seen within this time."""
+
+
+class AmbiguousSenderError(ContractError):
+    """A topic has publishers of this run and of another, and the executor passes no publisher id (rclpy's
+    ``events`` and ``single`` in Jazzy): their messages cannot be told apart, so the run stops."""
+
+    def __init__(self, topic: str, foreign: list[str], namespace: str) -> None:
+        self.topic = topic
+        super().__init__(f"{topic}: another run publishes on this domain too ({', '.join(foreign)}, beside "
+                         f"{namespace}); this executor passes no publisher id, so its messages cannot be told "
+                         "from this run's: run on another --domain, or with --executor lean, which keeps them out")
 
 
 def _senders(node: Any) -> _Senders:
@@ -469,11 +512,12 @@ def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
         """Deliver the held messages whose sender is known (or that waited too long); whether none is left."""
         while waiting:
             data, gid, since = waiting[0]
-            found = lookup(topic, gid)
+            late = now - since >= UNDISCOVERED_S
+            found = lookup(topic, gid) if gid else senders.inferred(topic, final=late)
             if found is None:
-                if now - since < UNDISCOVERED_S:
+                if not late:
                     return False
-                found = (f"unknown publisher {gid.hex()} (not discovered "
+                found = ("unknown publisher" + (f" {gid.hex()}" if gid else "") + " (not discovered "
                          + (f"in {UNDISCOVERED_S:g} s)" if now != math.inf else "by the end of the run)"), True)
             waiting.popleft()
             callback(data, *found)
@@ -494,6 +538,16 @@ def create_input_subscription(node: Any, topic: str, callback: Any) -> Any:
                 return
             sender, foreign = found
             last[0], last[1] = gid, found
+        elif strict:  # no GID (rclpy's own executors): the topic's publishers name the sender
+            if waiting and not release(time.monotonic()):
+                waiting.append((data, b"", time.monotonic()))
+                return
+            found = senders.inferred(topic)
+            if found is None:  # no publisher discovered yet: held as above
+                waiting.append((data, b"", time.monotonic()))
+                _watch_waiting(node, release)
+                return
+            sender, foreign = found
         else:
             sender, foreign = identify(topic, info)
             if gid is not None and not sender.startswith("unknown"):
