@@ -95,19 +95,22 @@ def bench_batch(duration_s: float | None = None, scenario: str = "ftp72") -> dic
             "full_cycle_wall_s_est": setup + per_step * FTP72_S * 1e3 if sim else 0.0}
 
 
-def bench_floor(ticks: int = 3000, warmup: int = 200) -> dict[str, dict[str, float]]:
-    """The messaging floor (bare wait-set loop) and the lean executor on the same pattern [µs per tick]."""
+def bench_floor(ticks: int = 3000, warmup: int = 200, kinds: tuple[str, ...] = ("lean",)
+                ) -> dict[str, dict[str, float]]:
+    """The messaging floor (bare wait-set loop) and each executor of ``kinds`` on the same pattern [µs per tick],
+    the floor first, in one sitting."""
     from bench_messaging import run_variant, summarize, tick_durations_us
 
     out = {}
-    for variant in ("floor", "lean"):
+    for variant in ("floor", *kinds):
         run = run_variant(variant, ticks, _domain())
         out[variant] = summarize(tick_durations_us(run["stamps_ns"], warmup))
     return out
 
 
-def bench_graph(duration_s: float, scenario: str = "ftp72") -> dict[str, float]:
-    """``empact run <scenario> --duration S`` in lockstep with recording, timed from outside and per sample."""
+def bench_graph(duration_s: float, scenario: str = "ftp72", executor: str = "lean") -> dict[str, float]:
+    """``empact run <scenario> --duration S --executor K`` in lockstep with recording, timed from outside and
+    per sample."""
     from empact_plant import runner as runner_mod
     from empact_ws.graph import GraphOptions, run_graph
 
@@ -127,7 +130,8 @@ def bench_graph(duration_s: float, scenario: str = "ftp72") -> dict[str, float]:
     runner_mod.PlantRunner.first, runner_mod.PlantRunner.advance = timed_first, timed_advance  # type: ignore[method-assign]
     try:
         w0, c0 = time.perf_counter(), time.process_time()
-        res = run_graph(GraphOptions(scenario=scenario, bag=tmp / "bag", duration_s=duration_s, progress=False))
+        res = run_graph(GraphOptions(scenario=scenario, bag=tmp / "bag", duration_s=duration_s, progress=False,
+                                     executor=executor))
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         bag_bytes = sum(f.stat().st_size for f in (tmp / "bag").rglob("*") if f.is_file())
     finally:
@@ -144,33 +148,145 @@ def bench_graph(duration_s: float, scenario: str = "ftp72") -> dict[str, float]:
             "recorded_messages": float(sum(res.recorded.values()))}
 
 
-def bench_freerun(duration_s: float = 60.0) -> dict[str, float]:
-    """Free-run 1 kHz timer under the lean executor with ``empact run --realtime``'s busy-wait margin,
-    publishing the graph's per-tick messages: period p50/p99/max, p99 error [ms]; and the same figures of
-    a bare sleep loop (the machine's floor) as ``floor_*``."""
+def bench_freerun(duration_s: float = 60.0, executor: str = "lean", *, floor: bool = True) -> dict[str, float]:
+    """Free-run 1 kHz timer under ``executor`` (the lean one with ``empact run --realtime``'s busy-wait margin),
+    publishing the graph's per-tick messages: period p50/p99/max, p99 error [ms]; with ``floor`` also the
+    same figures of a bare sleep loop (the machine's floor) as ``floor_*``."""
     from bench_freerun import run, sleep_floor, summarize
 
     from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
 
-    out = summarize(run(duration_s, executor_kind="lean", graph=True, domain_id=_domain(),
-                        timer_spin_us=FREE_RUN_TIMER_SPIN_US))
-    out["timer_spin_us"] = FREE_RUN_TIMER_SPIN_US
-    out.update({f"floor_{k}": v for k, v in summarize(sleep_floor(duration_s)).items()})
+    spin = FREE_RUN_TIMER_SPIN_US if executor == "lean" else 0.0
+    out = summarize(run(duration_s, executor_kind=executor, graph=True, domain_id=_domain(), timer_spin_us=spin))
+    out["timer_spin_us"] = spin
+    if floor:
+        out.update({f"floor_{k}": v for k, v in summarize(sleep_floor(duration_s)).items()})
+    return out
+
+
+def _pooled(runs: list[dict[str, float]]) -> dict[str, float]:
+    """The median of each figure over ``runs`` (the rounds of one executor), and the rounds' spread."""
+    out = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    out["rounds"] = float(len(runs))
     return out
 
 
 def _row(name: str, value: str, target: str, ok: bool | None) -> str:
     verdict = "" if ok is None else ("met" if ok else "NOT MET")
-    return f"{name:<44} {value:>22}  {target:<16} {verdict}"
+    return f"{name:<44} {value:>22}  {target:<18} {verdict}"
+
+
+GOAL_TICK_RATIO = 1.3
+"""SPEC §10's goal for the whole graph's lockstep tick, as a ratio to the messaging floor of the same run."""
+
+
+def _messaging_rounds(args: argparse.Namespace, kinds: list[str], skip: set[str], log: Any) -> dict[str, Any]:
+    """Interleaved rounds: in each, the floor and every executor on the bare pattern, then the graph slice on
+    every executor (so a change of machine load hits every kind alike); each graph tick is divided by the
+    floor of its own round."""
+    floors: list[dict[str, float]] = []
+    pattern: dict[str, list[dict[str, float]]] = {k: [] for k in kinds}
+    graph: dict[str, list[dict[str, float]]] = {k: [] for k in kinds}
+    for r in range(args.rounds):
+        order = kinds if r % 2 == 0 else kinds[::-1]
+        log(f"round {r + 1}/{args.rounds}: messaging floor and {', '.join(order)} on the bare pattern ...")
+        fl = bench_floor(args.floor_ticks, kinds=tuple(order))
+        floors.append(fl["floor"])
+        for k in order:
+            pattern[k].append(fl[k] | {"ratio_to_floor": fl[k]["mean_us"] / fl["floor"]["mean_us"]})
+        if "graph" in skip:
+            continue
+        for k in order:
+            log(f"round {r + 1}/{args.rounds}: graph lockstep ftp72 ({args.graph_duration:g} s, recording), {k} ...")
+            g = bench_graph(args.graph_duration, executor=k)
+            g["floor_mean_us"] = fl["floor"]["mean_us"]
+            g["ratio_to_floor"] = g["mean_tick_us"] / fl["floor"]["mean_us"]
+            graph[k].append(g)
+    out: dict[str, Any] = {"floor": _pooled(floors), "pattern": {k: _pooled(v) for k, v in pattern.items()}}
+    if "graph" not in skip:
+        out["graph"] = {k: _pooled(v) for k, v in graph.items()}
+    if args.graph_full and "graph" not in skip:
+        out["graph_full"] = {}
+        for k in kinds:
+            log(f"graph lockstep ftp72 (whole cycle), {k}, with the floor just before ...")
+            floor_us = bench_floor(args.floor_ticks, kinds=())["floor"]["mean_us"]
+            g = bench_graph(FTP72_S, executor=k)
+            g["floor_mean_us"] = floor_us
+            g["ratio_to_floor"] = g["mean_tick_us"] / floor_us
+            out["graph_full"][k] = g
+    return out
+
+
+def _freerun_rounds(args: argparse.Namespace, kinds: list[str], log: Any) -> dict[str, Any]:
+    """Free-run on every executor, interleaved over the rounds, with the bare sleep loop once per round."""
+    runs: dict[str, list[dict[str, float]]] = {k: [] for k in kinds}
+    floors: list[dict[str, float]] = []
+    for r in range(args.rounds):
+        for k in kinds if r % 2 == 0 else kinds[::-1]:
+            log(f"round {r + 1}/{args.rounds}: free-run 1 kHz ({args.freerun_duration:g} s), {k} ...")
+            runs[k].append(bench_freerun(args.freerun_duration, k, floor=False))
+        log(f"round {r + 1}/{args.rounds}: free-run floor (bare sleep loop) ...")
+        from bench_freerun import sleep_floor, summarize
+
+        floors.append(summarize(sleep_floor(args.freerun_duration)))
+    return {"floor": _pooled(floors), **{k: _pooled(v) for k, v in runs.items()}}
+
+
+def _print_table(out: dict[str, Any], kinds: list[str]) -> None:
+    m = out["machine"]
+    print(f"SPEC §10 speed figures on this machine ({m['cpus']} CPUs, load average {m['load_avg_start']:.1f} → "
+          f"{m['load_avg_end']:.1f}); medians over {out.get('rounds', 1)} interleaved round(s)")
+    print(_row("figure", "measured", "target", None))
+    if "plant" in out:
+        p = out["plant"]
+        print(_row("plant core step (median / p99)", f"{p['median_us']:.1f} / {p['p99_us']:.1f} µs",
+                   "≤ 50 µs median", p["median_us"] <= 50.0))
+    if "batch" in out:
+        b = out["batch"]
+        full = b["sim_s"] >= FTP72_S - 1.0
+        label = "batch FTP72 wall" if full else f"batch FTP72, {b['sim_s']:g} s slice → full cycle"
+        value = f"{b['wall_s']:.1f} s" if full else f"{b['wall_s']:.1f} s → {b['full_cycle_wall_s_est']:.0f} s"
+        print(_row(label, value, "≤ 60 s", b["full_cycle_wall_s_est"] <= 60.0))
+    msg = out.get("messaging")
+    if msg:
+        fl = msg["floor"]
+        print(_row("messaging floor (bare loop, mean / median)", f"{fl['mean_us']:.0f} / {fl['median_us']:.0f} µs",
+                   "per tick", None))
+        for k in kinds:
+            pt = msg["pattern"][k]
+            print(_row(f"  bare pattern, {k} executor", f"{pt['mean_us']:.0f} µs / {pt['ratio_to_floor']:.2f}×",
+                       "× floor", None))
+        for key, label in (("graph", "graph lockstep ftp72 slice"), ("graph_full", "graph lockstep ftp72 cycle")):
+            for k in kinds:
+                g = msg.get(key, {}).get(k)
+                if g is None:
+                    continue
+                print(_row(f"{label} ({g['sim_s']:g} s), {k}", f"{g['mean_tick_us']:.0f} µs / "
+                           f"{g['ratio_to_floor']:.2f}×", f"≤ {GOAL_TICK_RATIO:g}× floor",
+                           g["ratio_to_floor"] <= GOAL_TICK_RATIO))
+                print(_row("  RTF stepping / incl. bring-up", f"{g['rtf_stepping']:.2f} / {g['rtf_run']:.2f}",
+                           "(this machine)", None))
+    if "freerun" in out:
+        fr = out["freerun"]
+        for k in kinds:
+            r = fr[k]
+            print(_row(f"free-run 1 kHz, {k}: p99 period error", f"{r['err_p99_ms']:.3f} ms", "≤ 0.2 ms",
+                       r["err_p99_ms"] <= 0.2))
+        print(_row("  floor (bare sleep loop) p99 error", f"{fr['floor']['err_p99_ms']:.3f} ms", "", None))
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the parts and print the table and one JSON line."""
+    from empact_ws.executor import EXECUTOR_KINDS
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    ap.add_argument("--executors", default="events,lean",
+                    help=f"comma list of executor kinds to compare ({', '.join(EXECUTOR_KINDS)}; default events,lean)")
+    ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds of floor, graph and free-run (default 2)")
     ap.add_argument("--batch-duration", type=float, default=None, help="batch slice [s] (default: the whole cycle)")
     ap.add_argument("--graph-duration", type=float, default=120.0, help="graph slice [s] (default 120)")
-    ap.add_argument("--graph-full", action="store_true", help="also run the graph over the whole cycle")
-    ap.add_argument("--freerun-duration", type=float, default=60.0, help="free-run seconds (default 60)")
+    ap.add_argument("--graph-full", action="store_true", help="also run the graph over the whole cycle, per executor")
+    ap.add_argument("--freerun-duration", type=float, default=60.0, help="free-run seconds per run (default 60)")
     ap.add_argument("--floor-ticks", type=int, default=3000, help="lockstep ticks of the floor (default 3000)")
     ap.add_argument("--plant-steps", type=int, default=20000, help="plant steps timed (default 20000)")
     ap.add_argument("--skip", default="", help=f"comma list of parts to skip: {', '.join(PARTS)}")
@@ -180,11 +296,18 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(skip - set(PARTS))
     if unknown:
         ap.error(f"unknown part(s) {unknown}; parts: {', '.join(PARTS)}")
+    kinds = [k.strip() for k in args.executors.split(",") if k.strip()]
+    bad = sorted(set(kinds) - set(EXECUTOR_KINDS))
+    if bad or not kinds:
+        ap.error(f"--executors {args.executors!r}: choose from {', '.join(EXECUTOR_KINDS)}")
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: must be >= 1")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_DOMAIN_ID", str(_domain()))
     out: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                                        "load_avg_start": os.getloadavg()[0]},
-                           "command": " ".join(["bench/bench_all.py", *(argv if argv is not None else sys.argv[1:])])}
+                           "command": " ".join(["bench/bench_all.py", *(argv if argv is not None else sys.argv[1:])]),
+                           "executors": kinds, "rounds": args.rounds}
     log = (lambda *a: None) if args.json_only else (lambda *a: print(*a, file=sys.stderr, flush=True))
     if "plant" not in skip:
         log("plant core step ...")
@@ -193,57 +316,14 @@ def main(argv: list[str] | None = None) -> int:
         log(f"batch ftp72 ({args.batch_duration or FTP72_S:g} s) ...")
         out["batch"] = bench_batch(args.batch_duration)
     if "floor" not in skip:
-        log("messaging floor ...")
-        out["floor"] = bench_floor(args.floor_ticks)
-    if "graph" not in skip:
-        log(f"graph lockstep ftp72 ({args.graph_duration:g} s, recording) ...")
-        out["graph"] = bench_graph(args.graph_duration)
-        if args.graph_full:
-            log("graph lockstep ftp72 (whole cycle) ...")
-            out["graph_full"] = bench_graph(FTP72_S)
-        if "floor" in out:
-            out["graph"]["ratio_to_floor"] = out["graph"]["mean_tick_us"] / out["floor"]["floor"]["mean_us"]
+        out["messaging"] = _messaging_rounds(args, kinds, skip, log)
+    elif "graph" not in skip:
+        ap.error("the graph's figures are ratios to the floor of the same run: do not skip floor without graph")
     if "freerun" not in skip:
-        log(f"free-run 1 kHz ({args.freerun_duration:g} s) ...")
-        out["freerun"] = bench_freerun(args.freerun_duration)
+        out["freerun"] = _freerun_rounds(args, kinds, log)
     out["machine"]["load_avg_end"] = os.getloadavg()[0]
     if not args.json_only:
-        print(f"SPEC §10 speed figures on this machine ({out['machine']['cpus']} CPUs, load average "
-              f"{out['machine']['load_avg_start']:.1f} → {out['machine']['load_avg_end']:.1f})")
-        print(_row("figure", "measured", "target", None))
-        if "plant" in out:
-            p = out["plant"]
-            print(_row("plant core step (median / p99)", f"{p['median_us']:.1f} / {p['p99_us']:.1f} µs",
-                       "≤ 50 µs median", p["median_us"] <= 50.0))
-        if "batch" in out:
-            b = out["batch"]
-            full = b["sim_s"] >= FTP72_S - 1.0
-            label = "batch FTP72 wall" if full else f"batch FTP72, {b['sim_s']:g} s slice → full cycle"
-            value = f"{b['wall_s']:.1f} s" if full else f"{b['wall_s']:.1f} s → {b['full_cycle_wall_s_est']:.0f} s"
-            print(_row(label, value, "≤ 60 s", b["full_cycle_wall_s_est"] <= 60.0))
-            print(_row("  per simulated 1 ms step", f"{b['us_per_step']:.1f} µs", "≤ 43.8 µs", None))
-        if "floor" in out:
-            f = out["floor"]
-            print(_row("messaging floor (bare loop, mean / median)",
-                       f"{f['floor']['mean_us']:.0f} / {f['floor']['median_us']:.0f} µs", "per tick", None))
-            print(_row("  same pattern, lean executor (mean)", f"{f['lean']['mean_us']:.0f} µs", "per tick", None))
-        for key, label in (("graph", "graph lockstep FTP72 slice"), ("graph_full", "graph lockstep FTP72 cycle")):
-            if key in out:
-                g = out[key]
-                print(_row(f"{label} ({g['sim_s']:g} s), RTF stepping", f"{g['rtf_stepping']:.2f}", "≥ 2 (goal ≥ 3)",
-                           g["rtf_stepping"] >= 2.0))
-                print(_row("  RTF incl. bring-up / bring-up", f"{g['rtf_run']:.2f} / {g['bring_up_s']:.1f} s", "",
-                           None))
-                ratio = g.get("ratio_to_floor")
-                print(_row("  mean tick / floor tick", f"{g['mean_tick_us']:.0f} µs" +
-                           (f" / {ratio:.1f}×" if ratio else ""), "≤ ~2× floor",
-                           None if ratio is None else ratio <= 2.0))
-        if "freerun" in out:
-            r = out["freerun"]
-            print(_row("free-run 1 kHz period p50 / p99 / max",
-                       f"{r['p50_ms']:.3f} / {r['p99_ms']:.3f} / {r['max_ms']:.2f} ms", "", None))
-            print(_row("  p99 period error", f"{r['err_p99_ms']:.3f} ms", "≤ 0.2 ms", r["err_p99_ms"] <= 0.2))
-            print(_row("  floor (bare sleep loop) p99 error", f"{r['floor_err_p99_ms']:.3f} ms", "", None))
+        _print_table(out, kinds)
     print(json.dumps(out, default=float))
     return 0
 

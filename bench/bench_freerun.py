@@ -32,11 +32,12 @@ from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.task import Future
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_messaging import GraphPattern
 
-from empact_ws.executor import EXECUTOR_KINDS, make_executor
+from empact_ws.executor import DEFAULT_EXECUTOR, EXECUTOR_KINDS, make_executor
 from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
 
 __all__ = ["main", "run", "summarize"]
@@ -83,23 +84,24 @@ def run(duration_s: float, *, executor_kind: str, graph: bool, domain_id: int, t
     stamps: list[int] = []
     n_ticks = round(duration_s * 1e9 / PERIOD_NS)
     executor = make_executor(executor_kind, context, timer_spin_us=timer_spin_us)
+    done = Future()  # rclpy 7.1 EventsExecutor: its spin() does not stop at a shutdown from a callback
 
     def tick() -> None:
         stamps.append(time.monotonic_ns())
         if pattern is not None:
             pattern.tick += 1
             pattern.publish_tick()
-        if len(stamps) > n_ticks:
-            executor.shutdown(timeout_sec=0)
+        if len(stamps) > n_ticks and not done.done():
+            done.set_result(True)
 
     try:
         if pattern is not None:
             pattern.wait_matched()
             for n in pattern.nodes:
                 executor.add_node(n)
-        executor.add_node(node)
         node.create_timer(PERIOD_NS / 1e9, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        executor.spin()
+        executor.add_node(node)
+        executor.spin_until_future_complete(done, timeout_sec=duration_s + 60.0)  # EventsExecutor: None never returns
     finally:
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
@@ -129,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of free-run (default 60)")
-    ap.add_argument("--executor", choices=EXECUTOR_KINDS, default="lean", help="executor kind (default lean)")
+    ap.add_argument("--executor", choices=EXECUTOR_KINDS, default=DEFAULT_EXECUTOR,
+                    help=f"executor kind (default {DEFAULT_EXECUTOR})")
     ap.add_argument("--timer-spin-us", type=float, default=None, metavar="US",
                     help="lean executor's busy-wait margin before the timer is due (default: empact run "
                     f"--realtime's {FREE_RUN_TIMER_SPIN_US:g} µs with the lean executor; 0 = block in rcl_wait)")

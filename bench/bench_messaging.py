@@ -58,7 +58,7 @@ TRUTH = "/empact/ground_truth"
 COMMANDS = ("/empact/ratio_controller/command", "/empact/velocity_controller/command",
             "/empact/slip_controller/command")
 CONTROLLERS = ("ratio_controller", "velocity_controller", "slip_controller")
-VARIANTS = ("single", "lean", "floor")
+VARIANTS = ("single", "lean", "events", "floor")
 
 
 def _zero(cls: type[Measurement] | type[GroundTruth]) -> Any:
@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     results = {v: summarize(d) | {"wall_s": wall[v]} for v, d in pooled.items()}
     ratios = {}
     if "floor" in results:
-        for v in ("single", "lean"):
+        for v in ("single", "lean", "events"):
             if v in results:
                 for stat in ("median_us", "mean_us"):
                     ratios[f"{v}/floor {stat[:-3]}"] = results[v][stat] / results["floor"][stat]
