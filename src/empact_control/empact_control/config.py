@@ -529,7 +529,8 @@ class ControllerConfig:
                 if not isinstance(section, dict):
                     raise ConfigError(f"{key}.ros__parameters", section, "must be a mapping")
                 for name, v in section.items():
-                    if name in NODE_PARAMETERS or name == "use_sim_time":
+                    if name in NODE_PARAMETERS or name in ("use_sim_time", "input_policy") or str(name).split(".")[0] \
+                            == "diagnostics":  # the node's own (its timing thresholds), not the controller's
                         continue
                     if name in merged and merged[name] != v:
                         raise ConfigError(str(name), (merged[name], v),
