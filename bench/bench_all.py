@@ -277,7 +277,7 @@ def _print_table(out: dict[str, Any], kinds: list[str]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the parts and print the table and one JSON line."""
-    from empact_ws.executor import EXECUTOR_KINDS
+    from empact_msgs_py.executor import EXECUTOR_KINDS
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--executors", default="events,lean",

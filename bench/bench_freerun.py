@@ -1,7 +1,7 @@
 """Free-run timing: a 1 kHz wall-clock timer under the lean executor (SPEC §10: p99 period error ≤ 0.2 ms).
 
 A node's steady-clock timer of period 1 ms runs for ``--duration`` seconds under
-:class:`empact_ws.executor.LeanExecutor` (or ``--executor single``). Each callback notes the steady time;
+:class:`empact_msgs_py.executor.LeanExecutor` (or ``--executor single``). Each callback notes the steady time;
 the achieved periods (differences of consecutive callback times) are summarized as p50 / p99 / max, and
 the period error |period − 1 ms| as p99 / max. With ``--graph`` the callback also publishes the graph's
 per-tick measurement and ground truth, which the three controllers answer and the raw recorder takes,
@@ -37,7 +37,7 @@ from rclpy.task import Future
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_messaging import GraphPattern
 
-from empact_ws.executor import DEFAULT_EXECUTOR, EXECUTOR_KINDS, make_executor
+from empact_msgs_py.executor import DEFAULT_EXECUTOR, EXECUTOR_KINDS, make_executor
 from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
 
 __all__ = ["main", "run", "summarize"]

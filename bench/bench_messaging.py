@@ -12,7 +12,7 @@ The graph's per-tick message pattern, with the real contract messages and topics
 The callbacks do no work besides restamping a prebuilt carrier message and counting. Run with
 
   (a) rclpy's ``SingleThreadedExecutor``,
-  (b) :class:`empact_ws.executor.LeanExecutor`,
+  (b) :class:`empact_msgs_py.executor.LeanExecutor`,
   (c) the floor: one hand-written wait-set loop over the same subscriptions (wait set built once; per
       iteration: re-arm, wait, take every ready message, call the same handlers),
 
@@ -43,10 +43,10 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 from rclpy.task import Future
 
+from empact_msgs_py.executor import make_executor
 from empact_msgs_py.ros import qos_profile, stamp_from_ns, stamp_to_ns
 from empact_msgs_py.topics import spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, PrimaryServoCommand, SecondaryServoCommand
-from empact_ws.executor import make_executor
 
 __all__ = ["GraphPattern", "main", "run_variant"]
 

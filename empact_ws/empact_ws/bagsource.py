@@ -1,4 +1,4 @@
-"""A :class:`~empact_ws.protocols.Source` that replays the source outputs recorded in a bag (SPEC §1 item 3, §7).
+"""A :class:`~empact_msgs_py.protocols.Source` that replays the source outputs recorded in a bag (SPEC §1 item 3, §7).
 
 What the scenario script or the strategy + driver published during the recorded run — references,
 motor commands, TC commands, disturbances and driver signals (:data:`empact_ws.sources.OUTPUT_TOPICS`)
@@ -22,11 +22,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from empact_msgs_py.protocols import SourceOutput
 from empact_msgs_py.topics import CONTROL_RATE_HZ, STRATEGY_RATE_HZ, spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, ShiftMode, _Base
 from empact_ws.bag import RunLog, bag_info, read_bag
 from empact_ws.errors import BagError
-from empact_ws.protocols import SourceOutput
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["MEASUREMENT", "REQUIRED_TOPICS", "BagSource"]

@@ -1,7 +1,7 @@
 """Batch runner: plant core + CVT component controller + a source, no ROS (SPEC §2, api.md §3–4).
 
 ``empact batch <name|file> [--json] [--out DIR]`` runs every case of a scenario at 1 kHz in the
-lockstep order of :mod:`empact_ws.protocols` (measurement t_k → source, K1, K2, K3 answer with stamp
+lockstep order of :mod:`empact_msgs_py.protocols` (measurement t_k → source, K1, K2, K3 answer with stamp
 t_k → plant integrates to t_{k+1}), records a RunLog (topic → field → array), and writes a JSON
 summary and a PNG figure per case.
 

@@ -58,7 +58,7 @@ def timer_spin_us(opts: GraphOptions) -> float:
     """The executor's busy-wait margin [µs] for ``opts``: the one asked for, else
     :data:`FREE_RUN_TIMER_SPIN_US` in free-run on the lean executor (in one process or in the node processes
     of ``--processes``) and 0 otherwise (rclpy's executors have no margin:
-    :func:`empact_ws.executor.make_executor` refuses one for them)."""
+    :func:`empact_msgs_py.executor.make_executor` refuses one for them)."""
     lean = opts.executor == "lean"
     if opts.timer_spin_us is not None:
         if opts.timer_spin_us and not lean:
@@ -80,7 +80,7 @@ class GraphOptions:
     lockstep: bool = True
     processes: bool = False
     executor: str = "lean"
-    """The executor kind (:data:`empact_ws.executor.EXECUTOR_KINDS`); only ``lean`` keeps a second run on the
+    """The executor kind (:data:`empact_msgs_py.executor.EXECUTOR_KINDS`); only ``lean`` keeps a second run on the
     domain out."""
     timer_spin_us: float | None = None
     """Busy-wait margin of the lean executor before a timer is due [µs] (see ``LeanExecutor``); ``None``:
@@ -319,8 +319,8 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
     import rclpy
 
     from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
+    from empact_msgs_py.executor import make_executor
     from empact_plant.nodes.plant_node import PlantNode
-    from empact_ws.executor import make_executor
     from empact_ws.nodes.recorder_node import RecorderNode
     from empact_ws.nodes.source_node import SourceNode
 
@@ -441,8 +441,8 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
     from empact_msgs_py import ros
     from empact_msgs_py.cdr import header_stamp_ns
     from empact_msgs_py.errors import MessageError
+    from empact_msgs_py.executor import make_executor
     from empact_msgs_py.types import Diagnostics
-    from empact_ws.executor import make_executor
 
     cfg_file = _controller_params_file(plan, workdir)
     rate = float(plan["source"].rate_hz)

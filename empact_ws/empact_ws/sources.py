@@ -8,15 +8,15 @@ import operator
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from empact_msgs_py.protocols import Source, SourceOutput
 from empact_msgs_py.types import STAMP_NS_MAX, Disturbance, Measurement, MotorCommand, TcCommand, _Base, unchecked
 from empact_ws.errors import ScenarioError
-from empact_ws.protocols import Source, SourceOutput
 
 __all__ = ["OUTPUT_TOPICS", "SourceOutputs", "make_source"]
 
 
 def make_source(params: Any, case: Mapping[str, Any]) -> Source:
-    """The :class:`~empact_ws.protocols.Source` of a case (as expanded by :func:`empact_ws.batch.load_scenario`)."""
+    """The :class:`~empact_msgs_py.protocols.Source` of a case (as :func:`empact_ws.batch.load_scenario` expands it)."""
     from empact_ws.batch import SOURCE_KINDS
 
     cfg = dict(case["source"])

@@ -14,8 +14,8 @@ import rclpy
 
 from empact_msgs_py import ros
 from empact_msgs_py.errors import MessageError
+from empact_msgs_py.executor import LeanExecutor
 from empact_msgs_py.types import Diagnostics, DiagnosticStatus, Measurement
-from empact_ws.executor import LeanExecutor
 from empact_ws.graph import CONTROLLERS, FREE_RUN_TIMER_SPIN_US, SPLIT_SOURCE, GraphOptions, _plan
 
 NAMESPACE = "/empact_run_0000test"

@@ -25,8 +25,9 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Int32
 from std_srvs.srv import SetBool
 
+from empact_msgs_py.errors import ExecutorError
+from empact_msgs_py.executor import LeanExecutor, make_executor
 from empact_ws.errors import ConfigError
-from empact_ws.executor import LeanExecutor, make_executor
 
 pytestmark = pytest.mark.ros
 
@@ -108,9 +109,9 @@ def test_make_executor_kinds(context: Any) -> None:
         assert isinstance(lean, LeanExecutor)
         assert isinstance(single, SingleThreadedExecutor)
         assert lean.context is context
-        with pytest.raises(ConfigError, match=r"'multi'.*lean, single"):
+        with pytest.raises(ExecutorError, match=r"'multi'.*lean, events, single"):
             make_executor("multi", context)
-        with pytest.raises(ConfigError, match="max_take_per_pass"):
+        with pytest.raises(ExecutorError, match="max_take_per_pass"):
             LeanExecutor(context=context, max_take_per_pass=0)
     finally:
         lean.shutdown()
@@ -118,11 +119,11 @@ def test_make_executor_kinds(context: Any) -> None:
 
 
 def test_timer_spin_margin_is_validated(context: Any) -> None:
-    with pytest.raises(ConfigError, match="timer_spin_us"):
+    with pytest.raises(ExecutorError, match="timer_spin_us"):
         LeanExecutor(context=context, timer_spin_us=-1.0)
-    with pytest.raises(ConfigError, match="timer_spin_us"):
+    with pytest.raises(ExecutorError, match="timer_spin_us"):
         LeanExecutor(context=context, timer_spin_us=float("nan"))
-    with pytest.raises(ConfigError, match="needs the lean executor"):
+    with pytest.raises(ExecutorError, match="needs the lean executor"):
         make_executor("single", context, timer_spin_us=100.0)
 
 
@@ -607,7 +608,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from empact_ws.executor import make_executor
+from empact_msgs_py.executor import make_executor
 rclpy.init(domain_id=int(sys.argv[2]))  # the global context, with rclpy's signal handlers
 executor = make_executor(sys.argv[1], None)
 node = Node("sigint_child")

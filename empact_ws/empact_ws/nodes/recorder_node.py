@@ -304,8 +304,8 @@ def main(args: Sequence[str] | None = None) -> None:
     close the bag. A project error (the disk full) is one line on stderr and exit status 1."""
     from rclpy.signals import SignalHandlerOptions
 
+    from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor
     from empact_ws.errors import EmpactError
-    from empact_ws.executor import DEFAULT_EXECUTOR, make_executor
 
     stop: list[int] = []
 

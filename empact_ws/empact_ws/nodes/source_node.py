@@ -1,4 +1,4 @@
-"""A node that runs a :class:`~empact_ws.protocols.Source` on the graph: a scenario script, or a recording
+"""A node that runs a :class:`~empact_msgs_py.protocols.Source` on the graph: a scenario script, or a recording
 replayed by ``empact replay --rerun``. (A drive cycle runs as two nodes, ``driver`` and ``strategy``:
 :mod:`empact_strategy.nodes`; this node can still run its composed :class:`DriveCycleSource`.)
 
@@ -33,10 +33,10 @@ from rclpy.node import Node
 from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
+from empact_msgs_py.protocols import Source
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_ws.errors import ScenarioError
-from empact_ws.protocols import Source
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["SourceNode", "main", "make_node"]

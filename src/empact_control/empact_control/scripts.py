@@ -37,6 +37,7 @@ from scipy import signal
 from empact_control.config import SLIP_TABLE_6_3
 from empact_control.errors import ConfigError
 from empact_control.estimator import Estimator
+from empact_msgs_py.protocols import SourceOutput
 from empact_msgs_py.types import (
     Disturbance,
     GroundTruth,
@@ -154,8 +155,6 @@ class RigScriptSource:
         b, a = signal.butter(3, 5.0, fs=self.rate_hz)
         self._b = np.asarray(b, dtype=float)
         self._a = np.asarray(a, dtype=float)
-        from empact_ws.protocols import SourceOutput  # the workspace owns the protocol types
-
         self._output = SourceOutput
         self.reset()
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["ContractError", "MessageError", "UnknownTopicError"]
+__all__ = ["ContractError", "ExecutorError", "MessageError", "UnknownTopicError"]
 
 
 class ContractError(Exception):
@@ -30,3 +30,7 @@ class UnknownTopicError(ContractError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0]) if self.args else "unknown topic"
+
+
+class ExecutorError(ContractError, ValueError):
+    """An executor asked for with a kind or setting it does not have (names the kind or the setting)."""

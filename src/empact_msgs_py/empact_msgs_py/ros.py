@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 import os
-import struct
 import time
 from array import array as _array
 from collections import deque
@@ -34,7 +33,7 @@ from empact_msgs_py.types import (
     _Base,
 )
 
-__all__ = ["UNDISCOVERED_S", "AmbiguousSenderError", "RawTaker", "carrier_type", "create_input_subscription",
+__all__ = ["UNDISCOVERED_S", "AmbiguousSenderError", "carrier_type", "create_input_subscription",
            "due_from_cdr", "from_cdr", "from_msg", "holding", "is_foreign", "namespace_of", "parse_input",
            "qos_profile", "release_held", "sender_of", "stamp_from_ns", "stamp_to_ns", "to_msg"]
 
@@ -296,7 +295,7 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     import sys
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     from empact_msgs_py.errors import ContractError
 
@@ -314,15 +313,12 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     status = 0
     try:
         node = factory(context)
-        try:
-            from empact_ws.executor import make_executor
+        from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor  # it imports rclpy's executors
 
-            # empact run --processes passes its executor kind and, in free-run, the lean executor's
-            # busy-wait margin for punctual timers (empact_ws.graph.timer_spin_us)
-            executor: Any = make_executor(os.environ.get("EMPACT_EXECUTOR") or "lean", context,
-                                          timer_spin_us=float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0))
-        except ImportError:
-            executor = SingleThreadedExecutor(context=context)
+        # empact run --processes passes its executor kind and, in free-run, the lean executor's busy-wait
+        # margin for punctual timers (empact_ws.graph.timer_spin_us)
+        executor: Any = make_executor(os.environ.get("EMPACT_EXECUTOR") or DEFAULT_EXECUTOR, context,
+                                      timer_spin_us=float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0))
         executor.add_node(node)
         stop: list[int] = []
 
@@ -612,109 +608,3 @@ def parse_input(cls: type[T], data: bytes) -> tuple[T | MessageError, int | None
     return msg, msg.stamp_ns
 
 
-class RawTaker:
-    """Takes the serialized messages of one subscription with their full message info, GID included.
-
-    rclpy's ``take_message`` returns the info without ``publisher_gid``; this calls
-    ``rcl_take_serialized_message`` through ctypes on the rcl subscription at ``pointer``
-    (``Subscription.handle.pointer``; the caller holds the handle while it takes). :meth:`take` returns
-    ``(bytes, info)`` with the keys of rclpy's info plus ``publisher_gid`` (16 bytes), or ``None`` when
-    nothing is waiting. :meth:`available` says whether rcl could be loaded.
-    """
-
-    _lib: Any = None
-
-    def __init__(self, pointer: int) -> None:
-        import ctypes
-
-        rcl, rcutils, (arr_t, info_t, default_allocator) = self._load()
-        self._string_at = ctypes.string_at
-        self._byref = ctypes.byref
-        self._fini = rcutils.rcutils_uint8_array_fini
-        self._arr = arr_t()
-        self._info = info_t()
-        allocator = default_allocator()
-        if rcutils.rcutils_uint8_array_init(ctypes.byref(self._arr), 4096, ctypes.byref(allocator)):
-            raise MemoryError("RawTaker: cannot allocate the serialization buffer")
-        # arguments converted once: the call per message passes ready-made pointers
-        take = rcl.rcl_take_serialized_message
-        args = (ctypes.c_void_p(pointer), ctypes.byref(self._arr), ctypes.byref(self._info), None)
-        self._call = lambda: take(*args)
-        self._gid_at = ctypes.addressof(self._info) + info_t.publisher_gid.offset + info_t.gid_data_offset
-        # the fields read per message in one unpack each (buffer pointer and length; the four numbers)
-        self._arr_view, self._info_view = memoryview(self._arr).cast("B"), memoryview(self._info).cast("B")
-        self._unpack_arr = struct.Struct("PN").unpack_from
-        self._unpack_info = struct.Struct("qqQQ").unpack_from
-
-    @classmethod
-    def available(cls) -> bool:
-        """Whether rcl's library could be loaded (the ROS wheels' ``lib/`` or the library path)."""
-        try:
-            cls._load()
-        except OSError:
-            return False
-        return True
-
-    @classmethod
-    def _load(cls) -> tuple[Any, Any, Any]:
-        import ctypes
-        import sys
-
-        if cls._lib is None:
-            libdir = os.path.join(sys.prefix, "lib")
-
-            def open_lib(name: str) -> Any:
-                path = os.path.join(libdir, name)
-                return ctypes.CDLL(path if os.path.exists(path) else name)
-
-            rcutils, rcl = open_lib("librcutils.so"), open_lib("librcl.so")
-
-            class Allocator(ctypes.Structure):
-                _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p),
-                            ("reallocate", ctypes.c_void_p), ("zero_allocate", ctypes.c_void_p),
-                            ("state", ctypes.c_void_p)]
-
-            class Uint8Array(ctypes.Structure):  # rcutils_uint8_array_t (rcl_serialized_message_t)
-                _fields_ = [("buffer", ctypes.c_void_p), ("buffer_length", ctypes.c_size_t),
-                            ("buffer_capacity", ctypes.c_size_t), ("allocator", Allocator)]
-
-            class Gid(ctypes.Structure):  # rmw_gid_t
-                _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * 16)]
-
-            class MessageInfo(ctypes.Structure):  # rmw_message_info_t
-                _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
-                            ("publication_sequence_number", ctypes.c_uint64),
-                            ("reception_sequence_number", ctypes.c_uint64), ("publisher_gid", Gid),
-                            ("from_intra_process", ctypes.c_bool)]
-                gid_data_offset = Gid.data.offset
-
-            rcutils.rcutils_get_default_allocator.restype = Allocator
-            rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(Uint8Array), ctypes.c_size_t,
-                                                         ctypes.POINTER(Allocator)]
-            rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(Uint8Array)]
-            rcl.rcl_take_serialized_message.restype = ctypes.c_int
-            cls._lib = (rcl, rcutils, (Uint8Array, MessageInfo, rcutils.rcutils_get_default_allocator))
-        return cls._lib  # type: ignore[no-any-return]
-
-    def take(self) -> tuple[bytes, dict[str, Any]] | None:
-        """The next message and its info, or ``None`` when nothing is waiting."""
-        ret = self._call()
-        if ret:
-            if ret == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
-                return None
-            raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
-        buffer, length = self._unpack_arr(self._arr_view)
-        source, received, publication, reception = self._unpack_info(self._info_view)
-        return self._string_at(buffer, length), {
-            "source_timestamp": source, "received_timestamp": received,
-            "publication_sequence_number": publication or None, "reception_sequence_number": reception or None,
-            "publisher_gid": self._string_at(self._gid_at, 16)}
-
-    def __del__(self) -> None:
-        arr = getattr(self, "_arr", None)
-        if arr is not None:
-            self._fini(self._byref(arr))
-
-
-_RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
-"""rcl's return code when no message was waiting."""

@@ -1,4 +1,4 @@
-"""DriveCycleSource: strategy + driver of a drive cycle as a :class:`empact_ws.protocols.Source`.
+"""DriveCycleSource: strategy + driver of a drive cycle as a :class:`empact_msgs_py.protocols.Source`.
 
 The composition of the two cores that the graph runs as the ``driver`` and ``strategy`` nodes, in the
 order the nodes answer: at each due sample k (every 1/rate_hz, 100 Hz by default, from the first
@@ -20,15 +20,13 @@ current one before the two were split); a lock-up at sample k reaches the split 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from empact_msgs_py.protocols import SourceOutput
 from empact_msgs_py.types import GroundTruth, Measurement, References
 from empact_strategy.config import CYCLES, CycleConfig
 from empact_strategy.driver_core import DriverCore
 from empact_strategy.strategy_core import StrategyCore
-
-if TYPE_CHECKING:  # the workspace package owns the protocol types; imported lazily (no package cycle)
-    from empact_ws.protocols import SourceOutput
 
 __all__ = ["CYCLES", "DriveCycleSource"]
 
@@ -41,8 +39,6 @@ class DriveCycleSource:
                  sections: dict[str, Any] | None = None, config: CycleConfig | None = None) -> None:
         """``params`` is the plant's :class:`empact_plant.params.PlantParams`; a parsed ``config``
         (:class:`~empact_strategy.config.CycleConfig`) replaces the other keyword arguments."""
-        from empact_ws.protocols import SourceOutput  # the workspace owns the protocol types
-
         self._output = SourceOutput
         self.config = config if config is not None else CycleConfig.build(
             params, cycle=cycle, rate_hz=rate_hz, od_limit=od_limit, speed_signal=speed_signal,

@@ -46,6 +46,8 @@ import contextlib
 import functools
 import inspect
 import math
+import os
+import struct
 import sys
 import threading
 import time
@@ -64,15 +66,14 @@ from rclpy.task import Future, Task
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
 
-from empact_msgs_py.ros import RawTaker
-from empact_ws.errors import ConfigError
+from empact_msgs_py.errors import ExecutorError
 
 if TYPE_CHECKING:
     from rclpy.node import Node
 
-__all__ = ["COLD_POLL_NS", "DEFAULT_EXECUTOR", "EXECUTOR_KINDS", "LeanExecutor", "make_executor"]
+__all__ = ["COLD_POLL_NS", "DEFAULT_EXECUTOR", "EXECUTOR_KINDS", "LeanExecutor", "RawTaker", "make_executor"]
 
-_HAS_TAKER = RawTaker.available()
+
 
 COLD_POLL_NS = 100_000_000
 """Polling period of the subscriptions' QoS events [ns] (10 Hz; see ``_Plan._cold_loop``). They only
@@ -99,12 +100,12 @@ def make_executor(kind: str, context: Context | None = None, *, timer_spin_us: f
     if kind == "lean":
         return LeanExecutor(context=context, timer_spin_us=timer_spin_us)
     if timer_spin_us:
-        raise ConfigError(f"timer_spin_us={timer_spin_us:g} needs the lean executor, not {kind!r}")
+        raise ExecutorError(f"timer_spin_us={timer_spin_us:g} needs the lean executor, not {kind!r}")
     if kind == "single":
         return SingleThreadedExecutor(context=context)
     if kind == "events":
         return cast(Executor, _EventsExecutor(context))
-    raise ConfigError(f"executor kind {kind!r} is unknown; choose one of {', '.join(EXECUTOR_KINDS)}")
+    raise ExecutorError(f"executor kind {kind!r} is unknown; choose one of {', '.join(EXECUTOR_KINDS)}")
 
 
 class _EventsExecutor:
@@ -174,7 +175,7 @@ class _SubEntry:
     """One subscription as the inline dispatch needs it.
 
     A raw subscription whose callback takes the message info is taken through
-    :class:`empact_msgs_py.ros.RawTaker`, whose info also carries the ``publisher_gid`` that Jazzy's
+    :class:`RawTaker`, whose info also carries the ``publisher_gid`` that Jazzy's
     rclpy leaves out (the nodes name the sender of a rejected message and refuse other runs' from it).
     """
 
@@ -421,9 +422,9 @@ class LeanExecutor(Executor):
     def __init__(self, *, context: Context | None = None, max_take_per_pass: int = 1000,
                  timer_spin_us: float = 0.0) -> None:
         if max_take_per_pass < 1:
-            raise ConfigError(f"LeanExecutor max_take_per_pass must be >= 1, got {max_take_per_pass}")
+            raise ExecutorError(f"LeanExecutor max_take_per_pass must be >= 1, got {max_take_per_pass}")
         if not (math.isfinite(timer_spin_us) and 0.0 <= timer_spin_us <= 1e6):
-            raise ConfigError(f"LeanExecutor timer_spin_us must be in [0, 1e6] µs, got {timer_spin_us}")
+            raise ExecutorError(f"LeanExecutor timer_spin_us must be in [0, 1e6] µs, got {timer_spin_us}")
         self._timer_spin_ns = round(timer_spin_us * 1e3)
         self._plan: _Plan | None = None
         self._dirty = True
@@ -706,3 +707,113 @@ class LeanExecutor(Executor):
             self._tasks = [t for t in self._tasks if not t[0].done() and not t[0].cancelled()]
         if error is not None:
             raise error
+
+_RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
+"""rcl's return code when no message was waiting."""
+
+
+class RawTaker:
+    """Takes the serialized messages of one subscription with their full message info, GID included.
+
+    rclpy's ``take_message`` returns the info without ``publisher_gid``; this calls
+    ``rcl_take_serialized_message`` through ctypes on the rcl subscription at ``pointer``
+    (``Subscription.handle.pointer``; the caller holds the handle while it takes). :meth:`take` returns
+    ``(bytes, info)`` with the keys of rclpy's info plus ``publisher_gid`` (16 bytes), or ``None`` when
+    nothing is waiting. :meth:`available` says whether rcl could be loaded.
+    """
+
+    _lib: Any = None
+
+    def __init__(self, pointer: int) -> None:
+        import ctypes
+
+        rcl, rcutils, (arr_t, info_t, default_allocator) = self._load()
+        self._string_at = ctypes.string_at
+        self._byref = ctypes.byref
+        self._fini = rcutils.rcutils_uint8_array_fini
+        self._arr = arr_t()
+        self._info = info_t()
+        allocator = default_allocator()
+        if rcutils.rcutils_uint8_array_init(ctypes.byref(self._arr), 4096, ctypes.byref(allocator)):
+            raise MemoryError("RawTaker: cannot allocate the serialization buffer")
+        # arguments converted once: the call per message passes ready-made pointers
+        take = rcl.rcl_take_serialized_message
+        args = (ctypes.c_void_p(pointer), ctypes.byref(self._arr), ctypes.byref(self._info), None)
+        self._call = lambda: take(*args)
+        self._gid_at = ctypes.addressof(self._info) + info_t.publisher_gid.offset + info_t.gid_data_offset
+        # the fields read per message in one unpack each (buffer pointer and length; the four numbers)
+        self._arr_view, self._info_view = memoryview(self._arr).cast("B"), memoryview(self._info).cast("B")
+        self._unpack_arr = struct.Struct("PN").unpack_from
+        self._unpack_info = struct.Struct("qqQQ").unpack_from
+
+    @classmethod
+    def available(cls) -> bool:
+        """Whether rcl's library could be loaded (the ROS wheels' ``lib/`` or the library path)."""
+        try:
+            cls._load()
+        except OSError:
+            return False
+        return True
+
+    @classmethod
+    def _load(cls) -> tuple[Any, Any, Any]:
+        import ctypes
+        import sys
+
+        if cls._lib is None:
+            libdir = os.path.join(sys.prefix, "lib")
+
+            def open_lib(name: str) -> Any:
+                path = os.path.join(libdir, name)
+                return ctypes.CDLL(path if os.path.exists(path) else name)
+
+            rcutils, rcl = open_lib("librcutils.so"), open_lib("librcl.so")
+
+            class Allocator(ctypes.Structure):
+                _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p),
+                            ("reallocate", ctypes.c_void_p), ("zero_allocate", ctypes.c_void_p),
+                            ("state", ctypes.c_void_p)]
+
+            class Uint8Array(ctypes.Structure):  # rcutils_uint8_array_t (rcl_serialized_message_t)
+                _fields_ = [("buffer", ctypes.c_void_p), ("buffer_length", ctypes.c_size_t),
+                            ("buffer_capacity", ctypes.c_size_t), ("allocator", Allocator)]
+
+            class Gid(ctypes.Structure):  # rmw_gid_t
+                _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * 16)]
+
+            class MessageInfo(ctypes.Structure):  # rmw_message_info_t
+                _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
+                            ("publication_sequence_number", ctypes.c_uint64),
+                            ("reception_sequence_number", ctypes.c_uint64), ("publisher_gid", Gid),
+                            ("from_intra_process", ctypes.c_bool)]
+                gid_data_offset = Gid.data.offset
+
+            rcutils.rcutils_get_default_allocator.restype = Allocator
+            rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(Uint8Array), ctypes.c_size_t,
+                                                         ctypes.POINTER(Allocator)]
+            rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(Uint8Array)]
+            rcl.rcl_take_serialized_message.restype = ctypes.c_int
+            cls._lib = (rcl, rcutils, (Uint8Array, MessageInfo, rcutils.rcutils_get_default_allocator))
+        return cls._lib  # type: ignore[no-any-return]
+
+    def take(self) -> tuple[bytes, dict[str, Any]] | None:
+        """The next message and its info, or ``None`` when nothing is waiting."""
+        ret = self._call()
+        if ret:
+            if ret == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+                return None
+            raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
+        buffer, length = self._unpack_arr(self._arr_view)
+        source, received, publication, reception = self._unpack_info(self._info_view)
+        return self._string_at(buffer, length), {
+            "source_timestamp": source, "received_timestamp": received,
+            "publication_sequence_number": publication or None, "reception_sequence_number": reception or None,
+            "publisher_gid": self._string_at(self._gid_at, 16)}
+
+    def __del__(self) -> None:
+        arr = getattr(self, "_arr", None)
+        if arr is not None:
+            self._fini(self._byref(arr))
+
+
+_HAS_TAKER = RawTaker.available()
