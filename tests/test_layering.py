@@ -19,9 +19,6 @@ KNOWN_UPWARD = {
     ("empact_control.scripts", "empact_strategy"):
         "the rig-script source takes the drive cycles' slip reference (`slip_ref: strategy`); the rig-script "
         "source belongs to the workspace (issue 22, item 1)",
-    ("empact_strategy.nodes.common", "empact_ws"):
-        "the driver and strategy executables load their scenario by name; they should be handed the resolved "
-        "case (issue 22, item 1)",
 }
 """Upward or sideways imports still to be removed, each with what it is and where it goes. A new one fails."""
 

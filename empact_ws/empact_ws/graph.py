@@ -462,9 +462,11 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
                                           name, workdir, ns)))
     case_params = {"scenario": plan["scenario"]["path"], "case": plan["case"]["name"], "config": plan["config"],
                    "input_policy": opts.input_policy}
-    if plan["source_nodes"] == SPLIT_SOURCE:
+    if plan["source_nodes"] == SPLIT_SOURCE:  # handed the resolved case: they do not read scenario files
+        cycle_params = {"source": yaml.safe_dump(dict(plan["case"]["source"]), sort_keys=True),
+                        "config": plan["config"], "input_policy": opts.input_policy}
         for name in SPLIT_SOURCE:
-            specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", case_params, name, workdir, ns)))
+            specs.append((name, _node_command(f"empact_strategy.nodes.{name}_node", cycle_params, name, workdir, ns)))
     else:
         name = plan["source_nodes"][0]
         specs.append((name, _node_command("empact_ws.nodes.source_node", {**case_params, "name": name},

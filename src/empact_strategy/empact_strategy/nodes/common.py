@@ -8,6 +8,7 @@ from abc import ABCMeta, abstractmethod
 from time import perf_counter_ns
 from typing import Any, TypeVar
 
+import yaml
 from rclpy.context import Context
 from rclpy.node import Node
 
@@ -16,6 +17,7 @@ from empact_msgs_py.guard import Bounds, Decision, InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
+from empact_plant.params import load_params
 from empact_strategy.config import CycleConfig
 from empact_strategy.errors import ParameterError
 
@@ -25,26 +27,23 @@ C = TypeVar("C")
 
 
 def core_from_parameters(node: Node, cls: type[C]) -> C:
-    """Build a drive cycle's core (``cls(params, config)``) from the node's ROS parameters ``scenario``
-    (name or file, required), ``case`` (default: the first) and ``config`` (plant parameter set,
-    default: the scenario's), as ``--ros-args --params-file`` gives them in process mode."""
-    from empact_plant.params import load_params
-    from empact_ws.batch import load_scenario  # scenario files live in the workspace package
-
-    scenario_name = str(ros.declare(node, "scenario", "", "scenario name or YAML file (drive-cycle source)",
-                                    read_only=True))
-    case_name = str(ros.declare(node, "case", "", "case of the scenario (empty: the first)", read_only=True))
-    config = str(ros.declare(node, "config", "", "plant parameter set (empty: the scenario's)", read_only=True))
-    if not scenario_name:
-        raise ParameterError(f"{node.get_name()}.scenario", scenario_name, "is required")
-    scenario = load_scenario(scenario_name)
-    cases: dict[str, Any] = {c["name"]: c for c in scenario["cases"]}
-    case = cases.get(case_name or scenario["cases"][0]["name"])
-    if case is None:
-        raise ParameterError(f"{node.get_name()}.case", case_name,
-                             f"scenario {scenario['name']} has cases {sorted(cases)}")
-    params = load_params(config or scenario["config"])
-    return cls(params, CycleConfig.from_config(params, case["source"]))  # type: ignore[call-arg]
+    """Build a drive cycle's core (``cls(params, config)``) from the node's ROS parameters ``source`` (the
+    case's resolved ``source:`` mapping as YAML text, as ``empact run --processes`` hands it over; e.g.
+    ``{kind: drive-cycle, cycle: ftp72}``) and ``config`` (the plant parameter set)."""
+    source_text = str(ros.declare(node, "source", "", "the case's source mapping, YAML text (drive-cycle source)",
+                                  read_only=True))
+    config = str(ros.declare(node, "config", "", "plant parameter set", read_only=True))
+    for name, value in (("source", source_text), ("config", config)):
+        if not value:
+            raise ParameterError(f"{node.get_name()}.{name}", value, "is required")
+    try:
+        source = yaml.safe_load(source_text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{node.get_name()}.source", source_text[:60], f"is not YAML ({exc})") from None
+    if not isinstance(source, dict):
+        raise ParameterError(f"{node.get_name()}.source", source_text[:60], "must be a YAML mapping")
+    params = load_params(config)
+    return cls(params, CycleConfig.from_config(params, source))  # type: ignore[call-arg]
 
 
 WAIT_WARN_S = 1.0

@@ -12,7 +12,7 @@ Health goes to ``/diagnostics`` every second of sim time; rejected inputs are co
 (:class:`~empact_strategy.nodes.common.CycleNode`).
 
 Run alone: ``python -m empact_strategy.nodes.driver_node --ros-args --params-file driver.yaml`` with
-``scenario``, ``case`` and ``config`` parameters.
+``source`` (the case's resolved source mapping) and ``config`` parameters.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ class DriverNode(CycleNode):
 
 
 def make_node(context: Context | None = None, *, namespace: str = "") -> DriverNode:
-    """A driver node built from its ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
+    """A driver node built from its ROS parameters ``source`` and ``config`` (process mode)."""
     return DriverNode(context=context, namespace=namespace)
 
 

@@ -10,7 +10,7 @@ health go to ``/diagnostics`` every second of sim time; rejected inputs are coun
 (:class:`~empact_strategy.nodes.common.CycleNode`).
 
 Run alone: ``python -m empact_strategy.nodes.strategy_node --ros-args --params-file strategy.yaml`` with
-``scenario``, ``case`` and ``config`` parameters.
+``source`` (the case's resolved source mapping) and ``config`` parameters.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class StrategyNode(CycleNode):
 
 
 def make_node(context: Context | None = None, *, namespace: str = "") -> StrategyNode:
-    """A strategy node built from its ROS parameters ``scenario``, ``case`` and ``config`` (process mode)."""
+    """A strategy node built from its ROS parameters ``source`` and ``config`` (process mode)."""
     return StrategyNode(context=context, namespace=namespace)
 
 
