@@ -15,13 +15,6 @@ LAYER = {"empact_msgs_py": 0, "empact_plant": 1, "empact_control": 2, "empact_st
 PACKAGES = [ROOT / "src" / name / name for name in ("empact_msgs_py", "empact_plant", "empact_control",
                                                       "empact_strategy")] + [ROOT / "empact_ws" / "empact_ws"]
 
-KNOWN_UPWARD = {
-    ("empact_control.scripts", "empact_strategy"):
-        "the rig-script source takes the drive cycles' slip reference (`slip_ref: strategy`); the rig-script "
-        "source belongs to the workspace (issue 22, item 1)",
-}
-"""Upward or sideways imports still to be removed, each with what it is and where it goes. A new one fails."""
-
 
 def _module(path: Path, package_dir: Path) -> str:
     parts = list(path.relative_to(package_dir.parent).with_suffix("").parts)
@@ -52,12 +45,7 @@ def test_the_walk_sees_every_package() -> None:
 
 
 def test_no_package_imports_upward_or_sideways() -> None:
-    found = set()
-    for mod, targets in imports().items():
-        pkg = mod.split(".")[0]
-        for target in targets:
-            other = target.split(".")[0]
-            if other != pkg and LAYER[other] >= LAYER[pkg]:
-                found.add((mod, other))
-    assert found - set(KNOWN_UPWARD) == set(), "imports against the layers (lower packages may not import these)"
-    assert set(KNOWN_UPWARD) - found == set(), "gone: take them off KNOWN_UPWARD"
+    found = sorted((mod, target) for mod, targets in imports().items() for target in targets
+                   if target.split(".")[0] != mod.split(".")[0]
+                   and LAYER[target.split(".")[0]] >= LAYER[mod.split(".")[0]])
+    assert found == [], "imports against the layers (a package imports only lower ones)"

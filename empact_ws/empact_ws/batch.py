@@ -45,7 +45,7 @@ __all__ = [
 ]
 
 SOURCE_KINDS = {
-    "rig-script": "empact_control.scripts:RigScriptSource",
+    "rig-script": "empact_ws.rig_script:RigScriptSource",
     "drive-cycle": "empact_strategy.source:DriveCycleSource",
 }
 """Scenario ``source.kind`` → the class that builds the source (``Class.from_config(params, cfg)``)."""

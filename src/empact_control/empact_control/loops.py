@@ -1,7 +1,7 @@
 """Sequential-loop-closing analysis of K1, K2, K3 on the linearized rig (§4.3, §5.4.1, §6.1–6.2).
 
 The plant is :func:`empact_plant.linear.linearize` at LOW, MED, OD (0.5, 1, 2) with ω_p held by the
-drive motor's speed PI (as on the rig, :func:`empact_control.scripts.speed_pi_gains`), discretized
+drive motor's speed PI (as on the rig, :func:`empact_control.drive_motor.speed_pi_gains`), discretized
 with a zero-order hold at the controllers' 1 kHz, and the controllers are their *implemented*
 discrete realizations (prewarped Tustin, :mod:`empact_control.lti`), so stability and margins are
 those of the sampled-data loop that the batch runner and the nodes run.
@@ -84,7 +84,7 @@ def plant_at(params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float =
 @functools.lru_cache(maxsize=64)
 def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: float, dt: float,
                   length_neutral_shift: bool = False) -> ct.StateSpace:
-    from empact_control.scripts import speed_pi_gains
+    from empact_control.drive_motor import speed_pi_gains
     from empact_plant import geometry
     from empact_plant.linear import OperatingPoint, linearize
     from empact_plant.traction import traction

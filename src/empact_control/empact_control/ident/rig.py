@@ -402,7 +402,7 @@ class PlantPulseRunner:
 
     Per repetition the plant is settled at ``OperatingPoint(r_g=op, omega_p, T_ms=T_ms0, T_load)``
     (§5.4: T_ms0 = 0.2 N·m, ω_p0 = 200 rad/s), K1 (the control helper's design, Tustin at 1 kHz) holds
-    θ_mp at its settled value, the drive motor's speed PI (:func:`empact_control.scripts.speed_pi_gains`)
+    θ_mp at its settled value, the drive motor's speed PI (:func:`empact_control.drive_motor.speed_pi_gains`)
     holds ω_p, the load torque is constant; in step 2 K2 holds ω_ms at 0. After ``n_settle`` samples
     the pulse (PlantCommand.p1/p2) starts at sample ``n_pre`` of the record. Recorded: the commanded
     servo torques (controller output + pulse) and the measured θ_mp and ω_ms (step 1) or the true slip ν
@@ -435,7 +435,7 @@ class PlantPulseRunner:
         """Run ``repetitions`` pulse experiments at r_g = ``op``; see the class docstring."""
         from empact_control.config import ControllerConfig
         from empact_control.design import k1_design, k2_design
-        from empact_control.scripts import speed_pi_gains
+        from empact_control.drive_motor import speed_pi_gains
         from empact_plant.model import OperatingPoint, PlantCommand
 
         if input_index not in (0, 1):

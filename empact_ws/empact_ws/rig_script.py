@@ -35,6 +35,7 @@ import numpy as np
 from scipy import signal
 
 from empact_control.config import SLIP_TABLE_6_3
+from empact_control.drive_motor import driveline_inertia, speed_pi_gains
 from empact_control.errors import ConfigError
 from empact_control.estimator import Estimator
 from empact_msgs_py.protocols import SourceOutput
@@ -49,6 +50,7 @@ from empact_msgs_py.types import (
 )
 from empact_plant import geometry
 from empact_plant.params import PlantParams
+from empact_strategy.slipref import PlantTraction, SlipReference
 
 __all__ = ["LoadEvent", "RatioMove", "RigScriptSource", "driveline_inertia", "speed_pi_gains"]
 
@@ -74,34 +76,8 @@ class LoadEvent:
     label: str
 
 
-def driveline_inertia(params: PlantParams, r_g: float) -> float:
-    """Driveline inertia seen at the primary shaft J_eq [kg·m²], rigid: J_d + J_p + r_g² (J_s + J_l i²).
-
-    ω_s ≈ r_g ω_p and ω_l = r_GB i_FDR ω_s (the plant's driveline, Figure 3.1).
-    """
-    d = params.driveline
-    i = d.i_FDR * d.r_GB
-    return float(d.J_d + d.J_p + r_g * r_g * (d.J_s + d.J_l * i * i))
-
-
-def speed_pi_gains(params: PlantParams, r_g: float, bandwidth_hz: float = 1.0,
-                   J_eq: float | None = None) -> tuple[float, float]:
-    """(k_p [N·m·s/rad], k_i [N·m/rad]) of the drive-motor speed PI: crossover ≈ ``bandwidth_hz`` on
-    1/(J_eq s), integrator zero a factor 4 below (assumed; §6.3 only states ≈ 1 Hz bandwidth)."""
-    w = 2.0 * math.pi * bandwidth_hz
-    k_p = w * (driveline_inertia(params, r_g) if J_eq is None else J_eq)
-    return k_p, k_p * w / 4.0
-
-
 def _strategy_slip_reference(params: PlantParams) -> Callable[[float, float], float]:
-    """The drive cycles' §7.2 slip reference ν_ref(r_g, T_p) on this plant (``slip_ref: strategy``).
-
-    The strategy package is imported here, not at the top: the controllers do not depend on it, only
-    a rig script that asks for its reference does."""
-    try:
-        from empact_strategy.slipref import PlantTraction, SlipReference
-    except ImportError as exc:
-        raise ConfigError("source.slip_ref", "strategy", f"needs the empact_strategy package ({exc})") from None
+    """The drive cycles' §7.2 slip reference ν_ref(r_g, T_p) on this plant (``slip_ref: strategy``)."""
     ref = SlipReference(params.geometry, params.actuation.r_s, None, PlantTraction(params.traction))
     return ref.reference
 

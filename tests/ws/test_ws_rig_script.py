@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from empact_control.drive_motor import speed_pi_gains
 from empact_control.errors import ConfigError
 from empact_control.estimator import Estimator
-from empact_control.scripts import RigScriptSource, speed_pi_gains
 from empact_msgs_py.types import Measurement
 from empact_plant import geometry
 from empact_plant.actuation import servos_from_positions
 from empact_plant.params import load_params
+from empact_ws.rig_script import RigScriptSource
 
 P = load_params("rig-p2")
 
@@ -54,7 +55,7 @@ def test_ratio_move_and_load_events() -> None:
 
 def test_speed_pi_gives_about_1hz() -> None:
     k_p, k_i = speed_pi_gains(P, 1.0)
-    from empact_control.scripts import driveline_inertia
+    from empact_control.drive_motor import driveline_inertia
 
     J = driveline_inertia(P, 1.0)
     w = 2 * np.pi * 1.0
@@ -124,14 +125,6 @@ def test_the_settle_starts_at_a_load_dependent_reference() -> None:
     ref = prepared.source.nu_ref(0.5, meas.T_S1)
     assert truth.nu == pytest.approx(ref, abs=1e-4)
     assert 0.005 < ref < 0.01
-
-
-def test_strategy_slip_reference_needs_the_strategy_package(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sys
-
-    monkeypatch.setitem(sys.modules, "empact_strategy.slipref", None)  # an import of it raises ImportError
-    with pytest.raises(ConfigError, match=r"source\.slip_ref.*empact_strategy"):
-        RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy"})
 
 
 def test_a_source_built_directly_checks_its_slip_table() -> None:
