@@ -24,7 +24,8 @@ def _module(path: Path, package_dir: Path) -> str:
 
 
 def imports() -> dict[str, set[str]]:
-    """Module → the project modules it imports (absolute imports; a ``from m import n`` counts as ``m``)."""
+    """Module → the project modules it imports (absolute imports; ``from m import n`` gives ``m.n``, which
+    :func:`resolve` maps to the submodule ``m.n`` or else to ``m``)."""
     out: dict[str, set[str]] = {}
     for package_dir in PACKAGES:
         for path in package_dir.rglob("*.py"):
@@ -33,15 +34,73 @@ def imports() -> dict[str, set[str]]:
                 if isinstance(node, ast.Import):
                     found.update(a.name for a in node.names)
                 elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                    found.add(node.module)
+                    found.update(f"{node.module}.{a.name}" for a in node.names)  # a submodule, or a name in it
             out[_module(path, package_dir)] = {m for m in found if m.split(".")[0] in LAYER}
     return out
+
+
+KNOWN_CYCLES = {
+    ("empact_msgs_py.ros", "empact_msgs_py.topics", "empact_msgs_py.types"):
+        "the typed messages' to_msg / from_msg methods call empact_msgs_py.ros, which imports the types; "
+        "the call sites are to use ros.to_msg / ros.from_msg and the methods to go (issue 22)",
+}
+"""Import cycles between modules still to be broken, each with why it is there. A new one fails."""
+
+
+def resolve(target: str, modules: set[str]) -> str | None:
+    """The project module ``target`` names: itself, else its longest prefix that is a module."""
+    parts = target.split(".")
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in modules:
+            return ".".join(parts[:k])
+    return None
+
+
+def cycles() -> set[tuple[str, ...]]:
+    """The strongly connected components of more than one module of the import graph (Tarjan)."""
+    graph = imports()
+    modules = set(graph)
+    edges = {m: {r for t in ts if (r := resolve(t, modules)) not in (None, m)} for m, ts in graph.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: set[tuple[str, ...]] = set()
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.add(tuple(sorted(component)))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycle_between_modules() -> None:
+    found = cycles()
+    assert found - set(KNOWN_CYCLES) == set(), "new import cycles"
+    assert set(KNOWN_CYCLES) - found == set(), "gone: take them off KNOWN_CYCLES"
 
 
 def test_the_walk_sees_every_package() -> None:
     mods = imports()
     assert {m.split(".")[0] for m in mods} == set(LAYER)
-    assert "empact_msgs_py.executor" in mods["empact_ws.graph"]  # an import inside a function is seen
+    assert "empact_msgs_py.executor.make_executor" in mods["empact_ws.graph"]  # one inside a function is seen
 
 
 def test_no_package_imports_upward_or_sideways() -> None:

@@ -19,9 +19,7 @@ ran and how many deadlines they missed, on the wall clock of the machine that ra
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -29,7 +27,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_msgs_py.strict_json import json_safe
 from empact_msgs_py.types import DiagnosticLevel
 from empact_strategy.summary import servo_power
@@ -47,7 +44,6 @@ __all__ = [
     "format_summary",
     "format_timing",
     "json_safe",
-    "register",
     "servo_power",
     "timing_summary",
     "with_ck2",
@@ -534,20 +530,6 @@ def format_timing(timing: dict[str, dict[str, float | int]]) -> str:
 # CLI: empact analyze BAG [--json] [--report DIR] [--config C] [--recover]
 
 
-def register(subparsers: Any) -> None:
-    """Add ``analyze`` to the ``empact`` command (api.md §6)."""
-    p = subparsers.add_parser("analyze", help="efficiency, power and tracking figures of a recorded bag (§7.3)",
-                              description="Read a rosbag2/MCAP bag and print the chapter 7 figures: servo and "
-                              "actuation power, η_Empact, tracking errors, CK2 comparison.")
-    p.add_argument("bag", type=Path, help="bag directory (or its .mcap file)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
-    p.add_argument("--report", type=Path, metavar="DIR", help="write PNG panels and index.html into DIR")
-    p.add_argument("--config", help="plant parameter set (default: the one named in the bag, else rig-p2)")
-    p.add_argument("--recover", action="store_true",
-                   help="first check the bag and rebuild it if its recorder was killed or a chunk is corrupt")
-    p.set_defaults(func=_cmd_analyze)
-
-
 def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any], Series, RunLog]:
     """Read a bag and analyze it with the parameter set named in it (or ``config``)."""
     from empact_ws.bag import bag_info, read_bag
@@ -558,23 +540,6 @@ def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any
     log = read_bag(path, require=[MEAS])
     summary, series = analyze(log, cfg, source=f"bag {path}")
     return summary, series, log
-
-
-def _cmd_analyze(args: argparse.Namespace) -> int:
-    from empact_ws.bag import recover
-
-    if args.recover:  # checks every CRC; rebuilds an unclosed, truncated or corrupt bag from its good chunks
-        print(recover(args.bag).summary(), file=sys.stderr)
-    summary, series, log = analyze_bag(args.bag, config=args.config)
-    if args.report is not None:
-        from empact_ws.report import write_report
-
-        write_report(log, summary, args.report, series=series)
-    if args.json:
-        print(json_dumps(summary))
-    else:
-        print(format_summary(summary))
-    return 0
 
 
 def format_summary(summary: dict[str, Any]) -> str:

@@ -27,11 +27,11 @@ import yaml
 
 from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
+from empact_ws.sources import OUTPUT_TOPICS, SOURCE_KINDS, SourceOutputs, make_source
 
 __all__ = [
     "MAX_DURATION_S",
     "SAMPLE_PERIOD_S",
-    "SOURCE_KINDS",
     "PreparedCase",
     "check_duration",
     "format_case",
@@ -44,11 +44,6 @@ __all__ = [
     "summarize",
 ]
 
-SOURCE_KINDS = {
-    "rig-script": "empact_ws.rig_script:RigScriptSource",
-    "drive-cycle": "empact_strategy.source:DriveCycleSource",
-}
-"""Scenario ``source.kind`` → the class that builds the source (``Class.from_config(params, cfg)``)."""
 
 _TOP_KEYS = ("name", "description", "config", "duration_s", "seed", "initial", "source", "controller", "cases")
 _TOPICS = {
@@ -306,7 +301,6 @@ def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> Prep
     from empact_control.component import ComponentController
     from empact_control.config import ControllerConfig
     from empact_plant.model import OperatingPoint, Plant
-    from empact_ws.sources import make_source
 
     name = case["name"]
     try:
@@ -377,7 +371,6 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     """
     from empact_msgs_py.lockstep import period_ns
     from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
-    from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
     case = _governed(case)
     prep = prepare_case(params, case, seed=seed)

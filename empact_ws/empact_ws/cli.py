@@ -21,7 +21,7 @@ __all__ = ["build_parser", "main"]
 _CONTRIBUTORS = (
     "empact_ws.run_cli",
     "empact_ws.batch",
-    "empact_ws.analysis",
+    "empact_ws.analyze_cli",
     "empact_ws.replay",
     "empact_plant.cli",
     "empact_control.cli",

@@ -12,13 +12,18 @@ from empact_msgs_py.protocols import Source, SourceOutput
 from empact_msgs_py.types import STAMP_NS_MAX, Disturbance, Measurement, MotorCommand, TcCommand, _Base, unchecked
 from empact_ws.errors import ScenarioError
 
-__all__ = ["OUTPUT_TOPICS", "SourceOutputs", "make_source"]
+__all__ = ["OUTPUT_TOPICS", "SOURCE_KINDS", "SourceOutputs", "make_source"]
+
+
+SOURCE_KINDS = {
+    "rig-script": "empact_ws.rig_script:RigScriptSource",
+    "drive-cycle": "empact_strategy.source:DriveCycleSource",
+}
+"""Scenario ``source.kind`` → the class that builds the source (``Class.from_config(params, cfg)``)."""
 
 
 def make_source(params: Any, case: Mapping[str, Any]) -> Source:
     """The :class:`~empact_msgs_py.protocols.Source` of a case (as :func:`empact_ws.batch.load_scenario` expands it)."""
-    from empact_ws.batch import SOURCE_KINDS
-
     cfg = dict(case["source"])
     kind = cfg.get("kind", "")
     if kind not in SOURCE_KINDS:

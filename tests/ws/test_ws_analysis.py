@@ -14,7 +14,8 @@ import pytest
 from test_ws_bag_samples import MS
 
 from empact_msgs_py.types import Measurement
-from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, register, servo_power, with_ck2
+from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, servo_power, with_ck2
+from empact_ws.analyze_cli import register
 from empact_ws.bag import BagWriter, RunLog
 from empact_ws.errors import BagError, ConfigError
 
