@@ -89,8 +89,8 @@ class JointStateEncoder:
     With the names and the three lengths fixed, every offset, length field and padding byte of the message
     is fixed too; only the stamp and the values change. The constant stretches are precomputed once, so a
     publisher can send CDR bytes (``Publisher.publish(bytes)``) for about the cost of packing the values
-    instead of building a ``JointState`` that rclpy converts and serializes (measured: 15.0 → ~6 µs per
-    publish of a 19-value measurement). The bytes equal :func:`encode_joint_state`'s (tested).
+    instead of building a ``JointState`` that rclpy converts and serializes (the messaging floor's share of
+    a tick, docs/speed.md). The bytes equal :func:`encode_joint_state`'s (tested).
     """
 
     __slots__ = ("_consts", "_lengths", "_struct")

@@ -479,15 +479,10 @@ def calibrate_stiffnesses(p: PlantParams, *, fit: str = "bound") -> dict[str, fl
     ``bound`` (the parameter files): k_w = :func:`worm_stiffness_bound` (§4.1), and k_c, k_b (= k_bp = k_bs),
     k_tc, k_d fitted to modes 1, 3, 4, 5, each matched to the model's mode of the same spring
     (:func:`identified_modes`): chain + thrust bearings + belt, TC, driveshaft, chain, as App. B.4 names them.
-    Mode 2 (21 Hz, the worm) is not reproduced: the §4.1 worm puts its mode at ≈ 127 Hz.
-    ``identity``: all five stiffnesses, every mode by spring; it gives the 21 Hz worm with k_w ≈ 0.75 N·m/rad,
-    which twists ≈ 2 rad under the up-shift's worm torque (a 0.1 mm sheave error eq. 4.2 does not see, 1.27 %
-    in the slip estimate while shifting) and with which ``shift`` runs away with K1–K3 retuned on it
-    (measured 2026-12-16: slip 51 % after 3 s).
-    The parameter files before 2026-12-17 matched the model's five lowest frequencies to the table in order:
-    that fit landed on a 4.2 N·m/rad worm on the 48.9 Hz mode and a 14 900 N·m/rad driveshaft on the 21.1 Hz
-    one, the other way round from App. B.4, and the driveshaft's belt-coupled modes at 12–23 Hz kept the slip
-    loop from a single 8–10 Hz crossover. Returns {"k_w", "k_c", "k_b", "k_tc", "k_d"}.
+    Mode 2 (the worm) is not reproduced: the §4.1 worm puts its mode far above Table B.1's 21 Hz.
+    ``identity``: all five stiffnesses, every mode by spring; its soft worm twists under the up-shift's worm
+    torque by a sheave error eq. 4.2 does not see, and ``shift`` runs away with it (docs/tuning-log.md).
+    Returns {"k_w", "k_c", "k_b", "k_tc", "k_d"}.
     """
     if fit not in STIFFNESS_FITS:
         raise ParameterError("fit", fit, f"must be one of {', '.join(STIFFNESS_FITS)}")

@@ -67,15 +67,8 @@ class VariogramParams:
     """Cut-off of a first-order low-pass on the throttle the variogram reads [Hz], 0 = none — assumed
     extension: the throttle is estimated back from the commanded engine torque (§7.3), so it carries the
     driver PI's answer to speed-sensor noise and to the driveline's own response to each ratio change.
-    Measured (``empact batch``, rig-p2-3rd): 1 Hz lowers FTP72's p99 |e_θmp| 1.28 → 1.13 rad and mean P_mp
-    36.3 → 34.1 W over the first 700 s, but raises the Audi cycle's p99 1.20 → 1.36 rad and peak P_mp 466 →
-    502 W (the kickdowns' targets lag), so it is off by default. Re-measured on the 2026-12-17 plant with K1's
-    end-stop release and mass feedforward (``empact batch`` with the source's ``variogram:`` override, whole
-    cycles), off / 1 Hz / 2 Hz: FTP72 max |e_θmp| 2.64 / 2.24 / 2.39 rad, p99 1.11 / 1.02 / 1.07 rad, mean P_mp
-    38.2 / 37.7 / 38.0 W; Audi max 2.51 rad at all three, p99 1.05 / 1.16 / 1.08 rad: still a trade between
-    the two cycles, still off. With K1's 5 / 60 Hz lead (the same runs), off / 1 Hz / 2 Hz: FTP72 max 2.33 /
-    1.97 / 2.28 rad, p99 0.98 / 0.89 / 0.94 rad, mean P_mp 38.2 / 37.7 / 38.0 W; Audi max 2.30 / 2.42 / 2.40
-    rad, p99 0.93 / 1.01 / 0.94 rad, peak P_mp 368 / 375 / 370 W: the same trade, still off."""
+    Off by default: on the shipped cycles it trades FTP72's ratio error against the Audi cycle's kickdowns
+    (docs/tuning-log.md)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.r_g_low < 1.0 < self.r_g_od_limit:

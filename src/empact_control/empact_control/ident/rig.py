@@ -325,8 +325,8 @@ def rga_study(
     figure; :func:`empact_plant.linear.belt_gradient`): an equal translation of both sheaves then leaves
     the belt length unchanged. With the true belt gradients the primary servo, which moves both sheaves
     equally (App. B.3), changes the belt length and so the clamping force and the slip away from r_g = 1,
-    and the clamping, with κ ≠ 1, shifts the ratio: |λ11| below 10 Hz 0.53–1.14 at r_g 0.5 and 0.58–1.16 at
-    2, against 1.005–1.025 and 0.97–1.06 with Δ_x = 0 (measured 2026-12-16), which is Figure 5.21.
+    and the clamping, with κ ≠ 1, shifts the ratio; with Δ_x = 0 |λ11| stays near 1, which is Figure 5.21
+    (docs/identification.md).
     """
     from empact_control.ident.interaction import frequency_response, input_combination, interaction_bound, rga_lambda11
     from empact_plant.linear import OperatingPoint, variator_model
