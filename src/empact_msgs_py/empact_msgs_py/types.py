@@ -38,6 +38,7 @@ from enum import IntEnum
 from typing import Any, ClassVar, Self, TypeVar
 
 from empact_msgs_py.errors import MessageError
+from empact_msgs_py.layouts import GROUND_TRUTH, MEASUREMENT, check_fields
 
 _T = TypeVar("_T")
 
@@ -380,55 +381,50 @@ class Measurement(JointGroup):
 
     Servo angles from 2048-line encoders, shaft speeds from Hall pick-ups (24 / 35 teeth), torques
     from the torque sensors and the amplifiers' current monitors; all quantized and noisy as the plant
-    simulates them.
+    simulates them. Fields and joints are the layout :data:`empact_msgs_py.layouts.MEASUREMENT`.
     """
 
-    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
-        ("primary_servo", "theta_mp", "omega_mp", "T_mp"),
-        ("secondary_servo", "theta_ms", "omega_ms", "T_ms"),
-        ("primary_shaft", "theta_p", "omega_p", "T_p"),
-        ("secondary_shaft", "theta_s", "omega_s", "T_d"),
-        ("drive_motor", "theta_d", "omega_d", "T_S1"),
-        ("load_motor", "theta_l", "omega_l", "T_S2"),
-    )
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = MEASUREMENT.carrier()
 
+    # --- generated from layouts.MEASUREMENT by `python -m empact_plant.layouts`: edit the layout, not this block ---
     theta_mp: float
-    """Primary servo angle θ_mp [rad] (encoder, eq. 4.1)."""
+    """Primary servo angle θ_mp (2048-line encoder ×4, eq. 4.1) [rad]."""
     omega_mp: float
-    """Primary servo speed ω_mp [rad/s]."""
+    """Primary servo speed ω_mp (encoder angle differenced over 1 ms) [rad/s]."""
     T_mp: float
-    """Primary servo torque T_mp [N·m] as applied (current monitor × k_mp, eq. 2.3)."""
+    """Primary servo torque T_mp as applied (current monitor × k_mp, eq. 2.3) [N·m]."""
     theta_ms: float
-    """Secondary servo angle θ_ms [rad] (encoder, eq. 4.1)."""
+    """Secondary servo angle θ_ms (2048-line encoder ×4, eq. 4.1) [rad]."""
     omega_ms: float
-    """Secondary servo speed ω_ms [rad/s]."""
+    """Secondary servo speed ω_ms (encoder angle differenced over 1 ms) [rad/s]."""
     T_ms: float
-    """Secondary servo torque T_ms [N·m] as applied (eq. 2.4)."""
+    """Secondary servo torque T_ms as applied (current monitor × k_ms, eq. 2.4) [N·m]."""
     theta_p: float
-    """Primary shaft angle θ_p [rad]."""
+    """Primary shaft angle θ_p (Hall pick-up tooth count, 24 teeth) [rad]."""
     omega_p: float
-    """Primary shaft speed ω_p [rad/s] (Hall pick-up, 24 teeth)."""
+    """Primary shaft speed ω_p (Hall pick-up, 24 teeth, frequency counter) [rad/s]."""
     T_p: float
-    """Input torque T_p [N·m] (torque sensor between drive motor and TC, eq. 2.6)."""
+    """Input torque T_p (torque sensor between drive motor and TC, eq. 2.6) [N·m]."""
     theta_s: float
-    """Secondary shaft angle θ_s [rad]."""
+    """Secondary shaft angle θ_s (Hall pick-up tooth count, 35 teeth) [rad]."""
     omega_s: float
-    """Secondary shaft speed ω_s [rad/s] (Hall pick-up, 35 teeth)."""
+    """Secondary shaft speed ω_s (Hall pick-up, 35 teeth, frequency counter) [rad/s]."""
     T_d: float
-    """Driveshaft torque T_d [N·m] (strain gauges, eq. 2.7)."""
+    """Driveshaft torque T_d (strain gauges, telemetry, eq. 2.7) [N·m]."""
     theta_d: float
-    """Drive motor S1 (or engine) angle [rad]."""
+    """Drive motor S1 (or engine) angle (1024-count encoder) [rad]."""
     omega_d: float
-    """Drive motor S1 (or engine) speed ω_d [rad/s]."""
+    """Drive motor S1 (or engine) speed ω_d (encoder angle over 10 ms) [rad/s]."""
     T_S1: float
-    """Drive motor S1 (or engine) torque T_S1 [N·m] as delivered."""
+    """Drive motor S1 (or engine) torque T_S1 as delivered [N·m]."""
     theta_l: float
-    """Load motor S2 (or dyno roller) angle [rad]."""
+    """Load motor S2 (or dyno roller) angle (1024-count encoder) [rad]."""
     omega_l: float
-    """Load motor S2 (or dyno roller) speed ω_l [rad/s]."""
+    """Load motor S2 (or dyno roller) speed ω_l (encoder angle over 10 ms) [rad/s]."""
     T_S2: float
-    """Load motor torque T_S2 [N·m] on the driveline (torque sensor at the load motor; the dyno brake in
-    the vehicle), positive in the sense of forward rotation: a braking load is negative (§6.4)."""
+    """Load motor torque T_S2 on the driveline (torque sensor; the dyno brake in the vehicle), positive forward: a
+    braking load is negative (§6.4) [N·m]."""
+    # --- end of the block generated from layouts.MEASUREMENT ---
 
 
 @dataclass(frozen=True, slots=True)
@@ -437,68 +433,65 @@ class GroundTruth(JointGroup):
 
     The two last joints are the variator's characteristic quantities, carried as pseudo-joints so
     that ratio and slip are plottable straight from a bag: ``ratio`` is (r_g, ṙ_g, κ) and ``slip`` is
-    (ν, ν̇, μ).
+    (ν, ν̇, μ). Fields and joints are the layout :data:`empact_msgs_py.layouts.GROUND_TRUTH`.
     """
 
-    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = (
-        ("primary_sheave", "x_p", "x_p_dot", "F_p"),
-        ("secondary_sheave", "x_s", "x_s_dot", "F_s"),
-        ("primary_pulley", "theta_p", "omega_p", "T_p_i"),
-        ("secondary_pulley", "theta_s", "omega_s", "T_s_i"),
-        ("primary_ring", "theta_arp", "omega_arp", "T_worm"),
-        ("secondary_ring", "theta_ars", "omega_ars", "T_chain"),
-        ("ratio", "r_g", "r_g_dot", "kappa"),
-        ("slip", "nu", "nu_dot", "mu"),
-    )
+    JOINTS: ClassVar[tuple[tuple[str, str | None, str | None, str | None], ...]] = GROUND_TRUTH.carrier()
 
+    # --- generated from layouts.GROUND_TRUTH by `python -m empact_plant.layouts`: edit the layout, not this block ---
     x_p: float
-    """Primary moveable sheave position x_p [m] (eq. 3.9)."""
+    """Primary moveable sheave position x_p (eq. 3.9) [m]."""
     x_p_dot: float
     """Primary sheave speed ẋ_p [m/s]."""
     F_p: float
-    """Primary clamping force F_p [N] (eq. 3.22)."""
+    """Primary clamping force F_p (eq. 3.22) [N]."""
     x_s: float
-    """Secondary moveable sheave position x_s [m] (eq. 3.9)."""
+    """Secondary moveable sheave position x_s (eq. 3.9) [m]."""
     x_s_dot: float
     """Secondary sheave speed ẋ_s [m/s]."""
     F_s: float
-    """Secondary clamping force F_s [N] (eq. 3.23)."""
+    """Secondary clamping force F_s (eq. 3.23) [N]."""
     theta_p: float
     """Primary pulley angle θ_p [rad]."""
     omega_p: float
     """Primary pulley speed ω_p [rad/s]."""
     T_p_i: float
-    """Belt torque on the primary pulley T_p,i [N·m] (eq. 3.25)."""
+    """Belt torque on the primary pulley T_p,i (eq. 3.25) [N·m]."""
     theta_s: float
     """Secondary pulley angle θ_s [rad]."""
     omega_s: float
     """Secondary pulley speed ω_s [rad/s]."""
     T_s_i: float
-    """Belt torque on the secondary pulley T_s,i [N·m] (eq. 3.24)."""
+    """Belt torque on the secondary pulley T_s,i (eq. 3.24) [N·m]."""
     theta_arp: float
-    """Primary ratio-adjustment ring angle θ_arp [rad] (eq. 3.30)."""
+    """Primary ratio-adjustment ring angle θ_arp (eq. 3.30) [rad]."""
     omega_arp: float
     """Primary ring speed [rad/s]."""
     T_worm: float
-    """Torque in the worm torsion spring [N·m] (Figure 3.8)."""
+    """Torque in the worm torsion spring (Figure 3.8) [N·m]."""
     theta_ars: float
-    """Secondary ring angle θ_ars [rad] (eq. 3.33)."""
+    """Secondary ring angle θ_ars (eq. 3.33) [rad]."""
     omega_ars: float
     """Secondary ring speed [rad/s]."""
     T_chain: float
-    """Torque in the chain spring, at the secondary ring [N·m] (Figure 3.8)."""
+    """Torque in the chain spring, at the secondary ring (Figure 3.8) [N·m]."""
     r_g: float
-    """Geometric ratio r_g = R_p / R_s [-] (eq. 3.2)."""
+    """Geometric ratio r_g = R_p / R_s (eq. 3.2) [-]."""
     r_g_dot: float
     """Rate of ratio change ṙ_g [1/s]."""
     kappa: float
-    """Thrust ratio F_p / F_s [-] (eq. B.1 in steady state)."""
+    """Thrust ratio F_p / F_s (eq. B.1 in steady state) [-]."""
     nu: float
-    """Relative slip ν = 1 − r_s / r_g [-] (eq. 3.6)."""
+    """Relative slip ν = 1 − r_s / r_g (eq. 3.6) [-]."""
     nu_dot: float
-    """Slip rate ν̇ [1/s] (eq. B.6)."""
+    """Slip rate ν̇ (eq. B.6) [1/s]."""
     mu: float
-    """Traction coefficient μ(ν, r_g) in use [-] (eq. 3.24)."""
+    """Traction coefficient μ(ν, r_g) in use (eq. 3.24) [-]."""
+    # --- end of the block generated from layouts.GROUND_TRUTH ---
+
+
+check_fields(Measurement, MEASUREMENT)
+check_fields(GroundTruth, GROUND_TRUTH)
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,11 +20,13 @@ for ``/diagnostics``. A state that goes non-finite raises :class:`SimulationErro
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize
 
+from empact_msgs_py.layouts import GROUND_TRUTH, LayoutError
 from empact_msgs_py.types import GroundTruth, Measurement, unchecked
 from empact_plant import actuation as act
 from empact_plant import kernel as kn
@@ -34,7 +36,7 @@ from empact_plant.friction import palmgren_torque, screw_level
 from empact_plant.geometry import positions_from_ratio
 from empact_plant.linear import OperatingPoint, sheave_positions
 from empact_plant.params import PlantParams
-from empact_plant.sensors import SensorState, sense
+from empact_plant.sensors import M_N, SensorState, sense
 from empact_plant.variator import (
     VO_F_P_STATIC,
     VO_F_S,
@@ -75,6 +77,27 @@ class PlantCommand:
     T_load: float = 0.0
 
 
+TRUTH_SOURCES: dict[str, tuple[str, int]] = {
+    "x_p": ("X", kn.X_X_P), "x_p_dot": ("X", kn.X_X_P_DOT), "F_p": ("vo", VO_F_P_STATIC),
+    "x_s": ("X", kn.X_X_S), "x_s_dot": ("X", kn.X_X_S_DOT), "F_s": ("vo", VO_F_S),
+    "theta_p": ("X", kn.X_THETA_P), "omega_p": ("X", kn.X_OMEGA_P), "T_p_i": ("vo", VO_T_P_I),
+    "theta_s": ("X", kn.X_THETA_S), "omega_s": ("X", kn.X_OMEGA_S), "T_s_i": ("vo", VO_T_S_I),
+    "theta_arp": ("X", kn.X_THETA_ARP), "omega_arp": ("X", kn.X_OMEGA_ARP), "T_worm": ("aux", kn.AUX_T_W),
+    "theta_ars": ("X", kn.X_THETA_ARS), "omega_ars": ("X", kn.X_OMEGA_ARS), "T_chain": ("aux", kn.AUX_T_C),
+    "r_g": ("vo", VO_R_G), "r_g_dot": ("rates", 0), "kappa": ("aux", kn.AUX_KAPPA),
+    "nu": ("vo", VO_NU), "nu_dot": ("rates", 1), "mu": ("vo", VO_MU),
+}
+"""Where each ground-truth signal (layout ``GROUND_TRUTH``) is read: the kernel's state X, the variator's
+outputs vo, the kernel's auxiliary outputs aux, or the rates (ṙ_g, ν̇) differenced over the step."""
+
+if set(TRUTH_SOURCES) != set(GROUND_TRUTH.names):
+    raise LayoutError(f"model.TRUTH_SOURCES {sorted(TRUTH_SOURCES)} do not name the signals of GROUND_TRUTH "
+                      f"{sorted(GROUND_TRUTH.names)}")
+_TRUTH_OFFSET = {"X": 0, "vo": kn.X_N, "aux": kn.X_N + VO_N, "rates": kn.X_N + VO_N + kn.AUX_N}
+_TRUTH_PICK = operator.itemgetter(*(_TRUTH_OFFSET[TRUTH_SOURCES[n][0]] + TRUTH_SOURCES[n][1]
+                                    for n in GROUND_TRUTH.names))
+"""X ++ vo ++ aux ++ rates → the ground-truth values in field order."""
+
 COUNTERS = ("non_finite_T_mp", "non_finite_T_ms", "non_finite_T_S1", "non_finite_T_S2", "saturated_T_mp",
             "saturated_T_ms", "saturated_T_S2", "limited_T_S1")
 
@@ -105,15 +128,13 @@ class Plant:
         self._U = np.zeros(kn.U_N)
         self._vo = np.zeros(VO_N)
         self._aux = np.zeros(kn.AUX_N)
-        self._truth_in = np.zeros(12)
-        self._meas = np.zeros(18)
+        self._meas = np.zeros(M_N)
         self._k = 0
         self._prev_rg_nu = (1.0, 0.0)
         self._rates = (0.0, 0.0)
         self.counters: dict[str, int] = dict.fromkeys(COUNTERS, 0)
         self._last_fields: tuple[float, float, float, float, float, float, float] = (0.0,) * 7
         self._last = PlantCommand(0.0, 0.0, 0.0, 0.0)
-        self._applied = (0.0, 0.0)
         self.settle(OperatingPoint(r_g=1.0, omega_p=100.0, T_ms=0.2))
 
     # ------------------------------------------------------------------------------------------
@@ -206,32 +227,32 @@ class Plant:
         w = [omega_p, 0.0, 0.0, omega_s, 0.0, 0.0, omega_d, omega_s * i_f * rgb]
         X[kn.X_Q:kn.X_Q + 8] = q
         X[kn.X_V:kn.X_V + 8] = w
-        X[kn.X_XP], X[kn.X_XS] = x_p, x_s
+        X[kn.X_X_P], X[kn.X_X_S] = x_p, x_s
         X[kn.X_TC_LOCKED] = 1.0 if tc_locked else 0.0
         X[kn.X_TC_OFFSET] = offset
         self.X = X
         self._k = 0
         self._vo[:] = vo
         self._aux[:] = 0.0
-        self._aux[kn.AUX_TW] = T_w
-        self._aux[kn.AUX_TC] = T_c
-        self._aux[kn.AUX_FAP] = F_ps
-        self._aux[kn.AUX_FAS] = F_s_model
-        self._aux[kn.AUX_TTC] = T_S1
-        self._aux[kn.AUX_TD] = T_d
-        self._aux[kn.AUX_T1] = T_S1
-        self._aux[kn.AUX_T2] = T_S2
+        self._aux[kn.AUX_T_W] = T_w
+        self._aux[kn.AUX_T_C] = T_c
+        self._aux[kn.AUX_F_AP] = F_ps
+        self._aux[kn.AUX_F_AS] = F_s_model
+        self._aux[kn.AUX_T_TC] = T_S1
+        self._aux[kn.AUX_T_D] = T_d
+        self._aux[kn.AUX_T_S1] = T_S1
+        self._aux[kn.AUX_T_S2] = T_S2
         self._aux[kn.AUX_KAPPA] = F_ps / F_s_model
         hold = PlantCommand(T_mp=T_w, T_ms=-T_c / rrc, T_S1=T_S1, T_S2=T_S2, tc_lock=tc_locked)
         self._last = hold
-        self._applied = (hold.T_mp, hold.T_ms)
+        self._U[kn.U_T_MP], self._U[kn.U_T_MS] = hold.T_mp, hold.T_ms  # what the servo sensors read
         r_g = float(self._vo[VO_R_G]) if self._vo[VO_R_G] > 0 else op.r_g
         self._prev_rg_nu = (r_g, float(vo[VO_NU]))
         self._rates = (0.0, 0.0)
         self._sensors = SensorState(p, np.random.default_rng(self.seed))
         self._sensors.reset(np.array([th_mp, th_ms, th_d, th_l, 0.0, 0.0]),
                             np.array([0.0, 0.0, omega_d, w[7], omega_p, omega_s]), 0.0)
-        self._fill_truth_inputs()
+        self._sense()
         return hold
 
     # ------------------------------------------------------------------------------------------
@@ -313,8 +334,8 @@ class Plant:
     def step_arrays(self, T_mp: float, T_ms: float, T_S1: float, T_S2: float, tc_lock: bool = True) -> None:
         """The fast path: advance one step with already sanitized torques (no message objects)."""
         U = self._U
-        U[kn.U_TMP], U[kn.U_TMS], U[kn.U_TS1], U[kn.U_TS2] = T_mp, T_ms, T_S1, T_S2
-        U[kn.U_LOCK] = 1.0 if tc_lock else 0.0
+        U[kn.U_T_MP], U[kn.U_T_MS], U[kn.U_T_S1], U[kn.U_T_S2] = T_mp, T_ms, T_S1, T_S2
+        U[kn.U_TC_LOCK] = 1.0 if tc_lock else 0.0
         s1_w, s1_t = self._s1
         tc_r, tc_a, tc_b = self._tc
         ok = kn.plant_step(self.X, U, self._pk, self._vp, self._M, s1_w, s1_t, tc_r, tc_a, tc_b, self.dt,
@@ -322,29 +343,22 @@ class Plant:
         if not ok:
             raise SimulationError(f"plant state became non-finite at t = {(self._k + 1) * self.dt:.3f} s "
                                   f"(commands T_mp={T_mp}, T_ms={T_ms}, T_S1={T_S1}, T_S2={T_S2})")
-        if abs(self._aux[kn.AUX_T1] - T_S1) > 1e-9:
+        if abs(self._aux[kn.AUX_T_S1] - T_S1) > 1e-9:
             self.counters["limited_T_S1"] += 1
-        self._applied = (T_mp, T_ms)
         self._k += 1
         r_g = float(self._vo[VO_R_G])
         nu = float(self._vo[VO_NU])
         r0, n0 = self._prev_rg_nu
         self._rates = ((r_g - r0) / self.dt, (nu - n0) / self.dt)
         self._prev_rg_nu = (r_g, nu)
-        self._fill_truth_inputs()
+        self._sense()
 
-    def _fill_truth_inputs(self) -> None:
-        X, aux = self.X, self._aux
-        q = X[kn.X_Q:kn.X_Q + 8]
-        ti = self._truth_in
-        ti[0], ti[1], ti[2], ti[3] = q[kn.RMP], q[kn.RMS], q[kn.RD], q[kn.RL]
-        ti[4], ti[5] = q[kn.RP], q[kn.RS]
-        ti[6], ti[7] = self._applied
-        ti[8], ti[9], ti[10], ti[11] = aux[kn.AUX_TTC], aux[kn.AUX_TD], aux[kn.AUX_T1], aux[kn.AUX_T2]
+    def _sense(self) -> None:
+        """The sensors read the new state (:func:`empact_plant.sensors.sense` writes ``self._meas``)."""
         s = self._sensors
         noise = s.draw()
-        s.k = sense(s.sp, ti, self._k * self.dt, self.dt, s.prev, s.prev_q, s.motor_hist, s.motor_head, s.hall,
-                    s.edge_t, s.edge_n, noise, s.k, self._meas)
+        s.k = sense(s.sp, self.X, self._U, self._aux, self._k * self.dt, self.dt, s.prev, s.prev_q, s.motor_hist,
+                    s.motor_head, s.hall, s.edge_t, s.edge_n, noise, s.k, self._meas)
 
     def measure(self) -> tuple[Measurement, GroundTruth]:
         """The current sample: what the sensors read and the true internal state."""
@@ -368,14 +382,8 @@ class Plant:
         return unchecked(Measurement, self.t_ns, self._meas.tolist()), self.truth_values()
 
     def truth_values(self) -> list[float]:
-        """The non-stamp fields of :meth:`truth`, in the declaration order of ``GroundTruth``."""
-        X, vo, aux = self.X.tolist(), self._vo.tolist(), self._aux.tolist()
-        Q, V = kn.X_Q, kn.X_V
-        r_g_dot, nu_dot = self._rates
-        return [X[kn.X_XP], X[kn.X_XDP], vo[VO_F_P_STATIC], X[kn.X_XS], X[kn.X_XDS], vo[VO_F_S], X[Q + kn.RP],
-                X[V + kn.RP], vo[VO_T_P_I], X[Q + kn.RS], X[V + kn.RS], vo[VO_T_S_I], X[Q + kn.RARP],
-                X[V + kn.RARP], aux[kn.AUX_TW], X[Q + kn.RARS], X[V + kn.RARS], aux[kn.AUX_TC], vo[VO_R_G],
-                float(r_g_dot), aux[kn.AUX_KAPPA], vo[VO_NU], float(nu_dot), vo[VO_MU]]
+        """The non-stamp fields of :meth:`truth`, in the order of the layout ``GROUND_TRUTH`` (``TRUTH_SOURCES``)."""
+        return list(_TRUTH_PICK(self.X.tolist() + self._vo.tolist() + self._aux.tolist() + list(self._rates)))
 
     # ------------------------------------------------------------------------------------------
     def energy(self) -> dict[str, float]:
@@ -386,15 +394,15 @@ class Plant:
         kinetic = 0.5 * float(v @ self._M @ v)
         full = np.zeros(act.N_Q)
         full[_ROT] = q
-        full[act.I_XP], full[act.I_XS] = X[kn.X_XP], X[kn.X_XS]
+        full[act.I_XP], full[act.I_XS] = X[kn.X_X_P], X[kn.X_X_S]
         springs = 0.0
         for spring in act.springs(self.params):
             if spring.name == "TC" and X[kn.X_TC_LOCKED] > 0.5:
                 springs += 0.5 * spring.k * (float(spring.row @ full) - X[kn.X_TC_OFFSET]) ** 2
             elif spring.name != "TC":
                 springs += 0.5 * spring.k * float(spring.row @ full) ** 2
-        bristles = 0.5 * float(np.sum(self._pk[kn.PK_SIG0:kn.PK_SIG0 + kn.N_LUGRE]
-                                      * X[kn.X_Z:kn.X_Z + kn.N_LUGRE] ** 2))
+        bristles = 0.5 * float(np.sum(self._pk[kn.PK_SIG0:kn.PK_SIG0 + kn.Z_N]
+                                      * X[kn.X_Z:kn.X_Z + kn.Z_N] ** 2))
         return {"in_servo_p": float(X[kn.X_E_MP]), "in_servo_s": float(X[kn.X_E_MS]),
                 "in_S1": float(X[kn.X_E_S1]), "in_S2": float(X[kn.X_E_S2]), "dissipated": float(X[kn.X_E_DISS]),
                 "road_load": float(X[kn.X_E_LOAD]), "belt_axial": float(X[kn.X_E_BELT]), "kinetic": kinetic,
@@ -463,5 +471,5 @@ def _pack(p: PlantParams) -> np.ndarray:
                                                                       fr.f1_thrust, fr.nu_oil, 0.0),
              fr.T_chain_c + sz * F_nom * (1.0 - fr.eta_chain),
              max(fr.T_servo_p_c, 1e-3), max(fr.T_servo_s_c, 1e-4)]
-    pk[kn.PK_SIG0:kn.PK_SIG0 + kn.N_LUGRE] = np.asarray(g_nom) / fr.z_slip
+    pk[kn.PK_SIG0:kn.PK_SIG0 + kn.Z_N] = np.asarray(g_nom) / fr.z_slip
     return pk
