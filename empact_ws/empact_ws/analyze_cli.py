@@ -9,8 +9,8 @@ from typing import Any
 
 from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_ws.analysis import analyze_bag, format_summary
+from empact_ws.analysis.report import write_report
 from empact_ws.bag import recover
-from empact_ws.report import write_report
 
 __all__ = ["register"]
 

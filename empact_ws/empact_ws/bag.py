@@ -61,6 +61,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from empact_msgs_py import cdr
 from empact_msgs_py.errors import MessageError
+from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import TOPICS, QosKind, TopicSpec
 from empact_msgs_py.types import Diagnostics, JointGroup, SignalGroup, _Base
 from empact_ws.errors import BagError
@@ -84,9 +85,6 @@ __all__ = [
     "verify",
     "write_runlog",
 ]
-
-RunLog = dict[str, dict[str, npt.NDArray[Any]]]
-"""``{topic: {field: array}}`` (api.md §4)."""
 
 DEFAULT_CHUNK_BYTES = 256 * 1024
 """Uncompressed chunk size at which a chunk is written [bytes]; bounds what a kill loses."""

@@ -23,9 +23,10 @@ import numpy as np
 import numpy.typing as npt
 
 from empact_msgs_py.protocols import SourceOutput
+from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import CONTROL_RATE_HZ, STRATEGY_RATE_HZ, spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, ShiftMode, _Base
-from empact_ws.bag import RunLog, bag_info, read_bag
+from empact_ws.bag import bag_info, read_bag
 from empact_ws.errors import BagError
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 

@@ -2,8 +2,9 @@
 
 ``empact batch <name|file> [--json] [--out DIR]`` runs every case of a scenario at 1 kHz in the
 lockstep order of :mod:`empact_msgs_py.protocols` (measurement t_k → source, K1, K2, K3 answer with stamp
-t_k → plant integrates to t_{k+1}), records a RunLog (topic → field → array), and writes a JSON
-summary and a PNG figure per case.
+t_k → plant integrates to t_{k+1}), records a RunLog (:mod:`empact_msgs_py.runlog`), and writes a JSON
+summary and a PNG figure per case (:mod:`empact_ws.analysis`: :func:`~empact_ws.analysis.rig.summarize` for a
+rig script, :func:`~empact_ws.analysis.cycle.summarize` for a drive cycle).
 
 Scenario files (``empact_ws/scenarios/<name>.yaml``) follow api.md §3, plus an optional ``cases:``
 list; each case overrides ``initial``, ``source`` and ``controller`` key by key and has a ``name``.
@@ -16,7 +17,8 @@ import math
 import operator
 import struct
 import sys
-from collections.abc import Mapping
+import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -25,7 +27,22 @@ from typing import Any
 import numpy as np
 import yaml
 
+from empact_control.component import ComponentController
+from empact_control.config import ControllerConfig
+from empact_msgs_py.lockstep import period_ns
+from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_msgs_py.topics import GROUND_TRUTH, MEASUREMENT, RATIO_COMMAND, SLIP_COMMAND, VELOCITY_COMMAND
+from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
+from empact_plant.errors import SimulationError
+from empact_plant.linear import OperatingPoint
+from empact_plant.model import Plant
+from empact_plant.params import load_params, params_problem, yaml_problem
+from empact_plant.settle import settle_at_slip_ref
+from empact_ws.analysis import cycle
+from empact_ws.analysis.plots import plot_case
+from empact_ws.analysis.rig import summarize
+from empact_ws.bag import write_runlog
 from empact_ws.errors import ConfigError, EmpactError, ScenarioError
 from empact_ws.sources import OUTPUT_TOPICS, SOURCE_KINDS, SourceOutputs, make_source
 
@@ -36,6 +53,7 @@ __all__ = [
     "check_duration",
     "format_case",
     "load_scenario",
+    "plot_case",
     "prepare_case",
     "register",
     "run_case",
@@ -46,19 +64,6 @@ __all__ = [
 
 
 _TOP_KEYS = ("name", "description", "config", "duration_s", "seed", "initial", "source", "controller", "cases")
-_TOPICS = {
-    "/empact/measurement": "Measurement",
-    "/empact/ground_truth": "GroundTruth",
-    "/empact/references": "References",
-    "/empact/ratio_controller/command": "PrimaryServoCommand",
-    "/empact/velocity_controller/command": "SecondaryServoCommand",
-    "/empact/slip_controller/command": "SecondaryServoCommand",
-    "/empact/motor_command": "MotorCommand",
-    "/empact/tc_command": "TcCommand",
-    "/empact/disturbance": "Disturbance",
-}
-
-RunLog = dict[str, dict[str, np.ndarray]]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -121,8 +126,6 @@ def load_scenario(name: str) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        from empact_plant.params import yaml_problem
-
         raise ScenarioError(f"scenario file {yaml_problem(exc, path)}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"scenario file {path}: cannot be read: {exc}") from None
@@ -298,10 +301,6 @@ class PreparedCase:
 
 def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> PreparedCase:
     """Build and settle everything a case needs (shared by the batch runner and ``empact run``)."""
-    from empact_control.component import ComponentController
-    from empact_control.config import ControllerConfig
-    from empact_plant.model import OperatingPoint, Plant
-
     name = case["name"]
     try:
         cfg = ControllerConfig.from_mapping(case.get("controller") or {})
@@ -318,9 +317,11 @@ def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> Prep
     init = dict(case["initial"])
     try:
         if init.get("T_ms") == "auto":
-            hold, init["T_ms"] = _settle_at_slip_ref(plant, params, init, source, OperatingPoint)
+            hold, init["T_ms"] = settle_at_slip_ref(plant, init, _slip_reference(source))
         else:
             hold = plant.settle(OperatingPoint(**init))
+    except SimulationError as exc:  # no clamping carries the initial load
+        raise ScenarioError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"case {case['name']}: bad initial operating point {init}: {exc}") from None
     source.reset()
@@ -369,9 +370,6 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     ``duration_s`` too, so a source written for a shorter run keeps producing. Without one the run ends
     when the source is done.
     """
-    from empact_msgs_py.lockstep import period_ns
-    from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
-
     case = _governed(case)
     prep = prepare_case(params, case, seed=seed)
     plant, source, controller = prep.plant, prep.source, prep.controller
@@ -383,12 +381,12 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     last: dict[str, Any] = {}
     bar = None
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # optional: only a run with a progress bar needs it
 
         bar = tqdm(total=None if n_max == math.inf else int(n_max), desc=label or case["name"], unit="ms",
                    file=sys.stderr, mininterval=0.5, leave=False)
-    add_meas = rec.adder("/empact/measurement", type(meas))
-    add_truth = rec.adder_values("/empact/ground_truth", type(truth))
+    add_meas = rec.adder(MEASUREMENT, type(meas))
+    add_truth = rec.adder_values(GROUND_TRUTH, type(truth))
     truth_values = plant.truth_values()  # the ground truth is only recorded: no GroundTruth per step
     # the command adders are made after the first source answer: the RunLog keeps the topics' first-message order
     add_c1 = add_c2 = add_c3 = None
@@ -404,9 +402,9 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
             refs, motor, dist, tc = last["references"], last["motor"], last["disturbance"], last["tc"]
         c1, c2, c3 = update(meas, refs)
         if add_c1 is None or add_c2 is None or add_c3 is None:
-            add_c1 = rec.adder("/empact/ratio_controller/command", PrimaryServoCommand)
-            add_c2 = rec.adder("/empact/velocity_controller/command", SecondaryServoCommand)
-            add_c3 = rec.adder("/empact/slip_controller/command", SecondaryServoCommand)
+            add_c1 = rec.adder(RATIO_COMMAND, PrimaryServoCommand)
+            add_c2 = rec.adder(VELOCITY_COMMAND, SecondaryServoCommand)
+            add_c3 = rec.adder(SLIP_COMMAND, SecondaryServoCommand)
         add_c1(c1)
         add_c2(c2)
         add_c3(c3)
@@ -423,197 +421,11 @@ def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: b
     return rec.log(), source
 
 
-def _settle_at_slip_ref(plant: Any, params: Any, init: dict[str, Any], source: Any, op_cls: Any
-                        ) -> tuple[Any, float]:
-    """Settle with the T_ms that puts the plant at the source's slip reference (secant on the settled
-    slip, starting from the friction-free estimate of :func:`_holding_T_ms`); returns (hold, T_ms).
-
-    A load-dependent reference is taken at the settled drive torque T_S1, the rig script's T_p estimate
-    (the clamping's losses move it a little), so that the run starts at its first reference — where the
-    plant can settle there: a reference at the edge of the traction peak may not be (§6.3's 0.8 % at r_g 2
-    under the disturbance scenario's load: below T_ms 0.155 N·m, 0.76 %, no settled state carries the load,
-    and the secant, pushed back up each time, stops at 0.61 %)."""
-    r_g = float(init["r_g"])
-
-    def error_at(T_ms: float) -> tuple[float, float]:
-        """(T_ms actually settled, slip − reference); clamps harder until the load can be carried."""
-        for _ in range(60):
-            try:
-                plant.settle(op_cls(**{**init, "T_ms": T_ms}))
-            except ValueError:
-                T_ms *= 1.1
-                continue
-            meas, truth = plant.measure()
-            return T_ms, float(truth.nu) - _source_nu_ref(source, r_g, meas.T_S1)
-        raise ScenarioError(f"initial point {init}: no clamping torque carries the load")
-
-    T0, e0 = error_at(_holding_T_ms(params, init, source) * 1.2)
-    T1, e1 = error_at(T0 * 1.1)
-    for _ in range(15):
-        if abs(e1) < 2e-5 or e1 == e0:
-            break
-        T2 = T1 - e1 * (T1 - T0) / (e1 - e0)
-        T2 = min(max(T2, 0.7 * T1), 1.5 * T1)
-        T0, e0 = T1, e1
-        T1, e1 = error_at(T2)
-    return plant.settle(op_cls(**{**init, "T_ms": T1})), float(T1)
-
-
-def _source_nu_ref(source: Any, r_g: float, T_p: float) -> float:
-    """The source's slip reference at ratio r_g and input torque T_p [-]; 1 % for a source without one."""
-    return float(source.nu_ref(r_g, T_p)) if hasattr(source, "nu_ref") else 0.01
-
-
-def _holding_T_ms(params: Any, init: Mapping[str, Any], source: Any) -> float:
-    """T_ms [N·m] whose clamping force carries the initial load at the source's slip reference
-    (eq. 3.24–3.25 inverted, F_s = T_ms r_s), ≥ 0.05 N·m: the start of :func:`_settle_at_slip_ref`.
-
-    The reference is taken at T_p = r_g T_s, T_s the load through the gearbox and FDR (a load-dependent
-    reference needs it); a source without ``nu_ref`` has 1 %. With no load, or a reference of 0 (§7.2's
-    at no load), any clamping holds: 0.05 N·m."""
-    from empact_plant import geometry
-    from empact_plant.traction import required_clamping
-
-    r_g = float(init["r_g"])
-    d = params.driveline
-    T_s = -float(init.get("T_load", 0.0)) * d.r_GB * d.i_FDR
-    nu = _source_nu_ref(source, r_g, r_g * T_s)
-    if T_s == 0.0 or nu <= 0.0:
-        return 0.05
-    x_p, x_s = geometry.positions_from_ratio(params.geometry, r_g)
-    R_p, _ = geometry.radii(params.geometry, x_p, x_s)
-    F = required_clamping(params.traction, r_g * T_s, nu, r_g, float(R_p), params.geometry.beta)
-    return max(float(F / params.actuation.r_s), 0.05)
-
-
-# --------------------------------------------------------------------------------------------------
-# Summary
-
-
-def _servo_power(servo: Any, T: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Servo power [W] as the bag analysis counts it (eq. 2.3–2.4 + amplifier, no regeneration)."""
-    from empact_ws.analysis import servo_power
-
-    return servo_power(w, T, servo.k, servo.R, servo.amp_loss)
-
-
-def _settle_time(t: np.ndarray, err: np.ndarray, band: float, t0: float, t1: float) -> float:
-    """Time from t0 until |err| stays within ``band`` up to t1 [s]; inf if it never does."""
-    sel = (t >= t0) & (t < t1)
-    ts, es = t[sel], np.abs(err[sel])
-    outside = np.nonzero(es > band)[0]
-    if outside.size == 0:
-        return 0.0
-    i = outside[-1]
-    if i + 1 >= ts.size:
-        return math.inf
-    return float(ts[i + 1] - t0)
-
-
-def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[str, Any]:
-    """The case summary: slip peaks and recovery per load event, max |e_θmp|, servo power."""
-    from empact_control.estimator import Estimator
-    from empact_plant import geometry
-
-    m, g, r = log["/empact/measurement"], log["/empact/ground_truth"], log["/empact/references"]
-    t = m["stamp_ns"] * 1e-9
-    phases = [p for p in phases if t.size and p["t"] < t[-1]]
-    nu = g["nu"]
-    est = Estimator(params)
-    x_p = m["theta_mp"] * est._kp
-    x_s = x_p - m["theta_ms"] * est._ks
-    r_hat = geometry.ratio(params.geometry, x_p, x_s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        nu_hat = np.where(np.abs(m["omega_p"]) > 1.0, 1.0 - m["omega_s"] / (m["omega_p"] * r_hat), 0.0)
-    nu_ref = r["nu_ref"]
-    e_theta = r["theta_mp_ref"] - m["theta_mp"]
-    P_mp = _servo_power(params.servo_p, m["T_mp"], m["omega_mp"])
-    P_ms = _servo_power(params.servo_s, m["T_ms"], m["omega_ms"])
-    moving = np.abs(r["x_p_dot_ref"]) > 1e-5
-    quiet = ~moving & (t > 0.5)
-    for p in phases:
-        lo = p["t"] - 0.05
-        hi = p["t"] + p.get("duration", 0.0) + 0.5
-        quiet &= ~((t >= lo) & (t < hi))
-    summary: dict[str, Any] = {
-        "duration_s": float(t[-1] - t[0] + 1e-3) if t.size else 0.0,
-        "max_abs_e_theta_mp_rad": float(np.max(np.abs(e_theta))),
-        "slip_peak": float(np.max(np.abs(nu))),
-        "slip_peak_est": float(np.max(np.abs(nu_hat))),
-        "max_abs_slip_error": float(np.max(np.abs(np.abs(nu) - nu_ref))),
-        "P_mp_peak_W": float(np.max(P_mp)),
-        "P_ms_peak_W": float(np.max(P_ms)),
-        "P_servo_peak_W": float(np.max(P_mp + P_ms)),
-        "P_servo_stationary_W": float(np.mean((P_mp + P_ms)[quiet])) if np.any(quiet) else None,
-        "phases": [],
-    }
-    for p in phases:
-        entry = dict(p)
-        if p["kind"] == "load":
-            t0, dur = p["t"], p["duration"]
-            pulse = dur < 0.5
-            # a pulse is one event (its removal within the window); a step's onset and its release are two,
-            # and the peak, the time back and the time below 3 % are all of the onset
-            win_end = t0 + (1.5 if pulse else dur)
-            sel = (t >= t0) & (t < (t0 + dur + 0.5 if pulse else win_end))
-            entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
-            entry["slip_peak_est"] = float(np.max(np.abs(nu_hat[sel])))
-            entry["nu_ref"] = float(np.mean(nu_ref[sel]))
-            if not pulse:
-                release = (t >= t0 + dur) & (t < t0 + dur + 0.2)
-                entry["release_slip_peak"] = float(np.max(np.abs(nu[release]))) if np.any(release) else math.nan
-            entry["time_back_0p5pct_s"] = _settle_time(t, np.abs(nu) - nu_ref, 0.005, t0, win_end)
-            below = (t >= t0) & (t < win_end) & (np.abs(nu) >= 0.03)
-            entry["time_below_3pct_s"] = float(t[below][-1] + 1e-3 - t0) if np.any(below) else 0.0
-        else:
-            t0 = p["t"]
-            later = [q["t"] for q in phases if q["kind"] == "ratio" and q["t"] > t0]
-            t1 = later[0] if later else t[-1] + 1e-3
-            sel = (t >= t0) & (t < t1)
-            entry["max_abs_e_theta_mp_rad"] = float(np.max(np.abs(e_theta[sel])))
-            entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
-            entry["max_abs_slip_error"] = float(np.max(np.abs(np.abs(nu[sel]) - nu_ref[sel])))
-            entry["P_servo_peak_W"] = float(np.max((P_mp + P_ms)[sel]))
-        summary["phases"].append(entry)
-    return summary
-
-
-def plot_case(log: RunLog, params: Any, title: str, path: Path) -> None:
-    """PNG figure of one case: ratio, slip, e_θmp, servo torques, servo power."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    m, g, r = log["/empact/measurement"], log["/empact/ground_truth"], log["/empact/references"]
-    t = m["stamp_ns"] * 1e-9
-    fig, ax = plt.subplots(5, 1, sharex=True, figsize=(9, 11))
-    ax[0].plot(t, g["r_g"], label="r_g")
-    ax[0].plot(t, r["r_g_ref"], "--", label="r_g,ref")
-    ax[0].set_ylabel("ratio [-]")
-    ax[1].plot(t, np.abs(g["nu"]) * 100, label="|ν|")
-    ax[1].plot(t, r["nu_ref"] * 100, "--", label="ν_ref")
-    ax[1].set_ylabel("slip [%]")
-    ax[2].plot(t, r["theta_mp_ref"] - m["theta_mp"])
-    ax[2].set_ylabel("e_θmp [rad]")
-    ax[3].plot(t, m["T_mp"], label="T_mp")
-    ax[3].plot(t, m["T_ms"] * 10, label="10·T_ms")
-    ax[3].set_ylabel("servo torque [N·m]")
-    P_mp = _servo_power(params.servo_p, m["T_mp"], m["omega_mp"])
-    P_ms = _servo_power(params.servo_s, m["T_ms"], m["omega_ms"])
-    ax[4].plot(t, P_mp, label="P_mp")
-    ax[4].plot(t, P_ms, label="P_ms")
-    ax[4].set_ylabel("servo power [W]")
-    ax[4].set_xlabel("t [s]")
-    for a in ax:
-        a.grid(True)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(loc="upper right", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+def _slip_reference(source: Any) -> Callable[[float, float], float]:
+    """The source's slip reference ν_ref(r_g, T_p) [-] to settle the plant at; 1 % for a source without one."""
+    if hasattr(source, "nu_ref"):
+        return lambda r_g, T_p: float(source.nu_ref(r_g, T_p))
+    return lambda r_g, T_p: 0.01
 
 
 def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = True,
@@ -621,17 +433,14 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
                  bag: Path | None = None) -> dict[str, Any]:
     """Run every case of a scenario; write summary.json and one PNG per case to ``out_dir`` if given.
 
-    Drive cycles are summarized by :func:`empact_strategy.summary.summarize` (speed tracking, engine
-    torque, servo powers, …), rig scripts by :func:`summarize` (slip peaks, recovery, tracking, power).
+    Drive cycles are summarized by :func:`empact_ws.analysis.cycle.summarize` (speed tracking, engine
+    torque, servo powers, …), rig scripts by :func:`empact_ws.analysis.rig.summarize` (slip peaks, recovery,
+    tracking, power).
     ``duration_s`` is every case's run length (its own ``duration_s`` and its source's are replaced, as
     ``empact run --duration`` does); ``bag`` also writes each case's RunLog as a bag (``<bag>`` for one
     case, ``<bag>/<case>`` for several) that ``empact analyze`` reads like a graph run's; an existing bag
     is refused before anything runs.
     """
-    import time
-
-    from empact_plant.params import load_params, params_problem
-
     duration_s = check_duration(duration_s, "duration_s", ConfigError)
     scenario = load_scenario(name)
     try:
@@ -665,9 +474,7 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         drive_cycle = case["source"].get("kind") == "drive-cycle"
         summary: dict[str, Any]
         if drive_cycle:
-            from empact_strategy import summary as cycle_summary
-
-            summary = dict(cycle_summary.summarize(log, params))
+            summary = dict(cycle.summarize(log, params))
         else:
             phases = source.phases() if hasattr(source, "phases") else []
             summary = summarize(log, params, phases)
@@ -677,13 +484,10 @@ def run_scenario(name: str, out_dir: Path | None = None, *, progress: bool = Tru
         if out_dir is not None:
             png = out_dir / f"{case['name']}.png"
             if drive_cycle:
-                png.parent.mkdir(parents=True, exist_ok=True)
-                cycle_summary.plot(log, params, png)
+                cycle.plot(log, params, png)
             else:
                 plot_case(log, params, f"{scenario['name']} / {case['name']}", png)
         if bag is not None:
-            from empact_ws.bag import write_runlog
-
             write_runlog(bags[case["name"]], log,
                          custom_data={"empact.config": str(scenario["config"]), "empact.scenario": scenario["name"],
                                       "empact.case": case["name"]})

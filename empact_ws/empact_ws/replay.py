@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.strict_json import dumps as json_dumps
-from empact_ws.bag import RunLog
 from empact_ws.errors import BagError, ConfigError
 
 __all__ = ["PlayResult", "RerunResult", "compare", "format_comparison", "parse_remaps", "play", "register",

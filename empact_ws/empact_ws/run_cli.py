@@ -1,7 +1,7 @@
 """``empact run``: a scenario through the full ROS graph, recorded to an MCAP bag.
 
 A rig-script scenario (disturbance, shift, shift-rig, switching) is then read back from the bag and
-summarized as ``empact batch`` summarizes it (:mod:`empact_ws.scenario_summary`): ``summary.json`` and
+summarized as ``empact batch`` summarizes it (:mod:`empact_ws.analysis.bag_summary`): ``summary.json`` and
 ``<case>.png`` in ``--out`` (default ``<bag>-summary`` beside the bag).
 """
 
@@ -22,10 +22,10 @@ def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from empact_msgs_py.strict_json import dumps as json_dumps
+    from empact_ws.analysis.bag_summary import RIG_SCRIPT, summarize_bag
     from empact_ws.batch import format_case
     from empact_ws.errors import ConfigError
     from empact_ws.graph import GraphOptions, run_graph, scenario_case
-    from empact_ws.scenario_summary import RIG_SCRIPT, summarize_bag
 
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,

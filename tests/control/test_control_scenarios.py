@@ -14,6 +14,7 @@ import pytest
 
 from empact_control.config import SLIP_TABLE_6_3, ControllerConfig
 from empact_plant.params import load_params
+from empact_plant.servo import servo_power
 from empact_ws.batch import load_scenario, run_case, summarize
 
 P = load_params("rig-p2")
@@ -201,13 +202,12 @@ def test_push_into_the_low_stop_follows_the_torque_so_standstill_costs_less_copp
     parked stop held to ``k1_stop_push`` × |T_p,est| the primary servo's mean power is lower than with the whole
     push (``k1_stop_push`` 0, no limit), and the launches from the stop stay below 10 % slip (measured: 34.2
     against 39.1 W, largest slip 6.0 against 6.3 %; 34.3 against 41.6 W with a 50 N·m ``safe_margin``)."""
-    from empact_ws.batch import _servo_power
-
     P_mp, slip = {}, {}
     for push in (ControllerConfig().k1_stop_push, 0.0):
         log, _, params = _run_with("ftp72", 200.0, k1_stop_push=push)
         m = log["/empact/measurement"]
-        P_mp[push] = float(_servo_power(params.servo_p, m["T_mp"], m["omega_mp"]).mean())
+        s = params.servo_p
+        P_mp[push] = float(servo_power(m["T_mp"], m["omega_mp"], s.k, s.R, s.amp_loss).mean())
         moving = m["omega_p"] > 30.0
         slip[push] = float(np.abs(log["/empact/ground_truth"]["nu"])[moving].max())
     assert P_mp[ControllerConfig().k1_stop_push] < P_mp[0.0] - 3.0, P_mp

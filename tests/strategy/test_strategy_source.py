@@ -20,7 +20,7 @@ from empact_msgs_py.types import Measurement, References
 from empact_plant.params import load_params
 from empact_strategy.errors import ParameterError
 from empact_strategy.source import DriveCycleSource
-from empact_strategy.summary import plot, summarize
+from empact_ws.analysis.cycle import plot, summarize
 
 RIG = load_params("rig-p2")
 MEAS_FIELDS = [f.name for f in dataclasses.fields(Measurement) if f.name != "stamp_ns"]
@@ -173,7 +173,7 @@ def test_config_errors_name_the_key(cfg: dict[str, object], match: str) -> None:
 
 def test_cores_do_not_import_ros() -> None:
     code = ("import sys\n"
-            "import empact_strategy.source, empact_strategy.summary, empact_strategy.variogram\n"
+            "import empact_strategy.source, empact_strategy.variogram\n"
             "bad = [m for m in sys.modules if m.startswith(('rclpy', 'sensor_msgs', 'std_msgs'))]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -7,7 +7,8 @@ import pytest
 
 from empact_msgs_py.types import ShiftMode
 from empact_plant.params import load_params
-from empact_strategy.summary import servo_power, summarize
+from empact_plant.servo import servo_power
+from empact_ws.analysis.cycle import summarize
 
 PARAMS = load_params("rig-p2")
 
@@ -63,4 +64,4 @@ def test_summary_flags_a_broken_limit() -> None:
 
 
 def test_servo_power_has_no_regeneration() -> None:
-    assert servo_power(np.array([-100.0]), np.array([1.0]), 1.0, 0.0, 25.0)[0] == 25.0
+    assert servo_power(np.array([1.0]), np.array([-100.0]), 1.0, 0.0, 25.0)[0] == 25.0

@@ -14,7 +14,8 @@ import pytest
 from test_ws_bag_samples import MS
 
 from empact_msgs_py.types import Measurement
-from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, servo_power, with_ck2
+from empact_plant.servo import servo_power
+from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, with_ck2
 from empact_ws.analyze_cli import register
 from empact_ws.bag import BagWriter, RunLog
 from empact_ws.errors import BagError, ConfigError
@@ -95,7 +96,7 @@ def test_ck2_low_torque_uses_margin_and_floors() -> None:
 def test_negative_mechanical_power_is_not_credited() -> None:
     omega = np.array([10.0, -10.0, 0.0])
     torque = np.array([1.0, 1.0, -1.0])
-    np.testing.assert_allclose(servo_power(omega, torque, 0.5, 2.0, 25.0), [10 + 8 + 25, 8 + 25, 8 + 25])
+    np.testing.assert_allclose(servo_power(torque, omega, 0.5, 2.0, 25.0), [10 + 8 + 25, 8 + 25, 8 + 25])
 
 
 def test_efficiency_only_over_driving_samples() -> None:

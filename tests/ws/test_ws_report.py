@@ -11,8 +11,8 @@ from test_ws_bag_samples import MS
 
 from empact_msgs_py.types import Measurement
 from empact_ws.analysis import KEYS, AnalysisConfig, analyze
+from empact_ws.analysis.report import PANELS, _envelope, write_report
 from empact_ws.bag import RunLog
-from empact_ws.report import PANELS, _envelope, write_report
 
 
 def synthetic_cycle(seconds: float = 60.0) -> RunLog:

@@ -12,10 +12,10 @@ import pytest
 
 from empact_plant.params import PARAMETER_SETS, load_params
 from empact_ws.analysis import json_safe
+from empact_ws.analysis.bag_summary import summarize_bag
 from empact_ws.bag import write_runlog
 from empact_ws.batch import load_scenario, run_case, run_scenario
 from empact_ws.cli import main
-from empact_ws.scenario_summary import summarize_bag
 from empact_ws.testing import cli_fails as _fails
 
 DURATION_S = 1.5
@@ -111,9 +111,9 @@ def test_summary_of_a_batch_bag_is_the_batch_summary_and_strict_json(tmp_path: P
     assert _strict((tmp_path / "out" / "summary.json").read_text()) == json_safe(result)
     assert json_safe(result)["cases"]["r_g-1.0"] == _batch_case(scenario["path"], "r_g-1.0", 0.8)
 
-    import empact_ws.batch
+    import empact_ws.analysis.bag_summary
 
-    monkeypatch.setattr(empact_ws.batch, "summarize",
+    monkeypatch.setattr(empact_ws.analysis.bag_summary, "summarize",
                         lambda *_: {"slip_peak": math.inf, "P_servo_stationary_W": math.nan, "phases": []})
     result = summarize_bag(tmp_path / "bag", scenario, case, config="rig-p2", out_dir=tmp_path / "out")
     assert math.isinf(result["cases"]["r_g-1.0"]["slip_peak"])  # the figure itself stays a float

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from empact_ws.analysis.bag_summary import on_common_stamps
 from empact_ws.bag import bag_info, read_bag
-from empact_ws.scenario_summary import on_common_stamps
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -22,8 +22,19 @@ from empact_msgs_py.types import (
 
 __all__ = [
     "CONTROL_RATE_HZ",
+    "DIAGNOSTICS",
+    "DISTURBANCE",
+    "DRIVER",
+    "GROUND_TRUTH",
+    "MEASUREMENT",
+    "MOTOR_COMMAND",
+    "RATIO_COMMAND",
+    "REFERENCES",
+    "SLIP_COMMAND",
     "STRATEGY_RATE_HZ",
+    "TC_COMMAND",
     "TOPICS",
+    "VELOCITY_COMMAND",
     "QosKind",
     "TopicSpec",
     "spec_for_topic",
@@ -67,30 +78,43 @@ class TopicSpec:
     description: str
 
 
+MEASUREMENT = "/empact/measurement"
+GROUND_TRUTH = "/empact/ground_truth"
+RATIO_COMMAND = "/empact/ratio_controller/command"
+VELOCITY_COMMAND = "/empact/velocity_controller/command"
+SLIP_COMMAND = "/empact/slip_controller/command"
+MOTOR_COMMAND = "/empact/motor_command"
+DISTURBANCE = "/empact/disturbance"
+REFERENCES = "/empact/references"
+DRIVER = "/empact/driver"
+TC_COMMAND = "/empact/tc_command"
+DIAGNOSTICS = "/diagnostics"
+"""The topic names; :data:`TOPICS` says what each carries."""
+
 _JS = "sensor_msgs/msg/JointState"
 
 TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec("/empact/measurement", Measurement, _JS, QosKind.STREAM, CONTROL_RATE_HZ, "plant",
+    TopicSpec(MEASUREMENT, Measurement, _JS, QosKind.STREAM, CONTROL_RATE_HZ, "plant",
               "rig sensors: servo angles, shaft speeds, torques"),
-    TopicSpec("/empact/ground_truth", GroundTruth, _JS, QosKind.STREAM, CONTROL_RATE_HZ, "plant",
+    TopicSpec(GROUND_TRUTH, GroundTruth, _JS, QosKind.STREAM, CONTROL_RATE_HZ, "plant",
               "simulator state: sheaves, clamping forces, belt torques, ratio, slip"),
-    TopicSpec("/empact/ratio_controller/command", PrimaryServoCommand, _JS, QosKind.STREAM, CONTROL_RATE_HZ,
+    TopicSpec(RATIO_COMMAND, PrimaryServoCommand, _JS, QosKind.STREAM, CONTROL_RATE_HZ,
               "ratio_controller", "K1 torque on the primary servo"),
-    TopicSpec("/empact/velocity_controller/command", SecondaryServoCommand, _JS, QosKind.STREAM,
+    TopicSpec(VELOCITY_COMMAND, SecondaryServoCommand, _JS, QosKind.STREAM,
               CONTROL_RATE_HZ, "velocity_controller", "K2 torque on the secondary servo"),
-    TopicSpec("/empact/slip_controller/command", SecondaryServoCommand, _JS, QosKind.STREAM, CONTROL_RATE_HZ,
+    TopicSpec(SLIP_COMMAND, SecondaryServoCommand, _JS, QosKind.STREAM, CONTROL_RATE_HZ,
               "slip_controller", "K3 (+ clamping feedforward) torque on the secondary servo"),
-    TopicSpec("/empact/motor_command", MotorCommand, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "driver",
+    TopicSpec(MOTOR_COMMAND, MotorCommand, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "driver",
               "drive motor S1 and load motor S2 torque commands"),
-    TopicSpec("/empact/disturbance", Disturbance, _JS, QosKind.STREAM, None, "scenario or driver",
+    TopicSpec(DISTURBANCE, Disturbance, _JS, QosKind.STREAM, None, "scenario or driver",
               "injected load torque and identification pulses"),
-    TopicSpec("/empact/references", References, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "strategy",
+    TopicSpec(REFERENCES, References, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "strategy",
               "ratio, pulley-speed, slip references and mode flags"),
-    TopicSpec("/empact/driver", DriverSignals, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "driver",
+    TopicSpec(DRIVER, DriverSignals, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "driver",
               "cycle speed, vehicle speed, throttle, torque demands"),
-    TopicSpec("/empact/tc_command", TcCommand, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "strategy",
+    TopicSpec(TC_COMMAND, TcCommand, _JS, QosKind.STREAM, STRATEGY_RATE_HZ, "strategy",
               "torque-converter lock-up command"),
-    TopicSpec("/diagnostics", Diagnostics, "diagnostic_msgs/msg/DiagnosticArray", QosKind.DIAGNOSTICS, 1.0,
+    TopicSpec(DIAGNOSTICS, Diagnostics, "diagnostic_msgs/msg/DiagnosticArray", QosKind.DIAGNOSTICS, 1.0,
               "every node", "modes, gains, counters and health"),
 )
 """Every topic of the graph. A message type may appear on several topics (the two K2/K3 commands)."""

@@ -3,47 +3,30 @@
 The amplifiers run in current mode: the commanded torque is delivered (k i) up to the peak torque
 T_max. Electrical loss (T/k)² R in the windings, a constant 25 W in each amplifier, and no
 regeneration: negative mechanical power is not credited (§2.2.1, "the servomotors can not be used as
-generators").
+generators"). :func:`servo_power` is the one formula of that power; the plant's validation run, every run
+summary and ``empact analyze`` count it with it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import TypeVar
 
-from numba import njit
+import numpy as np
+import numpy.typing as npt
 
-from empact_plant.params import ServoParams
+__all__ = ["saturate", "servo_power"]
 
-__all__ = ["ServoPower", "saturate", "servo_power", "servo_power_kernel"]
-
-
-@dataclass(frozen=True, slots=True)
-class ServoPower:
-    """Power of one servo and its amplifier [W] (eq. 2.3–2.4)."""
-
-    mech: float
-    """Mechanical power ω T [W] (negative when the servo is driven)."""
-    elec: float
-    """Winding loss (T/k)² R [W]."""
-    amp: float
-    """Amplifier dissipation [W]."""
-
-    @property
-    def consumed(self) -> float:
-        """Power drawn from the supply: max(ω T, 0) + (T/k)² R + amplifier loss [W] (no regeneration)."""
-        return max(self.mech, 0.0) + self.elec + self.amp
+_A = TypeVar("_A", float, npt.NDArray[np.float64])
 
 
-def servo_power(servo: ServoParams, T: float, omega: float) -> ServoPower:
-    """Power of a servo delivering torque T [N·m] at speed ω [rad/s] (eq. 2.3–2.4)."""
-    return ServoPower(mech=omega * T, elec=(T / servo.k) ** 2 * servo.R, amp=servo.amp_loss)
-
-
-@njit(cache=True)
-def servo_power_kernel(T: float, omega: float, k: float, R: float, amp: float) -> float:
-    """Consumed servo power max(ω T, 0) + (T/k)² R + P_amp [W] (eq. 2.3–2.4, no regeneration)."""
-    return max(omega * T, 0.0) + (T / k) ** 2 * R + amp
+def servo_power(T: _A, omega: _A, k: float, R: float, amp_loss: float) -> _A:
+    """Power a servo and its amplifier draw, max(ω T, 0) + (T/k)² R + P_amp [W] (eq. 2.3–2.4): torque T
+    [N·m] at speed ω [rad/s], torque constant k [N·m/A], terminal resistance R [Ω], amplifier loss P_amp
+    [W]. No regeneration is credited: a back-driven servo still dissipates its copper loss. Element-wise
+    on arrays; a float for floats."""
+    out = np.maximum(omega * T, 0.0) + (T / k) ** 2 * R + amp_loss
+    return out if isinstance(out, np.ndarray) else float(out)  # type: ignore[return-value]
 
 
 def saturate(T: float, T_max: float) -> tuple[float, bool]:

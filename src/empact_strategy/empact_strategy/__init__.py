@@ -8,6 +8,6 @@ Modules: :mod:`~empact_strategy.engine` (Audi A3 2.0 FSI maps and OOL), :mod:`~e
 :mod:`~empact_strategy.config` (a drive cycle's parameters), :mod:`~empact_strategy.driver_core` and
 :mod:`~empact_strategy.strategy_core` (the two cores of a drive cycle, one per node),
 :mod:`~empact_strategy.source` (``DriveCycleSource``, their composition: the Source of a drive-cycle
-scenario for the batch runner) and :mod:`~empact_strategy.summary` (run-log figures and the Figure 7.4 /
-7.7 panels). The ``nodes`` subpackage wraps the cores for ROS: the ``driver`` and ``strategy`` nodes.
+scenario for the batch runner; a run's figures are ``empact_ws.analysis.cycle``'s). The ``nodes`` subpackage
+wraps the cores for ROS: the ``driver`` and ``strategy`` nodes.
 """

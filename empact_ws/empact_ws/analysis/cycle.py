@@ -1,6 +1,6 @@
 """Summary and figure of a drive-cycle run (§7.3 Figure 7.4, §7.4 Figure 7.7) from a RunLog.
 
-A RunLog is ``dict[topic, dict[field, numpy array]]`` (notes/api.md §4). The figures:
+The signals (servo powers, e_θmp, references held) are :mod:`empact_ws.analysis.signals`'. The figures:
 
 * ``speed_within_2kmh_pct``: share of driver samples with |v_ref − v| ≤ 2 km/h (§7.3 acceptance; in
   the pedal script of §7.4 v_ref is the held speed, or the measured speed while pedals are scripted);
@@ -26,48 +26,29 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from empact_msgs_py.runlog import RunLog
+from empact_msgs_py.topics import DRIVER, GROUND_TRUTH, MEASUREMENT, REFERENCES
 from empact_msgs_py.types import ShiftMode
 from empact_strategy.engine import RPM
-from empact_strategy.errors import StrategyError
 from empact_strategy.reference import ReferenceParams
 from empact_strategy.slipref import SlipParams
+from empact_ws.analysis.plots import figure, finish_axes, save
+from empact_ws.analysis.signals import hold, servo_powers, theta_error, topic
 
-__all__ = ["IDLE_TOLERANCE_RPM", "plot", "servo_power", "summarize"]
+__all__ = ["IDLE_TOLERANCE_RPM", "plot", "summarize"]
 
 FloatArray = npt.NDArray[np.float64]
-RunLog = dict[str, dict[str, Any]]
 
 IDLE_TOLERANCE_RPM = 20.0
 """Droop allowed below 764 rpm by the P-only idle guard before the run counts as 'below idle' [rpm]."""
 
-MEAS, REFS, DRIVER = "/empact/measurement", "/empact/references", "/empact/driver"
-
-
-def _topic(log: RunLog, name: str) -> dict[str, FloatArray]:
-    if name not in log:
-        raise StrategyError(f"run log has no topic {name!r}; has {sorted(log)}")
-    return {k: np.asarray(v) for k, v in log[name].items()}
-
-
-def servo_power(omega: FloatArray, T: FloatArray, k: float, R: float, amp_loss: float) -> FloatArray:
-    """Servo power max(ω T, 0) + (T/k)² R + amplifier loss [W] (eq. 2.3–2.4; no regeneration credited: a
-    back-driven servo still dissipates its copper loss), as :func:`empact_plant.servo.servo_power_kernel`
-    and ``empact analyze`` count it."""
-    return np.maximum(omega * T, 0.0) + (T / k) ** 2 * R + amp_loss
-
-
-def _hold(stamps_ref: FloatArray, values: FloatArray, stamps: FloatArray) -> FloatArray:
-    """Zero-order hold of a reference sampled at ``stamps_ref`` onto ``stamps``."""
-    idx = np.clip(np.searchsorted(stamps_ref, stamps, side="right") - 1, 0, len(stamps_ref) - 1)
-    return values[idx]
+MEAS, REFS = MEASUREMENT, REFERENCES
 
 
 def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = None,
               slip: SlipParams | None = None, od_limit: float | None = None) -> dict[str, float | bool]:
     """The drive-cycle figures of §7.3/§7.4 (see the module docstring) from a RunLog."""
-    meas = _topic(log, MEAS)
-    refs = _topic(log, REFS)
-    drv = _topic(log, DRIVER)
+    meas, refs, drv = topic(log, MEAS), topic(log, REFS), topic(log, DRIVER)
     rp = reference if reference is not None else ReferenceParams()
     sp = slip if slip is not None else SlipParams()
     g = params.geometry
@@ -82,7 +63,7 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     out["engine_torque_p95_Nm"] = float(np.percentile(T_e, 95))
     out["engine_torque_max_Nm"] = float(T_e.max())
     driving_d = drv["v_ref"] > 0.0
-    driving = _hold(drv["stamp_ns"].astype(float), driving_d.astype(float), meas["stamp_ns"].astype(float)) > 0.5
+    driving = hold(drv["stamp_ns"], driving_d.astype(float), meas["stamp_ns"], first=True) > 0.5
     n_e = meas["omega_d"] / RPM
     n_min = float(n_e[driving].min()) if driving.any() else float("nan")
     out["engine_speed_min_driving_rpm"] = n_min
@@ -100,20 +81,18 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     limits = np.array([rp.limit(ShiftMode(int(m))) for m in refs["shift_mode"]])
     out["x_p_dot_ref_max_mm_s"] = float(x_dot.max() * 1e3)
     out["x_p_dot_limits_held"] = bool(np.all(x_dot <= limits * (1.0 + 1e-9)))
-    P_mp = servo_power(meas["omega_mp"], meas["T_mp"], params.servo_p.k, params.servo_p.R, params.servo_p.amp_loss)
-    P_ms = servo_power(meas["omega_ms"], meas["T_ms"], params.servo_s.k, params.servo_s.R, params.servo_s.amp_loss)
+    P_mp, P_ms = servo_powers(meas, params.servo_p, params.servo_s)
     out["mean_P_mp_W"] = float(P_mp.mean())
     out["mean_P_ms_W"] = float(P_ms.mean())
     out["max_P_mp_W"] = float(P_mp.max())
-    mode = _hold(refs["stamp_ns"].astype(float), refs["shift_mode"].astype(float), meas["stamp_ns"].astype(float))
+    mode = hold(refs["stamp_ns"], refs["shift_mode"].astype(float), meas["stamp_ns"], first=True)
     emergency = mode == float(ShiftMode.EMERGENCY)
     dt_meas = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     out["kickdown_s"] = float(np.sum(mode == float(ShiftMode.KICKDOWN)) * dt_meas)
     out["emergency_s"] = float(np.sum(emergency) * dt_meas)
     out["tc_locked_pct"] = float(100.0 * np.mean(refs["tc_locked"]))
     out["max_P_mp_emergency_W"] = float(P_mp[emergency].max()) if emergency.any() else 0.0
-    theta_ref = _hold(refs["stamp_ns"].astype(float), refs["theta_mp_ref"], meas["stamp_ns"].astype(float))
-    e = theta_ref - meas["theta_mp"]
+    e = theta_error(meas, refs, first=True)
     out["max_abs_e_theta_mp_rad"] = float(np.abs(e).max())
     out["p99_abs_e_theta_mp_rad"] = float(np.percentile(np.abs(e), 99))
     return out
@@ -122,20 +101,13 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
 def plot(log: RunLog, params: Any, path: str | Path) -> Path:
     """The panels of Figure 7.4 / 7.7: (a) ratio, (b) slip, (c) e_θmp, (d) engine torque, (e) servo power,
     (f) vehicle speed, (g) throttle and TC, (h) engine speed. Writes a PNG to ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    meas = _topic(log, MEAS)
-    refs = _topic(log, REFS)
-    drv = _topic(log, DRIVER)
-    truth = _topic(log, "/empact/ground_truth") if "/empact/ground_truth" in log else None
+    meas, refs, drv = topic(log, MEAS), topic(log, REFS), topic(log, DRIVER)
+    truth = topic(log, GROUND_TRUTH) if GROUND_TRUTH in log else None
     t = meas["stamp_ns"] * 1e-9
     tr = refs["stamp_ns"] * 1e-9
     td = drv["stamp_ns"] * 1e-9
     step = max(1, len(t) // 20000)  # plot at most ~20k points per trace
-    fig, axes = plt.subplots(4, 2, figsize=(12.0, 10.0), sharex=True)
+    fig, axes = figure(4, 2, figsize=(12.0, 10.0), sharex=True)
     ax = axes.ravel()
     ax[0].plot(tr, refs["r_g_ref"], label="r_g,ref")
     if truth is not None:
@@ -145,13 +117,11 @@ def plot(log: RunLog, params: Any, path: str | Path) -> Path:
     if truth is not None:
         ax[1].plot(t[::step], truth["nu"][::step] * 100, label="ν", lw=0.6)
     ax[1].set_ylabel("(b) slip [%]")
-    theta_ref = _hold(refs["stamp_ns"].astype(float), refs["theta_mp_ref"], meas["stamp_ns"].astype(float))
-    ax[2].plot(t[::step], (theta_ref - meas["theta_mp"])[::step], lw=0.6)
+    ax[2].plot(t[::step], theta_error(meas, refs, first=True)[::step], lw=0.6)
     ax[2].set_ylabel("(c) e_θmp [rad]")
     ax[3].plot(t[::step], meas["T_S1"][::step], lw=0.6)
     ax[3].set_ylabel("(d) T_e [N·m]")
-    P_mp = servo_power(meas["omega_mp"], meas["T_mp"], params.servo_p.k, params.servo_p.R, params.servo_p.amp_loss)
-    P_ms = servo_power(meas["omega_ms"], meas["T_ms"], params.servo_s.k, params.servo_s.R, params.servo_s.amp_loss)
+    P_mp, P_ms = servo_powers(meas, params.servo_p, params.servo_s)
     ax[4].plot(t[::step], P_mp[::step], lw=0.6, label="P_mp")
     ax[4].plot(t[::step], P_ms[::step], lw=0.6, label="P_ms")
     ax[4].set_ylabel("(e) servo power [W]")
@@ -165,15 +135,7 @@ def plot(log: RunLog, params: Any, path: str | Path) -> Path:
     ax[7].plot(t[::step], meas["omega_d"][::step] / RPM, lw=0.6)
     ax[7].axhline(764.0, color="0.5", lw=0.6, ls="--")
     ax[7].set_ylabel("(h) engine speed [rpm]")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=7, loc="upper right")
+    finish_axes(ax, fontsize=7, alpha=0.3)
     for a in axes[-1]:
         a.set_xlabel("time [s]")
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path, dpi=110)

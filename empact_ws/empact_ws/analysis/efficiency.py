@@ -12,7 +12,8 @@ few constants of the plant parameter set named in the bag (servo k and R, geomet
   from the clamping force each strategy needs, pump power ``ω_e p_line c_pump`` on the engine.
 
 The result is a flat JSON-able summary whose keys are documented in :data:`KEYS` and a
-:class:`Series` of time series for the report (:mod:`empact_ws.report`). Beside the physics it
+:class:`Series` of time series for the report (:mod:`empact_ws.analysis.report`); the signals come from
+:mod:`empact_ws.analysis.signals`, as every other summary's. Beside the physics it
 summarizes the nodes' timing from ``/diagnostics`` (:func:`timing_summary`): how long their callbacks
 ran and how many deadlines they missed, on the wall clock of the machine that ran the graph.
 """
@@ -27,10 +28,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.strict_json import json_safe
-from empact_msgs_py.types import DiagnosticLevel
-from empact_strategy.summary import servo_power
-from empact_ws.bag import RunLog
+from empact_msgs_py.topics import DIAGNOSTICS, DRIVER, GROUND_TRUTH, MEASUREMENT, REFERENCES
+from empact_msgs_py.types import DiagnosticLevel, ShiftMode
+from empact_plant.errors import PlantError
+from empact_plant.geometry import secondary_from_primary
+from empact_plant.params import load_params
+from empact_ws.analysis.signals import ServoConstants, column, hold, servo_powers, slip_from_speeds
+from empact_ws.bag import bag_info, read_bag
 from empact_ws.errors import BagError, ConfigError
 
 __all__ = [
@@ -44,18 +50,13 @@ __all__ = [
     "format_summary",
     "format_timing",
     "json_safe",
-    "servo_power",
     "timing_summary",
     "with_ck2",
 ]
 
 Array = npt.NDArray[np.float64]
 
-MEAS = "/empact/measurement"
-REFS = "/empact/references"
-TRUTH = "/empact/ground_truth"
-DRIVER = "/empact/driver"
-DIAG = "/diagnostics"
+MEAS, REFS, TRUTH, DIAG = MEASUREMENT, REFERENCES, GROUND_TRUTH, DIAGNOSTICS
 
 ETA_BINS_PCT = (0.0, 50.0, 70.0, 80.0, 85.0, 90.0, 95.0, 100.0)
 """Edges of the efficiency histogram [%] (share of driving time per bin)."""
@@ -194,6 +195,16 @@ class AnalysisConfig:
     """The plant's GeometryParams, for ν̂ from the measurement (None: ν̂ only from ground truth)."""
     ck2: Ck2Params = field(default_factory=Ck2Params)
 
+    @property
+    def servo_p(self) -> ServoConstants:
+        """The primary servo's constants of eq. 2.3."""
+        return ServoConstants(self.k_mp, self.R_mp, self.amp_loss_p)
+
+    @property
+    def servo_s(self) -> ServoConstants:
+        """The secondary servo's constants of eq. 2.4."""
+        return ServoConstants(self.k_ms, self.R_ms, self.amp_loss_s)
+
     def __post_init__(self) -> None:
         for name in ("k_mp", "R_mp", "k_ms", "R_ms", "i_FDR", "beta", "R0", "x_p_per_theta_mp"):
             value = getattr(self, name)
@@ -230,9 +241,6 @@ class AnalysisConfig:
     @classmethod
     def load(cls, name: str | Path, **overrides: Any) -> AnalysisConfig:
         """:meth:`from_params` of ``empact_plant.params.load_params(name)``; ConfigError if it cannot be loaded."""
-        from empact_plant.errors import PlantError
-        from empact_plant.params import load_params
-
         try:
             params = load_params(name)
         except PlantError as exc:
@@ -265,15 +273,6 @@ class Series:
     ck2_slip_P: Array
 
 
-def _hold(t_src: npt.NDArray[np.int64], values: Array, t_dst: npt.NDArray[np.int64]) -> Array:
-    """Zero-order hold of (t_src, values) at t_dst; NaN before the first source sample."""
-    idx = np.searchsorted(t_src, t_dst, side="right") - 1
-    out = np.full(t_dst.shape, np.nan)
-    ok = idx >= 0
-    out[ok] = values[idx[ok]]
-    return out
-
-
 def _radius_p(cfg: AnalysisConfig, theta_mp: Array) -> Array:
     """Primary running radius R_p = R_0 + x_p / (2 tan β) with x_p from θ_mp, eq. 4.2 and 3.9 [m]."""
     return cfg.R0 + theta_mp * cfg.x_p_per_theta_mp / (2.0 * math.tan(cfg.beta))
@@ -292,13 +291,6 @@ def _ck2(cfg: AnalysisConfig, T_p: Array, theta_mp: Array, r_g: Array, omega_e: 
     F = np.maximum(F, c.F_s_min)
     p_line = np.clip(F / c.A_s, c.p_min, c.p_max)
     return p_line, np.abs(omega_e) * p_line * c.c_pump
-
-
-def _col(log: RunLog, topic: str, name: str, where: str) -> Array:
-    try:
-        return np.asarray(log[topic][name], dtype=np.float64)
-    except KeyError:
-        raise BagError(f"{where}: topic {topic} has no field {name!r}") from None
 
 
 def _mean(x: Array) -> float:
@@ -320,10 +312,9 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
     t = (t_ns - t_ns[0]) * 1e-9
 
     def c(name: str) -> Array:
-        return _col(log, MEAS, name, source)
+        return column(log, MEAS, name, where=source)
 
-    P_mp = servo_power(c("omega_mp"), c("T_mp"), cfg.k_mp, cfg.R_mp, cfg.amp_loss_p)
-    P_ms = servo_power(c("omega_ms"), c("T_ms"), cfg.k_ms, cfg.R_ms, cfg.amp_loss_s)
+    P_mp, P_ms = servo_powers(m, cfg.servo_p, cfg.servo_s)
     P_act = P_mp + P_ms
     # The input torque sensor sits between the drive motor and the TC (§A.2), so P_in is taken at the
     # drive-motor speed: with the TC locked that is ω_p; with it open (FTP72 launches, §7.3) the TC's loss
@@ -339,27 +330,25 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
     nan = np.full(t.shape, np.nan)
     if TRUTH in log and "r_g" in log[TRUTH]:
         gt_t = np.asarray(log[TRUTH]["stamp_ns"], dtype=np.int64)
-        r_g = _hold(gt_t, _col(log, TRUTH, "r_g", source), t_ns)
-        nu_hat = _hold(gt_t, _col(log, TRUTH, "nu", source), t_ns)
+        r_g = hold(gt_t, column(log, TRUTH, "r_g", where=source), t_ns)
+        nu_hat = hold(gt_t, column(log, TRUTH, "nu", where=source), t_ns)
         nu_source = "ground_truth"
     else:
         r_g, nu_hat, nu_source = nan.copy(), nan.copy(), "none"
         if cfg.geometry is not None:
-            from empact_plant.geometry import secondary_from_primary  # belt-length constraint, eq. 3.7–3.9
-
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 x_p = theta_mp * cfg.x_p_per_theta_mp
-                x_s = np.asarray(secondary_from_primary(cfg.geometry, x_p), dtype=float)
+                x_s = np.asarray(secondary_from_primary(cfg.geometry, x_p), dtype=float)  # belt length, eq. 3.7–3.9
                 R_s = cfg.R0 - x_s / (2.0 * math.tan(cfg.beta))
                 r_g = _radius_p(cfg, theta_mp) / R_s
                 r_g = np.where(np.isfinite(r_g) & (r_g > 0.0), r_g, np.nan)  # θ_mp outside the sheave travel
-                nu_hat = np.where(np.abs(omega_p) > 1.0, 1.0 - omega_s / (omega_p * r_g), np.nan)
+            nu_hat = slip_from_speeds(omega_p, omega_s, r_g, standstill=np.nan)
             nu_source = "measurement"
     if REFS in log:
         rt = np.asarray(log[REFS]["stamp_ns"], dtype=np.int64)
-        theta_ref = _hold(rt, _col(log, REFS, "theta_mp_ref", source), t_ns)
-        nu_ref = _hold(rt, _col(log, REFS, "nu_ref", source), t_ns)
-        r_g_ref = _hold(rt, _col(log, REFS, "r_g_ref", source), t_ns)
+        theta_ref = hold(rt, column(log, REFS, "theta_mp_ref", where=source), t_ns)
+        nu_ref = hold(rt, column(log, REFS, "nu_ref", where=source), t_ns)
+        r_g_ref = hold(rt, column(log, REFS, "r_g_ref", where=source), t_ns)
     else:
         theta_ref, nu_ref, r_g_ref = nan.copy(), nan.copy(), nan.copy()
     e_theta = theta_ref - theta_mp
@@ -415,7 +404,7 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
 
     if DRIVER in log:
         t_drv = (np.asarray(log[DRIVER]["stamp_ns"], dtype=np.int64) - t_ns[0]) * 1e-9
-        v, v_ref = _col(log, DRIVER, "v", source), _col(log, DRIVER, "v_ref", source)
+        v, v_ref = column(log, DRIVER, "v", where=source), column(log, DRIVER, "v_ref", where=source)
     else:
         t_drv, v, v_ref = np.zeros(0), np.zeros(0), np.zeros(0)
     series = Series(t=t, P_mp=P_mp, P_ms=P_ms, P_in=P_in, P_out=P_out, eta=eta, e_theta_mp=e_theta, r_g=r_g,
@@ -451,8 +440,6 @@ def _modes(log: RunLog, t0_ns: float, t1_ns: float) -> tuple[dict[str, dict[str,
             ms.append(mode)
         tracks = {k: (np.asarray(v[0], dtype=np.int64), v[1]) for k, v in per.items()}
     if REFS in log and len(log[REFS]["stamp_ns"]):
-        from empact_msgs_py.types import ShiftMode
-
         rt = np.asarray(log[REFS]["stamp_ns"], dtype=np.int64)
         tracks["tc_locked"] = (rt, ["locked" if v else "open" for v in log[REFS]["tc_locked"]])
         tracks["shift_mode"] = (rt, [ShiftMode(int(v)).name.lower() for v in log[REFS]["shift_mode"]])
@@ -526,14 +513,8 @@ def format_timing(timing: dict[str, dict[str, float | int]]) -> str:
     return "\n".join(lines)
 
 
-# --------------------------------------------------------------------------------------------------
-# CLI: empact analyze BAG [--json] [--report DIR] [--config C] [--recover]
-
-
 def analyze_bag(path: Path, *, config: str | None = None) -> tuple[dict[str, Any], Series, RunLog]:
     """Read a bag and analyze it with the parameter set named in it (or ``config``)."""
-    from empact_ws.bag import bag_info, read_bag
-
     info = bag_info(path)
     name = config or info.custom_data.get("empact.config") or "rig-p2"
     cfg = AnalysisConfig.load(name)

@@ -18,8 +18,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from empact_ws.analysis import KEYS, Series, analyze
-from empact_ws.bag import RunLog
+from empact_msgs_py.runlog import RunLog
+from empact_msgs_py.topics import DRIVER
+from empact_ws.analysis.efficiency import KEYS, Series, analyze
+from empact_ws.analysis.plots import figure, finish_axes, save
 from empact_ws.errors import EmpactError
 
 __all__ = ["PANELS", "write_report"]
@@ -92,7 +94,7 @@ def _panels(s: Series) -> dict[str, Callable[[Any], None]]:
             line(ax, s.t_driver, 3.6 * s.v_ref, "v_FTP", color="k")
             line(ax, s.t_driver, 3.6 * s.v, "v")
         else:
-            ax.text(0.5, 0.5, "no /empact/driver topic in this run", ha="center", va="center",
+            ax.text(0.5, 0.5, f"no {DRIVER} topic in this run", ha="center", va="center",
                     transform=ax.transAxes)
         ax.set_ylabel("v [km/h]")
 
@@ -112,9 +114,7 @@ def _panels(s: Series) -> dict[str, Callable[[Any], None]]:
 def _finish(ax: Any, title: str) -> None:
     ax.set_title(title, fontsize=10, loc="left")
     ax.set_xlabel("t [s]")
-    ax.grid(True, linewidth=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper right", fontsize=8)
+    finish_axes([ax], fontsize=8, linewidth=0.3)
 
 
 def write_report(log: RunLog, summary: dict[str, Any] | None, out_dir: Path | str, *,
@@ -124,11 +124,6 @@ def write_report(log: RunLog, summary: dict[str, Any] | None, out_dir: Path | st
     ``summary``/``series`` come from :func:`empact_ws.analysis.analyze` (computed here if not given).
     Returns the path of ``index.html``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     if summary is None or series is None:
         summary, series = analyze(log)
     out = Path(out_dir)
@@ -139,21 +134,19 @@ def write_report(log: RunLog, summary: dict[str, Any] | None, out_dir: Path | st
     panels = _panels(series)
     titles = dict(PANELS)
     for stem, draw in panels.items():
-        fig, ax = plt.subplots(figsize=(8, 3), layout="constrained")
+        fig, ax = figure(1, 1, figsize=(8, 3), layout="constrained")
         draw(ax)
         _finish(ax, titles[stem])
-        fig.savefig(out / f"{stem}.png", dpi=110)
-        plt.close(fig)
-    fig, axes = plt.subplots(4, 2, figsize=(12, 11), sharex=True, layout="constrained")
+        save(fig, out / f"{stem}.png", dpi=110, tight=False)
+    fig, axes = figure(4, 2, figsize=(12, 11), sharex=True, layout="constrained")
     for ax, (stem, draw) in zip(axes.T.flat, panels.items(), strict=True):
         draw(ax)
         _finish(ax, titles[stem])
     fig.suptitle(f"Empact run — {summary.get('config', '')}: mean P_mp {summary['mean_P_mp_W']:.0f} W, "
                  f"P_ms {summary['mean_P_ms_W']:.0f} W, total {summary['mean_P_total_W']:.0f} W, "
                  f"η {summary['eta_empact_pct']:.1f} %")
-    fig.savefig(out / "overview.png", dpi=90)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 3), layout="constrained")
+    save(fig, out / "overview.png", dpi=90, tight=False)
+    fig, ax = figure(1, 1, figsize=(8, 3), layout="constrained")
     total = series.P_mp + series.P_ms + float(summary["P_acc_W"])
     for y, label in ((total, "Empact P_act + P_acc"), (series.ck2_slip_P, "CK2 slip-controlled pump"),
                      (series.ck2_conventional_P, "CK2 conventional pump")):
@@ -161,8 +154,7 @@ def write_report(log: RunLog, summary: dict[str, Any] | None, out_dir: Path | st
         ax.plot(tt, yy, label=label, linewidth=0.8)
     ax.set_ylabel("P [W]")
     _finish(ax, "actuation power: Empact against the CK2 (eq. 2.5)")
-    fig.savefig(out / "ck2_power.png", dpi=110)
-    plt.close(fig)
+    save(fig, out / "ck2_power.png", dpi=110, tight=False)
     index = out / "index.html"
     index.write_text(_html(summary, [s for s, _ in PANELS] + ["ck2_power"]), encoding="utf-8")
     return index

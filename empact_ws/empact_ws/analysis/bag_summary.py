@@ -2,8 +2,8 @@
 
 ``empact batch`` summarizes the RunLog it builds in memory; ``empact run`` records the same messages to a
 bag (bit for bit, see ``tests/ros/test_ros_graph.py``), so reading the bag back with
-:func:`empact_ws.bag.read_bag` and handing it to the same :func:`empact_ws.batch.summarize` and
-:func:`empact_ws.batch.plot_case` gives the batch runner's figures for the same case and duration.
+:func:`empact_ws.bag.read_bag` and handing it to the same :func:`empact_ws.analysis.rig.summarize` and
+:func:`empact_ws.analysis.plots.plot_case` gives the batch runner's figures for the same case and duration.
 
 Rig scripts (``source.kind: rig-script``) only: drive cycles are summarized from their bags by
 ``empact analyze`` (``--report`` for the figures).
@@ -18,15 +18,21 @@ from typing import Any
 import numpy as np
 
 from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_msgs_py.topics import GROUND_TRUTH, MEASUREMENT, REFERENCES
+from empact_plant.params import load_params
+from empact_ws.analysis.plots import plot_case
+from empact_ws.analysis.rig import summarize
+from empact_ws.bag import read_bag
 from empact_ws.errors import BagError, ScenarioError
+from empact_ws.sources import make_source
 
 __all__ = ["RIG_SCRIPT", "summarize_bag"]
 
 RIG_SCRIPT = "rig-script"
 """The ``source.kind`` of the scenarios summarized here."""
 
-_NEEDED = ("/empact/measurement", "/empact/ground_truth", "/empact/references")
-"""Topics :func:`empact_ws.batch.summarize` reads."""
+_NEEDED = (MEASUREMENT, GROUND_TRUTH, REFERENCES)
+"""Topics :func:`empact_ws.analysis.rig.summarize` reads."""
 
 
 def on_common_stamps(log: Mapping[str, Mapping[str, Any]], topics: tuple[str, ...] = _NEEDED
@@ -63,11 +69,6 @@ def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[st
     comes back within the band in the window: ``inf``) stays a float here. With ``out_dir``, writes
     ``out_dir/summary.json`` (strict JSON: such figures are ``null``) and ``out_dir/<case>.png``.
     """
-    from empact_plant.params import load_params
-    from empact_ws.bag import read_bag
-    from empact_ws.batch import plot_case, summarize
-    from empact_ws.sources import make_source
-
     if case["source"].get("kind") != RIG_SCRIPT:
         raise ScenarioError(f"case {case['name']}: source.kind {case['source'].get('kind')!r}: only {RIG_SCRIPT} "
                             "cases have a scenario summary (drive cycles: `empact analyze`)")
