@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from empact_msgs_py.protocols import SourceOutput
 from empact_msgs_py.runlog import RunLog
-from empact_msgs_py.topics import CONTROL_RATE_HZ, STRATEGY_RATE_HZ, spec_for_topic
+from empact_msgs_py.topics import CONTROL_RATE_HZ, MEASUREMENT, STRATEGY_RATE_HZ, spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, ShiftMode, _Base
 from empact_ws.bag import bag_info, read_bag
 from empact_ws.errors import BagError
@@ -32,7 +32,6 @@ from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["MEASUREMENT", "REQUIRED_TOPICS", "BagSource"]
 
-MEASUREMENT = "/empact/measurement"
 REQUIRED_TOPICS = tuple(OUTPUT_TOPICS[name] for name in SourceOutputs.REQUIRED)
 """Source topics a bag must hold to be re-run (the driver signals are optional: rig scripts have none)."""
 

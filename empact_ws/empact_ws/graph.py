@@ -29,6 +29,17 @@ from typing import Any
 
 import yaml
 
+from empact_msgs_py.topics import (
+    DIAGNOSTICS,
+    DISTURBANCE,
+    GROUND_TRUTH,
+    MEASUREMENT,
+    MOTOR_COMMAND,
+    RATIO_COMMAND,
+    SLIP_COMMAND,
+    TC_COMMAND,
+    VELOCITY_COMMAND,
+)
 from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
 
 __all__ = ["GraphOptions", "GraphResult", "run_graph", "scenario_case"]
@@ -39,9 +50,9 @@ MAX_LOCKSTEP_TIMEOUT_S = 1800.0
 """Longest ``--lockstep-timeout`` [s]: the controllers' ``stale_after_s`` (2 × it in lockstep) is at most 3600 s."""
 
 CONTROLLERS = {
-    "ratio_controller": ("empact_control.nodes.ratio_controller", "/empact/ratio_controller/command"),
-    "velocity_controller": ("empact_control.nodes.velocity_controller", "/empact/velocity_controller/command"),
-    "slip_controller": ("empact_control.nodes.slip_controller", "/empact/slip_controller/command"),
+    "ratio_controller": ("empact_control.nodes.ratio_controller", RATIO_COMMAND),
+    "velocity_controller": ("empact_control.nodes.velocity_controller", VELOCITY_COMMAND),
+    "slip_controller": ("empact_control.nodes.slip_controller", SLIP_COMMAND),
 }
 SPLIT_SOURCE = ("driver", "strategy")
 """The nodes that run a drive cycle's source (``empact_strategy.nodes.<name>_node``)."""
@@ -189,8 +200,7 @@ def _plan(opts: GraphOptions) -> dict[str, Any]:
     answers = [f"{t}@1000" for _, t in CONTROLLERS.values()]
     # from the source node, or for a drive cycle: motor command and (zero) disturbance from the driver,
     # TC command from the strategy
-    answers += [f"{t}@{source.rate_hz:g}" for t in ("/empact/motor_command", "/empact/tc_command",
-                                                       "/empact/disturbance")]
+    answers += [f"{t}@{source.rate_hz:g}" for t in (MOTOR_COMMAND, TC_COMMAND, DISTURBANCE)]
     drive_cycle = case["source"].get("kind") == "drive-cycle"
     source_nodes = SPLIT_SOURCE if drive_cycle and opts.source is None else (
         "driver" if drive_cycle else "scenario",)
@@ -409,7 +419,7 @@ def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -
     from empact_msgs_py import ros
 
     deadline = time.monotonic() + timeout_s
-    topics = ["/empact/measurement", "/empact/ground_truth", *(t for _, t in CONTROLLERS.values())]
+    topics = [MEASUREMENT, GROUND_TRUTH, *(t for _, t in CONTROLLERS.values())]
     while time.monotonic() < deadline:
         counts = recorder.stats().messages
         if all(counts.get(t, 0) >= samples for t in topics):
@@ -498,9 +508,9 @@ def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir:
             if status.name == "plant" and "samples_skipped" in status.values:
                 last["skipped"] = int(status.values["samples_skipped"])
 
-    ros.create_input_subscription(monitor, "/empact/measurement", on_meas)
+    ros.create_input_subscription(monitor, MEASUREMENT, on_meas)
     if not opts.lockstep:
-        ros.create_input_subscription(monitor, "/diagnostics", on_diag)
+        ros.create_input_subscription(monitor, DIAGNOSTICS, on_diag)
     executor = make_executor(opts.executor, context)
     executor.add_node(monitor)
     progress = _Progress(opts.progress, plan["duration"], plan["scenario"]["name"])

@@ -33,6 +33,15 @@ import yaml
 
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_msgs_py.topics import (
+    DIAGNOSTICS,
+    GROUND_TRUTH,
+    MEASUREMENT,
+    RATIO_COMMAND,
+    REFERENCES,
+    SLIP_COMMAND,
+    VELOCITY_COMMAND,
+)
 from empact_ws.errors import BagError, ConfigError
 
 __all__ = ["PlayResult", "RerunResult", "compare", "format_comparison", "parse_remaps", "play", "register",
@@ -345,7 +354,7 @@ def rerun(path: Path | str, *, out: Path | str | None = None, controller: Mappin
     result = run_graph(GraphOptions(scenario=str(scen["path"]), case=str(the_case["name"]), config=cfg, bag=Path(out),
                                     duration_s=source.duration, seed=seed, progress=progress, domain_id=domain_id,
                                     source=source, controller=overrides or None))
-    samples = result.recorded.get("/empact/measurement", source.samples)
+    samples = result.recorded.get(MEASUREMENT, source.samples)
     return RerunResult(result.bag, None, str(scen["name"]), str(the_case["name"]), cfg, seed, samples, overrides,
                        time.monotonic() - start)
 
@@ -374,16 +383,16 @@ def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int 
                    mininterval=0.5, leave=False)
     k = 0
     while not source.done(meas.stamp_ns):
-        rec.add("/empact/measurement", meas)
-        rec.add("/empact/ground_truth", truth)
+        rec.add(MEASUREMENT, meas)
+        rec.add(GROUND_TRUTH, truth)
         if is_due(meas.stamp_ns, src_period):
             for key, value in outputs.answer(meas).items():
                 last[key] = value
                 rec.add(OUTPUT_TOPICS[key], value)
         c1, c2, c3 = controller.update(meas, last["references"])
-        rec.add("/empact/ratio_controller/command", c1)
-        rec.add("/empact/velocity_controller/command", c2)
-        rec.add("/empact/slip_controller/command", c3)
+        rec.add(RATIO_COMMAND, c1)
+        rec.add(VELOCITY_COMMAND, c2)
+        rec.add(SLIP_COMMAND, c3)
         motor, dist, tc = last["motor"], last["disturbance"], last["tc"]
         meas, truth = plant.step(PlantCommand(T_mp=c1.T, T_ms=c2.T + c3.T, T_S1=motor.T_S1, T_S2=motor.T_S2,
                                               tc_lock=tc.lock, p1=dist.p1, p2=dist.p2, T_load=dist.T_load))
@@ -428,7 +437,7 @@ def _signal_diffs(la: RunLog, lb: RunLog) -> dict[str, dict[str, Any]]:
     """Per common topic: samples at common stamps and the max |b − a| of every common numeric field."""
     out: dict[str, dict[str, Any]] = {}
     for topic in sorted(set(la) & set(lb)):
-        if topic == "/diagnostics":
+        if topic == DIAGNOSTICS:
             continue
         ta = np.asarray(la[topic]["stamp_ns"], dtype=np.int64)
         tb = np.asarray(lb[topic]["stamp_ns"], dtype=np.int64)
@@ -466,7 +475,7 @@ def compare(path_a: Path | str, path_b: Path | str, *, config: str | None = None
             "signals": _signal_diffs(la, lb)}
 
 
-_DETAIL = ("/empact/measurement", "/empact/references")
+_DETAIL = (MEASUREMENT, REFERENCES)
 """Topics whose every field's max |B-A| the table lists (the others: only their largest)."""
 
 

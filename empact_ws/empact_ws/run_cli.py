@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from empact_msgs_py.topics import MEASUREMENT
+
 __all__ = ["register"]
 
 
@@ -58,7 +60,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                 out_dir=out, wall_s=result.wall_s)
     # every sample the plant published should be in the bag; a recorder that fell behind (or was stopped)
     # is said so, not left for the analysis to discover
-    lost = max(0, result.samples - result.recorded.get("/empact/measurement", 0)) if result.recorded else 0
+    lost = max(0, result.samples - result.recorded.get(MEASUREMENT, 0)) if result.recorded else 0
     if lost:
         notes.append(f"warning: the bag lacks {lost} of the {result.samples} measurements "
                      f"the plant published (the recorder fell behind or was stopped)")

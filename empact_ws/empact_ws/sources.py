@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from empact_msgs_py.protocols import Source, SourceOutput
+from empact_msgs_py.topics import DISTURBANCE, DRIVER, MOTOR_COMMAND, REFERENCES, TC_COMMAND
 from empact_msgs_py.types import STAMP_NS_MAX, Disturbance, Measurement, MotorCommand, TcCommand, _Base, unchecked
 from empact_ws.errors import ScenarioError
 
@@ -38,11 +39,11 @@ def make_source(params: Any, case: Mapping[str, Any]) -> Source:
 
 
 OUTPUT_TOPICS = {
-    "references": "/empact/references",
-    "motor": "/empact/motor_command",
-    "tc": "/empact/tc_command",
-    "disturbance": "/empact/disturbance",
-    "driver": "/empact/driver",
+    "references": REFERENCES,
+    "motor": MOTOR_COMMAND,
+    "tc": TC_COMMAND,
+    "disturbance": DISTURBANCE,
+    "driver": DRIVER,
 }
 """Where each field of :class:`SourceOutput` goes."""
 

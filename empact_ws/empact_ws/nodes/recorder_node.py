@@ -46,7 +46,7 @@ from rclpy.node import Node
 from empact_msgs_py import ros
 from empact_msgs_py.cdr import header_stamp_ns
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
-from empact_msgs_py.topics import TOPICS, QosKind, spec_for_topic
+from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT, TOPICS, QosKind, spec_for_topic
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
 from empact_ws.errors import BagError, ConfigError
@@ -55,10 +55,8 @@ __all__ = ["DIAGNOSTICS_HOLD_NS", "RecorderNode", "main"]
 
 DIAGNOSTICS_HOLD_NS = 500_000_000
 """How far the measurement stream must be past a ``/diagnostics`` stamp before it is written [ns]."""
-_DIAGNOSTICS = "/diagnostics"
 _DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
-_MEASUREMENT = TOPICS[0].name
-"""The 1 kHz stream whose stamps say how far the run is."""
+
 
 def _message_class(msgtype: str) -> Any:
     """The rclpy message class of ``pkg/msg/Type``."""
@@ -145,7 +143,7 @@ class RecorderNode(Node):
                 self._subs.append(ros.create_input_subscription(self, name, self._ours(name, write)))
             else:
                 self._subs.append(self.create_subscription(_message_class(msgtype), name, write, qos, raw=True))
-        self._diag_pub = self.create_publisher(_message_class("diagnostic_msgs/msg/DiagnosticArray"), "/diagnostics",
+        self._diag_pub = self.create_publisher(_message_class("diagnostic_msgs/msg/DiagnosticArray"), DIAGNOSTICS,
                                                ros.qos_profile(QosKind.DIAGNOSTICS))
         self._timer = self.create_timer(period, self._report)
         self.get_logger().info(f"recording {len(topics)} topics into {path}")
@@ -157,9 +155,9 @@ class RecorderNode(Node):
 
     def _writer_for(self, topic: str, msgtype: str) -> Any:
         write = self._bag.write
-        if topic == _DIAGNOSTICS:
+        if topic == DIAGNOSTICS:
             return self._on_diagnostics
-        if topic == _MEASUREMENT:
+        if topic == MEASUREMENT:  # the 1 kHz stream whose stamps say how far the run is
             def on_measurement(data: bytes) -> None:
                 stamp = header_stamp_ns(data)
                 if stamp is None:
@@ -239,7 +237,7 @@ class RecorderNode(Node):
         keep = []
         for stamp, data in self._held:
             if up_to_ns is None or stamp <= up_to_ns:
-                self._bag.write(_DIAGNOSTICS, data, stamp)
+                self._bag.write(DIAGNOSTICS, data, stamp)
             else:
                 keep.append((stamp, data))
         self._held = keep

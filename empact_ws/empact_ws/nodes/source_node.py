@@ -35,13 +35,12 @@ from empact_msgs_py.guard import InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
 from empact_msgs_py.protocols import Source
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
+from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_ws.errors import ScenarioError
 from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["SourceNode", "main", "make_node"]
-
-_MEASUREMENT = "/empact/measurement"
 
 
 class SourceNode(Node):
@@ -61,9 +60,9 @@ class SourceNode(Node):
                                                           floating_range=(1.0, 1e7)),
             TimingThresholds.for_period(self.period_ns), node=name))
         self.pubs = {name: ros.create_publisher(self, topic) for name, topic in OUTPUT_TOPICS.items()}
-        self.pub_diag = ros.create_publisher(self, "/diagnostics")
+        self.pub_diag = ros.create_publisher(self, DIAGNOSTICS)
         # Raw: a source due at 100 Hz parses the 1 kHz measurement only on the samples it answers.
-        ros.create_input_subscription(self, _MEASUREMENT, self._on_raw_measurement)
+        ros.create_input_subscription(self, MEASUREMENT, self._on_raw_measurement)
         self.answered = 0
         self.finished = False
         self._last_stamp = -1
@@ -84,7 +83,7 @@ class SourceNode(Node):
 
     def _on_due_measurement(self, data: bytes, sender: str, foreign: bool) -> None:
         parsed, stamp = ros.parse_input(Measurement, data)
-        d = self.guard.check(_MEASUREMENT, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
+        d = self.guard.check(MEASUREMENT, parsed, stamp_ns=stamp, sender=sender, foreign=foreign)
         if d.verdict is Verdict.ACCEPT:
             meas = d.message
         else:

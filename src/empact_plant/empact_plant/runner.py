@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from empact_msgs_py.lockstep import AnswerBarrier
+from empact_msgs_py.topics import DISTURBANCE, MOTOR_COMMAND, RATIO_COMMAND, SLIP_COMMAND, TC_COMMAND, VELOCITY_COMMAND
 from empact_msgs_py.types import (
     Disturbance,
     GroundTruth,
@@ -27,12 +28,12 @@ from empact_msgs_py.types import (
 __all__ = ["INPUT_TOPICS", "LatchedInputs", "PlantRunner"]
 
 INPUT_TOPICS: Mapping[str, type] = {
-    "/empact/ratio_controller/command": PrimaryServoCommand,
-    "/empact/velocity_controller/command": SecondaryServoCommand,
-    "/empact/slip_controller/command": SecondaryServoCommand,
-    "/empact/motor_command": MotorCommand,
-    "/empact/tc_command": TcCommand,
-    "/empact/disturbance": Disturbance,
+    RATIO_COMMAND: PrimaryServoCommand,
+    VELOCITY_COMMAND: SecondaryServoCommand,
+    SLIP_COMMAND: SecondaryServoCommand,
+    MOTOR_COMMAND: MotorCommand,
+    TC_COMMAND: TcCommand,
+    DISTURBANCE: Disturbance,
 }
 """Every topic the plant takes commands from, with its message type."""
 
@@ -55,12 +56,12 @@ class LatchedInputs:
     def command_fields(self) -> dict[str, float | bool]:
         """Fields of the plant command from what is latched (missing inputs count as zero torque)."""
         v = self.values
-        motor = v.get("/empact/motor_command")
-        dist = v.get("/empact/disturbance")
-        tc = v.get("/empact/tc_command")
-        t_mp = v.get("/empact/ratio_controller/command")
-        t_k2 = v.get("/empact/velocity_controller/command")
-        t_k3 = v.get("/empact/slip_controller/command")
+        motor = v.get(MOTOR_COMMAND)
+        dist = v.get(DISTURBANCE)
+        tc = v.get(TC_COMMAND)
+        t_mp = v.get(RATIO_COMMAND)
+        t_k2 = v.get(VELOCITY_COMMAND)
+        t_k3 = v.get(SLIP_COMMAND)
         return {
             "T_mp": t_mp.T if t_mp is not None else 0.0,
             "T_ms": (t_k2.T if t_k2 is not None else 0.0) + (t_k3.T if t_k3 is not None else 0.0),

@@ -64,6 +64,7 @@ from empact_msgs_py import ros
 from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, clamping_bounds
 from empact_msgs_py.lockstep import DiagnosticsSchedule, SampleSynchronizer, period_ns
 from empact_msgs_py.timing import PARAMETERS, CallbackTiming, TimingThresholds, TimingWindow
+from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT, REFERENCES, SLIP_COMMAND
 from empact_msgs_py.types import (
     DiagnosticLevel,
     Diagnostics,
@@ -165,17 +166,17 @@ class ControllerNode(Node):
         self.sync: SampleSynchronizer[Measurement, References | None] = SampleSynchronizer(
             period_ns(rate, self.period_ns))
         self.guard = InputGuard(self.get_name(), policy=policy, bounds={
-            "/empact/slip_controller/command": clamping_bounds(self.params.servo_s.T_max)})
+            SLIP_COMMAND: clamping_bounds(self.params.servo_s.T_max)})
         self._held: set[int] = set()
         """Stamps of the measurements answered from a held value (no fresh measurement for the watchdog)."""
         self.watchdog = Watchdog(period_ns=self.period_ns, max_periods=self.cfg.watchdog_periods,
                                  recover=self.cfg.watchdog_recover)
         self.pub = ros.create_publisher(self, out_topic)
-        self.pub_diag = ros.create_publisher(self, "/diagnostics")
+        self.pub_diag = ros.create_publisher(self, DIAGNOSTICS)
         # Raw subscriptions: the node parses the CDR itself (ros.from_cdr, same checks as from_msg) instead of
         # having rclpy build a JointState first — a third of the per-tick cost of the graph (SPEC §10).
-        ros.create_input_subscription(self, "/empact/measurement", self._on_measurement)
-        ros.create_input_subscription(self, "/empact/references", self._on_references)
+        ros.create_input_subscription(self, MEASUREMENT, self._on_measurement)
+        ros.create_input_subscription(self, REFERENCES, self._on_references)
         # K2 feeds the slip controller's previous command forward (VelocityController.set_clamping_command);
         # the measurement of sample k waits for K3's answer to sample k-1, exactly as in the batch runner.
         self._k3: dict[int, float | None] | None = None
@@ -183,7 +184,7 @@ class ControllerNode(Node):
         self._first_stamp: int | None = None
         if previous_slip_command:
             self._k3 = {}
-            ros.create_input_subscription(self, "/empact/slip_controller/command", self._on_slip_command)
+            ros.create_input_subscription(self, SLIP_COMMAND, self._on_slip_command)
         self.answered = 0
         self.safe_reason = ""
         """Why the node answers with the safe torque when the watchdog does not ('' = it does not)."""
@@ -227,7 +228,7 @@ class ControllerNode(Node):
     def _on_measurement(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
         start = perf_counter_ns()
         try:
-            d = self._check("/empact/measurement", Measurement, msg, sender, foreign)
+            d = self._check(MEASUREMENT, Measurement, msg, sender, foreign)
             self._last_wall = time.monotonic()
             if d.verdict is Verdict.ACCEPT:
                 meas = d.message
@@ -244,7 +245,7 @@ class ControllerNode(Node):
     def _on_references(self, msg: Any, sender: str = "", foreign: bool = False) -> None:
         start = perf_counter_ns()
         try:
-            d = self._check("/empact/references", References, msg, sender, foreign)
+            d = self._check(REFERENCES, References, msg, sender, foreign)
             if d.verdict is Verdict.ACCEPT:
                 self._answer(self.sync.offer_references(d.message.stamp_ns, d.message))
             elif d.verdict is Verdict.HOLD:  # the last good references (none yet: the safe torque) stand for it
@@ -258,7 +259,7 @@ class ControllerNode(Node):
         assert self._k3 is not None
         start = perf_counter_ns()
         try:
-            d = self._check("/empact/slip_controller/command", SecondaryServoCommand, msg, sender, foreign)
+            d = self._check(SLIP_COMMAND, SecondaryServoCommand, msg, sender, foreign)
             if d.verdict is Verdict.ACCEPT:
                 self._k3[d.message.stamp_ns] = d.message.T
             elif d.verdict is Verdict.HOLD:  # K2's clamping command stays as it was

@@ -10,6 +10,7 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import RatioController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
+from empact_msgs_py.topics import RATIO_COMMAND
 from empact_msgs_py.types import PrimaryServoCommand
 
 __all__ = ["gains", "main", "make_node"]
@@ -25,7 +26,7 @@ def gains(core: RatioController, cfg: ControllerConfig) -> dict[str, Any]:
 
 def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
     """The K1 node on ``/empact/ratio_controller/command`` (in ``namespace``: the run's, or ``/``)."""
-    return ControllerNode("ratio_controller", "/empact/ratio_controller/command", PrimaryServoCommand,
+    return ControllerNode("ratio_controller", RATIO_COMMAND, PrimaryServoCommand,
                           RatioController, context, gains=gains, namespace=namespace, **overrides)
 
 

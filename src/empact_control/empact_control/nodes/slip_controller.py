@@ -10,6 +10,7 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import SlipController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
+from empact_msgs_py.topics import SLIP_COMMAND
 from empact_msgs_py.types import SecondaryServoCommand
 
 __all__ = ["gains", "main", "make_node"]
@@ -27,7 +28,7 @@ def gains(core: SlipController, cfg: ControllerConfig) -> dict[str, Any]:
 
 def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
     """The K3 node on ``/empact/slip_controller/command`` (in ``namespace``: the run's, or ``/``)."""
-    return ControllerNode("slip_controller", "/empact/slip_controller/command", SecondaryServoCommand,
+    return ControllerNode("slip_controller", SLIP_COMMAND, SecondaryServoCommand,
                           SlipController, context, gains=gains, namespace=namespace, **overrides)
 
 

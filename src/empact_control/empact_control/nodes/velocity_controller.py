@@ -10,6 +10,7 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import VelocityController
 from empact_control.nodes.controller_node import ControllerNode
 from empact_msgs_py import ros
+from empact_msgs_py.topics import VELOCITY_COMMAND
 from empact_msgs_py.types import SecondaryServoCommand
 
 __all__ = ["gains", "main", "make_node"]
@@ -23,7 +24,7 @@ def gains(core: VelocityController, cfg: ControllerConfig) -> dict[str, Any]:
 
 def make_node(context: Context | None = None, *, namespace: str = "", **overrides: Any) -> ControllerNode:
     """The K2 node on ``/empact/velocity_controller/command`` (in ``namespace``: the run's, or ``/``)."""
-    return ControllerNode("velocity_controller", "/empact/velocity_controller/command", SecondaryServoCommand,
+    return ControllerNode("velocity_controller", VELOCITY_COMMAND, SecondaryServoCommand,
                           VelocityController, context, gains=gains, previous_slip_command=True,
                           namespace=namespace, **overrides)
 

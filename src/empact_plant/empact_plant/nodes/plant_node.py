@@ -45,6 +45,15 @@ from empact_msgs_py import ros
 from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, clamping_bounds, servo_bounds
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, LockstepError
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
+from empact_msgs_py.topics import (
+    DIAGNOSTICS,
+    DISTURBANCE,
+    GROUND_TRUTH,
+    MEASUREMENT,
+    RATIO_COMMAND,
+    SLIP_COMMAND,
+    VELOCITY_COMMAND,
+)
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_plant.runner import INPUT_TOPICS, PlantRunner
 
@@ -113,9 +122,9 @@ class PlantNode(Node):
             raise ValueError(f"parameter input_policy = {policy!r}: must be 'hold' or 'stop'")
         servo_p, servo_s = servo_bounds(self.params.servo_p.T_max), servo_bounds(self.params.servo_s.T_max)
         self.guard = InputGuard("plant", policy=policy if self.mode == "lockstep" else Policy.HOLD, bounds={
-            "/empact/ratio_controller/command": servo_p, "/empact/velocity_controller/command": servo_s,
-            "/empact/slip_controller/command": clamping_bounds(self.params.servo_s.T_max),
-            "/empact/disturbance": {"p1": servo_p["T"], "p2": servo_s["T"]}})
+            RATIO_COMMAND: servo_p, VELOCITY_COMMAND: servo_s,
+            SLIP_COMMAND: clamping_bounds(self.params.servo_s.T_max),
+            DISTURBANCE: {"p1": servo_p["T"], "p2": servo_s["T"]}})
         if plant is None:
             plant = Plant(self.params, seed=int(seed))
             plant.settle(OperatingPoint(**initial))
@@ -130,9 +139,9 @@ class PlantNode(Node):
         # 35-76 % slip at the start of `empact run --realtime --processes`, whose nodes answer their first
         # sample only after loading their compiled kernels)
         self._first_inputs = tuple(answers) if self.mode == "free-run" else ()
-        self.pub_meas = ros.create_publisher(self, "/empact/measurement")
-        self.pub_truth = ros.create_publisher(self, "/empact/ground_truth")
-        self.pub_diag = ros.create_publisher(self, "/diagnostics")
+        self.pub_meas = ros.create_publisher(self, MEASUREMENT)
+        self.pub_truth = ros.create_publisher(self, GROUND_TRUTH)
+        self.pub_diag = ros.create_publisher(self, DIAGNOSTICS)
         for topic, cls in INPUT_TOPICS.items():
             ros.create_input_subscription(self, topic, self._make_callback(topic, cls))
         self.started = False

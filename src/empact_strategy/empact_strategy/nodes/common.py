@@ -16,6 +16,7 @@ from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import Bounds, Decision, InputGuard, Policy, Verdict
 from empact_msgs_py.lockstep import DIAGNOSTICS_STALL_S, DiagnosticsSchedule, is_due, period_ns
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
+from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_plant.params import load_params
 from empact_strategy.config import CycleConfig
@@ -96,8 +97,8 @@ class CycleNode(Node, metaclass=ABCMeta):
                                                           floating_range=(1.0, 1e7)),
             TimingThresholds.for_period(self.period_ns), node=name))
         self.sync: Any = None
-        self.pub_diag = ros.create_publisher(self, "/diagnostics")
-        ros.create_input_subscription(self, "/empact/measurement", self._on_raw_measurement)
+        self.pub_diag = ros.create_publisher(self, DIAGNOSTICS)
+        ros.create_input_subscription(self, MEASUREMENT, self._on_raw_measurement)
         ros.create_input_subscription(self, topic, self._on_raw_partner)
         self.answered = 0
         self.finished = False
@@ -134,7 +135,7 @@ class CycleNode(Node, metaclass=ABCMeta):
                 return
         start = perf_counter_ns()  # timed: the callbacks of the due samples
         try:
-            d = self._check("/empact/measurement", Measurement, data, sender, foreign)
+            d = self._check(MEASUREMENT, Measurement, data, sender, foreign)
             if d.verdict is Verdict.ACCEPT:
                 meas = d.message
             elif d.verdict is Verdict.HOLD and d.held is not None:

@@ -21,6 +21,7 @@ from rclpy.context import Context
 
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import FeedbackSynchronizer
+from empact_msgs_py.topics import DISTURBANCE, DRIVER, MOTOR_COMMAND, REFERENCES
 from empact_msgs_py.types import Disturbance, Measurement, References
 from empact_strategy.driver_core import DriverCore
 from empact_strategy.nodes.common import CycleNode
@@ -32,7 +33,7 @@ class DriverNode(CycleNode):
     """Answers each due measurement from the strategy's references of the previous sample."""
 
     WAITING = "waiting for the strategy's references of the previous sample"
-    PARTNER = ("/empact/references", References)
+    PARTNER = (REFERENCES, References)
 
     def __init__(self, core: DriverCore | None = None, context: Context | None = None, *,
                  name: str = "driver", control_period_ns: int = 1_000_000, namespace: str = "",
@@ -40,9 +41,9 @@ class DriverNode(CycleNode):
         super().__init__(name, context, core, DriverCore, control_period_ns, namespace=namespace,
                          input_policy=input_policy)
         self.sync: FeedbackSynchronizer[Measurement, References | None] = FeedbackSynchronizer()
-        self.pub_motor = ros.create_publisher(self, "/empact/motor_command")
-        self.pub_driver = ros.create_publisher(self, "/empact/driver")
-        self.pub_dist = ros.create_publisher(self, "/empact/disturbance")
+        self.pub_motor = ros.create_publisher(self, MOTOR_COMMAND)
+        self.pub_driver = ros.create_publisher(self, DRIVER)
+        self.pub_dist = ros.create_publisher(self, DISTURBANCE)
 
     def offer_partner(self, stamp_ns: int, partner: References | None) -> list[tuple[Measurement, References | None]]:
         """The strategy's references (``None``: rejected before any good one; the driver goes without)."""

@@ -19,6 +19,7 @@ from rclpy.context import Context
 
 from empact_msgs_py import ros
 from empact_msgs_py.lockstep import SampleSynchronizer
+from empact_msgs_py.topics import DRIVER, REFERENCES, TC_COMMAND
 from empact_msgs_py.types import DriverSignals, Measurement
 from empact_strategy.nodes.common import CycleNode
 from empact_strategy.strategy_core import StrategyCore
@@ -34,7 +35,7 @@ class StrategyNode(CycleNode):
     set: the strategy answers until it is shut down (the driver ends with the cycle)."""
 
     WAITING = "waiting for the driver's signals of a due sample"
-    PARTNER = ("/empact/driver", DriverSignals)
+    PARTNER = (DRIVER, DriverSignals)
 
     def __init__(self, core: StrategyCore | None = None, context: Context | None = None, *,
                  name: str = "strategy", control_period_ns: int = 1_000_000, namespace: str = "",
@@ -42,8 +43,8 @@ class StrategyNode(CycleNode):
         super().__init__(name, context, core, StrategyCore, control_period_ns, namespace=namespace,
                          bounds=THROTTLE_BOUNDS, input_policy=input_policy)
         self.sync: SampleSynchronizer[Measurement, DriverSignals] = SampleSynchronizer(self.period_ns)
-        self.pub_refs = ros.create_publisher(self, "/empact/references")
-        self.pub_tc = ros.create_publisher(self, "/empact/tc_command")
+        self.pub_refs = ros.create_publisher(self, REFERENCES)
+        self.pub_tc = ros.create_publisher(self, TC_COMMAND)
 
     def offer_partner(self, stamp_ns: int, partner: DriverSignals | None
                       ) -> list[tuple[Measurement, DriverSignals | None]]:
