@@ -40,7 +40,8 @@ def test_reordered_joint_names_are_rejected_not_silently_mapped() -> None:
 def test_wrong_lengths(column: str) -> None:
     msg = _measurement().to_msg()
     setattr(msg, column, list(getattr(msg, column))[:-1])
-    with pytest.raises(m.MessageError, match=rf"Measurement\.{column} .*expected 6 values, got 5"):
+    n = len(m.Measurement.JOINTS)
+    with pytest.raises(m.MessageError, match=rf"Measurement\.{column} .*expected {n} values, got {n - 1}"):
         m.Measurement.from_msg(msg)
 
 

@@ -13,6 +13,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from test_ws_bag_samples import MS, command, diagnostics, ground_truth, measurement, references
 
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.topics import QosKind
 from empact_ws.bag import BagWriter, bag_info, mcap_path, qos_for, read_bag, serialize
 from empact_ws.errors import BagError
@@ -104,9 +105,8 @@ def test_read_back_with_mcap_library_alone(tmp_path: Path) -> None:
 
 def test_vectorized_decoding_matches_typed_parser(tmp_path: Path) -> None:
     rng = np.random.default_rng(3)
-    values = rng.normal(size=(200, 18)) * 1e3
-    names = ["theta_mp", "omega_mp", "T_mp", "theta_ms", "omega_ms", "T_ms", "theta_p", "omega_p", "T_p",
-             "theta_s", "omega_s", "T_d", "theta_d", "omega_d", "T_S1", "theta_l", "omega_l", "T_S2"]
+    names = list(MEASUREMENT.names)
+    values = rng.normal(size=(200, len(names))) * 1e3
     with BagWriter(tmp_path / "bag") as bag:
         bag.add_topic("/empact/measurement")
         for k in range(200):
@@ -169,7 +169,7 @@ def _raw_joint_state(stamp_ns: int, names: list[str], position: list[float], vel
 @pytest.mark.parametrize(("bad", "expected"), [
     ("names", r"Measurement\.name = .*expected joints"),
     ("nan", r"Measurement\.secondary_shaft\.velocity \(omega_s\) = nan: is not finite"),
-    ("short", r"Measurement\.effort = .*expected 6 values, got 5"),
+    ("short", rf"Measurement\.effort = .*expected {len(MEASUREMENT.joints)} values, got {len(MEASUREMENT.joints) - 1}"),
 ])
 def test_malformed_message_is_reported_with_message_error_text(tmp_path: Path, bad: str, expected: str) -> None:
     with BagWriter(tmp_path / "bag") as bag:
