@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import empact_msgs_py as m
 from empact_msgs_py import ros
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, ShiftMode
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -74,8 +75,9 @@ def test_names_travel_with_the_data() -> None:
     meas = m.Measurement(stamp_ns=1, **{f: float(i) for i, f in enumerate(
         [a for j in m.Measurement.JOINTS for a in j[1:] if a is not None])})
     msg = meas.to_msg()
-    assert list(msg.name) == ["primary_servo", "secondary_servo", "primary_shaft", "secondary_shaft",
-                              "drive_motor", "load_motor"]
+    assert list(msg.name) == [j.name for j in MEASUREMENT.joints]
+    assert msg.name[:6] == ["primary_servo", "secondary_servo", "primary_shaft", "secondary_shaft", "drive_motor",
+                            "load_motor"]
     assert msg.position[msg.name.index("secondary_shaft")] == meas.theta_s
     assert msg.velocity[msg.name.index("primary_shaft")] == meas.omega_p
 
