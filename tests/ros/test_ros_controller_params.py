@@ -1,7 +1,8 @@
 """The controller nodes' ROS parameters, /diagnostics and watchdog, on the test process's own domain.
 
-Parameters: every ControllerConfig field is a typed, read-only ROS parameter; a ``--params-file`` sets
-them over the ``controller_params`` file; an unknown name or a bad value stops the node with one line.
+Parameters: every ControllerConfig field is a typed, read-only ROS parameter whose descriptor (description,
+range) is its schema entry's; a ``--params-file`` sets them over the ``controller_params`` file; an unknown
+name or a bad value stops the node with one line.
 Diagnostics: the mode is the message, the gains are values. Watchdog: a stopped input trips it without
 an extra command; it recovers after ``watchdog_recover`` fresh samples.
 """
@@ -9,6 +10,7 @@ an extra command; it recovers after ``watchdog_recover`` fresh samples.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import signal
 import subprocess
@@ -25,11 +27,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from empact_control.config import ControllerConfig
+from empact_control.config import SCHEMA, ControllerConfig
 from empact_control.errors import ConfigError
 from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
 from empact_control.nodes.controller_node import ControllerNode
-from empact_control.nodes.parameters import field_kinds
+from empact_control.nodes.parameters import field_descriptions, field_kinds, field_ranges
 from empact_msgs_py import ros
 from empact_msgs_py.types import (
     DiagnosticLevel,
@@ -130,21 +132,27 @@ def _run(executor: Any, node: ControllerNode, name: str, samples: int = 1) -> Ri
 def test_every_config_field_is_a_typed_read_only_parameter(ros_context: Any) -> None:
     node = ratio_controller.make_node(ros_context, k1_gain=1, schedule_slip=[1, 2, 3, 4, 5])  # ints: coerced
     try:
-        default = ControllerConfig()
+        default, docs = ControllerConfig(), field_descriptions()
         for name, kind in field_kinds().items():
             param = node.get_parameter(name)
             assert param.type_ == ROS_TYPES[kind], name
             descriptor = node.describe_parameter(name)
             assert descriptor.read_only, name
-            assert descriptor.description, name
+            assert descriptor.description.startswith(SCHEMA[name].description), name
+            assert descriptor.description == f"{docs[name]} Read-only: the controller is built at start.", name
+            assert SCHEMA[name].provenance_text() in descriptor.description, name
+            ranges = [(r.from_value, r.to_value) for r in descriptor.floating_point_range]
+            assert ranges == ([field_ranges()[name]] if name in field_ranges() else []), name
             if name not in ("k1_gain", "schedule_slip"):
                 expected = getattr(default, name)
                 assert param.value == (list(expected) if kind is tuple else expected), name
         assert node.get_parameter("k1_gain").value == 1.0
         assert node.cfg.k1_gain == 1.0
         assert node.cfg.schedule_slip == (1.0, 2.0, 3.0, 4.0, 5.0)
-        assert "Nyquist" not in node.describe_parameter("k3_gain").description  # its own docstring
+        assert "Nyquist" not in node.describe_parameter("k3_gain").description  # its own entry
         assert "K3 integral gain" in node.describe_parameter("k3_gain").description
+        assert field_ranges()["carry_factor"] == (0.0, math.inf)  # gt_eq<> 0: a ROS range, open above
+        assert "k2_gain" not in field_ranges()  # gt<> 0 is strict; ROS ranges are inclusive
         assert not node.set_parameters([Parameter("k1_gain", value=2.0)])[0].successful  # read-only
         assert node.set_parameters([Parameter("stale_after_s", value=0.5)])[0].successful
         assert node.stale_after_s == 0.5
@@ -191,6 +199,8 @@ def test_params_file_sets_gain_and_strategy_over_the_controller_params_file(with
     ({"watchdog_periods": 2.5}, "watchdog_periods", "must be an integer"),
     ({"stale_after_s": 0.0}, "stale_after_s", "must be in [0.001, 3600]"),
     ({"schedule_low": [1.0]}, "schedule_low", "finite gains > 0"),
+    ({"carry_factor": -0.5}, "carry_factor", "must be >= 0 (0 = no floor)"),  # the schema's words, not the range's
+    ({"k3_pole_hz": 600.0}, "k3_pole_hz", "must be below the Nyquist frequency 500.0 Hz"),
 ])
 def test_a_bad_parameter_names_the_node_and_the_key(ros_context: Any, overrides: dict[str, Any], key: str,
                                                      problem: str) -> None:

@@ -1,5 +1,9 @@
 """The ROS parameters of the controller nodes: every :class:`~empact_control.config.ControllerConfig` field
-plus the node's own (:data:`NODE_PARAMETERS`), declared with their ROS types and descriptions.
+plus the node's own (:data:`NODE_PARAMETERS`), declared with their ROS types, descriptions and ranges.
+
+A controller parameter's descriptor comes from its entry in the schema
+(:data:`~empact_control.config.SCHEMA`, ``params.yaml``): the description with its unit and provenance, an
+inclusive lower bound (``gt_eq<>``) as the floating-point range of a double, and read-only.
 
 The controller's parameters are layered: the defaults of :class:`ControllerConfig` ← the YAML file named
 by the ``controller_params`` parameter (kept for compatibility; a flat mapping or a ROS params file) ← the
@@ -17,22 +21,17 @@ key (``slip_controller.strategy``), which the nodes' ``main`` prints as one line
 from __future__ import annotations
 
 import array
-import ast
-import dataclasses
 import difflib
-import functools
-import inspect
-import itertools
 import math
-import textwrap
 import typing
+from collections.abc import Callable
 from typing import Any
 
-from empact_control.config import NODE_PARAMETERS, ControllerConfig
+from empact_control.config import NODE_PARAMETERS, SCHEMA, ControllerConfig
 from empact_control.errors import ConfigError
 
 __all__ = ["NODE_PARAMETERS", "check_overrides", "coerce", "controller_config", "declare", "field_descriptions",
-           "field_kinds", "named", "overrides"]
+           "field_kinds", "field_ranges", "named", "overrides"]
 
 ROS_PREFIXES = ("qos_overrides.",)
 """Parameter names rclpy reads without declaring them (ROS' own declared ones, e.g. ``use_sim_time``, are
@@ -45,35 +44,21 @@ _ROS_TYPE = {float: "double", int: "integer", bool: "bool", str: "string", tuple
 
 def field_kinds() -> dict[str, type]:
     """Every :class:`ControllerConfig` field and its kind: ``float``, ``int``, ``bool``, ``str`` or
-    ``tuple`` (a tuple of floats, a ROS double array)."""
-    hints = typing.get_type_hints(ControllerConfig)
-    out: dict[str, type] = {}
-    for f in dataclasses.fields(ControllerConfig):
-        hint = hints[f.name]
-        kind = tuple if typing.get_origin(hint) is tuple else hint
-        if kind not in _WHAT:
-            raise TypeError(f"ControllerConfig.{f.name}: no ROS parameter type for {hint!r}")
-        out[f.name] = kind
-    return out
+    ``tuple`` (a tuple of floats, a ROS double array), from the schema."""
+    return {name: p.kind for name, p in SCHEMA.items()}
 
 
-@functools.cache
 def field_descriptions() -> dict[str, str]:
-    """The docstring under each :class:`ControllerConfig` field, on one line (empty if the source is not
-    available, e.g. in a zipped install)."""
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(ControllerConfig)))
-    except (OSError, TypeError, SyntaxError):
-        return {}
-    cls = tree.body[0]
-    if not isinstance(cls, ast.ClassDef):
-        return {}
-    out: dict[str, str] = {}
-    for stmt, doc in itertools.pairwise(cls.body):
-        if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name) and isinstance(doc, ast.Expr)
-                and isinstance(doc.value, ast.Constant) and isinstance(doc.value.value, str)):
-            out[stmt.target.id] = " ".join(doc.value.value.split())
-    return out
+    """The ROS description of each :class:`ControllerConfig` field: the schema's one-line description, its
+    unit and its provenance."""
+    return {name: f"{p.description} Unit: {p.unit}. Provenance: {p.provenance_text()}." for name, p in SCHEMA.items()}
+
+
+def field_ranges() -> dict[str, tuple[float, float]]:
+    """The floating-point range of each double field that has an inclusive lower bound in the schema
+    (``gt_eq<>``), open above; a strict bound (``gt<>``) has no ROS range, which is inclusive."""
+    return {name: (bound, math.inf) for name, p in SCHEMA.items()
+            if p.kind is float and (bound := p.lower_bound) is not None}
 
 
 def _number(value: Any) -> bool:
@@ -122,9 +107,10 @@ def check_overrides(node: Any, known: typing.Iterable[str]) -> None:
 
 
 def declare(node: Any, name: str, default: Any, kind: type, description: str, *, read_only: bool = True,
-            floating_range: tuple[float, float] | None = None) -> Any:
+            floating_range: tuple[float, float] | None = None, check: Callable[[Any], str] | None = None) -> Any:
     """Declare the ROS parameter ``name`` of ``kind`` (default ``default``, its override if given) and
-    return its value; a wrong type or an out-of-range value raises :class:`ConfigError`."""
+    return its value; a wrong type, a ``check`` problem (before the range, so its message is the one given)
+    or an out-of-range value raises :class:`ConfigError`."""
     from rclpy.exceptions import ParameterException
 
     from empact_msgs_py import ros
@@ -136,6 +122,8 @@ def declare(node: Any, name: str, default: Any, kind: type, description: str, *,
         value = coerce(given[name], kind)
         if value is None:
             raise ConfigError(key, given[name], f"must be {_WHAT[kind]} (a ROS {_ROS_TYPE[kind]} parameter)")
+    if check is not None and (problem := check(value)):
+        raise ConfigError(key, value, problem)
     if floating_range is not None and not floating_range[0] <= value <= floating_range[1]:
         raise ConfigError(key, value, f"must be in [{floating_range[0]:g}, {floating_range[1]:g}]")
     try:  # the override is checked and coerced above: declare with it as the value
@@ -164,10 +152,11 @@ def controller_config(node: Any, cfg_file: str) -> ControllerConfig:
         if exc.name == "config":  # the file itself (missing, not YAML): named by the parameter that names it
             raise named(name, exc, key="controller_params") from None
         raise named(name, exc, f"in the controller_params file {cfg_file}") from None
-    docs = field_descriptions()
-    values = {key: declare(node, key, _ros_value(getattr(base, key)), kind,
-                           docs.get(key, f"ControllerConfig.{key}") + " Read-only: the controller is built at start.")
-              for key, kind in field_kinds().items()}
+    docs, ranges = field_descriptions(), field_ranges()
+    values = {key: declare(node, key, _ros_value(getattr(base, key)), p.kind,
+                           f"{docs[key]} Read-only: the controller is built at start.", read_only=p.read_only,
+                           floating_range=ranges.get(key), check=p.problem)
+              for key, p in SCHEMA.items()}
     try:
         return ControllerConfig.from_mapping(values)
     except ConfigError as exc:
