@@ -12,6 +12,7 @@ from empact_control.component import ComponentController
 from empact_control.config import ControllerConfig
 from empact_control.estimator import Estimator
 from empact_control.feedforward import ClampingFeedforward
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Measurement, References, ShiftMode
 from empact_plant import geometry
 from empact_plant.actuation import servos_from_positions
@@ -24,10 +25,9 @@ CFG = ControllerConfig()
 
 def _meas(stamp_ns: int, *, theta_mp: float = 0.0, theta_ms: float = 0.0, omega_p: float = 200.0,
           omega_s: float = 200.0, omega_ms: float = 0.0) -> Measurement:
-    return Measurement(stamp_ns=stamp_ns, theta_mp=theta_mp, omega_mp=0.0, T_mp=0.0, theta_ms=theta_ms,
-                       omega_ms=omega_ms, T_ms=0.0, theta_p=0.0, omega_p=omega_p, T_p=0.0, theta_s=0.0,
-                       omega_s=omega_s, T_d=0.0, theta_d=0.0, omega_d=omega_p, T_S1=0.0, theta_l=0.0,
-                       omega_l=0.0, T_S2=0.0)
+    return Measurement(stamp_ns=stamp_ns, **{**dict.fromkeys(MEASUREMENT.names, 0.0), "theta_mp": theta_mp,
+                                             "theta_ms": theta_ms, "omega_ms": omega_ms, "omega_p": omega_p,
+                                             "omega_s": omega_s, "omega_d": omega_p})
 
 
 def _refs(stamp_ns: int, **kw: float) -> References:

@@ -15,6 +15,7 @@ from empact_control.config import ControllerConfig
 from empact_control.controllers import STOP_RELEASE_WINDOW_S, RatioController
 from empact_control.errors import ConfigError
 from empact_control.ident.design import export_controller
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement, References, ShiftMode
 from empact_plant.params import load_params
 from empact_strategy.reference import PulleySpeedReference
@@ -36,9 +37,8 @@ OD = _generator_at(P.geometry.r_g_max)
 
 
 def _meas(theta_mp: float) -> Measurement:
-    return Measurement(stamp_ns=0, theta_mp=theta_mp, omega_mp=0.0, T_mp=0.0, theta_ms=0.0, omega_ms=0.0,
-                       T_ms=0.0, theta_p=0.0, omega_p=200.0, T_p=0.0, theta_s=0.0, omega_s=100.0, T_d=0.0,
-                       theta_d=0.0, omega_d=200.0, T_S1=0.0, theta_l=0.0, omega_l=0.0, T_S2=0.0)
+    return Measurement(stamp_ns=0, **{**dict.fromkeys(MEASUREMENT.names, 0.0), "theta_mp": theta_mp,
+                                      "omega_p": 200.0, "omega_s": 100.0, "omega_d": 200.0})
 
 
 TP_FULL = 500.0

@@ -12,6 +12,7 @@ from empact_control.component import ComponentController
 from empact_control.config import ControllerConfig
 from empact_control.errors import ConfigError
 from empact_control.switching import SlipSwitch, unregulated
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement, References, ShiftMode
 from empact_plant.params import load_params
 from empact_ws.batch import load_scenario, run_case
@@ -23,9 +24,8 @@ OFF = dataclasses.replace(CFG, slip_guard_gain=0.0, slip_guard_integral=0.0)
 
 def _meas(k: int, nu: float, omega_p: float) -> Measurement:
     # θ_mp = θ_ms = 0 reconstructs r̂_g = 1, so ω_s = ω_p (1 − ν) is slip ν
-    return Measurement(stamp_ns=k * 1_000_000, theta_mp=0.0, omega_mp=0.0, T_mp=0.0, theta_ms=0.0, omega_ms=0.0,
-                       T_ms=0.0, theta_p=0.0, omega_p=omega_p, T_p=0.0, theta_s=0.0, omega_s=omega_p * (1.0 - nu),
-                       T_d=0.0, theta_d=0.0, omega_d=omega_p, T_S1=0.0, theta_l=0.0, omega_l=0.0, T_S2=0.0)
+    return Measurement(stamp_ns=k * 1_000_000, **{**dict.fromkeys(MEASUREMENT.names, 0.0), "omega_p": omega_p,
+                                                   "omega_s": omega_p * (1.0 - nu), "omega_d": omega_p})
 
 
 def _refs(k: int, x_p_dot_ref: float = 0.0) -> References:

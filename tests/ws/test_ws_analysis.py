@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from test_ws_bag_samples import MS
 
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement
 from empact_plant.servo import servo_power
 from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, with_ck2
@@ -213,10 +214,10 @@ def test_cli_analyze_prints_json(tmp_path: Path, capsys: pytest.CaptureFixture[s
     with BagWriter(tmp_path / "bag", custom_data={"empact.config": "rig-p2"}) as bag:
         bag.add_topic("/empact/measurement")
         for k in range(200):
-            bag.write_message("/empact/measurement", Measurement(
-                stamp_ns=k * MS, theta_mp=0.0, omega_mp=10.0, T_mp=1.0, theta_ms=0.0, omega_ms=0.0, T_ms=0.2,
-                theta_p=0.0, omega_p=200.0, T_p=50.0, theta_s=0.0, omega_s=200.0, T_d=250.0, theta_d=0.0,
-                omega_d=200.0, T_S1=50.0, theta_l=0.0, omega_l=0.0, T_S2=-40.0))
+            bag.write_message("/empact/measurement", Measurement(stamp_ns=k * MS, **{
+                **dict.fromkeys(MEASUREMENT.names, 0.0), "omega_mp": 10.0, "T_mp": 1.0, "T_ms": 0.2,
+                "omega_p": 200.0, "T_p": 50.0, "omega_s": 200.0, "T_d": 250.0, "omega_d": 200.0, "T_S1": 50.0,
+                "T_S2": -40.0}))
     parser = argparse.ArgumentParser()
     register(parser.add_subparsers())
     args = parser.parse_args(["analyze", str(tmp_path / "bag"), "--json"])
@@ -237,10 +238,9 @@ def test_cli_analyze_recover_rebuilds_a_killed_bag(tmp_path: Path, capsys: pytes
     with BagWriter(tmp_path / "bag", chunk_bytes=8192) as bag:
         bag.add_topic("/empact/measurement")
         for k in range(400):
-            bag.write_message("/empact/measurement", Measurement(
-                stamp_ns=k * MS, theta_mp=0.0, omega_mp=0.0, T_mp=1.0, theta_ms=0.0, omega_ms=0.0, T_ms=0.2,
-                theta_p=0.0, omega_p=200.0, T_p=50.0, theta_s=0.0, omega_s=200.0, T_d=250.0, theta_d=0.0,
-                omega_d=200.0, T_S1=50.0, theta_l=0.0, omega_l=0.0, T_S2=-40.0))
+            bag.write_message("/empact/measurement", Measurement(stamp_ns=k * MS, **{
+                **dict.fromkeys(MEASUREMENT.names, 0.0), "T_mp": 1.0, "T_ms": 0.2, "omega_p": 200.0, "T_p": 50.0,
+                "omega_s": 200.0, "T_d": 250.0, "omega_d": 200.0, "T_S1": 50.0, "T_S2": -40.0}))
     # what a kill leaves: no metadata.yaml, a .mcap without summary and footer
     (tmp_path / "bag" / "metadata.yaml").unlink()
     file = mcap_path(tmp_path / "bag")

@@ -8,6 +8,7 @@ import pytest
 from empact_control.drive_motor import speed_pi_gains
 from empact_control.errors import ConfigError
 from empact_control.estimator import Estimator
+from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement
 from empact_plant import geometry
 from empact_plant.actuation import servos_from_positions
@@ -20,9 +21,9 @@ P = load_params("rig-p2")
 def _meas(stamp_ns: int, r_g: float, omega_p: float) -> Measurement:
     x_p, x_s = (float(v) for v in geometry.positions_from_ratio(P.geometry, r_g))
     th_mp, th_ms = servos_from_positions(P.actuation, x_p, x_s)
-    return Measurement(stamp_ns=stamp_ns, theta_mp=th_mp, omega_mp=0.0, T_mp=0.0, theta_ms=th_ms, omega_ms=0.0,
-                       T_ms=0.0, theta_p=0.0, omega_p=omega_p, T_p=0.0, theta_s=0.0, omega_s=omega_p * r_g,
-                       T_d=0.0, theta_d=0.0, omega_d=omega_p, T_S1=30.0, theta_l=0.0, omega_l=0.0, T_S2=-50.0)
+    return Measurement(stamp_ns=stamp_ns, **{**dict.fromkeys(MEASUREMENT.names, 0.0), "theta_mp": th_mp,
+                                             "theta_ms": th_ms, "omega_p": omega_p, "omega_s": omega_p * r_g,
+                                             "omega_d": omega_p, "T_S1": 30.0, "T_S2": -50.0})
 
 
 def test_ratio_move_and_load_events() -> None:
