@@ -36,8 +36,8 @@ from empact_msgs_py.topics import GROUND_TRUTH, MEASUREMENT, RATIO_COMMAND, SLIP
 from empact_msgs_py.types import PrimaryServoCommand, SecondaryServoCommand
 from empact_plant.errors import SimulationError
 from empact_plant.linear import OperatingPoint
-from empact_plant.model import Plant
-from empact_plant.params import load_params, params_problem, yaml_problem
+from empact_plant.model import Plant, PlantCommand
+from empact_plant.params import PlantParams, load_params, params_problem, yaml_problem
 from empact_plant.settle import settle_at_slip_ref
 from empact_ws.analysis import cycle
 from empact_ws.analysis.plots import plot_case
@@ -290,16 +290,17 @@ class PreparedCase:
     it (the controllers start from its torques, bumplessly).
     """
 
-    plant: Any
+    plant: Plant
     source: Any
-    controller: Any
-    cfg: Any
+    """The case's source (a :class:`~empact_msgs_py.protocols.Source`; rig scripts also have ``phases``)."""
+    controller: ComponentController
+    cfg: ControllerConfig
     initial: dict[str, Any]
-    hold: Any
+    hold: PlantCommand
     duration_s: float | None
 
 
-def prepare_case(params: Any, case: Mapping[str, Any], *, seed: int = 0) -> PreparedCase:
+def prepare_case(params: PlantParams, case: Mapping[str, Any], *, seed: int = 0) -> PreparedCase:
     """Build and settle everything a case needs (shared by the batch runner and ``empact run``)."""
     name = case["name"]
     try:
@@ -356,7 +357,7 @@ def _governed(case: Mapping[str, Any]) -> Mapping[str, Any]:
     return {**case, "duration_s": float(duration), "source": {**case["source"], "duration_s": float(duration)}}
 
 
-def run_case(params: Any, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
+def run_case(params: PlantParams, case: Mapping[str, Any], *, seed: int = 0, progress: bool = True,
              label: str = "") -> tuple[RunLog, Any]:
     """Run one case; returns (RunLog, the source object).
 

@@ -21,7 +21,6 @@ The signals (servo powers, e_θmp, references held) are :mod:`empact_ws.analysis
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -29,11 +28,12 @@ import numpy.typing as npt
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import DRIVER, GROUND_TRUTH, MEASUREMENT, REFERENCES
 from empact_msgs_py.types import ShiftMode
+from empact_plant.params import PlantParams
 from empact_strategy.engine import RPM
 from empact_strategy.reference import ReferenceParams
 from empact_strategy.slipref import SlipParams
 from empact_ws.analysis.plots import figure, finish_axes, save
-from empact_ws.analysis.signals import hold, servo_powers, theta_error, topic
+from empact_ws.analysis.signals import hold, max_abs, servo_power_figures, servo_powers, theta_error, topic
 
 __all__ = ["IDLE_TOLERANCE_RPM", "plot", "summarize"]
 
@@ -45,7 +45,7 @@ IDLE_TOLERANCE_RPM = 20.0
 MEAS, REFS = MEASUREMENT, REFERENCES
 
 
-def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = None,
+def summarize(log: RunLog, params: PlantParams, *, reference: ReferenceParams | None = None,
               slip: SlipParams | None = None, od_limit: float | None = None) -> dict[str, float | bool]:
     """The drive-cycle figures of §7.3/§7.4 (see the module docstring) from a RunLog."""
     meas, refs, drv = topic(log, MEAS), topic(log, REFS), topic(log, DRIVER)
@@ -82,9 +82,7 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     out["x_p_dot_ref_max_mm_s"] = float(x_dot.max() * 1e3)
     out["x_p_dot_limits_held"] = bool(np.all(x_dot <= limits * (1.0 + 1e-9)))
     P_mp, P_ms = servo_powers(meas, params.servo_p, params.servo_s)
-    out["mean_P_mp_W"] = float(P_mp.mean())
-    out["mean_P_ms_W"] = float(P_ms.mean())
-    out["max_P_mp_W"] = float(P_mp.max())
+    out.update(servo_power_figures(P_mp, P_ms))
     mode = hold(refs["stamp_ns"], refs["shift_mode"].astype(float), meas["stamp_ns"], first=True)
     emergency = mode == float(ShiftMode.EMERGENCY)
     dt_meas = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
@@ -93,12 +91,12 @@ def summarize(log: RunLog, params: Any, *, reference: ReferenceParams | None = N
     out["tc_locked_pct"] = float(100.0 * np.mean(refs["tc_locked"]))
     out["max_P_mp_emergency_W"] = float(P_mp[emergency].max()) if emergency.any() else 0.0
     e = theta_error(meas, refs, first=True)
-    out["max_abs_e_theta_mp_rad"] = float(np.abs(e).max())
+    out["max_abs_e_theta_mp_rad"] = max_abs(e)
     out["p99_abs_e_theta_mp_rad"] = float(np.percentile(np.abs(e), 99))
     return out
 
 
-def plot(log: RunLog, params: Any, path: str | Path) -> Path:
+def plot(log: RunLog, params: PlantParams, path: str | Path) -> Path:
     """The panels of Figure 7.4 / 7.7: (a) ratio, (b) slip, (c) e_θmp, (d) engine torque, (e) servo power,
     (f) vehicle speed, (g) throttle and TC, (h) engine speed. Writes a PNG to ``path``."""
     meas, refs, drv = topic(log, MEAS), topic(log, REFS), topic(log, DRIVER)

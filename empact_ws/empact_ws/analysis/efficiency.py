@@ -35,7 +35,16 @@ from empact_msgs_py.types import DiagnosticLevel, ShiftMode
 from empact_plant.errors import PlantError
 from empact_plant.geometry import secondary_from_primary
 from empact_plant.params import load_params
-from empact_ws.analysis.signals import ServoConstants, column, hold, servo_powers, slip_from_speeds
+from empact_ws.analysis.signals import (
+    ServoConstants,
+    column,
+    hold,
+    max_abs,
+    mean,
+    servo_power_figures,
+    servo_powers,
+    slip_from_speeds,
+)
 from empact_ws.bag import bag_info, read_bag
 from empact_ws.errors import BagError, ConfigError
 
@@ -293,10 +302,6 @@ def _ck2(cfg: AnalysisConfig, T_p: Array, theta_mp: Array, r_g: Array, omega_e: 
     return p_line, np.abs(omega_e) * p_line * c.c_pump
 
 
-def _mean(x: Array) -> float:
-    return float(np.mean(x)) if x.size else float("nan")
-
-
 def _pct(num: float, den: float) -> float:
     return 100.0 * num / den if den > 0.0 else float("nan")
 
@@ -364,34 +369,32 @@ def analyze(log: RunLog, cfg: AnalysisConfig | None = None, *, source: str = "ru
         "config": cfg.config,
         "duration_s": float(t[-1]),
         "samples": {topic: len(cols.get("stamp_ns", ())) for topic, cols in sorted(log.items())},
-        "mean_P_mp_W": _mean(P_mp),
-        "mean_P_ms_W": _mean(P_ms),
-        "max_P_mp_W": float(np.max(P_mp)),
+        **servo_power_figures(P_mp, P_ms),
         "max_P_act_W": float(np.max(P_act)),
-        "mean_P_act_W": _mean(P_act),
+        "mean_P_act_W": mean(P_act),
         "P_acc_W": cfg.P_acc,
-        "mean_P_total_W": _mean(P_act) + cfg.P_acc,
-        "mean_P_in_W": _mean(P_in),
-        "mean_P_out_W": _mean(P_out),
+        "mean_P_total_W": mean(P_act) + cfg.P_acc,
+        "mean_P_in_W": mean(P_in),
+        "mean_P_out_W": mean(P_out),
         "i_FDR": cfg.i_FDR,
         "eta_threshold_W": cfg.eta_threshold_W,
         "driving_fraction": float(np.mean(driving)),
-        "eta_empact_pct": _pct(_mean(P_out[driving]), _mean(den[driving])),
-        "ck2_conventional_P_W": _mean(P_conv),
-        "ck2_conventional_P_act_W": _mean(P_conv) - cfg.P_acc,
-        "ck2_conventional_p_line_bar": _mean(p_conv) / 1e5,
-        "ck2_conventional_eta_pct": _pct(_mean(P_out[driving]), _mean((P_in + P_conv)[driving])),
-        "ck2_slip_P_W": _mean(P_slip),
-        "ck2_slip_P_act_W": _mean(P_slip) - cfg.P_acc,
-        "ck2_slip_p_line_bar": _mean(p_slip) / 1e5,
-        "ck2_slip_eta_pct": _pct(_mean(P_out[driving]), _mean((P_in + P_slip)[driving])),
-        "max_abs_e_theta_mp_rad": float(np.nanmax(np.abs(e_theta))) if np.isfinite(e_theta).any() else float("nan"),
+        "eta_empact_pct": _pct(mean(P_out[driving]), mean(den[driving])),
+        "ck2_conventional_P_W": mean(P_conv),
+        "ck2_conventional_P_act_W": mean(P_conv) - cfg.P_acc,
+        "ck2_conventional_p_line_bar": mean(p_conv) / 1e5,
+        "ck2_conventional_eta_pct": _pct(mean(P_out[driving]), mean((P_in + P_conv)[driving])),
+        "ck2_slip_P_W": mean(P_slip),
+        "ck2_slip_P_act_W": mean(P_slip) - cfg.P_acc,
+        "ck2_slip_p_line_bar": mean(p_slip) / 1e5,
+        "ck2_slip_eta_pct": _pct(mean(P_out[driving]), mean((P_in + P_slip)[driving])),
+        "max_abs_e_theta_mp_rad": max_abs(e_theta),
         "rms_e_theta_mp_rad": float(np.sqrt(np.nanmean(e_theta**2))) if np.isfinite(e_theta).any() else float("nan"),
         "nu_source": nu_source,
         "rms_e_nu": float(np.sqrt(np.mean(e_nu[slip_mask] ** 2))) if slip_mask.any() else float("nan"),
         "max_abs_e_nu": float(np.max(np.abs(e_nu[slip_mask]))) if slip_mask.any() else float("nan"),
         "max_engine_torque_Nm": float(np.max(c("T_S1"))),
-        "mean_engine_speed_rad_s": _mean(omega_e),
+        "mean_engine_speed_rad_s": mean(omega_e),
     }
     etas = 100.0 * eta[driving]
     for key, q in (("eta_empact_median_pct", 50), ("eta_empact_p10_pct", 10), ("eta_empact_p90_pct", 90)):

@@ -12,6 +12,7 @@ from typing import Any
 
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import GROUND_TRUTH, MEASUREMENT, REFERENCES
+from empact_plant.params import PlantParams
 from empact_ws.analysis.signals import servo_powers, theta_error, topic
 
 __all__ = ["figure", "finish_axes", "plot_case", "save"]
@@ -48,7 +49,7 @@ def save(fig: Any, path: str | Path, *, dpi: int, tight: bool = True) -> Path:
     return out
 
 
-def plot_case(log: RunLog, params: Any, title: str, path: Path) -> None:
+def plot_case(log: RunLog, params: PlantParams, title: str, path: Path) -> None:
     """PNG figure of one rig-script case: ratio, slip, e_θmp, servo torques, servo power (eq. 2.3–2.4)."""
     m, g, r = topic(log, MEASUREMENT), topic(log, GROUND_TRUTH), topic(log, REFERENCES)
     t = m["stamp_ns"] * 1e-9

@@ -18,7 +18,8 @@ from empact_control.estimator import Estimator
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import GROUND_TRUTH, MEASUREMENT, REFERENCES
 from empact_plant import geometry
-from empact_ws.analysis.signals import servo_powers, slip_from_speeds, theta_error, topic
+from empact_plant.params import PlantParams
+from empact_ws.analysis.signals import max_abs, servo_powers, slip_from_speeds, theta_error, topic
 
 __all__ = ["summarize"]
 
@@ -36,7 +37,7 @@ def _settle_time(t: np.ndarray, err: np.ndarray, band: float, t0: float, t1: flo
     return float(ts[i + 1] - t0)
 
 
-def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[str, Any]:
+def summarize(log: RunLog, params: PlantParams, phases: list[dict[str, Any]]) -> dict[str, Any]:
     """The case summary of a rig script (§6.3, §7.2): slip peaks and recovery per load event, per ratio step the
     tracking and power, and over the run max |e_θmp|, the slip peaks (true ν and ν̂ from the servo angles and
     pulley speeds, eq. 4.2, 3.9, 3.6) and the servo power (eq. 2.3–2.4), peak and at rest. ``phases`` are the
@@ -60,7 +61,7 @@ def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[st
         quiet &= ~((t >= lo) & (t < hi))
     summary: dict[str, Any] = {
         "duration_s": float(t[-1] - t[0] + 1e-3) if t.size else 0.0,
-        "max_abs_e_theta_mp_rad": float(np.max(np.abs(e_theta))),
+        "max_abs_e_theta_mp_rad": max_abs(e_theta),
         "slip_peak": float(np.max(np.abs(nu))),
         "slip_peak_est": float(np.max(np.abs(nu_hat))),
         "max_abs_slip_error": float(np.max(np.abs(np.abs(nu) - nu_ref))),
@@ -93,7 +94,7 @@ def summarize(log: RunLog, params: Any, phases: list[dict[str, Any]]) -> dict[st
             later = [q["t"] for q in phases if q["kind"] == "ratio" and q["t"] > t0]
             t1 = later[0] if later else t[-1] + 1e-3
             sel = (t >= t0) & (t < t1)
-            entry["max_abs_e_theta_mp_rad"] = float(np.max(np.abs(e_theta[sel])))
+            entry["max_abs_e_theta_mp_rad"] = max_abs(e_theta[sel])
             entry["slip_peak"] = float(np.max(np.abs(nu[sel])))
             entry["max_abs_slip_error"] = float(np.max(np.abs(np.abs(nu[sel]) - nu_ref[sel])))
             entry["P_servo_peak_W"] = float(np.max((P_mp + P_ms)[sel]))

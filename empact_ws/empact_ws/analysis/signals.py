@@ -20,7 +20,8 @@ from empact_msgs_py.runlog import RunLog
 from empact_plant.servo import servo_power
 from empact_ws.errors import BagError
 
-__all__ = ["Servo", "ServoConstants", "column", "hold", "servo_powers", "slip_from_speeds", "theta_error", "topic"]
+__all__ = ["Servo", "ServoConstants", "column", "hold", "max_abs", "mean", "servo_power_figures", "servo_powers",
+           "slip_from_speeds", "theta_error", "topic"]
 
 Array = npt.NDArray[np.float64]
 
@@ -86,6 +87,22 @@ def servo_powers(meas: Mapping[str, Any], servo_p: Servo, servo_s: Servo) -> tup
     P_ms = servo_power(np.asarray(meas["T_ms"], dtype=np.float64), np.asarray(meas["omega_ms"], dtype=np.float64),
                        servo_s.k, servo_s.R, servo_s.amp_loss)
     return P_mp, P_ms
+
+
+def mean(x: Array) -> float:
+    """The mean of ``x``; NaN for no sample."""
+    return float(np.mean(x)) if x.size else float("nan")
+
+
+def max_abs(x: Array) -> float:
+    """max |x| over the finite samples; NaN if there is none (a reference that never came)."""
+    return float(np.nanmax(np.abs(x))) if np.isfinite(x).any() else float("nan")
+
+
+def servo_power_figures(P_mp: Array, P_ms: Array) -> dict[str, float]:
+    """``mean_P_mp_W``, ``mean_P_ms_W`` and ``max_P_mp_W`` [W]: the servo-power figures the drive-cycle summary
+    and ``empact analyze`` share (eq. 2.3–2.4, amplifier loss included, no regeneration)."""
+    return {"mean_P_mp_W": mean(P_mp), "mean_P_ms_W": mean(P_ms), "max_P_mp_W": float(np.max(P_mp))}
 
 
 def theta_error(meas: Mapping[str, Any], refs: Mapping[str, Any], *, first: bool = False) -> Array:
