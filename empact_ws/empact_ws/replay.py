@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from empact_msgs_py.runlog import RunLog
+from empact_msgs_py.runlog import Recorder, RunLog
 from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_msgs_py.topics import (
     DIAGNOSTICS,
@@ -364,7 +364,7 @@ def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int 
     in place of the case's own; the plant and controller are those of ``prepare_case(params, case)``."""
     from empact_msgs_py.lockstep import is_due, period_ns
     from empact_plant.model import PlantCommand
-    from empact_ws.batch import _Recorder, prepare_case  # the batch runner's RunLog columns, as run_case keeps them
+    from empact_ws.batch import prepare_case
     from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
 
     prep = prepare_case(params, case, seed=seed)
@@ -372,7 +372,7 @@ def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int 
     source.reset()
     src_period = period_ns(source.rate_hz, round(plant.dt * 1e9))
     outputs = SourceOutputs(source, tc_lock_initial=bool(prep.initial.get("tc_locked", True)))
-    rec = _Recorder()
+    rec = Recorder()  # the batch runner's RunLog columns, as run_case keeps them
     meas, truth = plant.measure()
     last: dict[str, Any] = {}
     bar = None
