@@ -22,6 +22,7 @@ _CONTRIBUTORS = (
     "empact_ws.run_cli",
     "empact_ws.batch",
     "empact_ws.analyze_cli",
+    "empact_ws.reproduce",
     "empact_ws.replay",
     "empact_plant.cli",
     "empact_control.cli",

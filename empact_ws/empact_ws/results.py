@@ -1,0 +1,461 @@
+"""The results registry: every comparison with a figure the thesis states, in one table (issue 22, item 5).
+
+Each :class:`Row` names the thesis figure (section, the figure as the thesis gives it), the tolerance it is
+judged by, the function that measures it on the simulated rig, and its *role*: a ``calibration`` row is one a
+parameter or gain was chosen to meet (``basis`` says which, on which run), a ``prediction`` row is one no
+parameter was chosen on. ``expect_met`` is the project's claim; ``tests/test_results.py`` holds the code to it
+(a missed row is a strict xfail, so a change that meets it shows up), and ``empact reproduce`` measures every
+row and writes ``docs/results.md`` from it. The figures themselves live only there and in
+``docs/results.json``, never in docstrings.
+
+Tolerances, unless a row says otherwise: "≈ x" and "≲ x" allow ±15 % of x (efficiencies: ±2.5 points), a
+bound the thesis states ("< x", "> x", a band) is taken as it stands.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Literal
+
+from empact_control.config import ControllerConfig
+from empact_control.ident.example import GAIN, OMEGA_N, ZETA, ExampleResult, run_example
+from empact_control.loops import LOOP_TARGETS_HZ, RATIOS, figures_of, open_loops, plot_loops
+from empact_plant.linear import TABLE_B1, OperatingPoint, identified_modes, mode_energies
+from empact_plant.model import Plant
+from empact_plant.params import PlantParams, load_params
+from empact_plant.scenarios import ValidationResult, run_validation
+from empact_ws.analysis import AnalysisConfig, analyze
+from empact_ws.analysis import cycle as cycle_summary
+from empact_ws.batch import load_scenario, run_case, run_scenario
+
+__all__ = ["REGISTRY", "REL_TOL", "Check", "Row", "Runs", "row"]
+
+REL_TOL = 0.15
+"""Relative tolerance of an "≈ x" or "≲ x" figure of the thesis [-] (assumed: the thesis reads its figures off
+plots of single rig runs; 15 % is what the plotted traces' line widths and repeat spread allow)."""
+
+ETA_TOL_PTS = 2.5
+"""Tolerance of an "≈ x %" efficiency [percentage points] (assumed: the thesis gives efficiencies to 5 points)."""
+
+CONFIG = "rig-p2"
+"""The parameter set of the rig rows (the scenarios' own)."""
+
+Role = Literal["calibration", "prediction"]
+Cost = Literal["quick", "cycle"]
+
+
+@dataclass(frozen=True, slots=True)
+class Check:
+    """How a row's measured values are judged: ``ok(values)`` and the tolerance as text."""
+
+    text: str
+    ok: Callable[[Sequence[float]], bool]
+    targets: tuple[float, ...] = ()
+    """The thesis figure(s) the values are plotted against: one for every value, or one per value."""
+
+
+def _finite(values: Sequence[float]) -> bool:
+    return bool(values) and all(math.isfinite(v) for v in values)
+
+
+def at_most(x: float, text: str | None = None) -> Check:
+    return Check(text or f"≤ {x:g}", lambda v: _finite(v) and all(u <= x for u in v), (x,))
+
+
+def at_least(x: float, text: str | None = None) -> Check:
+    return Check(text or f"≥ {x:g}", lambda v: _finite(v) and all(u >= x for u in v), (x,))
+
+
+def between(lo: float, hi: float, text: str | None = None) -> Check:
+    return Check(text or f"{lo:g} … {hi:g}", lambda v: _finite(v) and all(lo <= u <= hi for u in v),
+                 (0.5 * (lo + hi),))
+
+
+def near(x: float, rel: float = REL_TOL) -> Check:
+    """≈ x: within ±``rel`` of x."""
+    lo, hi = x * (1 - rel), x * (1 + rel)
+    return between(min(lo, hi), max(lo, hi), f"{x:g} ± {100 * rel:g} %")
+
+
+def near_points(x: float, pts: float = ETA_TOL_PTS) -> Check:
+    """≈ x %: within ±``pts`` percentage points."""
+    return between(x - pts, x + pts, f"{x:g} ± {pts:g} points")
+
+
+def near_each(xs: Sequence[float], rel: float) -> Check:
+    """Value i ≈ xs[i], each within ±``rel``."""
+    targets = tuple(xs)
+
+    def ok(v: Sequence[float]) -> bool:
+        if not _finite(v) or len(v) != len(targets):
+            return False
+        return all(abs(u / x - 1) <= rel for u, x in zip(v, targets, strict=True))
+
+    return Check(f"each ± {100 * rel:g} %", ok, targets)
+
+
+def at_most_each(xs: Sequence[float]) -> Check:
+    """Value i ≤ xs[i]."""
+    bounds = tuple(xs)
+
+    def ok(v: Sequence[float]) -> bool:
+        return _finite(v) and len(v) == len(bounds) and all(u <= x for u, x in zip(v, bounds, strict=True))
+
+    return Check("≤ " + " / ".join(f"{x:g}" for x in bounds), ok, bounds)
+
+
+def all_true() -> Check:
+    return Check("all stable", lambda v: bool(v) and all(u == 1.0 for u in v))
+
+
+def smallest_at(i: int, label: str) -> Check:
+    return Check(f"{label} smallest", lambda v: _finite(v) and min(range(len(v)), key=lambda j: v[j]) == i)
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One thesis figure beside the project's measurement of it (see the module docstring)."""
+
+    key: str
+    group: str
+    section: str
+    what: str
+    thesis: str
+    unit: str
+    measure: Callable[[Runs], Sequence[float]]
+    check: Check
+    role: Role
+    expect_met: bool
+    command: str
+    labels: tuple[str, ...] = ()
+    basis: str = ""
+    """What was chosen on this row's run to meet it (calibration), or "" (a prediction)."""
+    note: str = ""
+    """Why the row stands as it does, in a sentence, without figures of the project's."""
+    cost: Cost = "quick"
+    digits: int = 2
+
+
+# --------------------------------------------------------------------------------------------------
+# The runs the rows measure, each done once
+
+
+@dataclass
+class Runs:
+    """The measurements the registry's rows read, each computed on first use and kept (batch runs, no ROS).
+
+    ``fig_dir``: where the runs' figures go (one PNG per scenario case, drive cycle, the loops' Bode plot and
+    the Figure 3.10 validation run), or None for no figures.
+    """
+
+    fig_dir: Path | None = None
+    progress: bool = False
+    _scenarios: dict[str, dict[str, Any]] = field(default_factory=dict)
+    _cycles: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    @cached_property
+    def params(self) -> PlantParams:
+        return load_params(CONFIG)
+
+    def scenario(self, name: str) -> dict[str, Any]:
+        """Case name → summary of a shipped rig-script scenario (``empact batch NAME``)."""
+        if name not in self._scenarios:
+            with tempfile.TemporaryDirectory() as tmp:
+                self._scenarios[name] = run_scenario(name, Path(tmp), progress=self.progress)["cases"]
+                self._keep_figures(Path(tmp), name)
+        return self._scenarios[name]
+
+    def _keep_figures(self, folder: Path, prefix: str) -> None:
+        """Move the PNGs a run wrote to ``folder`` into ``fig_dir`` as ``<prefix>-<name>.png`` (or just
+        ``<prefix>.png`` for one) and leave its data files behind."""
+        if self.fig_dir is None:
+            return
+        pngs = sorted(folder.glob("*.png"))
+        self.fig_dir.mkdir(parents=True, exist_ok=True)
+        for png in pngs:
+            name = prefix if len(pngs) == 1 else f"{prefix}-{png.stem}"
+            shutil.move(png, self.fig_dir / f"{name}.png")
+
+    def phase(self, scenario: str, case: str, label: str) -> dict[str, Any]:
+        """One load or ratio phase of a scenario case's summary."""
+        return next(p for p in self.scenario(scenario)[case]["phases"] if p["label"] == label)
+
+    def cycle(self, name: str) -> dict[str, Any]:
+        """A shipped drive cycle's cycle summary and efficiency analysis, merged (``empact batch NAME`` and
+        ``empact analyze`` of its bag give the same figures)."""
+        if name not in self._cycles:
+            scenario = load_scenario(name)
+            params = load_params(scenario["config"])
+            case = scenario["cases"][0]
+            log, _ = run_case(params, case, seed=int(scenario.get("seed") or 0), progress=self.progress,
+                              label=f"{name}/{case['name']}")
+            figures = dict(cycle_summary.summarize(log, params))
+            figures.update(analyze(log, AnalysisConfig.from_params(params), source=name)[0])
+            if self.fig_dir is not None:
+                self.fig_dir.mkdir(parents=True, exist_ok=True)
+                cycle_summary.plot(log, params, self.fig_dir / f"{name}.png")
+            self._cycles[name] = figures
+        return self._cycles[name]
+
+    @cached_property
+    def loops(self) -> dict[str, dict[str, Any]]:
+        """Ratio name → the figures of the three open loops at LOW, MED and OD (``empact control loops``)."""
+        cfg = ControllerConfig()
+        loops = {name: open_loops(self.params, cfg, r) for name, r in RATIOS.items()}
+        figures = {name: figures_of(lp, cfg) for name, lp in loops.items()}
+        if self.fig_dir is not None:
+            self.fig_dir.mkdir(parents=True, exist_ok=True)
+            plot_loops(loops, figures, self.fig_dir / "loops.png")
+        return figures
+
+    @cached_property
+    def modes(self) -> dict[str, list[float]]:
+        """Ratio name → the model's frequencies of Table B.1's five modes, by spring (``empact plant modes``);
+        the worm's mode is taken up to 1 kHz, where the §4.1 worm puts it."""
+        out = {}
+        for name, r_g in RATIOS.items():
+            f = identified_modes(self.params, r_g)
+            worm = max(mode_energies(self.params, r_g, f_max=1e3), key=lambda m: m[1].get("worm", 0.0))
+            f[1] = worm[0]
+            out[name] = f
+        return out
+
+    def static_F_s(self, T_ms: float, r_g: float = 1.0) -> float:
+        """Settled secondary clamping force [N] at T_ms (``empact plant static``: ω_p 150 rad/s, no load)."""
+        plant = Plant(self.params)
+        plant.settle(OperatingPoint(r_g=r_g, omega_p=150.0, T_ms=T_ms, T_load=0.0))
+        return float(plant.truth().F_s)
+
+    @cached_property
+    def ident_example(self) -> ExampleResult:
+        """The §5.2 identification example, both reconstructions (``empact ident example``)."""
+        return run_example()
+
+    @cached_property
+    def validation(self) -> ValidationResult:
+        """The §3.5 validation run (Figures 3.9–3.10, ``empact plant validate``)."""
+        with tempfile.TemporaryDirectory() as tmp:  # the run's data files are not kept, only its figure
+            result = run_validation(tmp, config=CONFIG, plot=self.fig_dir is not None)
+            self._keep_figures(Path(tmp), "validation-3.9")
+        return result
+
+
+# --------------------------------------------------------------------------------------------------
+# The registry
+
+LOW_MED_OD = ("LOW", "MED", "OD")
+RATIO_CASES = ("r_g-0.5", "r_g-1.0", "r_g-2.0")
+RG_LABELS = ("r_g 0.5", "r_g 1", "r_g 2")
+IDENT_METHODS = ("impulse", "step")
+SWITCHING = ("none", "off-tp20", "off-tp30", "integrator")
+SAFE_MARGIN_BASIS = ("safe_margin (30 N·m, the conventional safety clamping floor, not in the thesis) was chosen "
+                     "so that r_g 0.5 of this scenario is back within the band")
+CYCLE_EXTENSIONS = ("K1's end-stop release, push limit and K3's speed scaling were chosen on FTP72 and "
+                    "Audi A3 runs")
+
+
+def _per_ratio(runs: Runs, label: str, key: str, scale: float = 1.0) -> list[float]:
+    return [scale * float(runs.phase("disturbance", c, label)[key]) for c in RATIO_CASES]
+
+
+def _modes(slots: Sequence[int]) -> Callable[[Runs], list[float]]:
+    return lambda runs: [runs.modes[r][i] for r in LOW_MED_OD for i in slots]
+
+
+def _loop(loop: str) -> Callable[[Runs], list[float]]:
+    return lambda runs: [float(runs.loops[r][loop]["bandwidth_hz"]) for r in LOW_MED_OD]
+
+
+def _cycle(name: str, key: str) -> Callable[[Runs], list[float]]:
+    return lambda runs: [float(runs.cycle(name)[key])]
+
+
+def _ck2_gap(runs: Runs) -> list[float]:
+    c = runs.cycle("ftp72")
+    return [float(c["ck2_slip_eta_pct"]) - float(c["ck2_conventional_eta_pct"])]
+
+
+B1_FITTED = (0, 2, 3, 4)
+
+REGISTRY: tuple[Row, ...] = (
+    # ---- plant, chapter 3 and App. B
+    Row("plant.modes", "Plant (chapter 3, App. B)", "Table B.1, App. B.4",
+        "undamped modes #1, #3, #4, #5 (belt + bearings, TC, driveshaft, chain) at LOW / MED / OD",
+        " / ".join(f"{TABLE_B1[r][i]:g}" for r in LOW_MED_OD for i in B1_FITTED), "Hz", _modes(B1_FITTED),
+        near_each([TABLE_B1[r][i] for r in LOW_MED_OD for i in B1_FITTED], 0.03), "calibration", True,
+        "empact plant modes --ratio MED --json",
+        labels=tuple(f"{r} #{i + 1}" for r in LOW_MED_OD for i in B1_FITTED),
+        basis="k_c, k_b, k_tc, k_d are fitted to these twelve frequencies (linear.calibrate_stiffnesses)",
+        digits=1),
+    Row("plant.worm_mode", "Plant (chapter 3, App. B)", "Table B.1 #2, §4.1", "mode #2, the worm, at LOW / MED / OD",
+        "21.1 / 21.0 / 21.1", "Hz", _modes((1,)), near_each([TABLE_B1[r][1] for r in LOW_MED_OD], 0.1),
+        "prediction", False, "empact plant modes --ratio MED --f-max 1000",
+        labels=LOW_MED_OD, digits=1,
+        note="k_w is set by §4.1's sheave-error bound, which a worm spring meets only far above a 21 Hz mode; "
+             "the two statements of the thesis cannot both hold for a spring between servo and worm gear"),
+    Row("plant.static_Fs", "Plant (chapter 3, App. B)", "App. B.1",
+        "settled F_s at T_ms = 0.1 / 0.2 / 0.6 N·m (MED)", "≈ 5 / 10 / 30", "kN",
+        lambda runs: [runs.static_F_s(t) / 1e3 for t in (0.1, 0.2, 0.6)], near_each((5.0, 10.0, 30.0), REL_TOL),
+        "calibration", True, "empact plant static --t-ms 0.6 --json", labels=("0.1", "0.2", "0.6"),
+        basis="the spindle efficiency eta_screw is derived from these and Figure 3.10 (params/rig-p2.yaml)"),
+    Row("plant.step_Fs", "Plant (chapter 3, App. B)", "§3.5, Figure 3.10",
+        "F_s after T_ms 0.2 → 0.4 N·m", "≈ 18 of 20", "kN",
+        lambda runs: [runs.validation.F_s_after_step / 1e3], between(17.0, 19.0, "18 ± 1"), "calibration", False,
+        "empact plant validate --out out/validation",
+        basis="eta_screw is derived from this and App. B.1's forces",
+        note="the model's spindles and bearings lose less of the step than the rig's"),
+    Row("plant.hold_Tmp", "Plant (chapter 3, App. B)", "§3.5", "mean |T_mp| while the ratio is held",
+        "≈ 0", "N·m", lambda runs: [runs.validation.T_mp_hold], at_most(0.5, "≤ 0.5 (a quarter of B.1's 2 N·m)"),
+        "prediction", True, "empact plant validate --out out/validation"),
+    # ---- controllers on the linearized rig
+    Row("loops.k1", "Controllers on the linearized rig (§5.4, §6.1)", "§5.4.1",
+        "ratio loop K1: highest 0 dB crossover at LOW / MED / OD", "8–10", "Hz", _loop("ratio"),
+        between(*LOOP_TARGETS_HZ["ratio"]), "calibration", True, "empact control loops --json", labels=LOW_MED_OD,
+        basis="k1_gain is the centre of the gain window that puts all three in the band (empact control tune)"),
+    Row("loops.k2", "Controllers on the linearized rig (§5.4, §6.1)", "§5.4.1",
+        "velocity loop K2: 0 dB crossover", "≈ 20", "Hz", _loop("velocity"), between(*LOOP_TARGETS_HZ["velocity"]),
+        "calibration", True, "empact control loops --json", labels=LOW_MED_OD,
+        basis="k2_gain is tuned to 20 Hz (empact control tune)"),
+    Row("loops.k3", "Controllers on the linearized rig (§5.4, §6.1)", "§6.1.1",
+        "slip loop K3: 0 dB crossover", "8–10", "Hz", _loop("slip"), between(*LOOP_TARGETS_HZ["slip"]),
+        "calibration", True, "empact control loops --json", labels=LOW_MED_OD,
+        basis="k3_gain and the g_K3 rows are tuned to 9.5 Hz (empact control tune)"),
+    Row("loops.stable", "Controllers on the linearized rig (§5.4, §6.1)", "§5.4, §6.1",
+        "K1 alone, K1 + K2, K1 + K2 + K3 closed-loop stable at LOW / MED / OD", "stable", "-",
+        lambda runs: [1.0 if runs.loops[r][k] else 0.0 for r in LOW_MED_OD
+                      for k in ("stable_K1", "stable_K1_K2", "stable_all")],
+        all_true(), "prediction", True, "empact control loops --json", digits=0),
+    # ---- identification, chapter 5
+    Row("ident.example_fn", "Identification (chapter 5)", "§5.2, Figures 5.2–5.3",
+        "natural frequency recovered from the noisy pulse response: impulse / step reconstruction",
+        f"{OMEGA_N / (2 * math.pi):.2f}", "Hz",
+        lambda runs: [runs.ident_example.summaries[m].f_n_hz for m in IDENT_METHODS],
+        near_each([OMEGA_N / (2 * math.pi)] * 2, 0.01), "prediction", True, "empact ident example --json",
+        labels=IDENT_METHODS, digits=3),
+    Row("ident.example_zeta", "Identification (chapter 5)", "§5.2", "damping recovered: impulse / step", f"{ZETA:g}",
+        "-", lambda runs: [runs.ident_example.summaries[m].zeta for m in IDENT_METHODS],
+        near_each([ZETA] * 2, 0.02), "prediction", True, "empact ident example --json", labels=IDENT_METHODS,
+        digits=4),
+    Row("ident.example_dc", "Identification (chapter 5)", "§5.2", "low-frequency gain recovered: impulse / step",
+        f"{20 * math.log10(GAIN):g}", "dB", lambda runs: [runs.ident_example.summaries[m].dc_gain_db
+                                                           for m in IDENT_METHODS],
+        near_each([20 * math.log10(GAIN)] * 2, 0.01), "prediction", True, "empact ident example --json",
+        labels=IDENT_METHODS),
+    # ---- §6.4.1 disturbance rejection
+    Row("disturbance.pulse50_peak", "Slip control on the rig (§6.3–6.4)", "§6.4.1, Figure 6.9",
+        "slip peak, −50 N·m load pulse of 0.1 s", "≈ 2.5", "%",
+        lambda runs: _per_ratio(runs, "pulse-50", "slip_peak", 100.0), between(1.0, 4.0, "1 … 4 (issue 4)"),
+        "prediction", True, "empact batch disturbance --json", labels=RG_LABELS),
+    Row("disturbance.step50_peak", "Slip control on the rig (§6.3–6.4)", "§6.4.1, Figure 6.9",
+        "slip peak, −50 N·m load step", "≈ 2.5", "%",
+        lambda runs: _per_ratio(runs, "step-50", "slip_peak", 100.0), between(1.0, 4.0, "1 … 4 (issue 4)"),
+        "prediction", True, "empact batch disturbance --json", labels=RG_LABELS),
+    Row("disturbance.pulse50_back", "Slip control on the rig (§6.3–6.4)", "§6.4.1",
+        "back within 0.5 % of ν_ref after the −50 N·m pulse", "< 0.5", "s",
+        lambda runs: _per_ratio(runs, "pulse-50", "time_back_0p5pct_s"), at_most(0.5), "calibration", True,
+        "empact batch disturbance --json", labels=RG_LABELS, basis=SAFE_MARGIN_BASIS),
+    Row("disturbance.step50_back", "Slip control on the rig (§6.3–6.4)", "§6.4.1",
+        "back within 0.5 % of ν_ref after the −50 N·m step", "< 0.2", "s",
+        lambda runs: _per_ratio(runs, "step-50", "time_back_0p5pct_s"), at_most(0.2), "calibration", True,
+        "empact batch disturbance --json", labels=RG_LABELS, basis=SAFE_MARGIN_BASIS),
+    Row("disturbance.pulse100_peak", "Slip control on the rig (§6.3–6.4)", "§6.4.1",
+        "slip peak, −100 N·m load pulse", "≈ 8 at r_g 0.5, < 5 at 1 and 2", "%",
+        lambda runs: _per_ratio(runs, "pulse-100", "slip_peak", 100.0), at_most_each((8.0, 5.0, 5.0)),
+        "prediction", True, "empact batch disturbance --json", labels=RG_LABELS),
+    Row("disturbance.pulse100_below3", "Slip control on the rig (§6.3–6.4)", "§6.4.1",
+        "time until the slip is below 3 % after the −100 N·m pulse", "< 0.1", "s",
+        lambda runs: _per_ratio(runs, "pulse-100", "time_below_3pct_s"), at_most(0.1), "prediction", True,
+        "empact batch disturbance --json", labels=RG_LABELS, digits=3),
+    # ---- shifting
+    Row("shift.e_theta", "Slip control on the rig (§6.3–6.4)", "SPEC §9, §6.4.1",
+        "max |e_θmp|, shift 0.5 → 2 at +4 mm/s and back at −2 mm/s", "< 1", "rad",
+        lambda runs: [float(runs.scenario("shift")["shift"]["max_abs_e_theta_mp_rad"])], at_most(1.0),
+        "calibration", True, "empact batch shift --json",
+        basis="k1_velocity_ff_up (not in the thesis) is the best of three values on this run"),
+    Row("shift_rig.e_theta", "Slip control on the rig (§6.3–6.4)", "§6.4.2",
+        "max |e_θmp|, shifts at ±2, −4, +4, −6 mm/s", "< 2", "rad",
+        lambda runs: [float(runs.scenario("shift-rig")["shift-rig"]["max_abs_e_theta_mp_rad"])], at_most(2.0),
+        "prediction", True, "empact batch shift-rig --json"),
+    Row("shift_rig.P_stationary", "Slip control on the rig (§6.3–6.4)", "§6.4.2",
+        "servo power P_mp + P_ms while not shifting", "< 20", "W",
+        lambda runs: [float(runs.scenario("shift-rig")["shift-rig"]["P_servo_stationary_W"])], at_most(20.0),
+        "prediction", False, "empact batch shift-rig --json", digits=1,
+        note="the servo amplifiers are counted at an assumed 25 W each, which alone exceeds the thesis' total"),
+    Row("shift_rig.P_peak", "Slip control on the rig (§6.3–6.4)", "§6.4.2",
+        "peak servo power while shifting at 2–4 mm/s", "≤ 500", "W",
+        lambda runs: [float(runs.scenario("shift-rig")["shift-rig"]["P_servo_peak_W"])], at_most(500.0),
+        "prediction", True, "empact batch shift-rig --json", digits=0),
+    Row("switching.integrator", "Slip control on the rig (§6.3–6.4)", "§6.3",
+        "slip peak OD → LOW at −4 mm/s: no switching / off below 20 N·m / off below 30 N·m / integrator",
+        "integrator switching: no large peaks", "%",
+        lambda runs: [100.0 * float(runs.scenario("switching")[c]["slip_peak"]) for c in SWITCHING],
+        smallest_at(3, "integrator"), "prediction", True, "empact batch switching --json", labels=SWITCHING),
+    # ---- FTP72 on the rig, §7.3 and §8.1
+    Row("ftp72.engine_torque", "FTP72 on the rig (§7.3, §8.1)", "§7.3, Figure 7.4",
+        "engine torque, 95th percentile", "≲ 100", "N·m", _cycle("ftp72", "engine_torque_p95_Nm"),
+        at_most(100.0 * (1 + REL_TOL), "≤ 115"), "prediction", True, "empact batch ftp72 --json", cost="cycle",
+        digits=0),
+    Row("ftp72.speed", "FTP72 on the rig (§7.3, §8.1)", "§7.3", "time within 2 km/h of the speed trace",
+        "the driver follows the trace", "%", _cycle("ftp72", "speed_within_2kmh_pct"),
+        at_least(95.0, "≥ 95 (SPEC §9)"), "prediction", True, "empact batch ftp72 --json", cost="cycle",
+        digits=1),
+    Row("ftp72.e_theta", "FTP72 on the rig (§7.3, §8.1)", "§7.3, Figure 7.4", "max |e_θmp|", "≲ 1", "rad",
+        _cycle("ftp72", "max_abs_e_theta_mp_rad"), at_most(1.0 * (1 + REL_TOL), "≤ 1.15"), "calibration", False,
+        "empact batch ftp72 --json", cost="cycle", basis=CYCLE_EXTENSIONS,
+        note="the largest errors come at quick reversals of the ratio reference after a throttle lift-off"),
+    Row("ftp72.P_mp", "FTP72 on the rig (§7.3, §8.1)", "§8.1", "mean primary servo power P_mp", "≈ 28", "W",
+        _cycle("ftp72", "mean_P_mp_W"), near(28.0), "calibration", False, "empact batch ftp72 --json",
+        cost="cycle", digits=1, basis="k1_stop_push was chosen among four values by this cycle's P_mp"),
+    Row("ftp72.P_ms", "FTP72 on the rig (§7.3, §8.1)", "§8.1", "mean secondary servo power P_ms", "≈ 7", "W",
+        _cycle("ftp72", "mean_P_ms_W"), near(7.0), "prediction", False, "empact batch ftp72 --json", cost="cycle",
+        digits=1, note="each servo's mean carries an assumed 25 W amplifier loss"),
+    Row("ftp72.P_total", "FTP72 on the rig (§7.3, §8.1)", "§8.1", "servos and the 120 W pump, mean", "≈ 155", "W",
+        _cycle("ftp72", "mean_P_total_W"), near(155.0), "prediction", False, "empact batch ftp72 --json",
+        cost="cycle", digits=0),
+    Row("ftp72.eta", "FTP72 on the rig (§7.3, §8.1)", "§7.3, eq. 2.8", "η_Empact over the driving time", "≈ 90",
+        "%", _cycle("ftp72", "eta_empact_pct"), near_points(90.0), "prediction", False, "empact batch ftp72 --json",
+        cost="cycle", digits=1, note="the variator's losses are one assumed lumped drag per shaft (issue 23)"),
+    Row("ftp72.ck2_slip_P", "FTP72 on the rig (§7.3, §8.1)", "§7.3, eq. 2.5",
+        "CK2 with slip-controlled clamping: mean pump power", "≈ 280", "W", _cycle("ftp72", "ck2_slip_P_W"),
+        near(280.0), "prediction", False, "empact batch ftp72 --json", cost="cycle", digits=0,
+        note="the CK2 is a post-processing formula over the Empact run, not a simulated transmission (issue 23)"),
+    Row("ftp72.ck2_conv_P", "FTP72 on the rig (§7.3, §8.1)", "§7.3, eq. 2.5",
+        "CK2 with conventional clamping: mean pump power", "> 450", "W", _cycle("ftp72", "ck2_conventional_P_W"),
+        at_least(450.0), "prediction", True, "empact batch ftp72 --json", cost="cycle", digits=0),
+    Row("ftp72.ck2_slip_eta", "FTP72 on the rig (§7.3, §8.1)", "§7.3, eq. 2.9",
+        "η_CK2, slip-controlled clamping", "≈ 85", "%", _cycle("ftp72", "ck2_slip_eta_pct"), near_points(85.0),
+        "prediction", False, "empact batch ftp72 --json", cost="cycle", digits=1),
+    Row("ftp72.ck2_conv_eta", "FTP72 on the rig (§7.3, §8.1)", "§7.3, eq. 2.9",
+        "η_CK2, conventional clamping", "≈ 80", "%", _cycle("ftp72", "ck2_conventional_eta_pct"), near_points(80.0),
+        "prediction", False, "empact batch ftp72 --json", cost="cycle", digits=1),
+    Row("ftp72.ck2_gap", "FTP72 on the rig (§7.3, §8.1)", "§7.3",
+        "η_CK2 slip-controlled minus conventional", "≈ 5", "points", _ck2_gap, between(3.0, 7.0, "3 … 7"),
+        "prediction", False, "empact batch ftp72 --json", cost="cycle", digits=1,
+        note="heavier clamping costs the formula-CK2 pump power only, no variator loss (issue 23)"),
+    # ---- Audi A3 on the road, §7.4
+    Row("audi.e_theta", "Audi A3 cycle (§7.4)", "§7.4, Figure 7.7", "max |e_θmp|", "peaks ≈ 3", "rad",
+        _cycle("audi-a3", "max_abs_e_theta_mp_rad"), near(3.0), "calibration", False,
+        "empact batch audi-a3 --json", cost="cycle", basis=CYCLE_EXTENSIONS,
+        note="the project's K1 extensions (issue 25) track the up-shifts closer than the thesis' vehicle did"),
+    Row("audi.P_mp_peak", "Audi A3 cycle (§7.4)", "§7.4", "peak P_mp while shifting fast", "≈ 600", "W",
+        _cycle("audi-a3", "max_P_mp_W"), near(600.0), "prediction", False, "empact batch audi-a3 --json",
+        cost="cycle", digits=0),
+    Row("audi.P_mp_braking", "Audi A3 cycle (§7.4)", "§7.4", "peak P_mp in the emergency (hard-braking) shift",
+        "> 1150", "W", _cycle("audi-a3", "max_P_mp_emergency_W"), at_least(1150.0), "prediction", False,
+        "empact batch audi-a3 --json", cost="cycle", digits=0),
+)
+"""Every thesis comparison of the project, in the order of ``docs/results.md``."""
+
+
+def row(key: str) -> Row:
+    """The registry row ``key``; KeyError naming the known keys otherwise."""
+    for r in REGISTRY:
+        if r.key == key:
+            return r
+    raise KeyError(f"no results row {key!r}; rows: {', '.join(r.key for r in REGISTRY)}")
