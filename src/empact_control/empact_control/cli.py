@@ -8,9 +8,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from empact_control.config import SCHEDULE_ROWS, ControllerConfig
 from empact_control.errors import ConfigError, OptionError
+from empact_control.loops import LOOP_TARGETS_HZ, RATIOS, figures_of, open_loops, plot_loops, tune
 from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_plant.params import load_params, params_problem
 
 __all__ = ["register"]
 
@@ -31,8 +35,6 @@ def _config(args: argparse.Namespace) -> ControllerConfig:
 
 def _params(args: argparse.Namespace) -> Any:
     """The ``--config`` plant parameter set; errors name the flag and the set."""
-    from empact_plant.params import load_params, params_problem
-
     try:
         return load_params(args.config)
     except (TypeError, ValueError) as exc:  # the plant's ParameterError is a ValueError
@@ -50,8 +52,6 @@ def _ratios(args: argparse.Namespace, params: Any) -> list[float]:
 
 
 def _cmd_loops(args: argparse.Namespace) -> int:
-    from empact_control.loops import RATIOS, figures_of, open_loops, plot_loops
-
     params, cfg = _params(args), _config(args)
     plot = _plot_path(args.plot) if args.plot else None
     ratios = ({f"r_g={r:g}": r for r in _ratios(args, params)} if getattr(args, "ratios", None) else dict(RATIOS))
@@ -92,10 +92,6 @@ def _plot_path(value: str) -> Path:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    import yaml
-
-    from empact_control.loops import LOOP_TARGETS_HZ, tune
-
     f_lo, f_hi = LOOP_TARGETS_HZ["ratio"]
     window: list[str] = []
 

@@ -9,8 +9,11 @@ class (K1: θ_mp,ref − θ_mp; K2: ω_ms,ref − ω_ms; K3: |ν̂| − ν_ref, 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import yaml
+from scipy import signal
 
 from empact_control.config import ControllerConfig
 from empact_control.errors import ConfigError
@@ -27,11 +30,6 @@ def exported_design(path: str, *, scale: float = 1.0, key: str = "model") -> Con
     """``scale`` × the continuous controller of a file written by ``empact design hinf``
     (:func:`empact_control.ident.design.export_controller`: A_c, B_c, C_c, D_c as YAML lists or NPZ);
     ``key`` is the parameter that named the file, for the error messages."""
-    from pathlib import Path
-
-    import yaml
-    from scipy import signal
-
     p = Path(path)
     if not p.is_file():
         raise ConfigError(key, path, "no such controller file (write one with `empact design hinf`)")

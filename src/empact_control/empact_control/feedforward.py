@@ -32,7 +32,7 @@ import numpy as np
 from empact_control._interp import table
 from empact_control.config import ControllerConfig
 from empact_control.errors import ConfigError
-from empact_plant import geometry
+from empact_plant import geometry, traction
 from empact_plant.params import PlantParams
 
 __all__ = ["ClampingFeedforward", "TractionCurve", "plant_traction"]
@@ -43,10 +43,6 @@ TractionCurve = Callable[[float, float], float]
 
 def plant_traction(params: PlantParams) -> TractionCurve:
     """The plant's traction curve μ(ν, r_g) from :mod:`empact_plant.traction` (the variator model)."""
-    try:
-        from empact_plant import traction
-    except ImportError as exc:  # pragma: no cover - only before the variator model exists
-        raise ConfigError("traction", "empact_plant.traction", f"not available: {exc}") from None
     tp = getattr(params, "traction", None)
     if tp is None:
         raise ConfigError("traction", params.name, "the parameter set has no traction section")

@@ -31,9 +31,14 @@ import numpy.typing as npt
 
 from empact_control.config import SCHEDULE_ROWS, SLIP_TABLE_6_3, ControllerConfig
 from empact_control.design import k1_design, k2_design, k3_design
+from empact_control.drive_motor import speed_pi_gains
 from empact_control.errors import DesignError
 from empact_control.lti import DiscreteRealization, discretize
 from empact_control.scheduling import GainSchedule
+from empact_plant import actuation as act
+from empact_plant import geometry
+from empact_plant.linear import OperatingPoint, belt_gradient, linearize, sheave_positions
+from empact_plant.traction import traction
 
 __all__ = ["RATIOS", "analyse", "figures_of", "loop_figures", "open_loops", "plant_at", "plot_loops",
            "ratio_gain_window", "tune"]
@@ -84,11 +89,6 @@ def plant_at(params: Any, r_g: float, *, omega_p: float = 200.0, T_load: float =
 @functools.lru_cache(maxsize=64)
 def _plant_cached(params: Any, r_g: float, omega_p: float, T_load: float, nu: float, dt: float,
                   length_neutral_shift: bool = False) -> ct.StateSpace:
-    from empact_control.drive_motor import speed_pi_gains
-    from empact_plant import geometry
-    from empact_plant.linear import OperatingPoint, linearize
-    from empact_plant.traction import traction
-
     g = params.geometry
     x_p, x_s = geometry.positions_from_ratio(g, r_g)
     _, R_s = geometry.radii(g, x_p, x_s)
@@ -125,10 +125,6 @@ def _with_clamping_traction(params: Any, lm: Any, r_g: float, nu: float, R_s: fl
     −r_g × on θ_p, where F̃_s is the belt's generalized force on x_s, −k_bt (∂ΔL/∂x_s)(∇ΔL · q̃), of the
     linear belt spring on ΔL (eq. 3.10).
     """
-    from empact_plant import actuation as act
-    from empact_plant.linear import belt_gradient, sheave_positions
-    from empact_plant.traction import traction
-
     n = act.N_Q
     x_p, x_s = sheave_positions(params, r_g, lm.F_s, r_g * 0.0, 200.0)
     g_p, g_s = belt_gradient(params, x_p, x_s, length_neutral_shift=length_neutral_shift)
@@ -480,10 +476,10 @@ def plot_loops(loops: dict[str, dict[str, Any]], figures: dict[str, dict[str, An
     −180° lines, every 0 dB crossing marked, the target crossover band shaded; the legend carries each
     loop's highest crossover and smallest margins (``figures``: :func:`figures_of` those loops). Writes ``path``
     (format from its suffix) and returns it."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), sharex=True)
     for col, loop in enumerate(("ratio", "velocity", "slip")):
