@@ -18,9 +18,27 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import control
 import numpy as np
 
+from empact_control.config import ControllerConfig
+from empact_control.ident.design import (
+    d2c_tustin,
+    decentralized_hinf,
+    export_controller,
+    loop_margins,
+    mimo_hinf,
+    plot_design,
+    reduce_controller,
+    reduction_note,
+    reference_plant,
+)
 from empact_control.ident.errors import DataError
+from empact_control.ident.example import DEFAULT_NOISE_STD, plot_example, run_ensemble, run_example
+from empact_control.ident.pretreat import PretreatConfig, pretreat
+from empact_control.ident.realization import modal_parameters, realize
+from empact_control.ident.rig import LinearRigRunner, PlantPulseRunner, identify_step1, p_omega, plot_step1, rga_study
+from empact_plant.params import load_params
 
 __all__ = ["load_pulse_file", "register"]
 
@@ -179,8 +197,6 @@ def _emit(summary: dict[str, Any], as_json: bool) -> None:
 
 
 def _cmd_example(args: argparse.Namespace) -> int:
-    from empact_control.ident.example import DEFAULT_NOISE_STD, plot_example, run_ensemble, run_example
-
     noise = DEFAULT_NOISE_STD if args.noise is None else args.noise
     res = run_example(noise_std=noise, seed=args.seed, order=args.order or None)
     summary: dict[str, Any] = {m: s.as_dict() for m, s in res.summaries.items()}
@@ -237,10 +253,10 @@ def _is_number(s: str) -> bool:
 
 
 def _bode(freqs: np.ndarray, resp: np.ndarray, path: Path, title: str, labels: list[str]) -> Path:
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     fig, (am, ph) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for j in range(resp.shape[2]):
@@ -259,8 +275,6 @@ def _bode(freqs: np.ndarray, resp: np.ndarray, path: Path, title: str, labels: l
 
 
 def _cmd_realize(args: argparse.Namespace) -> int:
-    from empact_control.ident.realization import modal_parameters, realize
-
     data = load_pulse_file(args.file)
     l = args.pulse_length if args.pulse_length is not None else data.get("pulse_length")
     if l is None:
@@ -293,15 +307,9 @@ def _cmd_realize(args: argparse.Namespace) -> int:
 
 
 def _cmd_pulse(args: argparse.Namespace) -> int:
-    from empact_control.ident.pretreat import PretreatConfig, pretreat
-    from empact_control.ident.rig import LinearRigRunner
-    from empact_plant.params import load_params
-
     n_pre = 50
     runner: Any
     if args.nonlinear:
-        from empact_control.ident.rig import PlantPulseRunner
-
         runner = PlantPulseRunner(load_params(args.config), step=args.step, n_samples=args.samples + n_pre,
                                   n_pre=n_pre, seed=args.seed)
     else:
@@ -320,9 +328,6 @@ def _cmd_pulse(args: argparse.Namespace) -> int:
 
 
 def _cmd_rga(args: argparse.Namespace) -> int:
-    from empact_control.ident.rig import rga_study
-    from empact_plant.params import load_params
-
     path = None
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -335,9 +340,6 @@ def _cmd_rga(args: argparse.Namespace) -> int:
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
-    from empact_control.ident.rig import identify_step1, plot_step1
-    from empact_plant.params import load_params
-
     if args.nonlinear and args.b4:
         print("empact ident rig: --b4 applies to the linearized rig, not with --nonlinear", file=sys.stderr)
         return 2
@@ -364,10 +366,6 @@ def _cmd_rig(args: argparse.Namespace) -> int:
 
 
 def _load_plant(path: Path) -> Any:
-    import control
-
-    from empact_control.ident.design import d2c_tustin
-
     if not path.is_file():
         raise DataError("--plant", str(path), "does not exist")
     with np.load(path) as d:
@@ -382,29 +380,12 @@ def _load_plant(path: Path) -> Any:
 
 
 def _cmd_hinf(args: argparse.Namespace) -> int:
-    from empact_control.ident.design import (
-        decentralized_hinf,
-        export_controller,
-        loop_margins,
-        mimo_hinf,
-        plot_design,
-        reduce_controller,
-        reduction_note,
-        reference_plant,
-    )
-
     compliance = args.k2_compliance
     if compliance is None:
-        from empact_control.config import ControllerConfig
-
         compliance = ControllerConfig().k2_clamping_compliance
     if args.plant is not None:
         plant, source = _load_plant(args.plant), str(args.plant)
     elif args.linearized is not None:
-        from empact_control.ident.design import d2c_tustin
-        from empact_control.ident.rig import p_omega
-        from empact_plant.params import load_params
-
         pw = p_omega(load_params(args.config), args.linearized, nu=args.nu, compliance=compliance)
         a, b, c, d = (np.asarray(m, dtype=float) for m in (pw.A, pw.B, pw.C, pw.D))
         c, d = c.copy(), d.copy()

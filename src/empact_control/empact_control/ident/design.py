@@ -25,9 +25,11 @@ from typing import Any
 
 import control
 import numpy as np
+import yaml
 from numpy.typing import NDArray
 
 from empact_control.ident.errors import DataError, DesignError
+from empact_control.ident.interaction import frequency_response
 
 __all__ = [
     "BETA",
@@ -188,7 +190,7 @@ def hankel_singular_values(sys: Any) -> Array:
     ε·σ_1; python-control's ``hsvd`` takes the square roots of the eigenvalues of Wo·Wc instead, which
     carry an error of about √ε·σ_1 and come out NaN (a negative eigenvalue) for the smallest values.
     """
-    from slycot import ab09ad  # python-control's optional backend; mixsyn needs it too
+    from slycot import ab09ad  # noqa: PLC0415 — slycot is optional (python-control's backend): only this and mixsyn need it
 
     ss_ = control.ss(sys)
     a, b, c = (np.array(m, dtype=float) for m in (ss_.A, ss_.B, ss_.C))
@@ -369,8 +371,6 @@ def export_controller(
         payload["meta"] = np.asarray(json.dumps(info))
         np.savez(path, **payload)
     elif path.suffix in (".yaml", ".yml"):
-        import yaml
-
         doc = {"meta": info, **{n: np.asarray(v, dtype=float).tolist() for n, v in arrays.items()}}
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
     else:
@@ -383,12 +383,10 @@ def plot_design(
 ) -> Path:
     """Figures 6.3, 6.4 and 6.6 for the sequential design: |S| vs 1/|W^S|, |KS| vs 1/|W^KS| per loop,
     and the Nyquist curves of K1·P11 and K3·G22. ``k1``/``k3`` override the controllers (e.g. reduced)."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from empact_control.ident.interaction import frequency_response
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     f = np.logspace(-2, 3, 800)
     fig, ax = plt.subplots(2, 3, figsize=(15, 8))

@@ -229,10 +229,10 @@ def run_ensemble(
 
 def plot_example(result: ExampleResult, out_dir: Path, ensemble: EnsembleResult | None = None) -> Path:
     """Figures 5.2–5.4 as three panels in ``out_dir/ident_example.png``; returns the path."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))

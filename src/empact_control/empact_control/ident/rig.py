@@ -18,9 +18,17 @@ from typing import Any
 import control
 import numpy as np
 from numpy.typing import NDArray
+from scipy.signal import find_peaks
 
-from empact_control.ident.closedloop import PulseRecord
+from empact_control.config import ControllerConfig
+from empact_control.design import k1_design, k2_design
+from empact_control.drive_motor import speed_pi_gains
+from empact_control.ident.closedloop import PulseRecord, PulseRunner, identify_operating_point
 from empact_control.ident.errors import DataError
+from empact_control.ident.interaction import frequency_response, input_combination, interaction_bound, rga_lambda11
+from empact_control.loops import clamping_path, plant_at, slip_reference
+from empact_plant.linear import OperatingPoint, variator_model
+from empact_plant.model import Plant, PlantCommand
 
 __all__ = [
     "STABLE_SLIP",
@@ -129,10 +137,6 @@ class LinearRigRunner:
         """(plant [T_mp, T_ms] → [θ_mp, ω_ms, ν], closed-loop pulse system) at r_g (cached)."""
         key = float(r_g)
         if key not in self._cache:
-            from empact_control.config import ControllerConfig
-            from empact_control.design import k1_design, k2_design
-            from empact_control.loops import plant_at
-
             cfg = ControllerConfig()
             plant = plant_at(self.params, key, omega_p=self.omega_p, T_load=self.T_load, nu=self.nu, dt=DT,
                              length_neutral_shift=self.length_neutral_shift)
@@ -178,10 +182,6 @@ def p_omega(
     ``length_neutral_shift``: linearize with the thesis' B.4 simplification Δ_x = 0
     (:func:`empact_plant.linear.belt_gradient`).
     """
-    from empact_control.config import ControllerConfig
-    from empact_control.design import k2_design
-    from empact_control.loops import clamping_path, plant_at
-
     plant = plant_at(params, r_g, omega_p=omega_p, T_load=T_load, nu=nu, dt=DT,
                      length_neutral_shift=length_neutral_shift)
     k2 = _k_ss(k2_design(ControllerConfig()), DT)
@@ -204,8 +204,6 @@ def p_omega(
 def bode_features(f_hz: Array, g: NDArray[np.complex128], *, prominence_db: float = 2.0) -> dict[str, Any]:
     """Shape of a frequency response: low-frequency slope [dB/decade] over 0.2–2 Hz, slope over 20–40 Hz,
     resonance peaks and anti-resonance dips [Hz] (local extrema of |g| with ``prominence_db``)."""
-    from scipy.signal import find_peaks
-
     f = np.asarray(f_hz, dtype=float)
     db = 20.0 * np.log10(np.abs(np.asarray(g)))
 
@@ -248,9 +246,6 @@ def identify_step1(
     Per ratio: the identified model (``model``), the max relative error of P11 / P22 against the
     linearization over 0.5–100 Hz, the Bode features of P11 and P22, and max |λ11 − 1| (eq. 5.23).
     """
-    from empact_control.ident.closedloop import PulseRunner, identify_operating_point
-    from empact_control.ident.interaction import frequency_response, rga_lambda11
-
     if nonlinear and length_neutral_shift:
         raise DataError("length_neutral_shift", True, "applies to the linearized rig only, not with nonlinear=True")
     lin = LinearRigRunner(params, step="step1", n_samples=n_samples, noise_std=noise_std, seed=seed, nu=nu,
@@ -284,10 +279,10 @@ def identify_step1(
 
 def plot_step1(results: dict[float, dict[str, Any]], path: Any) -> Any:
     """Figure 5.11 analogue: |P_ij| of the identified plant at each ratio; returns the path."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     f = np.logspace(-1.0, np.log10(450.0), 600)
     fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
@@ -328,14 +323,9 @@ def rga_study(
     and the clamping, with κ ≠ 1, shifts the ratio; with Δ_x = 0 |λ11| stays near 1, which is Figure 5.21
     (docs/identification.md).
     """
-    from empact_control.ident.interaction import frequency_response, input_combination, interaction_bound, rga_lambda11
-    from empact_plant.linear import OperatingPoint, variator_model
-
     f = np.logspace(-1.0, 2.0, 400)
     curves: dict[float, dict[str, Any]] = {}
     summary: dict[str, dict[str, float]] = {}
-    from empact_control.loops import slip_reference
-
     for r_g in ratios:
         nu_r = slip_reference(r_g) if nu is None else nu
         g_w = frequency_response(p_omega(params, r_g, nu=nu_r), f)
@@ -369,10 +359,10 @@ def rga_study(
             "min_bound_db_P_omega": float(20.0 * np.log10(np.min(np.abs(c["bound"])))),
         }
     if path is not None:
-        import matplotlib
+        import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
         fig, ax = plt.subplots(1, 4, figsize=(18, 4.2))
         nu_text = "slip references" if nu is None else f"ν = {100 * nu:g} %"
@@ -425,19 +415,12 @@ class PlantPulseRunner:
             raise DataError("step", self.step, "must be 'step1' or 'step2'")
         if self.n_samples < 50 or not 1 <= self.n_pre < self.n_samples // 2:
             raise DataError("n_samples/n_pre", (self.n_samples, self.n_pre), "need N >= 50 and 1 <= n_pre < N/2")
-        from empact_plant.model import Plant
-
         self._plant = Plant(self.params, seed=self.seed)
 
     def __call__(
         self, op: Any, input_index: int, pulse_length: int, amplitude: float, repetitions: int
     ) -> PulseRecord:
         """Run ``repetitions`` pulse experiments at r_g = ``op``; see the class docstring."""
-        from empact_control.config import ControllerConfig
-        from empact_control.design import k1_design, k2_design
-        from empact_control.drive_motor import speed_pi_gains
-        from empact_plant.model import OperatingPoint, PlantCommand
-
         if input_index not in (0, 1):
             raise DataError("input_index", input_index, "must be 0 (p1) or 1 (p2)")
         r_g = float(op)
