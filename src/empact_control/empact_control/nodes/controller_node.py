@@ -55,6 +55,7 @@ from typing import Any, TypeVar
 
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from empact_control.config import ControllerConfig
 from empact_control.errors import ConfigError
@@ -121,8 +122,6 @@ class ControllerNode(Node):
     def __init__(self, name: str, out_topic: str, out_cls: type, make: Callable[[Any, ControllerConfig], Any],
                  context: Context | None = None, *, gains: Gains | None = None, previous_slip_command: bool = False,
                  namespace: str = "", **overrides: Any) -> None:
-        from rclpy.parameter import Parameter
-
         super().__init__(name, context=context, namespace=namespace or None,
                          parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
         try:

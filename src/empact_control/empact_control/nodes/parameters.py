@@ -27,8 +27,11 @@ import typing
 from collections.abc import Callable
 from typing import Any
 
+from rclpy.exceptions import ParameterException
+
 from empact_control.config import NODE_PARAMETERS, SCHEMA, ControllerConfig
 from empact_control.errors import ConfigError
+from empact_msgs_py import ros
 
 __all__ = ["NODE_PARAMETERS", "check_overrides", "coerce", "controller_config", "declare", "field_descriptions",
            "field_kinds", "field_ranges", "named", "overrides"]
@@ -111,10 +114,6 @@ def declare(node: Any, name: str, default: Any, kind: type, description: str, *,
     """Declare the ROS parameter ``name`` of ``kind`` (default ``default``, its override if given) and
     return its value; a wrong type, a ``check`` problem (before the range, so its message is the one given)
     or an out-of-range value raises :class:`ConfigError`."""
-    from rclpy.exceptions import ParameterException
-
-    from empact_msgs_py import ros
-
     key = f"{node.get_name()}.{name}"
     given = overrides(node)
     value = default

@@ -11,6 +11,7 @@ from typing import Any, TypeVar
 import yaml
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import Bounds, Decision, InputGuard, Policy, Verdict
@@ -79,8 +80,6 @@ class CycleNode(Node, metaclass=ABCMeta):
     def __init__(self, name: str, context: Context | None, core: Any, core_cls: type,
                  control_period_ns: int, *, namespace: str = "", bounds: Bounds | None = None,
                  input_policy: str | None = None) -> None:
-        from rclpy.parameter import Parameter
-
         overrides = [] if input_policy is None else [Parameter("input_policy", value=input_policy)]
         super().__init__(name, context=context, namespace=namespace or None, parameter_overrides=overrides)
         self.core = core if core is not None else core_from_parameters(self, core_cls)
