@@ -177,10 +177,10 @@ class Variogram:
 
 def plot_figure_7_2(variogram: Variogram, path: str | Path, *, v_max: float = 200.0 / 3.6) -> Path:
     """Figure 7.2: engine speed [rpm] against vehicle speed [km/h] for 0, 7.5, 50, 75, 100 % throttle."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     v = np.linspace(0.0, v_max, 400)
     fig, ax = plt.subplots(figsize=(6.0, 4.5))
