@@ -183,7 +183,7 @@ def test_malformed_message_is_reported_with_message_error_text(tmp_path: Path, b
                     vel = list(vel)
                     vel[3] = float("nan")
                 else:
-                    eff = list(eff)[:5]
+                    eff = list(eff)[:-1]
                 bag.write("/empact/measurement", _raw_joint_state(k * MS, names, pos, vel, eff), k * MS)
             else:
                 bag.write_message("/empact/measurement", measurement(k))
@@ -244,7 +244,8 @@ def test_batched_decoding_keeps_order_and_global_message_index(tmp_path: Path,
         for k in range(30):
             names, pos, vel, eff = measurement(k).to_arrays()
             if k == 23:
-                pos = [*pos[:-1], float("inf")]
+                pos = list(pos)
+                pos[names.index("load_motor")] = float("inf")
             bag.write("/empact/measurement", _raw_joint_state(k * MS, names, pos, vel, eff), k * MS)
     with pytest.raises(BagError, match=r"message #23 \(stamp 23000000 ns\): Measurement\.load_motor\.position"):
         read_bag(tmp_path / "bad")
