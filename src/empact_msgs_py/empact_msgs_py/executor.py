@@ -43,6 +43,7 @@ Use :func:`make_executor` to choose between ``"lean"`` (default for ``empact run
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import functools
 import inspect
 import math
@@ -60,6 +61,7 @@ from rclpy.context import Context
 from rclpy.event_handler import EventHandler, QoSSubscriptionEventType
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor, TimeoutObject
+from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.task import Future, Task
@@ -119,8 +121,6 @@ class _EventsExecutor:
     """
 
     def __init__(self, context: Context | None) -> None:
-        from rclpy.experimental import EventsExecutor
-
         # it enables faulthandler on sys.stderr, which needs a file descriptor (pytest's capsys has none)
         with contextlib.redirect_stderr(sys.stderr if _has_fileno(sys.stderr) else sys.__stderr__):
             self._ex = EventsExecutor(context=context)
@@ -725,8 +725,6 @@ class RawTaker:
     _lib: Any = None
 
     def __init__(self, pointer: int) -> None:
-        import ctypes
-
         rcl, rcutils, (arr_t, info_t, default_allocator) = self._load()
         self._string_at = ctypes.string_at
         self._byref = ctypes.byref
@@ -757,9 +755,6 @@ class RawTaker:
 
     @classmethod
     def _load(cls) -> tuple[Any, Any, Any]:
-        import ctypes
-        import sys
-
         if cls._lib is None:
             libdir = os.path.join(sys.prefix, "lib")
 

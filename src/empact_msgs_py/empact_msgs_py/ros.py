@@ -7,23 +7,31 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import sys
 import time
 from array import array as _array
 from collections import deque
 from typing import Any, TypeVar
 
+import rclpy
 import yaml
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from diagnostic_msgs.msg import DiagnosticStatus as RosDiagnosticStatus
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from empact_msgs_py import cdr
 from empact_msgs_py.errors import ContractError, MessageError
+from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor
 from empact_msgs_py.guard import Verdict
 from empact_msgs_py.lockstep import is_due
-from empact_msgs_py.topics import QosKind
+from empact_msgs_py.topics import QosKind, spec_for_topic
 from empact_msgs_py.types import (
     DiagnosticLevel,
     Diagnostics,
@@ -86,8 +94,6 @@ def to_cdr(obj: _Base) -> bytes:
     :class:`empact_msgs_py.cdr.JointStateEncoder`). Other carriers (``Diagnostics``) go through rclpy's
     serializer."""
     if not isinstance(obj, (JointGroup, SignalGroup)):
-        from rclpy.serialization import serialize_message
-
         return bytes(serialize_message(to_msg(obj)))
     names, position, velocity, effort = obj.to_arrays()
     enc = _ENCODERS.get(type(obj))  # a class's names and column lengths are fixed (encode checks the lengths)
@@ -162,8 +168,6 @@ def from_cdr(cls: type[T], data: bytes) -> T:
             obj = cls.from_arrays(*parsed)
             _LAST_PARSED[cls] = (bytes(data), obj)
             return obj  # type: ignore[return-value]
-    from rclpy.serialization import deserialize_message
-
     try:
         msg = deserialize_message(data, carrier_type(cls))
     except RuntimeError as exc:  # rclpy's RMWError: truncated or not this carrier
@@ -214,8 +218,6 @@ def _diagnostics_from_msg(msg: DiagnosticArray) -> Diagnostics:
 
 def qos_profile(kind: QosKind) -> Any:
     """The rclpy QoS profile for a :class:`QosKind`."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
     if kind is QosKind.STREAM:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -233,16 +235,12 @@ def qos_profile(kind: QosKind) -> Any:
 
 def create_publisher(node: Any, topic: str) -> Any:
     """A publisher for a topic of :data:`empact_msgs_py.topics.TOPICS`."""
-    from empact_msgs_py.topics import spec_for_topic
-
     spec = spec_for_topic(topic)
     return node.create_publisher(carrier_type(spec.message), spec.name, qos_profile(spec.qos))
 
 
 def create_subscription(node: Any, topic: str, callback: Any, *, raw: bool = False) -> Any:
     """A subscription to a topic of the graph (``raw=True``: the callback gets serialized bytes)."""
-    from empact_msgs_py.topics import spec_for_topic
-
     spec = spec_for_topic(topic)
     return node.create_subscription(carrier_type(spec.message), spec.name, callback, qos_profile(spec.qos),
                                     raw=raw)
@@ -252,8 +250,6 @@ def declare(node: Any, name: str, default: Any, description: str, *, read_only: 
             floating_range: tuple[float, float] | None = None, ignore_override: bool = False) -> Any:
     """Declare a ROS parameter with a description (and range) and return its value (``ignore_override``:
     ``default`` even if the node was given an override, for a caller that has checked and coerced it)."""
-    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
     if floating_range is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=float(floating_range[0]),
@@ -291,14 +287,6 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     together), and the process exits with status 0. A project error (a lockstep stall, a malformed
     message, a bad parameter) is logged as one line and the process exits with status 1.
     """
-    import signal
-    import sys
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    from empact_msgs_py.errors import ContractError
-
     problem = params_file_problem(list(args if args is not None else sys.argv))
     if problem:
         print(problem, file=sys.stderr)
@@ -313,8 +301,6 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     status = 0
     try:
         node = factory(context)
-        from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor  # it imports rclpy's executors
-
         # empact run --processes passes its executor kind and, in free-run, the lean executor's busy-wait
         # margin for punctual timers (empact_ws.graph.timer_spin_us)
         executor: Any = make_executor(os.environ.get("EMPACT_EXECUTOR") or DEFAULT_EXECUTOR, context,

@@ -13,6 +13,10 @@ from typing import Any
 
 from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_plant.errors import ParameterError
+from empact_plant.linear import RATIOS, OperatingPoint, eigenfrequencies, mode_energies
+from empact_plant.model import Plant
+from empact_plant.params import load_params
+from empact_plant.scenarios import run_validation
 
 __all__ = ["parse_ratio", "register"]
 
@@ -32,8 +36,6 @@ nu (slip [-]), r_g, omega_p_rad_s, T_ms_Nm, T_load_Nm, config."""
 
 def parse_ratio(text: str) -> float:
     """LOW / MED / OD (0.5 / 1.0 / 2.0, Table B.1) or a number; raises ParameterError otherwise."""
-    from empact_plant.linear import RATIOS
-
     key = text.strip().upper()
     if key in RATIOS:
         return RATIOS[key]
@@ -58,9 +60,6 @@ def _emit(args: argparse.Namespace, data: dict[str, Any], text: str) -> int:
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from empact_plant.linear import eigenfrequencies, mode_energies
-    from empact_plant.params import load_params
-
     p = load_params(args.config)
     r_g = parse_ratio(args.ratio)
     g = p.geometry
@@ -82,10 +81,6 @@ def _modes(args: argparse.Namespace) -> int:
 
 
 def _static(args: argparse.Namespace) -> int:
-    from empact_plant.linear import OperatingPoint
-    from empact_plant.model import Plant
-    from empact_plant.params import load_params
-
     p = load_params(args.config)
     T_ms = _finite("--t-ms", args.t_ms)
     if not 0.0 < T_ms <= p.servo_s.T_max:
@@ -109,8 +104,6 @@ def _static(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from empact_plant.scenarios import run_validation
-
     result = run_validation(args.out, config=args.config, duration=_finite("--duration", args.duration))
     print(f"validation-3.9: {result.npz}, {result.csv}, {result.png}; F_s after 0.2 -> 0.4 N m = "
           f"{result.F_s_after_step / 1e3:.2f} kN; mean |T_mp| when not shifting = {result.T_mp_hold:.2f} N m")

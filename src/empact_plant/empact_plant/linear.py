@@ -31,11 +31,11 @@ import scipy.linalg as sla
 from scipy import optimize
 
 from empact_plant import actuation as act
-from empact_plant.clamping import CL_F_S, CL_N, axial_stiffness, clamping_kernel, pack_clamping_params
+from empact_plant.clamping import CL_F_S, CL_N, axial_stiffness, clamping_fast, clamping_kernel, pack_clamping_params
 from empact_plant.errors import ParameterError
 from empact_plant.geometry import belt_elongation, positions_from_ratio, radii, ratio
 from empact_plant.params import PlantParams
-from empact_plant.traction import traction_slope
+from empact_plant.traction import slip_for_traction, traction_slope
 
 __all__ = [
     "INPUTS",
@@ -187,8 +187,6 @@ def _operating_state(p: PlantParams, op: OperatingPoint) -> tuple[float, float, 
     _R_p, R_s = radii(p.geometry, x_p0, x_s0)
     if op.nu is None:
         mu = T_s_i * math.cos(p.geometry.beta) / (2.0 * F_s * float(R_s))
-        from empact_plant.traction import slip_for_traction
-
         nu = float(slip_for_traction(p.traction, mu, op.r_g))
     else:
         nu = op.nu
@@ -343,8 +341,6 @@ def linearize(p: PlantParams, op: OperatingPoint, *, x_p_dot: float = 0.0,
 
 
 def _kappa(p: PlantParams, x_p: float, x_s: float, T_p_i: float, omega_p: float) -> float:
-    from empact_plant.clamping import clamping_fast
-
     return clamping_fast(p.geometry, p.belt, x_p, x_s, T_p_i, omega_p).kappa
 
 

@@ -146,10 +146,10 @@ def run_validation(out_dir: str | Path, *, config: str | Path = "rig-p2", durati
 
 
 def _plot(data: dict[str, npt.NDArray[np.float64]], path: Path) -> Path:
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only the figure needs it
 
     t = data["t"]
     panels = [

@@ -40,6 +40,7 @@ from typing import Any
 import yaml
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from empact_msgs_py import ros
 from empact_msgs_py.guard import InputGuard, Policy, Rejection, Verdict, clamping_bounds, servo_bounds
@@ -55,6 +56,8 @@ from empact_msgs_py.topics import (
     VELOCITY_COMMAND,
 )
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
+from empact_plant.model import OperatingPoint, Plant, PlantCommand
+from empact_plant.params import load_params
 from empact_plant.runner import INPUT_TOPICS, PlantRunner
 
 __all__ = ["PlantNode", "main", "parse_answers"]
@@ -83,9 +86,6 @@ class PlantNode(Node):
                  **overrides: Any) -> None:
         super().__init__("plant", context=context, namespace=namespace or None,
                          parameter_overrides=[_param(k, v) for k, v in overrides.items()])
-        from empact_plant.model import OperatingPoint, Plant, PlantCommand
-        from empact_plant.params import load_params
-
         config = ros.declare(self, "config", "rig-p2", "plant parameter set name or YAML file", read_only=True)
         seed = ros.declare(self, "seed", 0, "seed of the sensor-noise generator", read_only=True)
         self.mode = ros.declare(self, "mode", "lockstep", "lockstep | free-run", read_only=True)
@@ -313,8 +313,6 @@ class PlantNode(Node):
 
 
 def _param(name: str, value: Any) -> Any:
-    from rclpy.parameter import Parameter
-
     return Parameter(name, value=value)
 
 
