@@ -44,7 +44,7 @@ from rclpy.subscription import Subscription
 from rclpy.task import Future
 
 from empact_msgs_py.executor import make_executor
-from empact_msgs_py.ros import qos_profile, stamp_from_ns, stamp_to_ns
+from empact_msgs_py.ros import qos_profile, stamp_from_ns, stamp_to_ns, to_msg
 from empact_msgs_py.topics import spec_for_topic
 from empact_msgs_py.types import GroundTruth, Measurement, PrimaryServoCommand, SecondaryServoCommand
 
@@ -86,8 +86,8 @@ class GraphPattern:
         self.recorder = Node("recorder", context=context)
         self.nodes = [self.plant, *self.controllers, self.recorder]
 
-        self._meas_msg = _zero(Measurement).to_msg()
-        self._truth_msg = _zero(GroundTruth).to_msg()
+        self._meas_msg = to_msg(_zero(Measurement))
+        self._truth_msg = to_msg(_zero(GroundTruth))
         meas_type = type(self._meas_msg)
         self.pub_meas = self.plant.create_publisher(meas_type, MEAS, stream)
         self.pub_truth = self.plant.create_publisher(meas_type, TRUTH, stream)
@@ -100,7 +100,7 @@ class GraphPattern:
         for node, topic, cmd in zip(self.controllers, COMMANDS, commands, strict=True):
             pub = node.create_publisher(meas_type, topic, stream)
             self.cmd_pubs.append(pub)
-            node.create_subscription(meas_type, MEAS, self._make_controller(pub, cmd.to_msg()), stream)
+            node.create_subscription(meas_type, MEAS, self._make_controller(pub, to_msg(cmd)), stream)
 
         for topic in (MEAS, TRUTH, *COMMANDS):
             self.recorder.create_subscription(meas_type, topic, self._on_raw, stream, raw=True)

@@ -39,11 +39,7 @@ def imports() -> dict[str, set[str]]:
     return out
 
 
-KNOWN_CYCLES = {
-    ("empact_msgs_py.ros", "empact_msgs_py.topics", "empact_msgs_py.types"):
-        "the typed messages' to_msg / from_msg methods call empact_msgs_py.ros, which imports the types; "
-        "the call sites are to use ros.to_msg / ros.from_msg and the methods to go (issue 22)",
-}
+KNOWN_CYCLES: dict[tuple[str, ...], str] = {}
 """Import cycles between modules still to be broken, each with why it is there. A new one fails."""
 
 

@@ -74,7 +74,7 @@ def test_to_cdr_is_what_rclpy_deserializes_back(cls: type) -> None:
     assert ros.from_msg(cls, msg) == obj
     assert ros.from_cdr(cls, data) == obj
     # rclpy's own bytes differ only in padding (left uninitialized, and trailing alignment): same content
-    assert cdr.decode_joint_state(serialize_message(obj.to_msg())) == cdr.decode_joint_state(data)
+    assert cdr.decode_joint_state(serialize_message(ros.to_msg(obj))) == cdr.decode_joint_state(data)
 
 
 @pytest.mark.ros

@@ -9,6 +9,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 import empact_msgs_py as m
+from empact_msgs_py import ros
 from empact_msgs_py.types import ShiftMode
 
 
@@ -23,67 +24,67 @@ def _refs() -> m.References:
 
 
 def test_wrong_joint_names() -> None:
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     msg.name = ["primary_servo", "secondary_servo", "primary_shaft", "secondary_shaft", "drive_motor", "oops"]
     with pytest.raises(m.MessageError, match=r"Measurement\.name .*oops.*expected joints"):
-        m.Measurement.from_msg(msg)
+        ros.from_msg(m.Measurement, msg)
 
 
 def test_reordered_joint_names_are_rejected_not_silently_mapped() -> None:
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     msg.name = list(reversed(msg.name))
     with pytest.raises(m.MessageError, match="expected joints"):
-        m.Measurement.from_msg(msg)
+        ros.from_msg(m.Measurement, msg)
 
 
 @pytest.mark.parametrize("column", ["position", "velocity", "effort"])
 def test_wrong_lengths(column: str) -> None:
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     setattr(msg, column, list(getattr(msg, column))[:-1])
     n = len(m.Measurement.JOINTS)
     with pytest.raises(m.MessageError, match=rf"Measurement\.{column} .*expected {n} values, got {n - 1}"):
-        m.Measurement.from_msg(msg)
+        ros.from_msg(m.Measurement, msg)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_values(bad: float) -> None:
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     msg.velocity[3] = bad
     with pytest.raises(m.MessageError) as info:
-        m.Measurement.from_msg(msg)
+        ros.from_msg(m.Measurement, msg)
     assert info.value.field == "secondary_shaft.velocity (omega_s)"
     assert "not finite" in str(info.value)
 
 
 def test_command_with_spurious_position_column() -> None:
-    msg = m.PrimaryServoCommand(stamp_ns=1, T=0.3).to_msg()
+    msg = ros.to_msg(m.PrimaryServoCommand(stamp_ns=1, T=0.3))
     msg.position = [1.0]
     with pytest.raises(m.MessageError, match=r"PrimaryServoCommand\.position .*expected 0 values"):
-        m.PrimaryServoCommand.from_msg(msg)
+        ros.from_msg(m.PrimaryServoCommand, msg)
 
 
 def test_signal_group_rejects_non_binary_flag_and_unknown_mode() -> None:
-    msg = _refs().to_msg()
+    msg = ros.to_msg(_refs())
     i = list(msg.name).index("tc_locked")
     msg.position[i] = 0.5
     with pytest.raises(m.MessageError, match=r"References\.tc_locked = 0\.5: must be 0 or 1"):
-        m.References.from_msg(msg)
-    msg = _refs().to_msg()
+        ros.from_msg(m.References, msg)
+    msg = ros.to_msg(_refs())
     msg.position[list(msg.name).index("shift_mode")] = 7.0
     with pytest.raises(m.MessageError, match="shift_mode"):
-        m.References.from_msg(msg)
+        ros.from_msg(m.References, msg)
 
 
 def test_signal_group_rejects_filled_velocity() -> None:
-    msg = _refs().to_msg()
+    msg = ros.to_msg(_refs())
     msg.velocity = [0.0] * len(msg.name)
     with pytest.raises(m.MessageError, match="must be empty"):
-        m.References.from_msg(msg)
+        ros.from_msg(m.References, msg)
 
 
 def test_wrong_carrier_type() -> None:
     with pytest.raises(m.MessageError, match="expected sensor_msgs/JointState"):
-        m.Measurement.from_msg(Float64(data=1.0))
+        ros.from_msg(m.Measurement, Float64(data=1.0))
 
 
 def test_typed_constructor_refuses_non_finite_and_bad_stamp() -> None:
@@ -100,22 +101,20 @@ def test_unknown_topic_lists_the_known_ones() -> None:
 
 def test_empty_joint_state_is_rejected() -> None:
     with pytest.raises(m.MessageError, match="expected joints"):
-        m.Measurement.from_msg(JointState())
+        ros.from_msg(m.Measurement, JointState())
 
 
 def test_raw_cdr_of_a_malformed_carrier_raises_the_same_error() -> None:
     from rclpy.serialization import serialize_message
 
-    from empact_msgs_py import ros
-
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     msg.velocity[2] = math.nan
     with pytest.raises(m.MessageError) as direct:
-        m.Measurement.from_msg(msg)
+        ros.from_msg(m.Measurement, msg)
     with pytest.raises(m.MessageError) as raw:
         ros.from_cdr(m.Measurement, serialize_message(msg))
     assert str(raw.value) == str(direct.value)
-    msg = _measurement().to_msg()
+    msg = ros.to_msg(_measurement())
     msg.name = msg.name[:-1]
     with pytest.raises(m.MessageError, match="Measurement"):
         ros.from_cdr(m.Measurement, serialize_message(msg))
@@ -124,9 +123,7 @@ def test_raw_cdr_of_a_malformed_carrier_raises_the_same_error() -> None:
 def test_truncated_cdr_is_an_error_not_a_partial_message() -> None:
     from rclpy.serialization import serialize_message
 
-    from empact_msgs_py import ros
-
-    data = serialize_message(_measurement().to_msg())
+    data = serialize_message(ros.to_msg(_measurement()))
     with pytest.raises(m.MessageError, match=r"Measurement\.<serialized> .* is not a serialized JointState"):
         ros.from_cdr(m.Measurement, data[: len(data) // 2])
 

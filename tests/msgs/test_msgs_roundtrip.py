@@ -41,9 +41,9 @@ def test_round_trip_every_message_type(cls: typing.Any) -> None:
     @settings(max_examples=60, deadline=None, derandomize=True)
     @given(_strategy_for(cls))
     def check(obj: typing.Any) -> None:
-        msg: typing.Any = obj.to_msg()
+        msg: typing.Any = ros.to_msg(obj)
         assert type(msg).__name__ == ros.carrier_type(cls).__name__
-        back = cls.from_msg(msg)
+        back = ros.from_msg(cls, msg)
         assert back == obj
         assert ros.stamp_to_ns(msg.header.stamp) == obj.stamp_ns
 
@@ -64,7 +64,7 @@ statuses = st.builds(
 @given(stamps, st.lists(statuses, max_size=4))
 def test_round_trip_diagnostics(stamp_ns: int, status: list[DiagnosticStatus]) -> None:
     obj = Diagnostics(stamp_ns=stamp_ns, status=tuple(status))
-    back = Diagnostics.from_msg(obj.to_msg())
+    back = ros.from_msg(Diagnostics, ros.to_msg(obj))
     assert back.stamp_ns == stamp_ns
     assert [(s.name, s.level, s.message, s.hardware_id, dict(s.values)) for s in back.status] == [
         (s.name, s.level, s.message, s.hardware_id, dict(s.values)) for s in status
@@ -74,7 +74,7 @@ def test_round_trip_diagnostics(stamp_ns: int, status: list[DiagnosticStatus]) -
 def test_names_travel_with_the_data() -> None:
     meas = m.Measurement(stamp_ns=1, **{f: float(i) for i, f in enumerate(
         [a for j in m.Measurement.JOINTS for a in j[1:] if a is not None])})
-    msg = meas.to_msg()
+    msg = ros.to_msg(meas)
     assert list(msg.name) == [j.name for j in MEASUREMENT.joints]
     assert msg.name[:6] == ["primary_servo", "secondary_servo", "primary_shaft", "secondary_shaft", "drive_motor",
                             "load_motor"]
@@ -98,7 +98,7 @@ def test_raw_cdr_parse_equals_deserialize_then_from_msg(cls: typing.Any) -> None
     @settings(max_examples=40, deadline=None, derandomize=True)
     @given(_strategy_for(cls))
     def check(obj: typing.Any) -> None:
-        data = serialize_message(obj.to_msg())
+        data = serialize_message(ros.to_msg(obj))
         assert ros.from_cdr(cls, data) == obj
 
     check()
@@ -111,7 +111,7 @@ def test_header_stamp_and_due_parse_from_raw_bytes() -> None:
     from empact_msgs_py import cdr
 
     cmd = m.TcCommand(stamp_ns=30_000_000, lock=True)
-    data = serialize_message(cmd.to_msg())
+    data = serialize_message(ros.to_msg(cmd))
     assert cdr.header_stamp_ns(data) == 30_000_000
     assert cdr.header_stamp_ns(b"\x01\x00" + data[2:]) is None  # big-endian encapsulation: not read
     assert cdr.header_stamp_ns(data[:8]) is None

@@ -100,7 +100,7 @@ def graph(context: Any, scenario: str, duration_s: float, *, namespace: str = NA
             cb(meas)
 
     def on_diag(msg: Any) -> None:
-        d = Diagnostics.from_msg(msg)
+        d = ros.from_msg(Diagnostics, msg)
         monitor.statuses.extend((d.stamp_ns, s) for s in d.status)
 
     ros.create_subscription(monitor_node, "/empact/measurement", on_meas, raw=True)

@@ -30,7 +30,7 @@ def main() -> None:
     end = time.monotonic() + seconds
     k = 0
     while time.monotonic() < end:
-        pub.publish(m.Measurement(stamp_ns=k, **dict.fromkeys(fields, 1.0)).to_msg())
+        pub.publish(ros.to_msg(m.Measurement(stamp_ns=k, **dict.fromkeys(fields, 1.0))))
         k += 1
         time.sleep(0.005)
     node.destroy_node()

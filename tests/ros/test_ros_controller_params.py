@@ -79,12 +79,12 @@ class Rig(Node):
         self.pub = {t: ros.create_publisher(self, t) for t in ("/empact/measurement", "/empact/references")}
         self.commands: list[Any] = []
         self.diagnostics: list[Any] = []
-        ros.create_subscription(self, topic, lambda msg: self.commands.append(cls.from_msg(msg)))
+        ros.create_subscription(self, topic, lambda msg: self.commands.append(ros.from_msg(cls, msg)))
         ros.create_subscription(self, "/diagnostics", lambda msg: self.diagnostics.extend(
-            Diagnostics.from_msg(msg).status))
+            ros.from_msg(Diagnostics, msg).status))
 
     def send(self, topic: str, obj: Any) -> None:
-        self.pub[topic].publish(obj.to_msg())
+        self.pub[topic].publish(ros.to_msg(obj))
 
 
 @pytest.fixture
@@ -238,7 +238,7 @@ def test_the_executable_takes_its_gains_from_the_params_file(ros_context: Any, r
     listener = rclpy.create_node("diagnostics_listener", context=ros_context)
     got: list[Any] = []
     ros.create_subscription(listener, "/diagnostics", lambda msg: got.extend(
-        s for s in Diagnostics.from_msg(msg).status if s.name == "ratio_controller"))
+        s for s in ros.from_msg(Diagnostics, msg).status if s.name == "ratio_controller"))
     ros_executor.add_node(listener)
     proc = _node_process("ratio_controller", "--params-file", path)
     try:

@@ -38,11 +38,11 @@ class Commander(Node):
         self.next = 0
 
     def publish_next(self) -> None:
-        self.pub.publish(self.samples[self.next].to_msg())
+        self.pub.publish(ros.to_msg(self.samples[self.next]))
         self.next += 1
 
     def on_answer(self, msg: object) -> None:
-        self.answers.append(m.PrimaryServoCommand.from_msg(msg))
+        self.answers.append(ros.from_msg(m.PrimaryServoCommand, msg))
         if self.next < len(self.samples):
             self.publish_next()
 
@@ -59,10 +59,10 @@ class Responder(Node):
                                  ros.qos_profile(MEAS.qos))
 
     def on_measurement(self, msg: object) -> None:
-        meas = m.Measurement.from_msg(msg)
+        meas = ros.from_msg(m.Measurement, msg)
         self.seen.append(meas)
         answer = m.PrimaryServoCommand(stamp_ns=meas.stamp_ns, T=2.0 * meas.theta_mp - meas.omega_p)
-        self.pub.publish(answer.to_msg())
+        self.pub.publish(ros.to_msg(answer))
 
 
 def test_lockstep_exchange_every_message_in_order_values_intact(ros_context, ros_executor) -> None:

@@ -44,10 +44,10 @@ class Rig(Node):
                            ("/empact/driver", DriverSignals), ("/empact/motor_command", None)):
             self.got[topic] = []
             ros.create_subscription(self, topic, lambda msg, t=topic, c=cls: self.got[t].append(
-                c.from_msg(msg) if c is not None else ros.stamp_to_ns(msg.header.stamp)))
+                ros.from_msg(c, msg) if c is not None else ros.stamp_to_ns(msg.header.stamp)))
 
     def send(self, topic: str, obj: Any) -> None:
-        self.pub[topic].publish(obj.to_msg())
+        self.pub[topic].publish(ros.to_msg(obj))
 
 
 def _settle(executor: Any, seconds: float = 0.3) -> None:

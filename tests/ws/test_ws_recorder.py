@@ -41,7 +41,7 @@ def test_recorder_keeps_every_message_in_order(ros_context: Any, tmp_path: Path)
 
     def status(k: int, name: str) -> Any:
         st = DiagnosticStatus(name=name, level=DiagnosticLevel.OK, message="ok", values={"k": str(k)})
-        return Diagnostics(stamp_ns=k * MS, status=(st,)).to_msg()
+        return ros.to_msg(Diagnostics(stamp_ns=k * MS, status=(st,)))
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(recorder)
     executor.add_node(source)

@@ -52,7 +52,7 @@ def _free_run_plant(context: Any, executor: Any, monkeypatch: pytest.MonkeyPatch
     statuses: list[DiagnosticStatus] = []
     monitor = rclpy.create_node("monitor", context=context)
     ros.create_subscription(monitor, "/diagnostics",
-                            lambda msg: statuses.extend(Diagnostics.from_msg(msg).status))
+                            lambda msg: statuses.extend(ros.from_msg(Diagnostics, msg).status))
     executor.add_node(monitor)
     executor.add_node(plant)
     spin_until(executor, lambda: plant.finished and any("exec_count" in s.values and s.values["exec_count"] != "0"

@@ -21,9 +21,10 @@ travelling next to the numbers, so a bag is readable and plottable by any rosbag
 Stamps are integer nanoseconds of *simulation* time (``stamp_ns``); the plant's stamp is the clock.
 A command answers the measurement whose stamp it carries.
 
-The classes here are plain frozen dataclasses; :mod:`empact_msgs_py.ros` converts them to and from
-the ROS carriers (``to_msg()`` / ``from_msg()`` on each class call into it lazily), so the ROS-free
-cores can use them as their I/O types.
+The classes here are plain frozen dataclasses that know nothing of ROS; :mod:`empact_msgs_py.ros`
+converts them to and from the ROS carriers with free functions (``ros.to_msg(obj)``,
+``ros.from_msg(cls, msg)``, the way pyrobosim keeps its conversions in the ROS wrapper), so the
+ROS-free cores can use them as their I/O types.
 """
 
 from __future__ import annotations
@@ -175,19 +176,6 @@ class _Base:
     def stamp_s(self) -> float:
         """Stamp in seconds of simulation time."""
         return self.stamp_ns * 1e-9
-
-    def to_msg(self) -> Any:
-        """The ROS carrier message (see :mod:`empact_msgs_py.ros`)."""
-        from empact_msgs_py import ros
-
-        return ros.to_msg(self)
-
-    @classmethod
-    def from_msg(cls, msg: Any) -> Self:
-        """Parse a ROS carrier message; raise :class:`MessageError` if it is malformed."""
-        from empact_msgs_py import ros
-
-        return ros.from_msg(cls, msg)
 
 
 @dataclass(frozen=True, slots=True)

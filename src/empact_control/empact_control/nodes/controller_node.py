@@ -105,7 +105,7 @@ def _parse(cls: type[_M], msg: Any) -> _M:
     """The typed message from a raw subscription's bytes (or from a carrier message, as tests pass)."""
     if isinstance(msg, (bytes, bytearray, memoryview)):
         return ros.from_cdr(cls, bytes(msg))  # type: ignore[type-var, no-any-return]
-    return cls.from_msg(msg)  # type: ignore[attr-defined, no-any-return]
+    return ros.from_msg(cls, msg)  # type: ignore[type-var, no-any-return]
 
 
 def _held_stamp(decision: Decision) -> int:
@@ -384,4 +384,4 @@ class ControllerNode(Node):
         status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections,
                                         timing=self.timing.take() if timing else None)
         self._reported_rejections = rejected
-        self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,))))

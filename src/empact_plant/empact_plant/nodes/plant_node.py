@@ -309,7 +309,7 @@ class PlantNode(Node):
             level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
         stamp = self.runner.plant.t_ns if stamp_ns is None else stamp_ns
-        self.pub_diag.publish(Diagnostics(stamp_ns=stamp, status=(status,)).to_msg())
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=stamp, status=(status,))))
 
 
 def _param(name: str, value: Any) -> Any:

@@ -195,4 +195,4 @@ class CycleNode(Node, metaclass=ABCMeta):
             values.update(window.values())
             level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        self.pub_diag.publish(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,)).to_msg())
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,))))
