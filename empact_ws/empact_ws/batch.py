@@ -286,7 +286,7 @@ def run_case(params: PlantParams, case: Mapping[str, Any], *, seed: int = 0, pro
     last: dict[str, Any] = {}
     bar = None
     if progress:
-        from tqdm import tqdm  # optional: only a run with a progress bar needs it
+        from tqdm import tqdm  # noqa: PLC0415 — tqdm is optional: only a run with a progress bar needs it
 
         bar = tqdm(total=None if n_max == math.inf else int(n_max), desc=label or case["name"], unit="ms",
                    file=sys.stderr, mininterval=0.5, leave=False)

@@ -20,10 +20,10 @@ __all__ = ["figure", "finish_axes", "plot_case", "save"]
 
 def figure(rows: int, cols: int, **kw: Any) -> tuple[Any, Any]:
     """``plt.subplots(rows, cols, **kw)`` on the file-only Agg backend."""
-    import matplotlib  # optional heavy dependency: only a figure needs it
+    import matplotlib  # noqa: PLC0415 — matplotlib is optional: only a figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # optional heavy dependency
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional: only a figure needs it
 
     return plt.subplots(rows, cols, **kw)
 
@@ -38,7 +38,7 @@ def finish_axes(axes: Iterable[Any], *, fontsize: float, **grid: Any) -> None:
 
 def save(fig: Any, path: str | Path, *, dpi: int, tight: bool = True) -> Path:
     """Write ``fig`` to ``path`` (its folder made if missing) and close it; returns the path."""
-    import matplotlib.pyplot as plt  # optional heavy dependency, imported by figure() already
+    import matplotlib.pyplot as plt  # noqa: PLC0415 — matplotlib is optional (figure() imported it already)
 
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
