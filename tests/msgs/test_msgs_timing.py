@@ -7,6 +7,7 @@ import pytest
 from empact_msgs_py.timing import (
     LATE_SHARE,
     PARAMETERS,
+    TIMING_SUFFIX,
     VALUE_KEYS,
     CallbackTiming,
     TimingError,
@@ -14,7 +15,7 @@ from empact_msgs_py.timing import (
     TimingWindow,
     declare_thresholds,
 )
-from empact_msgs_py.types import DiagnosticLevel
+from empact_msgs_py.types import DiagnosticLevel, DiagnosticStatus
 
 US = 1_000
 MS = 1_000_000
@@ -247,17 +248,22 @@ def test_declare_thresholds_declares_each_parameter_with_a_description() -> None
                            node="plant")
 
 
-def test_apply_raises_the_level_and_never_lowers_it() -> None:
+def test_the_timing_is_a_status_of_its_own_beside_the_nodes() -> None:
+    node = DiagnosticStatus(name="slip_controller", level=DiagnosticLevel.WARN, message="safe: stale",
+                            hardware_id="/empact_run_1/slip_controller", values={"mode": "safe"})
     ok = TimingWindow(callbacks=10, exec_mean_us=10.0, exec_max_us=20.0, misses=0, misses_total=0,
                       thresholds=TimingThresholds())
-    assert ok.apply(DiagnosticLevel.WARN, "safe: stale") == (DiagnosticLevel.WARN, "safe: stale")
+    st = ok.status(node)
+    assert (st.name, st.level, st.message, st.hardware_id) == (
+        "slip_controller" + TIMING_SUFFIX, DiagnosticLevel.OK, "ok", node.hardware_id)
+    assert dict(st.values) == ok.values()
     slow = TimingWindow(callbacks=10, exec_mean_us=600.0, exec_max_us=900.0, misses=0, misses_total=0,
                         thresholds=TimingThresholds())
-    level, message = slow.apply(DiagnosticLevel.OK, "ok")
-    assert level == DiagnosticLevel.WARN
-    assert message == "execution time 600 µs on average, above diagnostics.execution_time.warn_us = 500 µs"
-    assert slow.apply(DiagnosticLevel.OK, "on") == (DiagnosticLevel.WARN, f"on; {message}")
-    assert slow.apply(DiagnosticLevel.ERROR, "stalled")[0] == DiagnosticLevel.ERROR
+    st = slow.status(node)
+    assert st.level == DiagnosticLevel.WARN
+    assert st.message == "execution time 600 µs on average, above diagnostics.execution_time.warn_us = 500 µs"
+    assert node.level == DiagnosticLevel.WARN
+    assert node.message == "safe: stale"  # the node's own status is left as it is
 
 
 def test_bad_periods() -> None:

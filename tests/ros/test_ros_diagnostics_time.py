@@ -1,8 +1,7 @@
 """/diagnostics run on sim time in lockstep: every node reports at the first sample and at each whole
 second of sim time, stamped with it, so two runs of the same scenario give the same statuses — but for
-the timing values (:data:`empact_msgs_py.timing.VALUE_KEYS`), wall-clock measurements that every node's
-periodic status carries and that are compared here only for being there. (Their verdict is in the level;
-a machine that runs the graph at all keeps it OK.)"""
+the timing statuses (``<node>/timing``: wall-clock measurements beside every node's periodic status, with
+their own verdict), which are compared here only for being there."""
 
 from __future__ import annotations
 
@@ -11,7 +10,7 @@ from typing import Any
 import pytest
 from _graph_harness import graph
 
-from empact_msgs_py.timing import VALUE_KEYS
+from empact_msgs_py.timing import TIMING_SUFFIX
 from empact_msgs_py.types import DiagnosticLevel
 
 pytestmark = pytest.mark.ros
@@ -27,14 +26,13 @@ def _run(context: Any, scenario: str) -> list[tuple[int, str, int, str, tuple[tu
         g.spin()
         statuses = list(g.monitor.statuses)
     for name in NODES[scenario]:  # the periodic statuses carry the timing; the first has nothing measured yet
-        timed = [(stamp, s.values) for stamp, s in statuses if s.name == name and "exec_mean_us" in s.values]
+        timed = [(stamp, s.values) for stamp, s in statuses if s.name == name + TIMING_SUFFIX]
         assert [stamp for stamp, _ in timed] == [0, 1000 * MS, 2000 * MS], name
         assert timed[0][1]["exec_count"] == "0", name
         assert all(int(v["exec_count"]) > 0 and float(v["exec_max_us"]) > 0 for _, v in timed[1:]), (name, timed)
         assert "period_mean_us" not in timed[1][1], name  # lockstep: no wall period to judge
-    return sorted((stamp, s.name, int(s.level), s.message,
-                   tuple(sorted((k, v) for k, v in s.values.items() if k not in VALUE_KEYS)))
-                  for stamp, s in statuses)
+    return sorted((stamp, s.name, int(s.level), s.message, tuple(sorted(s.values.items())))
+                  for stamp, s in statuses if not s.name.endswith(TIMING_SUFFIX))
 
 
 @pytest.mark.parametrize("scenario", list(NODES))

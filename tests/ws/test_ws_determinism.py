@@ -1,7 +1,8 @@
 """Two lockstep runs of one scenario and seed give the same bag: every topic, ``/diagnostics`` included,
-message for message (log time and bytes), as SPEC §3 promises for lockstep — except the timing values
-of ``/diagnostics`` (:data:`empact_msgs_py.timing.VALUE_KEYS`), which are wall-clock measurements of the
-machine running the graph: those statuses are compared field by field with them left out."""
+message for message (log time and bytes), as SPEC §3 promises for lockstep — except the nodes' timing
+statuses on ``/diagnostics`` (``<node>/timing``, :meth:`empact_msgs_py.timing.TimingWindow.status`), which
+carry wall-clock measurements of the machine running the graph: those messages are compared field by field
+with the timing statuses left out."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from typing import Any
 
 import pytest
 
-from empact_msgs_py.timing import VALUE_KEYS
+from empact_msgs_py.timing import TIMING_SUFFIX
 from empact_ws.bag import TYPESTORE, mcap_path
 from empact_ws.graph import GraphOptions, run_graph
 
@@ -38,12 +39,13 @@ def _array(data: bytes) -> Any:
 
 
 def _without_timing(data: bytes) -> tuple[object, ...]:
-    """A ``/diagnostics`` message's content without its timing values: stamp, and per status its level,
-    name, message, hardware id and the other values in order."""
+    """A ``/diagnostics`` message's content without its timing statuses: stamp, and per other status its
+    level, name, message, hardware id and values in order."""
     msg = _array(data)
     return ((msg.header.stamp.sec, msg.header.stamp.nanosec),
             *((int(st.level), st.name, st.message, st.hardware_id,
-               tuple((kv.key, kv.value) for kv in st.values if kv.key not in VALUE_KEYS)) for st in msg.status))
+               tuple((kv.key, kv.value) for kv in st.values)) for st in msg.status
+              if not st.name.endswith(TIMING_SUFFIX)))
 
 
 @pytest.mark.parametrize("scenario", ["disturbance", "ftp72"])

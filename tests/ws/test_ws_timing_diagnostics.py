@@ -14,7 +14,7 @@ from typing import Any
 import pytest
 from test_ws_bag_samples import MS, measurement
 
-from empact_msgs_py.timing import TimingError
+from empact_msgs_py.timing import TIMING_SUFFIX, TimingError
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.analyze_cli import register
 from empact_ws.bag import BagWriter
@@ -31,7 +31,7 @@ WIDE = {"diagnostics.execution_time.warn_us": 1e6, "diagnostics.execution_time.e
 def _free_run_plant(context: Any, executor: Any, monkeypatch: pytest.MonkeyPatch,
                     **thresholds: float) -> list[DiagnosticStatus]:
     """Run a free-run plant alone (no answers awaited) for 1.1 s with every step made ``SLOW_NS`` long;
-    return its statuses."""
+    return its timing statuses."""
     import rclpy
 
     from empact_msgs_py import ros
@@ -58,7 +58,7 @@ def _free_run_plant(context: Any, executor: Any, monkeypatch: pytest.MonkeyPatch
     spin_until(executor, lambda: plant.finished and any("exec_count" in s.values and s.values["exec_count"] != "0"
                                                         for s in statuses),
                timeout_s=20.0, what="the plant's status at 1 s", seen=lambda: statuses)
-    return [s for s in statuses if s.name == "plant"]
+    return [s for s in statuses if s.name == "plant" + TIMING_SUFFIX]
 
 
 @pytest.mark.ros

@@ -30,6 +30,7 @@ import numpy.typing as npt
 
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.strict_json import json_safe
+from empact_msgs_py.timing import TIMING_SUFFIX
 from empact_msgs_py.topics import DIAGNOSTICS, DRIVER, GROUND_TRUTH, MEASUREMENT, REFERENCES
 from empact_msgs_py.types import DiagnosticLevel, ShiftMode
 from empact_plant.errors import PlantError
@@ -437,6 +438,8 @@ def _modes(log: RunLog, t0_ns: float, t1_ns: float) -> tuple[dict[str, dict[str,
         per: dict[str, tuple[list[int], list[str]]] = {}
         levels = d.get("level", np.zeros(len(d["stamp_ns"])))
         for stamp, name, level, values in zip(d["stamp_ns"], d["name"], levels, d["values"], strict=True):
+            if str(name).endswith(TIMING_SUFFIX):
+                continue  # a node's timing, not its mode
             mode = _mode_of(values, level)
             ts, ms = per.setdefault(str(name), ([], []))
             ts.append(int(stamp))
@@ -484,8 +487,8 @@ def timing_summary(log: RunLog) -> dict[str, dict[str, float | int]]:
             late = int(values.get("period_late", 0))
         except (KeyError, ValueError):
             continue  # a status that is not the timing's: nothing to add up
-        a = acc.setdefault(str(name), {"callbacks": 0, "exec_sum_us": 0.0, "exec_max_us": 0.0, "misses": 0,
-                                       "misses_total": 0})
+        a = acc.setdefault(str(name).removesuffix(TIMING_SUFFIX),
+                           {"callbacks": 0, "exec_sum_us": 0.0, "exec_max_us": 0.0, "misses": 0, "misses_total": 0})
         a["callbacks"] += count
         a["exec_sum_us"] += count * mean
         a["exec_max_us"] = max(a["exec_max_us"], worst)

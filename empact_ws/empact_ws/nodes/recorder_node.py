@@ -261,14 +261,13 @@ class RecorderNode(Node):
         kept_out = self.foreign_summary()
         if kept_out:
             values["kept_out"] = kept_out
-        window = self.timing.take()
-        values.update(window.values())
-        level, message = window.apply(
-            DiagnosticLevel.WARN if kept_out else DiagnosticLevel.OK, f"{st.total_messages} messages, {st.file_bytes} B"
-            + (f"; kept out another run's {sum(self.foreign.values())}" if kept_out else ""))
+        level = DiagnosticLevel.WARN if kept_out else DiagnosticLevel.OK
+        message = f"{st.total_messages} messages, {st.file_bytes} B" + (
+            f"; kept out another run's {sum(self.foreign.values())}" if kept_out else "")
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values,
                                   hardware_id=self.get_fully_qualified_name())
-        self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=max(self._measurement_ns, 0), status=(status,))))
+        statuses = (status, self.timing.take().status(status))
+        self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=max(self._measurement_ns, 0), status=statuses)))
 
     def close(self) -> BagStats:
         """Close the bag (summary, footer, metadata.yaml) and log what was written."""

@@ -119,12 +119,9 @@ class SourceNode(Node):
         level, message = (DiagnosticLevel.WARN, self.guard.summary()) if fresh else (DiagnosticLevel.OK, "ok")
         values = {"rate_hz": f"{self.outputs.source.rate_hz:g}", "answered": str(self.answered),
                   "input_policy": self.guard.policy.value, **self.guard.diagnostic_values()}
-        if timing:
-            window = self.timing.take()
-            values.update(window.values())
-            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,))))
+        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))
 
 
 def make_node(context: Context | None = None, *, namespace: str = "") -> SourceNode:

@@ -41,10 +41,13 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from empact_msgs_py.errors import ContractError
-from empact_msgs_py.types import DiagnosticLevel
+from empact_msgs_py.types import DiagnosticLevel, DiagnosticStatus
 
-__all__ = ["LATE_SHARE", "PARAMETERS", "VALUE_KEYS", "CallbackTiming", "TimingError", "TimingThresholds",
-           "TimingWindow", "declare_thresholds"]
+__all__ = ["LATE_SHARE", "PARAMETERS", "TIMING_SUFFIX", "VALUE_KEYS", "CallbackTiming", "TimingError",
+           "TimingThresholds", "TimingWindow", "declare_thresholds"]
+
+TIMING_SUFFIX = "/timing"
+"""Suffix of the status name that carries a node's timing (:meth:`TimingWindow.status`)."""
 
 LATE_SHARE = 0.01
 """Share of a window's periods (or ticks) that may be late (or miss their deadline) before the level rises:
@@ -200,13 +203,13 @@ class TimingWindow:
                        period_error_max_us=f"{self.period_error_max_us:.1f}", period_late=str(self.late))
         return out
 
-    def apply(self, level: DiagnosticLevel, message: str) -> tuple[DiagnosticLevel, str]:
-        """A node's level and message with this window's verdict: the level raised to it, never lowered,
-        and the reason added to the message (replacing a bare ``ok``)."""
-        mine, why = self.verdict
-        if mine == DiagnosticLevel.OK:
-            return level, message
-        return max(level, mine), why if message in ("", "ok") else f"{message}; {why}"
+    def status(self, node: DiagnosticStatus) -> DiagnosticStatus:
+        """The window as a status of its own beside the node's (``<name>/timing``, the node's hardware id):
+        its verdict as level and message, :meth:`values` as values. Kept apart so that the node's own status
+        stays the same from run to run in lockstep (issue 20) while the wall-clock timing varies."""
+        level, why = self.verdict
+        return replace(node, name=node.name + TIMING_SUFFIX, level=level, message=why or "ok",
+                       values=self.values())
 
 
 class CallbackTiming:

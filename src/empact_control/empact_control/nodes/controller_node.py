@@ -64,7 +64,7 @@ from empact_control.watchdog import Watchdog, diagnostic_text, part_status
 from empact_msgs_py import ros
 from empact_msgs_py.guard import Decision, InputGuard, Policy, Verdict, clamping_bounds
 from empact_msgs_py.lockstep import DiagnosticsSchedule, SampleSynchronizer, period_ns
-from empact_msgs_py.timing import PARAMETERS, CallbackTiming, TimingThresholds, TimingWindow
+from empact_msgs_py.timing import PARAMETERS, CallbackTiming, TimingThresholds
 from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT, REFERENCES, SLIP_COMMAND
 from empact_msgs_py.types import (
     DiagnosticLevel,
@@ -351,12 +351,10 @@ class ControllerNode(Node):
             return DiagnosticLevel.OK, "waiting for the first measurement"
         return level, mode
 
-    def diagnostic_status(self, *, fresh_rejections: bool = False,
-                          timing: TimingWindow | None = None) -> DiagnosticStatus:
+    def diagnostic_status(self, *, fresh_rejections: bool = False) -> DiagnosticStatus:
         """The node's /diagnostics status: mode as the message; mode, gains, state, watchdog and rejections
         as values. ``fresh_rejections``: inputs were rejected since the last status (WARN, and the message
-        names them after the mode). ``timing``: a timing window, whose values are added and whose
-        verdict raises the level."""
+        names them after the mode)."""
         snap = dict(self.core.snapshot())
         level, mode = self.mode(snap)
         message = mode
@@ -372,16 +370,13 @@ class ControllerNode(Node):
                       watchdog_periods=str(wd.max_periods), watchdog_recover=str(wd.recover),
                       stale_after_s=diagnostic_text(self.stale_after_s), input_policy=self.guard.policy.value)
         values.update(self.guard.diagnostic_values())
-        if timing is not None:
-            values.update(timing.values())
-            level, message = timing.apply(level, message)
         return DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
 
     def _publish_diagnostics(self, stamp_ns: int, *, timing: bool = False) -> None:
         """Publish the status stamped ``stamp_ns``; ``timing`` (the periodic statuses): with the timing
         window since the last one (an event's status reports the event only)."""
         rejected = self.guard.rejected()
-        status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections,
-                                        timing=self.timing.take() if timing else None)
+        status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections)
         self._reported_rejections = rejected
-        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,))))
+        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))

@@ -303,13 +303,10 @@ class PlantNode(Node):
             values["samples_skipped"] = str(self.samples_skipped)
         values.update({k: str(v) for k, v in counters.items()})
         values.update(self.guard.diagnostic_values())
-        if timing:
-            window = self.timing.take()
-            values.update(window.values())
-            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
+        statuses = (status, self.timing.take().status(status)) if timing else (status,)
         stamp = self.runner.plant.t_ns if stamp_ns is None else stamp_ns
-        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=stamp, status=(status,))))
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=stamp, status=statuses)))
 
 
 def _param(name: str, value: Any) -> Any:

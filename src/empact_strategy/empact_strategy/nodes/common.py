@@ -190,9 +190,6 @@ class CycleNode(Node, metaclass=ABCMeta):
             self._reported_rejections = rejected
             level = DiagnosticLevel.WARN
             message = self.guard.summary() if message == "ok" else f"{message}; {self.guard.summary()}"
-        if timing:
-            window = self.timing.take()
-            values.update(window.values())
-            level, message = window.apply(level, message)
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=(status,))))
+        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))
