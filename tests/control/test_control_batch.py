@@ -45,13 +45,13 @@ def test_runlog_has_every_topic_at_1khz(pulse_med: dict[str, Any]) -> None:
 
 def test_pulse_50_recovers_below_3pct_quickly(pulse_med: dict[str, Any]) -> None:
     ph = pulse_med["summary"]["phases"][0]
-    assert ph["time_below_3pct_s"] <= 0.15  # measured 0.04 s at r_g = 1
+    assert ph["time_below_3pct_s"] <= 0.15
     assert ph["time_back_0p5pct_s"] <= 1.5
 
 
 def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
-    """§6.4.1 / SPEC §9 at r_g = 1 (measured 2.19 %, back after 0.024 s on the §7.2 reference; 3.08 % / 0.15 s
-    on §6.3's fixed 0.8 %)."""
+    """§6.4.1 / SPEC §9 at r_g = 1: the thesis' −50 N·m pulse peaks at ≈ 2.5 % slip and is back at the
+    reference within 0.5 s."""
     ph = pulse_med["summary"]["phases"][0]
     assert 0.01 <= ph["slip_peak"] <= 0.04
     assert ph["time_back_0p5pct_s"] <= 0.5
@@ -59,9 +59,8 @@ def test_pulse_50_peak_within_1_to_4pct(pulse_med: dict[str, Any]) -> None:
 
 def test_slip_guard_lowers_the_pulse_peak() -> None:
     """The −50 N·m pulse at r_g 1 on §6.3's fixed 0.8 % slip reference: the linear K3 alone peaks higher and
-    takes longer back than with the guard (measured 3.96 % / 0.227 s without, 3.08 % / 0.147 s with). The
-    shipped scenario's §7.2 reference is 0.49 % at this load (before the pulse), further from the traction
-    peak, and there the two peak alike (2.22 / 2.19 %): the guard is for a slip near the peak."""
+    takes longer back than with the guard. The shipped scenario's §7.2 reference lies further from the
+    traction peak at this load, and there the two peak alike: the guard is for a slip near the peak."""
     out = {}
     for guard in (False, True):
         c = copy.deepcopy(load_scenario("disturbance")["cases"][1])

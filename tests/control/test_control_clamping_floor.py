@@ -146,7 +146,7 @@ def test_a_k3_command_stuck_at_the_servo_limit_is_taken_back_without_a_slip_erro
 
 
 def test_a_k3_command_stuck_at_zero_is_filled_in_by_k2() -> None:
-    """K3's command at 0 for 0.5 s: the plant got K2's damping torque alone and F_s fell to 0 (slip ≈ 100 %).
+    """K3's command at 0 for 0.5 s: without a fill-in the plant gets K2's damping torque alone and F_s falls to 0.
     Once the slip is beyond ``slip_error_factor`` × the traction peak K2 fills in to the torque-carrying floor
     (with the held |T_p,est|), and after ``slip_error_time_s`` to the recovery clamping: F_s lies below the force
     that carries the measured T_p at the peak only for the detection's few tens of ms, the slip error is ERROR
@@ -169,8 +169,8 @@ def test_a_k3_command_stuck_at_zero_is_filled_in_by_k2() -> None:
 def test_a_command_that_cancels_the_clamping_is_an_error_and_is_recovered_from(fault: str, what: str) -> None:
     """K3's command at −T_max, or K2's at −T_max against K3: the plant sums the two commands and each is
     limited to ±T_max, so the other can at most cancel it and F_s is 0 for the 0.5 s whatever the core does (the
-    node should refuse a K3 command below ``T_ms_min``). At r_g 2 the belt then ran backwards and never came
-    back (ν ≈ 85 % at the end). Now the slip error is ERROR within ``slip_error_time_s``, the healthy controller
+    node should refuse a K3 command below ``T_ms_min``); without a recovery the belt at r_g 2 runs backwards
+    and does not come back. The slip error is ERROR within ``slip_error_time_s``, the healthy controller
     commands +T_max throughout, the recovery clamping brings the belt back after the release and the ERROR
     clears."""
     del what

@@ -77,9 +77,9 @@ def test_a_reference_parked_at_the_stop_from_the_start_is_at_the_stop() -> None:
 def test_push_into_the_low_stop_fades_out_when_the_reference_leaves() -> None:
     k1 = _wound_at(LOW, 0.1)
     pushed = k1.ctrl.x_i
-    assert pushed < -0.3  # wound up against the stop (−1.2 N·m after a few seconds on the rig)
+    assert pushed < -0.3  # wound up against the stop
     assert k1.snapshot()["end_stop"] == -1
-    # the reference generator's ringing at the stop (≈ 0.15 rad) does not release it
+    # the reference generator's ringing at the stop (less than k1_stop_release) does not release it
     _run(k1, LOW + 0.5 * CFG.k1_stop_release, 10, 3_000_000_000)
     assert k1.end_stop == -1
     assert k1.ctrl.x_i == pytest.approx(pushed)  # zero error: the integrator holds its value
@@ -261,7 +261,7 @@ def test_no_limit_when_off_and_away_from_the_stops() -> None:
     for _ in range(1000):
         k1.update(0.0, _meas(LOW + 20.1))
     assert k1.end_stop == 0
-    assert -k1.ctrl.x_i > 0.1  # measured 0.13 N·m after 1 s (T_p,est 0 would allow none at a stop)
+    assert -k1.ctrl.x_i > 0.1  # T_p,est 0 would allow none at a stop
     for bad in (-0.001, math.nan, math.inf):
         with pytest.raises(ConfigError, match="k1_stop_push"):
             ControllerConfig(k1_stop_push=bad)

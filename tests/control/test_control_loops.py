@@ -22,10 +22,9 @@ def figures() -> dict[str, Any]:
 @pytest.mark.parametrize("ratio", ["LOW", "MED", "OD"])
 def test_ratio_and_velocity_loops(figures: dict[str, Any], ratio: str) -> None:
     f = figures[ratio]
-    # K1: highest 0 dB crossover 8–10 Hz (§6.1.1; measured 9.04 / 8.16 / 9.92 Hz). The earlier 3 / 48 Hz
-    # lead crossed at 9.4 / 9.0 / 10.6 Hz, and no gain put all three in the band.
+    # K1: highest 0 dB crossover 8–10 Hz at all three ratios (§6.1.1)
     assert 8.0 <= f["ratio"]["bandwidth_hz"] <= 10.0
-    assert f["ratio"]["phase_margin_deg"] >= 45.0  # measured 52 / 62 / 58°
+    assert f["ratio"]["phase_margin_deg"] >= 45.0
     # K2: ≈ 20 Hz (§5.4.1)
     assert 17.0 <= f["velocity"]["bandwidth_hz"] <= 23.0
     for loop in ("ratio", "velocity", "slip"):
@@ -42,7 +41,7 @@ def test_k1_alone_is_stable(figures: dict[str, Any]) -> None:
 
 
 def test_slip_loop_margins(figures: dict[str, Any]) -> None:
-    """The slip loop keeps ≥ 30° / 6 dB at every crossing (measured PM 50 / 54 / 49°, GM 8.6 / 11.0 / 10.1 dB)."""
+    """The slip loop keeps ≥ 30° / 6 dB at every crossing: the margins ``empact control tune`` chooses K3's gain for."""
     for r in ("LOW", "MED", "OD"):
         assert figures[r]["slip"]["phase_margin_deg"] >= 30.0
         assert figures[r]["slip"]["gain_margin_db"] >= 6.0
@@ -52,9 +51,8 @@ def test_slip_loop_margins(figures: dict[str, Any]) -> None:
 def test_all_loops_stable_between_the_schedule_ratios() -> None:
     """The schedule interpolates g_K3 between its rows: the slip loop must stay stable with margins at the
     ratios in between too, at §6.3's slip references (1.8 % at 0.5, 0.8 % from 1 to 2; the ``shift`` and
-    ``switching`` scenarios'). With the
-    MED row tuned at r_g = 1 instead of 1.1 it was unstable at r_g 1.1-1.2; with the earlier traction curves
-    the rig itself was unstable for 1.03 < r_g < 1.9 (the reference lay beyond the traction peak)."""
+    ``switching`` scenarios'), and at 1.1–1.2 most of all, where the MED traction curve's peak lies closest to
+    the reference (``schedule_ratios``)."""
     import numpy as np
 
     from empact_control.loops import loop_figures
@@ -65,14 +63,13 @@ def test_all_loops_stable_between_the_schedule_ratios() -> None:
         f = loop_figures(params, cfg, r_g, nu=nu)
         assert f["stable_K1"], r_g
         assert f["stable_all"], r_g
-        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g  # measured ≥ 31.9° (r_g 1.1)
+        assert f["slip"]["phase_margin_deg"] >= 30.0, r_g
         assert f["slip"]["gain_margin_db"] >= 6.0, r_g
 
 
 def test_slip_bandwidth_8_to_10_hz(figures: dict[str, Any]) -> None:
-    """One 0 dB crossing in 8–10 Hz at LOW, MED and OD (measured 9.50 / 9.49 / 9.50 Hz: ``empact control tune``
-    aims at 9.5). With the earlier stiffness fit (the driveshaft on the 21 Hz mode) LOW's |L| came back above
-    0 dB at 16.5–23.2 Hz and OD reached 4.8 Hz."""
+    """One 0 dB crossing in 8–10 Hz at LOW, MED and OD (``empact control tune`` aims at 9.5 Hz): |L| does not
+    come back above 0 dB at the belt-coupled modes above the crossover."""
     assert all(len(figures[r]["slip"]["crossings_hz"]) == 1 for r in ("LOW", "MED", "OD"))
     assert all(8.0 <= figures[r]["slip"]["bandwidth_hz"] <= 10.0 for r in ("LOW", "MED", "OD"))
 
@@ -99,7 +96,7 @@ def test_cli_ratios_analyses_between_the_schedule_rows() -> None:
 
 def test_crossings_list_every_0_db_crossing(figures: dict[str, Any]) -> None:
     """``crossings_hz`` lists every 0 dB crossing, ascending, from the first to the highest (``bandwidth_hz``):
-    at OD the ratio loop's |L| dips below 1 between 5.0 and 6.9 Hz (measured: 4.97 / 6.89 / 9.92 Hz)."""
+    at OD the ratio loop's |L| dips below 1 once below its highest crossover (three crossings), at MED not."""
     for r in ("LOW", "MED", "OD"):
         for loop in ("ratio", "velocity", "slip"):
             f = figures[r][loop]
@@ -121,7 +118,7 @@ def test_cli_plot_writes_a_bode_figure(tmp_path: Any, capsys: pytest.CaptureFixt
     assert "(0 dB at 4.97, 6.89, 9.92 Hz)" in out  # OD's ratio loop, every crossing named
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    assert len(data) > 50_000  # six panels with three curves each (measured ≈ 190 kB)
+    assert len(data) > 50_000  # six panels with three curves each
 
 
 def test_open_loops_are_the_ones_the_figures_come_from() -> None:
@@ -144,9 +141,8 @@ def test_cli_plot_bad_path_is_one_line(value: str, problem: str, capsys: pytest.
 
 def test_k1_gain_is_the_centre_of_the_8_to_10_hz_window() -> None:
     """The shipped K1 gain is ``empact control tune``'s: the geometric centre of the gains that put the highest
-    ratio-loop crossover within 8–10 Hz at LOW, MED and OD at once (measured window 0.2751–0.2815 N·m/rad,
-    2.3 % wide). The earlier 3 / 48 / 1 Hz corners had no such gain (measured: MED's 8 Hz needed ≥ 0.18256,
-    OD's 10 Hz allowed ≤ 0.18188)."""
+    ratio-loop crossover within 8–10 Hz at LOW, MED and OD at once (§6.1.1, :func:`ratio_gain_window`); the
+    window has a width, so the centre is a margin on both sides."""
     import math
 
     from empact_control.loops import ratio_gain_window
@@ -173,8 +169,8 @@ def test_tune_reproduces_the_shipped_gains() -> None:
     """The gains and g_K3 rows in ``ControllerConfig`` are ``empact control tune``'s on rig-p2 (K1 and K2
     rounded to 5 digits, the rows to 4 decimals), so a plant or structure change that moves them fails here
     instead of silently leaving stale defaults. K3's gain comes from a bisection that resolves ≈ 0.1 % and
-    whose grid is anchored at the starting k3_gain (from 204.23 it gives 203.542, from 203.54 203.54), so it
-    is a fixed point only to that resolution: checked to 0.05 %."""
+    whose grid is anchored at the starting k3_gain, so it is a fixed point only to that resolution: checked
+    to 0.05 %."""
     import dataclasses
 
     from empact_control.config import SCHEDULE_ROWS
@@ -193,7 +189,7 @@ def test_tune_reproduces_the_shipped_gains() -> None:
 
 
 def _fast_slip_gain(monkeypatch: pytest.MonkeyPatch) -> None:
-    """K3's gain search (≈ 35 s of loop figures) replaced by 1: the K1 and K2 steps of ``tune`` stay real."""
+    """K3's gain search (the slow part of ``tune``) replaced by 1: the K1 and K2 steps of ``tune`` stay real."""
     from empact_control import loops
 
     monkeypatch.setattr(loops, "_best_slip_gain", lambda *args, **kwargs: 1.0)

@@ -96,8 +96,7 @@ def test_guard_parameters_must_not_be_negative(name: str) -> None:
 
 def test_low_torque_holds_with_the_safety_floor_even_while_down_shifting_fast() -> None:
     """|T_ICE| < 20 N·m and ẋ_p,ref < −2 mm/s both hold the integrator; the low torque is the reason, so the
-    conventional safety floor applies (measured earlier: 3.4 % slip in ``switching``'s integrator case without
-    it, 0.9 % with it; now 1.05 %, still the smallest of the four strategies)."""
+    conventional safety floor applies (``safe_factor``, thesis §1.3)."""
     sw = SlipSwitch(CFG)
     mode = sw.mode(-4e-3, 10.0, 10.0, 100.0)
     assert mode[0]
@@ -113,14 +112,14 @@ def test_low_torque_holds_with_the_safety_floor_even_while_down_shifting_fast() 
 @pytest.mark.parametrize("r_g", [0.5, 2.0])
 def test_a_rig_script_starts_settled(r_g: float) -> None:
     """The source starts θ_mp,ref at the sheave position the servo holds: no ratio error and no drift of the
-    ratio before the first scripted event (it used to start 0.54 rad off at OD, and K1 moved the ratio)."""
+    ratio before the first scripted event."""
     case = copy.deepcopy(next(c for c in load_scenario("switching")["cases"] if c["name"] == "integrator"))
     case["duration_s"] = 0.9
     case["initial"]["r_g"] = r_g
     log, _ = run_case(P, case, progress=False)
     refs, meas, gt = log["/empact/references"], log["/empact/measurement"], log["/empact/ground_truth"]
     e = refs["theta_mp_ref"] - meas["theta_mp"]
-    assert np.max(np.abs(e)) < 0.05  # measured 0.026 rad at LOW (K1 settling the worm), < 1 µrad at OD
+    assert np.max(np.abs(e)) < 0.05  # not 0: at LOW K1 still settles the worm
     assert abs(gt["r_g"][-1] - r_g) < 1e-3 * r_g
 
 

@@ -144,10 +144,9 @@ def test_hinf_k3_on_the_implementations_p_omega_closes_stable_loops(
 
 def test_pulse_on_the_nonlinear_plant_core(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`ident pulse --nonlinear`: the same experiment on the batch runner's plant core; its averaged θ_mp
-    response to the p1 pulse rises as the linearization's while the worm slides (first 30 samples: correlation
-    0.99) and peaks lower (measured peak ratio 0.53), then the core's LuGre worm friction sticks at 0.44 rad where
-    the linearization's viscous friction lets K1 pull it back (over all 300 samples: correlation 0.42; 0.85
-    with the earlier 4.2 N·m/rad worm, whose twist let the servo move while the worm gear stuck)."""
+    response to the p1 pulse rises as the linearization's while the worm slides (the first 30 samples) and
+    peaks within a factor 0.4–2 of it; afterwards the core's LuGre worm friction sticks where the
+    linearization's viscous friction lets K1 pull it back, so the rest of the response is not compared."""
     out = {}
     for name, extra in (("nonlinear", ["--nonlinear"]), ("linear", ["--noise", "0", "0"])):
         npz = tmp_path / f"{name}.npz"
@@ -171,5 +170,5 @@ def test_rga_json_reports_the_b4_linearization_too(capsys: pytest.CaptureFixture
     args = _parse(["ident", "rga", "--json", "--ratios", "2.0"])
     assert args.func(args) == 0
     s = json.loads(capsys.readouterr().out)["r_g=2"]
-    # measured 0.58 with the true belt gradients, 0.97 with Δ_x = 0
+    # App. B.4's Δ_x = 0 decouples the variator (Figure 5.21: |λ11| ≈ 1); the true belt gradients do not
     assert s["abs_lambda11_P_omega_B4_below_10hz_min"] > 0.9 > s["abs_lambda11_P_omega_below_10hz_min"]

@@ -43,9 +43,9 @@ def test_step1_shows_the_section_5_4_shapes(step1: dict, r_g: float) -> None:
 
 
 def test_step1_with_the_thesis_linear_model_has_the_p22_plus_1_slope_at_every_ratio() -> None:
-    """§5.4.1's "+1 then −1 slope" of P22: with the App. B.4 simplification Δ_x = 0 at r_g 0.5 and 2 too
-    (measured +20.4 dB/dec over 0.2–2 Hz at all three); with the true belt gradients only near r_g = 1
-    (+3.8 / +1.4 dB/dec at 0.5 / 2: the clamping servo then also shifts the ratio, κ ≠ 1)."""
+    """§5.4.1's "+1 then −1 slope" of P22: with the App. B.4 simplification Δ_x = 0 at r_g 0.5 and 2 too;
+    with the true belt gradients only near r_g = 1 (elsewhere the clamping servo also shifts the ratio,
+    κ ≠ 1)."""
     res = identify_step1(load_params("rig-p2"), (0.5, 2.0), length_neutral_shift=True)
     for r_g in (0.5, 2.0):
         assert res[r_g]["p22"]["slope_0p2_2hz_db_per_dec"] == pytest.approx(20.0, abs=3.0), r_g
@@ -90,7 +90,7 @@ def test_rga_study_summary_and_figure(tmp_path) -> None:
     assert s["max_abs_lambda11_minus_1_Fp-kFs_Fs"] < 0.01  # Figure 5.22b
     assert s["kappa"] == pytest.approx(1.0, abs=1e-3)
     assert (tmp_path / "rga.png").stat().st_size > 10_000
-    # at MED P_ω is diagonally dominant (Figure 5.21); measured |λ11| 1.00-1.02 below 10 Hz at ν_ref 0.8 %
+    # at MED P_ω is diagonally dominant at ν_ref 0.8 % (Figure 5.21: |λ11| ≈ 1 below 10 Hz)
     assert s["nu"] == pytest.approx(0.008)
     assert 0.95 < s["abs_lambda11_P_omega_below_10hz_min"] <= s["abs_lambda11_P_omega_below_10hz_max"] < 1.1
 
@@ -104,8 +104,7 @@ def rga_low_od() -> dict[str, dict[str, float]]:
 
 def test_rga_lambda11_close_to_1_with_the_thesis_linear_model(rga_low_od: dict[str, dict[str, float]]) -> None:
     """Figure 5.21 (|λ11| ≈ 1 at all ratios) and Figure 5.22b ([F_p − F_s, F_s] decouples the variator) with
-    the thesis' App. B.4 simplification Δ_x = 0; measured |λ11| of P_ω below 10 Hz 1.005–1.025 at r_g 0.5,
-    0.97–1.06 at 2 (1.00–1.02 at MED, test above); |λ11 − 1| of [F_p − F_s, F_s] ≤ 0.004."""
+    the thesis' App. B.4 simplification Δ_x = 0, at LOW and OD as at MED (test above)."""
     for key in ("r_g=0.5", "r_g=2"):
         s = rga_low_od[key]
         assert s["abs_lambda11_P_omega_B4_below_10hz_min"] > 0.95, key
@@ -114,10 +113,10 @@ def test_rga_lambda11_close_to_1_with_the_thesis_linear_model(rga_low_od: dict[s
 
 
 def test_rga_interaction_away_from_med_is_the_belt_length_change(rga_low_od: dict[str, dict[str, float]]) -> None:
-    """With the true belt gradients (6.96 / −9.20 at r_g 0.5) the primary servo, which translates both sheaves
-    equally (App. B.3), changes the belt length, so the clamping force and the slip; the clamping, with the
-    belt's κ ≠ 1, shifts the ratio. Measured |λ11| below 10 Hz 0.53–1.15 (r_g 0.5) and 0.58–1.17 (r_g 2), and
-    [F_p − F_s, F_s] far from decoupling (|λ11 − 1| up to 648 / 307): the interaction the B.4 model leaves out."""
+    """With the true belt gradients the primary servo, which translates both sheaves equally (App. B.3),
+    changes the belt length, so the clamping force and the slip; the clamping, with the belt's κ ≠ 1, shifts
+    the ratio. |λ11| of P_ω falls well below 1 below 10 Hz and [F_p − F_s, F_s] is far from decoupling (while
+    [F_p − κF_s, F_s] still decouples): the interaction the B.4 model leaves out."""
     for key in ("r_g=0.5", "r_g=2"):
         s = rga_low_od[key]
         assert s["abs_lambda11_P_omega_below_10hz_min"] < 0.7, key

@@ -32,7 +32,7 @@ P = load_params("rig-p2")
 @pytest.mark.parametrize("name", ["LOW", "MED", "OD"])
 def test_table_b1_modes_1_3_4_5_within_3_percent(name: str) -> None:
     """Each of Table B.1's modes #1, #3, #4, #5 is the model's mode of the same spring (App. B.4, Figure B.1),
-    within 3 % (measured: ≤ 1.7 %, #1 at MED)."""
+    within 3 %."""
     f = identified_modes(P, RATIOS[name])
     for i in (0, 2, 3, 4):
         assert abs(f[i] / TABLE_B1[name][i] - 1.0) <= 0.03, (name, i, f)
@@ -58,7 +58,7 @@ def test_worm_mode_is_table_b1s_21_hz() -> None:
 
 
 def test_default_calibration_reproduces_the_shipped_stiffnesses() -> None:
-    """From the stiffnesses of the files before 2026-12-17 (the sorted-frequency fit), not from the answer."""
+    """From the stiffnesses of the earlier sorted-frequency fit, not from the answer."""
     k = calibrate_stiffnesses(_with({"k_w": 4.215, "k_c": 2593.0, "k_b": 1.223e9, "k_tc": 1218.9, "k_d": 14897.0}))
     shipped = {"k_w": P.compliance.k_w, "k_c": P.compliance.k_c, "k_b": P.compliance.k_bp, "k_tc": P.driveline.k_tc,
                "k_d": P.driveline.k_d}
@@ -88,7 +88,7 @@ def test_identity_calibration_puts_each_spring_on_its_table_b1_mode() -> None:
     for name, r_g in RATIOS.items():
         for got, want in zip(identified_modes(q, r_g), TABLE_B1[name], strict=True):
             assert abs(got / want - 1.0) <= 0.03, (name, got, want)
-    assert k["k_w"] < 2.0  # measured 0.75 N·m/rad: below the 1.58 a 21 Hz servo-side worm allows
+    assert k["k_w"] < 2.0  # a 21 Hz servo-side worm: far below §4.1's bound (the xfail above)
 
 
 def test_unknown_fit_is_a_parameter_error() -> None:

@@ -124,7 +124,7 @@ def test_efficiency_peaks_just_below_the_traction_peak_figure_3_6b(r_g: float, T
     assert tr.traction_slope(TP, nu_opt, r_g) > 0.0           # ... where the slope is still positive
     assert tr.traction(TP, nu_opt, r_g) > 0.9 * mu_max
     # the slip references of §6.3/§6.4.1 sit on the rising branch at the optimum or just below it, within
-    # 0.1 % of its efficiency (measured optima 1.81 / 0.97 / 0.85 % at r_g 0.5 / 1 / 2)
+    # 0.1 % of its efficiency
     assert nu_ref <= nu_opt + 2e-4
     assert nu_opt - nu_ref < 2e-3
     eta_ref = float(tr.efficiency(TP, nu_ref, r_g, T_p, 150.0, kappa, R_p, G.beta))

@@ -207,9 +207,8 @@ def test_help_lists_every_parameter_set_and_scenario(capsys: pytest.CaptureFixtu
 def test_free_run_processes_start_clamped_and_never_go_safe_while_running(tmp_path: Path, ros_domain: int,
                                                                            capsys: pytest.CaptureFixture[str]) -> None:
     """Free-run over DDS, one process per node: the plant's clock starts once every controller answered its
-    first sample (it used to step with zero clamping meanwhile: 35-76 % slip), and the controllers' wall-time
-    watchdog (0.1 s in free-run, armed from the second sample) does not trip while the plant runs (with the
-    5 ms of before, ~90 trips in 8 s, each answering samples with the safe torque)."""
+    first sample (so it does not step with zero clamping meanwhile), and the controllers' wall-time watchdog
+    (0.1 s in free-run, armed from the second sample) does not trip while the plant runs."""
     from empact_ws.bag import read_bag
 
     bag = tmp_path / "bag"
@@ -219,10 +218,10 @@ def test_free_run_processes_start_clamped_and_never_go_safe_while_running(tmp_pa
     assert code == 0, captured.err
     log = read_bag(bag, topics=("/empact/ground_truth", "/empact/ratio_controller/command"))
     nu = np.abs(log["/empact/ground_truth"]["nu"])
-    # before the first load event (t = 1 s): held near the 0.8 % reference (measured < 1 %; 35-76 % before)
+    # before the first load event (t = 1 s): held near the 0.8 % reference
     assert nu[:400].max() < 0.05
-    # K1's safe torque is exactly 0; a trip answers ~10 samples with it. Measured: none while the plant runs
-    # (with 5 ms: ~90 trips in 8 s); bounded at two trips so one scheduling stall of a loaded machine passes
+    # K1's safe torque is exactly 0; a trip answers ~10 samples with it. None is expected while the plant
+    # runs; bounded at two trips so one scheduling stall of a loaded machine passes
     k1 = log["/empact/ratio_controller/command"]["T"]
     assert np.count_nonzero(k1[1:] == 0.0) <= 20
     # nothing the plant published is missing from the bag, and the plant says how often it could not step
