@@ -39,20 +39,28 @@ only deviating messages go through the typed parser, so a malformed one raises t
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import shutil
 import struct
 import time
 import zlib
+from array import array
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import IO, Any, BinaryIO, Self, cast
 
+import lz4.frame
 import mcap
 import numpy as np
 import numpy.typing as npt
 import yaml
+import zstandard
+from mcap._chunk_builder import ChunkBuilder
+from mcap.exceptions import McapError
+from mcap.records import Channel, ChunkIndex, Schema, Statistics
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
@@ -63,7 +71,15 @@ from empact_msgs_py import cdr
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.runlog import RunLog
 from empact_msgs_py.topics import TOPICS, QosKind, TopicSpec
-from empact_msgs_py.types import Diagnostics, JointGroup, SignalGroup, _Base
+from empact_msgs_py.types import (
+    DiagnosticLevel,
+    Diagnostics,
+    DiagnosticStatus,
+    JointGroup,
+    ShiftMode,
+    SignalGroup,
+    _Base,
+)
 from empact_ws.errors import BagError
 
 __all__ = [
@@ -361,8 +377,6 @@ class BagWriter:
 
         The index and the statistics are the mcap writer's, less the chunk that did not reach the file
         (pinned mcap 1.6: its private ``Writer`` state); the data-section CRC is taken from the file."""
-        from mcap._chunk_builder import ChunkBuilder
-
         sink = self._sink
         assert sink is not None
         (self.path / _RESERVE).unlink(missing_ok=True)
@@ -697,15 +711,11 @@ class _ChunkRef:
 
 def _decompress(data: bytes | memoryview, compression: bytes, size: int) -> bytes:
     if compression == b"zstd":
-        import zstandard  # the mcap library's own compressor
-
         try:
             return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
         except Exception as exc:  # zstandard.ZstdError on a damaged frame
             raise _Corrupt(f"zstd cannot decompress it ({exc})") from None
     if compression == b"lz4":
-        import lz4.frame  # optional MCAP compression, not written here
-
         try:
             return bytes(lz4.frame.decompress(bytes(data)))
         except Exception as exc:  # RuntimeError on a damaged frame
@@ -797,10 +807,6 @@ class _McapFile:
         return BagError(f"bag {self.file}: cannot be read: {what}")
 
     def _read_summary(self) -> None:
-        from mcap.exceptions import McapError
-        from mcap.records import Channel, ChunkIndex, Schema, Statistics
-        from mcap.stream_reader import StreamReader
-
         f = self._f
         size = os.fstat(f.fileno()).st_size
         head = f.read(8 + 9 + 4)
@@ -834,8 +840,6 @@ class _McapFile:
                 raise BagError(f"bag {self.file}: corrupt: its summary section (the index, bytes {summary_start}–"
                                f"{footer_at}) fails its CRC (stored {summary_crc:#010x}, computed {actual:#010x}); "
                                f"the messages themselves lie in the data section, {_RECOVER_HINT}")
-        import io
-
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         chunks: list[ChunkIndex] = []
@@ -944,8 +948,6 @@ def read_bag(path: Path | str, *, topics: Sequence[str] | None = None, require: 
     ``name``, ``level`` (float), ``message``, ``hardware_id`` (object arrays of str) and ``values``
     (object array of dicts).
     """
-    from array import array
-
     d = _bag_dir(path)
     _load_metadata(d)
     file = mcap_path(d)
@@ -1122,10 +1124,6 @@ def _joint_state_columns(cls: type[JointGroup | SignalGroup], items: list[bytes]
 
 def _value_check(cls: type[_Base], name: str) -> Callable[[npt.NDArray[np.float64]], npt.NDArray[np.bool_]] | None:
     """Vectorized form of from_arrays' bool / ShiftMode checks (failing rows go to the typed parser)."""
-    from dataclasses import fields
-
-    from empact_msgs_py.types import ShiftMode
-
     kind = {f.name: f.type for f in fields(cls)}.get(name)
     if kind in ("bool", bool):
         return lambda v: (v == 0.0) | (v == 1.0)
@@ -1166,10 +1164,6 @@ def _diagnostics_columns(items: list[bytes]) -> tuple[dict[str, npt.NDArray[Any]
 
 def _typed_rows(cls: type[_Base], cols: Mapping[str, npt.NDArray[Any]]) -> Iterator[_Base]:
     """Typed messages of a RunLog topic, row by row (the inverse of read_bag's columns)."""
-    from dataclasses import fields
-
-    from empact_msgs_py.types import DiagnosticLevel, DiagnosticStatus, ShiftMode
-
     stamps = np.asarray(cols["stamp_ns"], dtype=np.int64)
     if issubclass(cls, Diagnostics):
         for i, stamp in enumerate(stamps):
@@ -1280,10 +1274,6 @@ _Emit = Callable[[Any, Any, int, int, bytes], None]
 
 def _parse(body: bytes, opcode: int) -> Any:
     """An MCAP record (Schema, Channel, Metadata, Message) from its body, with the ``mcap`` library's parser."""
-    import io
-
-    from mcap.stream_reader import StreamReader
-
     return next(StreamReader(io.BytesIO(_RECORD.pack(opcode, len(body)) + body), skip_magic=True).records)
 
 
@@ -1294,8 +1284,6 @@ def _scan(file: Path, emit: _Emit | None, known: _McapFile | None) -> _Scan:
     skipped. Where the record framing breaks, the walk resumes at the next chunk the intact summary of
     ``known`` lists, if any, else it stops there (a killed writer's cut tail).
     """
-    from mcap.exceptions import McapError
-
     out = _Scan()
     if known is not None:
         out.schemas.update(known.schemas)

@@ -23,6 +23,7 @@ from typing import Any
 from tqdm import tqdm
 
 from empact_msgs_py.strict_json import dumps as json_dumps
+from empact_ws.analysis.plots import figure, save
 from empact_ws.errors import ConfigError
 from empact_ws.results import REGISTRY, REL_TOL, Row, Runs
 
@@ -151,11 +152,6 @@ def render(rows: Sequence[Row], measured: dict[str, Measured], *, current: str, 
 def plot_rows(rows: Sequence[Row], measured: dict[str, Measured], path: Path) -> None:
     """Every measured value against the thesis figure its row is judged by (value / thesis, log scale), green
     where the row is met, red where missed; rows without a numeric thesis figure are left out."""
-    import matplotlib  # a heavy import, only when figures are written
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     ys: list[str] = []
     xs: list[float] = []
     colors: list[str] = []
@@ -169,7 +165,7 @@ def plot_rows(rows: Sequence[Row], measured: dict[str, Measured], path: Path) ->
                 ys.append(f"{r.key} {r.labels[i]}" if len(r.labels) == len(m.values) else r.key)
                 xs.append(v / x)
                 colors.append("tab:green" if m.met else "tab:red")
-    fig, ax = plt.subplots(figsize=(8, 0.22 * len(ys) + 1.2))
+    fig, ax = figure(1, 1, figsize=(8, 0.22 * len(ys) + 1.2))
     ax.axvspan(1 - REL_TOL, 1 + REL_TOL, color="0.9")
     ax.axvline(1.0, color="0.5", lw=0.8)
     ax.scatter(xs, range(len(ys)), c=colors, s=14, zorder=3)
@@ -178,10 +174,7 @@ def plot_rows(rows: Sequence[Row], measured: dict[str, Measured], path: Path) ->
     ax.set_xscale("log")
     ax.set_xlabel("project / thesis figure (grey: ±15 %; green: row met, red: missed)")
     ax.grid(True, axis="x", which="both", lw=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def _load_previous(path: Path) -> dict[str, Measured]:

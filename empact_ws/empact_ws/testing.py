@@ -30,6 +30,10 @@ from pathlib import Path
 from typing import IO, Any
 
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from empact_ws import cli
 
 __all__ = [
     "DOMAIN_RANGE",
@@ -108,8 +112,6 @@ def ros_domain() -> int:
 @pytest.fixture
 def ros_context(ros_domain: int) -> Iterator[Any]:
     """A fresh rclpy context on the process's domain."""
-    import rclpy
-
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain)
     try:
@@ -121,8 +123,6 @@ def ros_context(ros_domain: int) -> Iterator[Any]:
 @pytest.fixture
 def ros_executor(ros_context: Any) -> Iterator[Any]:
     """A single-threaded executor on ``ros_context``; its nodes are destroyed afterwards."""
-    from rclpy.executors import SingleThreadedExecutor
-
     executor = SingleThreadedExecutor(context=ros_context)
     try:
         yield executor
@@ -163,9 +163,7 @@ def pytest_configure(config: pytest.Config) -> None:
 def cli_fails(argv: list[str], capsys: pytest.CaptureFixture[str], *needles: str) -> str:
     """Run ``empact <argv>`` and assert the project's bad-input rule: exit code 2 and one line on stderr, no
     traceback, containing each of ``needles``; returns that line."""
-    from empact_ws.cli import main
-
-    code = main(argv)
+    code = cli.main(argv)
     err = capsys.readouterr().err.strip()
     assert code == 2, err
     assert len(err.splitlines()) == 1, err

@@ -42,14 +42,16 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from empact_msgs_py import ros
 from empact_msgs_py.cdr import header_stamp_ns
+from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT, TOPICS, QosKind, spec_for_topic
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
 from empact_ws.bag import DEFAULT_CHUNK_BYTES, DEFAULT_FLUSH_PERIOD_S, TYPESTORE, BagStats, BagWriter
-from empact_ws.errors import BagError, ConfigError
+from empact_ws.errors import BagError, ConfigError, EmpactError
 
 __all__ = ["DIAGNOSTICS_HOLD_NS", "RecorderNode", "main"]
 
@@ -299,11 +301,6 @@ DRAIN_MAX_S = 10.0
 def main(args: Sequence[str] | None = None) -> None:
     """``ros2 run``-style entry point: record until SIGINT, SIGTERM or shutdown, take what is still in flight,
     close the bag. A project error (the disk full) is one line on stderr and exit status 1."""
-    from rclpy.signals import SignalHandlerOptions
-
-    from empact_msgs_py.executor import DEFAULT_EXECUTOR, make_executor
-    from empact_ws.errors import EmpactError
-
     stop: list[int] = []
 
     def on_signal(signum: int, _frame: Any) -> None:

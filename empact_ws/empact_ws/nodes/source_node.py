@@ -29,6 +29,7 @@ from time import perf_counter_ns
 
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from empact_msgs_py import cdr, ros
 from empact_msgs_py.guard import InputGuard, Policy, Verdict
@@ -37,8 +38,10 @@ from empact_msgs_py.protocols import Source
 from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thresholds
 from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
+from empact_plant.params import load_params
+from empact_ws.batch import load_scenario
 from empact_ws.errors import ScenarioError
-from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
+from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs, make_source
 
 __all__ = ["SourceNode", "main", "make_node"]
 
@@ -127,12 +130,6 @@ class SourceNode(Node):
 def make_node(context: Context | None = None, *, namespace: str = "") -> SourceNode:
     """A source node built from ROS parameters ``scenario``, ``case``, ``config``, ``name`` and
     ``input_policy`` (process mode)."""
-    from rclpy.parameter import Parameter
-
-    from empact_plant.params import load_params
-    from empact_ws.batch import load_scenario
-    from empact_ws.sources import make_source
-
     probe = Node("_source_params", context=context, automatically_declare_parameters_from_overrides=True)
     try:
         names = ["scenario", "case", "config", "name", "input_policy"]
@@ -157,9 +154,7 @@ def make_node(context: Context | None = None, *, namespace: str = "") -> SourceN
 
 def main(args: list[str] | None = None) -> None:
     """Run a scenario's source as its own process."""
-    from empact_msgs_py import ros as ros_mod
-
-    ros_mod.run_node(make_node, args)
+    ros.run_node(make_node, args)
 
 
 if __name__ == "__main__":
