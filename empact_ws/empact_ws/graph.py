@@ -27,8 +27,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import rclpy
 import yaml
 
+from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
+from empact_msgs_py import ros
+from empact_msgs_py.cdr import header_stamp_ns
+from empact_msgs_py.errors import MessageError
+from empact_msgs_py.executor import make_executor
 from empact_msgs_py.topics import (
     DIAGNOSTICS,
     DISTURBANCE,
@@ -40,7 +46,16 @@ from empact_msgs_py.topics import (
     TC_COMMAND,
     VELOCITY_COMMAND,
 )
+from empact_msgs_py.types import Diagnostics
+from empact_plant.nodes.plant_node import PlantNode
+from empact_plant.params import load_params
+from empact_strategy.nodes.driver_node import DriverNode
+from empact_strategy.nodes.strategy_node import StrategyNode
+from empact_ws.bag import bag_info, mcap_path, recover
+from empact_ws.batch import check_duration, load_scenario, prepare_case
 from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
+from empact_ws.nodes.recorder_node import RecorderNode
+from empact_ws.nodes.source_node import SourceNode
 
 __all__ = ["GraphOptions", "GraphResult", "run_graph", "scenario_case"]
 
@@ -140,8 +155,6 @@ class GraphResult:
 
 def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
     """The scenario (as :func:`empact_ws.batch.load_scenario` expands it) and the case ``opts`` select."""
-    from empact_ws.batch import load_scenario
-
     scenario = load_scenario(opts.scenario)
     cases = {c["name"]: c for c in scenario["cases"]}
     name = opts.case or scenario["cases"][0]["name"]
@@ -153,8 +166,6 @@ def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
 def _durations(opts: GraphOptions, case: dict[str, Any]) -> float | None:
     """The run's duration [s] if the command line or the scenario gives one, as the batch runner takes it
     (:func:`empact_ws.batch.check_duration`; the scenario file's were checked when it was loaded)."""
-    from empact_ws.batch import check_duration
-
     if opts.duration_s is not None:
         return check_duration(opts.duration_s, "--duration", ConfigError)
     return check_duration(case.get("duration_s"), f"case {case['name']}: duration_s")
@@ -174,9 +185,6 @@ def _environment(opts: GraphOptions) -> None:
 
 def _plan(opts: GraphOptions) -> dict[str, Any]:
     """Everything the nodes need, as plain values (shared by both bring-up modes)."""
-    from empact_plant.params import load_params
-    from empact_ws.batch import prepare_case
-
     scenario, case = scenario_case(opts)
     timeout = opts.lockstep_timeout_s
     if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and 0.0 < timeout <= MAX_LOCKSTEP_TIMEOUT_S):
@@ -256,7 +264,7 @@ class _Progress:
         self.bar = None
         self.start = time.monotonic()
         if enabled:
-            from tqdm import tqdm
+            from tqdm import tqdm  # noqa: PLC0415 — tqdm is optional: only a run with a progress bar needs it
 
             self.bar = tqdm(total=round(duration, 3), desc=label, unit="s sim", file=sys.stderr, mininterval=0.5,
                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s sim "
@@ -326,14 +334,6 @@ def run_graph(opts: GraphOptions) -> GraphResult:
 
 
 def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
-    import rclpy
-
-    from empact_control.nodes import ratio_controller, slip_controller, velocity_controller
-    from empact_msgs_py.executor import make_executor
-    from empact_plant.nodes.plant_node import PlantNode
-    from empact_ws.nodes.recorder_node import RecorderNode
-    from empact_ws.nodes.source_node import SourceNode
-
     context = rclpy.Context()
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
     rclpy.init(context=context, domain_id=domain)
@@ -362,9 +362,6 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
                               references_rate_hz=float(rate), preset_T=plan["presets"][name],
                               stale_after_s=plan["stale_after_s"]))
         if plan["source_nodes"] == SPLIT_SOURCE:
-            from empact_strategy.nodes.driver_node import DriverNode
-            from empact_strategy.nodes.strategy_node import StrategyNode
-
             nodes.append(DriverNode(plan["source"].driver_core, context, namespace=ns,
                                     input_policy=opts.input_policy))
             nodes.append(StrategyNode(plan["source"].strategy_core, context, namespace=ns,
@@ -416,8 +413,6 @@ def _run_in_process(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir
 def _drain(executor: Any, recorder: Any, samples: int, timeout_s: float = 5.0) -> None:
     """Spin until the recorder holds every 1 kHz message of the run (the last answers are in flight) and no
     message whose publisher discovery has not named yet (another run's, started beside this one)."""
-    from empact_msgs_py import ros
-
     deadline = time.monotonic() + timeout_s
     topics = [MEASUREMENT, GROUND_TRUTH, *(t for _, t in CONTROLLERS.values())]
     while time.monotonic() < deadline:
@@ -446,14 +441,6 @@ def _node_command(module: str, params: dict[str, Any], name: str, workdir: Path,
 
 
 def _run_processes(opts: GraphOptions, plan: dict[str, Any], bag: Path, workdir: Path) -> GraphResult:
-    import rclpy
-
-    from empact_msgs_py import ros
-    from empact_msgs_py.cdr import header_stamp_ns
-    from empact_msgs_py.errors import MessageError
-    from empact_msgs_py.executor import make_executor
-    from empact_msgs_py.types import Diagnostics
-
     cfg_file = _controller_params_file(plan, workdir)
     rate = float(plan["source"].rate_hz)
     ns = plan["namespace"]
@@ -599,8 +586,6 @@ def _stop_processes(procs: dict[str, subprocess.Popen[bytes]], timeout_s: float 
 
 def _recover_if_unclosed(bag: Path) -> None:
     """Rebuild the bag from its complete chunks if its recorder died before closing it (SIGKILL)."""
-    from empact_ws.bag import mcap_path, recover
-
     if not mcap_path(bag).exists() or (bag / "metadata.yaml").exists():
         return
     try:
@@ -615,8 +600,6 @@ def _recover_if_unclosed(bag: Path) -> None:
 
 def _recorded(bag: Path) -> dict[str, int]:
     """Messages per topic of the recorder process's bag, from its metadata (empty if it was not closed)."""
-    from empact_ws.bag import bag_info
-
     try:
         return {topic: count for topic, (_, count) in bag_info(bag).topics.items()}
     except BagError:

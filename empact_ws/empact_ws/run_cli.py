@@ -3,6 +3,9 @@
 A rig-script scenario (disturbance, shift, shift-rig, switching) is then read back from the bag and
 summarized as ``empact batch`` summarizes it (:mod:`empact_ws.analysis.bag_summary`): ``summary.json`` and
 ``<case>.png`` in ``--out`` (default ``<bag>-summary`` beside the bag).
+
+ROS-free like every module the ``empact`` command imports for its ``--help``: the graph
+(:mod:`empact_ws.graph`, rclpy and the nodes) is imported when ``empact run`` runs.
 """
 
 from __future__ import annotations
@@ -12,7 +15,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_msgs_py.topics import MEASUREMENT
+from empact_plant.params import PARAMETER_SETS
+from empact_ws.analysis.bag_summary import RIG_SCRIPT, summarize_bag
+from empact_ws.batch import format_case, shipped_scenarios
+from empact_ws.errors import ConfigError
 
 __all__ = ["register"]
 
@@ -23,11 +31,7 @@ def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from empact_msgs_py.strict_json import dumps as json_dumps
-    from empact_ws.analysis.bag_summary import RIG_SCRIPT, summarize_bag
-    from empact_ws.batch import format_case
-    from empact_ws.errors import ConfigError
-    from empact_ws.graph import GraphOptions, run_graph, scenario_case
+    from empact_ws.graph import GraphOptions, run_graph, scenario_case  # noqa: PLC0415 — rclpy and the nodes are heavy: a run needs them, --help and the ROS-free commands do not
 
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,
@@ -95,9 +99,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add ``run``."""
-    from empact_plant.params import PARAMETER_SETS
-    from empact_ws.batch import shipped_scenarios
-
     p = subparsers.add_parser(
         "run", help="run a scenario through the ROS graph and record a bag",
         description="Bring up plant, K1, K2, K3, the scenario's source (scenario script, or strategy + driver "
