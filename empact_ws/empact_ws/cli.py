@@ -23,7 +23,7 @@ _CONTRIBUTORS = (
     "empact_ws.batch",
     "empact_ws.analyze_cli",
     "empact_ws.reproduce",
-    "empact_ws.replay",
+    "empact_ws.replay_cli",
     "empact_plant.cli",
     "empact_control.cli",
     "empact_control.ident.cli",

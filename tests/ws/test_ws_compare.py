@@ -14,8 +14,9 @@ from empact_ws.analysis import AnalysisConfig, analyze
 from empact_ws.bag import bag_info, read_bag, write_runlog
 from empact_ws.batch import load_scenario, run_case
 from empact_ws.cli import main
+from empact_ws.compare import compare, format_comparison
 from empact_ws.errors import BagError
-from empact_ws.replay import compare, format_comparison, rerun
+from empact_ws.replay import rerun
 
 
 @pytest.fixture(scope="module")
