@@ -3,7 +3,7 @@
 In order (each can be skipped or shortened):
 
 1. plant core: one 1 ms ``Plant.step`` (command in, Measurement + GroundTruth out), median and p99;
-2. batch runner: wall time of the FTP72 cycle through :func:`empact_ws.batch.run_case` (plant core, K1–K3,
+2. batch runner: wall time of the FTP72 cycle through :func:`empact_ws.run.batch.run_case` (plant core, K1–K3,
    strategy + driver, recording into a RunLog; no ROS), the whole 1369 s cycle unless ``--batch-duration``;
 3. the messaging floor: the graph's per-tick message pattern with no work attached through a bare
    wait-set loop, and through the lean executor (``bench_messaging.py``), measured in this same run;
@@ -74,7 +74,8 @@ def bench_batch(duration_s: float | None = None, scenario: str = "ftp72") -> dic
     """Wall and CPU time [s] of one batch case (setup included), µs per simulated 1 ms step (setup left
     out), and the full-cycle wall time that gives (setup + steps × 1 369 000), exact when the slice is the cycle."""
     from empact_plant.params import load_params
-    from empact_ws.batch import load_scenario, run_case
+    from empact_ws.run.batch import run_case
+    from empact_ws.scenario import load_scenario
 
     sc = load_scenario(scenario)
     case = dict(sc["cases"][0])
@@ -112,7 +113,7 @@ def bench_graph(duration_s: float, scenario: str = "ftp72", executor: str = "lea
     """``empact run <scenario> --duration S --executor K`` in lockstep with recording, timed from outside and
     per sample."""
     from empact_plant import runner as runner_mod
-    from empact_ws.graph import GraphOptions, run_graph
+    from empact_ws.run.graph import GraphOptions, run_graph
 
     marks: list[float] = []
     first, advance = runner_mod.PlantRunner.first, runner_mod.PlantRunner.advance
@@ -154,7 +155,7 @@ def bench_freerun(duration_s: float = 60.0, executor: str = "lean", *, floor: bo
     same figures of a bare sleep loop (the machine's floor) as ``floor_*``."""
     from bench_freerun import run, sleep_floor, summarize
 
-    from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
+    from empact_ws.run.graph import FREE_RUN_TIMER_SPIN_US
 
     spin = FREE_RUN_TIMER_SPIN_US if executor == "lean" else 0.0
     out = summarize(run(duration_s, executor_kind=executor, graph=True, domain_id=_domain(), timer_spin_us=spin))

@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_messaging import GraphPattern
 
 from empact_msgs_py.executor import DEFAULT_EXECUTOR, EXECUTOR_KINDS, make_executor
-from empact_ws.graph import FREE_RUN_TIMER_SPIN_US
+from empact_ws.run.graph import FREE_RUN_TIMER_SPIN_US
 
 __all__ = ["main", "run", "summarize"]
 

@@ -113,7 +113,7 @@ def _floor(ticks: int) -> float:
 def profile(duration_s: float, executor: str, scenario: str = "ftp72", floor_ticks: int = 3000) -> dict[str, Any]:
     """Run the graph with the timers; the per-tick times [µs] of every part, the rest, and the floor."""
     from empact_plant import runner as runner_mod
-    from empact_ws.graph import GraphOptions, run_graph
+    from empact_ws.run.graph import GraphOptions, run_graph
 
     floor_before = _floor(floor_ticks)
     timer = _Timer()

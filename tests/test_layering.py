@@ -96,7 +96,7 @@ def test_no_import_cycle_between_modules() -> None:
 def test_the_walk_sees_every_package() -> None:
     mods = imports()
     assert {m.split(".")[0] for m in mods} == set(LAYER)
-    assert "empact_msgs_py.executor.make_executor" in mods["empact_ws.graph"]  # one inside a function is seen
+    assert "empact_ws.run.graph.run_graph" in mods["empact_ws.cli.run"]  # one inside a function ('empact run') is seen
 
 
 def test_no_package_imports_upward_or_sideways() -> None:

@@ -8,9 +8,20 @@ import math
 
 import pytest
 
-from empact_ws.reproduce import Measured, render
-from empact_ws.results import REGISTRY, Row, Runs, at_least, at_most, at_most_each, between, near, near_each, row
-from empact_ws.results import smallest_at as smallest
+from empact_ws.results.registry import (
+    REGISTRY,
+    Row,
+    Runs,
+    at_least,
+    at_most,
+    at_most_each,
+    between,
+    near,
+    near_each,
+    row,
+)
+from empact_ws.results.registry import smallest_at as smallest
+from empact_ws.results.reproduce import Measured, render
 
 
 @pytest.fixture(scope="session")

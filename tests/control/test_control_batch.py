@@ -12,7 +12,9 @@ import pytest
 
 from empact_control.config import SLIP_TABLE_6_3
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, run_case, summarize
+from empact_ws.analysis.rig import summarize
+from empact_ws.run.batch import run_case
+from empact_ws.scenario import load_scenario
 
 P = load_params("rig-p2")
 

@@ -1,10 +1,10 @@
 """A faulty secondary command must not unclamp the belt (issue 20 item 6): the torque-carrying floor, K2 filling
 in for K3, the slip error (ERROR) and its recovery, on the batch core loop with a command overridden for 0.5 s.
 
-The harness runs the ``disturbance`` scenario's loop (source, K1 → K2 → K3, plant, as :func:`empact_ws.batch.run_case`
-does) and replaces a command on its way to the plant: K3's as the plant sums it and K2 reads it (the fault campaign
-put it on ``/empact/slip_controller/command``), or K2's. The fault lies in the −50 N·m load step (3–5 s) as the
-campaign's did: 3.15–3.65 s.
+The harness runs the ``disturbance`` scenario's loop (source, K1 → K2 → K3, plant, as
+:func:`empact_ws.run.batch.run_case` does) and replaces a command on its way to the plant: K3's as the plant sums
+it and K2 reads it (the fault campaign put it on ``/empact/slip_controller/command``), or K2's. The fault lies in
+the −50 N·m load step (3–5 s) as the campaign's did: 3.15–3.65 s.
 """
 
 from __future__ import annotations
@@ -24,8 +24,9 @@ from empact_control.watchdog import SlipMonitor, Watchdog, part_status
 from empact_msgs_py.lockstep import period_ns
 from empact_msgs_py.types import DiagnosticLevel
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, prepare_case
-from empact_ws.sources import SourceOutputs
+from empact_ws.run.batch import prepare_case
+from empact_ws.scenario import load_scenario
+from empact_ws.scenario.sources import SourceOutputs
 
 P = load_params("rig-p2")
 CFG = ControllerConfig()

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, run_case
+from empact_ws.run.batch import run_case
+from empact_ws.scenario import load_scenario
 
 
 @pytest.mark.slow

@@ -1,6 +1,6 @@
 """Why the shipped scenarios and defaults are as they are: each test switches one choice off and shows
 the thesis row it then misses. The rows themselves (SPEC §9, the thesis' figures) are the results
-registry's (``empact_ws/results.py``, held to their claims by ``tests/test_results.py``); the figures are
+registry's (``empact_ws/results/registry.py``, held to their claims by ``tests/test_results.py``); the figures are
 in ``docs/results.md`` and the tuning history in ``docs/tuning-log.md``.
 """
 
@@ -14,7 +14,9 @@ import pytest
 from empact_control.config import SLIP_TABLE_6_3, ControllerConfig
 from empact_plant.params import load_params
 from empact_plant.servo import servo_power
-from empact_ws.batch import load_scenario, run_case, summarize
+from empact_ws.analysis.rig import summarize
+from empact_ws.run.batch import run_case
+from empact_ws.scenario import load_scenario
 
 P = load_params("rig-p2")
 

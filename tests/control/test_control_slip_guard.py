@@ -15,7 +15,8 @@ from empact_control.switching import SlipSwitch, unregulated
 from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement, References, ShiftMode
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, run_case
+from empact_ws.run.batch import run_case
+from empact_ws.scenario import load_scenario
 
 P = load_params("rig-p2")
 CFG = ControllerConfig()

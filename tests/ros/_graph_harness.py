@@ -16,7 +16,7 @@ from empact_msgs_py import ros
 from empact_msgs_py.errors import MessageError
 from empact_msgs_py.executor import LeanExecutor
 from empact_msgs_py.types import Diagnostics, DiagnosticStatus, Measurement
-from empact_ws.graph import CONTROLLERS, FREE_RUN_TIMER_SPIN_US, SPLIT_SOURCE, GraphOptions, _plan
+from empact_ws.run.graph import CONTROLLERS, FREE_RUN_TIMER_SPIN_US, SPLIT_SOURCE, GraphOptions, _plan
 
 NAMESPACE = "/empact_run_0000test"
 """The run's namespace: every node of the graph, the monitor and the in-run injectors."""

@@ -17,8 +17,8 @@ from empact_msgs_py.layouts import MEASUREMENT
 from empact_msgs_py.types import Measurement
 from empact_plant.servo import servo_power
 from empact_ws.analysis import KEYS, AnalysisConfig, Ck2Params, analyze, with_ck2
-from empact_ws.analyze_cli import register
 from empact_ws.bag import BagWriter, RunLog
+from empact_ws.cli.analyze import register
 from empact_ws.errors import BagError, ConfigError
 
 N = 1000

@@ -14,8 +14,9 @@ import yaml
 
 from empact_msgs_py.strict_json import dumps as to_json
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario, run_case, run_scenario
 from empact_ws.cli import build_parser, main
+from empact_ws.run.batch import run_case, run_scenario
+from empact_ws.scenario import load_scenario
 from empact_ws.testing import cli_fails as _fails
 
 # A short rig script at r_g = 1: a −50 N·m pulse from 0.1 s that is still on when the run ends.

@@ -11,12 +11,13 @@ import pytest
 
 from empact_plant.params import load_params
 from empact_ws.analysis import AnalysisConfig, analyze
+from empact_ws.analysis.compare import compare, format_comparison
 from empact_ws.bag import bag_info, read_bag, write_runlog
-from empact_ws.batch import load_scenario, run_case
 from empact_ws.cli import main
-from empact_ws.compare import compare, format_comparison
 from empact_ws.errors import BagError
-from empact_ws.replay import rerun
+from empact_ws.run.batch import run_case
+from empact_ws.run.replay import rerun
+from empact_ws.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 
 from empact_msgs_py.timing import TIMING_SUFFIX
 from empact_ws.bag import TYPESTORE, mcap_path
-from empact_ws.graph import GraphOptions, run_graph
+from empact_ws.run.graph import GraphOptions, run_graph
 
 pytestmark = pytest.mark.ros
 

@@ -155,7 +155,7 @@ def test_timer_spin_margin_ends_the_wait_early_then_polls(context: Any) -> None:
 
 
 def test_graph_timer_spin_default_follows_the_mode() -> None:
-    from empact_ws.graph import FREE_RUN_TIMER_SPIN_US, GraphOptions, timer_spin_us
+    from empact_ws.run.graph import FREE_RUN_TIMER_SPIN_US, GraphOptions, timer_spin_us
 
     assert timer_spin_us(GraphOptions(scenario="shift")) == 0.0
     assert timer_spin_us(GraphOptions(scenario="shift", lockstep=False, executor="lean")) == FREE_RUN_TIMER_SPIN_US

@@ -14,11 +14,12 @@ import pytest
 from empact_msgs_py.types import Measurement
 from empact_plant.params import load_params
 from empact_ws.bag import bag_info, mcap_path, read_bag, write_runlog
-from empact_ws.bagsource import BagSource
-from empact_ws.batch import load_scenario, run_case
 from empact_ws.cli import main
 from empact_ws.errors import BagError, ConfigError
-from empact_ws.replay import play, rerun
+from empact_ws.run.batch import run_case
+from empact_ws.run.replay import play, rerun
+from empact_ws.scenario import load_scenario
+from empact_ws.scenario.bagsource import BagSource
 from empact_ws.testing import cli_fails as _fails
 
 SOURCE_TOPICS = ("/empact/references", "/empact/motor_command", "/empact/tc_command", "/empact/disturbance",
@@ -252,7 +253,7 @@ def test_play_paces_at_the_rate_times_the_recorded_rate(rig_bag: Path, ros_domai
 
 @pytest.mark.ros
 def test_graph_rerun_reproduces_a_graph_run(tmp_path: Path, ros_domain: int) -> None:
-    from empact_ws.graph import GraphOptions, run_graph
+    from empact_ws.run.graph import GraphOptions, run_graph
 
     original = tmp_path / "orig"
     run_graph(GraphOptions(scenario="ftp72", bag=original, duration_s=0.3, seed=2, progress=False,

@@ -13,7 +13,7 @@ from empact_msgs_py.types import Measurement
 from empact_plant import geometry
 from empact_plant.actuation import servos_from_positions
 from empact_plant.params import load_params
-from empact_ws.rig_script import RigScriptSource
+from empact_ws.scenario.rig_script import RigScriptSource
 
 P = load_params("rig-p2")
 
@@ -103,7 +103,8 @@ def test_strategy_slip_reference_is_the_drive_cycles_one() -> None:
 def test_strategy_slip_reference_at_no_load_is_zero_and_such_a_rig_still_settles() -> None:
     """§7.2's reference is 0 without load (as on the drive cycles); the batch settle then holds the lowest
     clamping instead of failing to invert eq. 3.24 at ν = 0."""
-    from empact_ws.batch import load_scenario, prepare_case
+    from empact_ws.run.batch import prepare_case
+    from empact_ws.scenario import load_scenario
 
     src = RigScriptSource.from_config(P, {"kind": "rig-script", "slip_ref": "strategy"})
     assert src.nu_ref(1.0, 0.0) == 0.0
@@ -116,7 +117,8 @@ def test_strategy_slip_reference_at_no_load_is_zero_and_such_a_rig_still_settles
 def test_the_settle_starts_at_a_load_dependent_reference() -> None:
     """The batch settle takes §7.2's reference at the settled drive torque (the rig script's T_p estimate),
     not the §6.3 table: at r_g 0.5 under the disturbance scenario's load 0.77 %, not 1.8 %."""
-    from empact_ws.batch import load_scenario, prepare_case
+    from empact_ws.run.batch import prepare_case
+    from empact_ws.scenario import load_scenario
 
     case = load_scenario("disturbance")["cases"][0]
     assert case["name"] == "r_g-0.5"

@@ -14,8 +14,9 @@ from empact_plant.params import PARAMETER_SETS, load_params
 from empact_ws.analysis import json_safe
 from empact_ws.analysis.bag_summary import summarize_bag
 from empact_ws.bag import write_runlog
-from empact_ws.batch import load_scenario, run_case, run_scenario
 from empact_ws.cli import main
+from empact_ws.run.batch import run_case, run_scenario
+from empact_ws.scenario import load_scenario
 from empact_ws.testing import cli_fails as _fails
 
 DURATION_S = 1.5

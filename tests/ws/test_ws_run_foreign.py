@@ -17,8 +17,9 @@ import pytest
 
 from empact_plant.params import load_params
 from empact_ws.bag import bag_info, read_bag
-from empact_ws.batch import load_scenario, run_case
-from empact_ws.graph import GraphOptions, run_graph
+from empact_ws.run.batch import run_case
+from empact_ws.run.graph import GraphOptions, run_graph
+from empact_ws.scenario import load_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -16,8 +16,8 @@ from test_ws_bag_samples import MS, measurement
 
 from empact_msgs_py.timing import TIMING_SUFFIX, TimingError
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus
-from empact_ws.analyze_cli import register
 from empact_ws.bag import BagWriter
+from empact_ws.cli.analyze import register
 from empact_ws.testing import spin_until
 
 SLOW_NS = 300_000

@@ -24,7 +24,7 @@ from empact_ws.analysis.plots import plot_case
 from empact_ws.analysis.rig import summarize
 from empact_ws.bag import read_bag
 from empact_ws.errors import BagError, ScenarioError
-from empact_ws.sources import make_source
+from empact_ws.scenario.sources import make_source
 
 __all__ = ["RIG_SCRIPT", "summarize_bag"]
 
@@ -63,7 +63,7 @@ def summarize_bag(bag: Path | str, scenario: Mapping[str, Any], case: Mapping[st
                   out_dir: Path | None = None, wall_s: float | None = None) -> dict[str, Any]:
     """The summary of one recorded case, laid out as ``empact batch`` lays out its ``summary.json``.
 
-    ``scenario`` and ``case`` are as :func:`empact_ws.batch.load_scenario` expands them (a rig-script
+    ``scenario`` and ``case`` are as :func:`empact_ws.scenario.load_scenario` expands them (a rig-script
     case), ``config`` the plant parameter set the run used. Returns ``{"scenario", "description",
     "config", "bag", "cases": {case name: summary}}``; a figure that is undefined (a slip that never
     comes back within the band in the window: ``inf``) stays a float here. With ``out_dir``, writes

@@ -41,8 +41,9 @@ def summarize(log: RunLog, params: PlantParams, phases: list[dict[str, Any]]) ->
     """The case summary of a rig script (§6.3, §7.2): slip peaks and recovery per load event, per ratio step the
     tracking and power, and over the run max |e_θmp|, the slip peaks (true ν and ν̂ from the servo angles and
     pulley speeds, eq. 4.2, 3.9, 3.6) and the servo power (eq. 2.3–2.4), peak and at rest. ``phases`` are the
-    source's (:meth:`empact_ws.rig_script.RigScriptSource.phases`). The topics are paired sample by sample: a lockstep
-    run has each at every sample (a free-run bag: :func:`empact_ws.analysis.bag_summary.on_common_stamps`)."""
+    source's (:meth:`empact_ws.scenario.rig_script.RigScriptSource.phases`). The topics are paired sample by
+    sample: a lockstep run has each at every sample (a free-run bag:
+    :func:`empact_ws.analysis.bag_summary.on_common_stamps`)."""
     m, g, r = topic(log, MEASUREMENT), topic(log, GROUND_TRUTH), topic(log, REFERENCES)
     t = m["stamp_ns"] * 1e-9
     phases = [p for p in phases if t.size and p["t"] < t[-1]]

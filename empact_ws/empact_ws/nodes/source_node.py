@@ -39,9 +39,9 @@ from empact_msgs_py.timing import CallbackTiming, TimingThresholds, declare_thre
 from empact_msgs_py.topics import DIAGNOSTICS, MEASUREMENT
 from empact_msgs_py.types import DiagnosticLevel, Diagnostics, DiagnosticStatus, Measurement
 from empact_plant.params import load_params
-from empact_ws.batch import load_scenario
 from empact_ws.errors import ScenarioError
-from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs, make_source
+from empact_ws.scenario import load_scenario
+from empact_ws.scenario.sources import OUTPUT_TOPICS, SourceOutputs, make_source
 
 __all__ = ["SourceNode", "main", "make_node"]
 

@@ -2,7 +2,7 @@
 inputs they read before anything runs (``--remap`` rules, a ``--controller-params`` file).
 
 ROS-free like every module the ``empact`` command imports for its ``--help``: the player and the re-run
-(:mod:`empact_ws.replay`, rclpy and the graph's nodes) are imported when ``empact replay`` runs.
+(:mod:`empact_ws.run.replay`, rclpy and the graph's nodes) are imported when ``empact replay`` runs.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import yaml
 from empact_control.config import ControllerConfig
 from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_plant.params import yaml_problem
-from empact_ws.compare import compare, format_comparison
+from empact_ws.analysis.compare import compare, format_comparison
 from empact_ws.errors import ConfigError
 
 __all__ = ["parse_remaps", "register"]
@@ -60,7 +60,7 @@ def _controller_file(path: Path | str) -> dict[str, Any]:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from empact_ws.replay import play, rerun  # noqa: PLC0415 — rclpy and the nodes are heavy: a replay needs them, --help and compare do not
+    from empact_ws.run.replay import play, rerun  # noqa: PLC0415 — rclpy and the nodes are heavy: a replay needs them, --help and compare do not
 
     if args.rerun:
         if args.topics or args.remap:

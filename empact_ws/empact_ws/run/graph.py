@@ -52,10 +52,11 @@ from empact_plant.params import load_params
 from empact_strategy.nodes.driver_node import DriverNode
 from empact_strategy.nodes.strategy_node import StrategyNode
 from empact_ws.bag import bag_info, mcap_path, recover
-from empact_ws.batch import check_duration, load_scenario, prepare_case
 from empact_ws.errors import BagError, ConfigError, EmpactError, ScenarioError
 from empact_ws.nodes.recorder_node import RecorderNode
 from empact_ws.nodes.source_node import SourceNode
+from empact_ws.run.batch import prepare_case
+from empact_ws.scenario import check_duration, load_scenario
 
 __all__ = ["GraphOptions", "GraphResult", "run_graph", "scenario_case"]
 
@@ -115,7 +116,7 @@ class GraphOptions:
     discovery: str = "localhost"
     progress: bool = True
     lockstep_timeout_s: float = 30.0
-    # Replay hook (empact_ws.replay, `empact replay --rerun`); in-process runs only.
+    # Replay hook (empact_ws.run.replay, `empact replay --rerun`); in-process runs only.
     source: Any = None
     """A ready-made Source answering instead of the scenario's (the case still gives the initial point)."""
     controller: dict[str, Any] | None = None
@@ -154,7 +155,7 @@ class GraphResult:
 
 
 def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The scenario (as :func:`empact_ws.batch.load_scenario` expands it) and the case ``opts`` select."""
+    """The scenario (as :func:`empact_ws.scenario.load_scenario` expands it) and the case ``opts`` select."""
     scenario = load_scenario(opts.scenario)
     cases = {c["name"]: c for c in scenario["cases"]}
     name = opts.case or scenario["cases"][0]["name"]
@@ -165,7 +166,7 @@ def scenario_case(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, Any]]:
 
 def _durations(opts: GraphOptions, case: dict[str, Any]) -> float | None:
     """The run's duration [s] if the command line or the scenario gives one, as the batch runner takes it
-    (:func:`empact_ws.batch.check_duration`; the scenario file's were checked when it was loaded)."""
+    (:func:`empact_ws.scenario.check_duration`; the scenario file's were checked when it was loaded)."""
     if opts.duration_s is not None:
         return check_duration(opts.duration_s, "--duration", ConfigError)
     return check_duration(case.get("duration_s"), f"case {case['name']}: duration_s")

@@ -17,13 +17,14 @@ from collections.abc import Sequence
 
 __all__ = ["build_parser", "main"]
 
-# (module, human name) of every package that may contribute subcommands, in --help order.
+# The modules that may contribute subcommands, in --help order: the workspace's own (one per command
+# group, in this package) and the other packages' CLIs.
 _CONTRIBUTORS = (
-    "empact_ws.run_cli",
-    "empact_ws.batch",
-    "empact_ws.analyze_cli",
-    "empact_ws.reproduce",
-    "empact_ws.replay_cli",
+    "empact_ws.cli.run",
+    "empact_ws.cli.batch",
+    "empact_ws.cli.analyze",
+    "empact_ws.cli.reproduce",
+    "empact_ws.cli.replay",
     "empact_plant.cli",
     "empact_control.cli",
     "empact_control.ident.cli",
@@ -107,6 +108,3 @@ def _stdout_gone() -> int:
         pass
     return _SIGPIPE_EXIT
 
-
-if __name__ == "__main__":
-    sys.exit(main())

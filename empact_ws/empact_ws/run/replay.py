@@ -7,13 +7,13 @@
   the wire; a subscriber that does not keep up can still overflow its keep-last history of 1000).
 * :func:`rerun` drives live plant and controllers (optionally with new controller parameters) with the
   bag's recorded source outputs — references, motor, TC and disturbance commands, driver signals —
-  through a :class:`~empact_ws.bagsource.BagSource`, through the ROS graph or (``batch=True``) in the
+  through a :class:`~empact_ws.scenario.bagsource.BagSource`, through the ROS graph or (``batch=True``) in the
   batch runner's loop, and records a new bag. The plant starts from the operating point of the
   scenario case named in the bag's custom data (``empact.scenario``, ``empact.case``,
-  ``empact.config``, ``empact.seed``), settled by :func:`empact_ws.batch.prepare_case`, so an
+  ``empact.config``, ``empact.seed``), settled by :func:`empact_ws.run.batch.prepare_case`, so an
   unchanged controller reproduces the recording message for message.
 
-Two bags are compared by :mod:`empact_ws.compare`; the command's arguments are :mod:`empact_ws.replay_cli`'s.
+Two bags are compared by :mod:`empact_ws.analysis.compare`; the command's arguments are :mod:`empact_ws.cli.replay`'s.
 """
 
 from __future__ import annotations
@@ -47,12 +47,13 @@ from empact_plant.errors import PlantError
 from empact_plant.model import PlantCommand
 from empact_plant.params import load_params
 from empact_ws.bag import TYPESTORE, bag_info, verify, write_runlog
-from empact_ws.bagsource import BagSource
-from empact_ws.batch import load_scenario, prepare_case
 from empact_ws.errors import BagError, ConfigError
-from empact_ws.graph import GraphOptions, run_graph
 from empact_ws.nodes.recorder_node import _message_class
-from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
+from empact_ws.run.batch import prepare_case
+from empact_ws.run.graph import GraphOptions, run_graph
+from empact_ws.scenario import load_scenario
+from empact_ws.scenario.bagsource import BagSource
+from empact_ws.scenario.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["PlayResult", "RerunResult", "play", "rerun", "rerun_batch"]
 
@@ -299,7 +300,7 @@ def rerun(path: Path | str, *, out: Path | str | None = None, controller: Mappin
 
 
 def rerun_batch(params: Any, case: Mapping[str, Any], source: Any, *, seed: int = 0, progress: bool = False) -> RunLog:
-    """The batch runner's lockstep loop (:func:`empact_ws.batch.run_case`, message for message) with ``source``
+    """The batch runner's lockstep loop (:func:`empact_ws.run.batch.run_case`, message for message) with ``source``
     in place of the case's own; the plant and controller are those of ``prepare_case(params, case)``."""
     prep = prepare_case(params, case, seed=seed)
     plant, controller = prep.plant, prep.controller

@@ -5,7 +5,7 @@ summarized as ``empact batch`` summarizes it (:mod:`empact_ws.analysis.bag_summa
 ``<case>.png`` in ``--out`` (default ``<bag>-summary`` beside the bag).
 
 ROS-free like every module the ``empact`` command imports for its ``--help``: the graph
-(:mod:`empact_ws.graph`, rclpy and the nodes) is imported when ``empact run`` runs.
+(:mod:`empact_ws.run.graph`, rclpy and the nodes) is imported when ``empact run`` runs.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from empact_msgs_py.strict_json import dumps as json_dumps
 from empact_msgs_py.topics import MEASUREMENT
 from empact_plant.params import PARAMETER_SETS
 from empact_ws.analysis.bag_summary import RIG_SCRIPT, summarize_bag
-from empact_ws.batch import format_case, shipped_scenarios
+from empact_ws.cli.batch import format_case
 from empact_ws.errors import ConfigError
+from empact_ws.scenario import shipped_scenarios
 
 __all__ = ["register"]
 
@@ -31,7 +32,7 @@ def _summary_dir(args: argparse.Namespace, bag: Path) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from empact_ws.graph import GraphOptions, run_graph, scenario_case  # noqa: PLC0415 — rclpy and the nodes are heavy: a run needs them, --help and the ROS-free commands do not
+    from empact_ws.run.graph import GraphOptions, run_graph, scenario_case  # noqa: PLC0415 — rclpy and the nodes are heavy: a run needs them, --help and the ROS-free commands do not
 
     opts = GraphOptions(
         scenario=args.scenario, case=args.case, config=args.config, bag=args.bag, duration_s=args.duration,

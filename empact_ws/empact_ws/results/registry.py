@@ -32,7 +32,8 @@ from empact_plant.params import PlantParams, load_params
 from empact_plant.scenarios import ValidationResult, run_validation
 from empact_ws.analysis import AnalysisConfig, analyze
 from empact_ws.analysis import cycle as cycle_summary
-from empact_ws.batch import load_scenario, run_case, run_scenario
+from empact_ws.run.batch import run_case, run_scenario
+from empact_ws.scenario import load_scenario
 
 __all__ = ["REGISTRY", "REL_TOL", "Check", "Row", "Runs", "row"]
 

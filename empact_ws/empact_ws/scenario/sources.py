@@ -17,14 +17,15 @@ __all__ = ["OUTPUT_TOPICS", "SOURCE_KINDS", "SourceOutputs", "make_source"]
 
 
 SOURCE_KINDS = {
-    "rig-script": "empact_ws.rig_script:RigScriptSource",
+    "rig-script": "empact_ws.scenario.rig_script:RigScriptSource",
     "drive-cycle": "empact_strategy.source:DriveCycleSource",
 }
 """Scenario ``source.kind`` → the class that builds the source (``Class.from_config(params, cfg)``)."""
 
 
 def make_source(params: Any, case: Mapping[str, Any]) -> Source:
-    """The :class:`~empact_msgs_py.protocols.Source` of a case (as :func:`empact_ws.batch.load_scenario` expands it)."""
+    """The :class:`~empact_msgs_py.protocols.Source` of a case (as :func:`empact_ws.scenario.load_scenario`
+    expands it)."""
     cfg = dict(case["source"])
     kind = cfg.get("kind", "")
     if kind not in SOURCE_KINDS:

@@ -1,7 +1,7 @@
 """A :class:`~empact_msgs_py.protocols.Source` that replays the source outputs recorded in a bag (SPEC §1 item 3, §7).
 
 What the scenario script or the strategy + driver published during the recorded run — references,
-motor commands, TC commands, disturbances and driver signals (:data:`empact_ws.sources.OUTPUT_TOPICS`)
+motor commands, TC commands, disturbances and driver signals (:data:`empact_ws.scenario.sources.OUTPUT_TOPICS`)
 — is answered again, sample for sample, at the recorded stamps. The plant and the controllers of the
 re-run are live: a new controller meets the very same driver and scenario inputs, and with unchanged
 controllers the re-run reproduces the recorded run message for message (the run is deterministic).
@@ -28,7 +28,7 @@ from empact_msgs_py.topics import CONTROL_RATE_HZ, MEASUREMENT, STRATEGY_RATE_HZ
 from empact_msgs_py.types import GroundTruth, Measurement, ShiftMode, _Base
 from empact_ws.bag import bag_info, read_bag
 from empact_ws.errors import BagError
-from empact_ws.sources import OUTPUT_TOPICS, SourceOutputs
+from empact_ws.scenario.sources import OUTPUT_TOPICS, SourceOutputs
 
 __all__ = ["MEASUREMENT", "REQUIRED_TOPICS", "BagSource"]
 
