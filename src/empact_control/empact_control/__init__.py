@@ -3,7 +3,7 @@
 Estimator (§4.1), K1 ratio / K2 secondary-servo velocity / K3 slip controllers at 1 kHz (§5.4.1,
 §6.1.1), clamping feedforward (§4.3), gain scheduling (§6.2), switching (§6.3, §7) and a watchdog,
 composed in :class:`ComponentController`. Loop analysis in :mod:`empact_control.loops`, scripted rig
-experiments in :mod:`empact_ws.rig_script`.
+experiments in :mod:`empact_ws.scenario.rig_script`.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The rig's drive motor S1 (thesis §6.3, §A.2): the driveline inertia it drives and its speed PI.
 
-Shared by the rig-script source (:mod:`empact_ws.rig_script`), the loop analysis (:mod:`empact_control.loops`)
+Shared by the rig-script source (:mod:`empact_ws.scenario.rig_script`), the loop analysis (:mod:`empact_control.loops`)
 and the rig identification (:mod:`empact_control.ident.rig`).
 """
 

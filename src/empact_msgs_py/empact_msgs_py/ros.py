@@ -302,7 +302,7 @@ def run_node(factory: Any, args: list[str] | None = None) -> None:
     try:
         node = factory(context)
         # empact run --processes passes its executor kind and, in free-run, the lean executor's busy-wait
-        # margin for punctual timers (empact_ws.graph.timer_spin_us)
+        # margin for punctual timers (empact_ws.run.graph.timer_spin_us)
         executor: Any = make_executor(os.environ.get("EMPACT_EXECUTOR") or DEFAULT_EXECUTOR, context,
                                       timer_spin_us=float(os.environ.get("EMPACT_TIMER_SPIN_US", "0") or 0))
         executor.add_node(node)
