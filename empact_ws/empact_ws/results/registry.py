@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from empact_control.config import ControllerConfig
-from empact_control.ident.example import GAIN, OMEGA_N, ZETA, ExampleResult, run_example
+from empact_control.ident.example import GAIN, OMEGA_N, ZETA, EnsembleResult, ExampleResult, run_ensemble, run_example
+from empact_control.ident.rig import rga_study
 from empact_control.loops import LOOP_TARGETS_HZ, RATIOS, figures_of, open_loops, plot_loops
 from empact_plant.linear import TABLE_B1, OperatingPoint, identified_modes, mode_energies
 from empact_plant.model import Plant
@@ -239,6 +240,16 @@ class Runs:
         return run_example()
 
     @cached_property
+    def ident_ensemble(self) -> EnsembleResult:
+        """Figure 5.4 as a statistic over 30 noise seeds (``empact ident example --seeds 30``)."""
+        return run_ensemble()
+
+    @cached_property
+    def rga(self) -> dict[str, dict[str, float]]:
+        """Ratio → the RGA figures of P_ω and of the direct-actuation variator (``empact ident rga``)."""
+        return rga_study(self.params)
+
+    @cached_property
     def validation(self) -> ValidationResult:
         """The §3.5 validation run (Figures 3.9–3.10, ``empact plant validate``)."""
         with tempfile.TemporaryDirectory() as tmp:  # the run's data files are not kept, only its figure
@@ -254,6 +265,7 @@ LOW_MED_OD = ("LOW", "MED", "OD")
 RATIO_CASES = ("r_g-0.5", "r_g-1.0", "r_g-2.0")
 RG_LABELS = ("r_g 0.5", "r_g 1", "r_g 2")
 IDENT_METHODS = ("impulse", "step")
+RGA_RATIOS = ("r_g=0.5", "r_g=1", "r_g=2")
 SWITCHING = ("none", "off-tp20", "off-tp30", "integrator")
 SAFE_MARGIN_BASIS = ("safe_margin (30 N·m, the conventional safety clamping floor, not in the thesis) was chosen "
                      "so that r_g 0.5 of this scenario is back within the band")
@@ -348,6 +360,36 @@ REGISTRY: tuple[Row, ...] = (
                                                            for m in IDENT_METHODS],
         near_each([20 * math.log10(GAIN)] * 2, 0.01), "prediction", True, "empact ident example --json",
         labels=IDENT_METHODS),
+    Row("ident.fig54", "Identification (chapter 5)", "§5.2, Figure 5.4",
+        "share of 30 noise seeds where the step reconstruction is better below 2 Hz / the impulse one at 10–30 Hz",
+        "step better at low, impulse better at high frequency", "-",
+        lambda runs: [runs.ident_ensemble.step_wins_low, runs.ident_ensemble.impulse_wins_resonance],
+        at_least(0.5, "each > half the seeds"), "calibration", True, "empact ident example --seeds 30 --json",
+        labels=("step, < 2 Hz", "impulse, 10–30 Hz"),
+        basis="the example's output noise (assumed; the thesis gives none) is a level at which the split shows"),
+    Row("ident.rga_b4", "Identification (chapter 5)", "§5.4, Figure 5.21, App. B.4",
+        "|λ11| of P_ω below 10 Hz with the thesis' Δ_x = 0 model, min and max at LOW / MED / OD", "≈ 1", "-",
+        lambda runs: [runs.rga[r][k] for r in RGA_RATIOS for k in ("abs_lambda11_P_omega_B4_below_10hz_min",
+                                                                   "abs_lambda11_P_omega_B4_below_10hz_max")],
+        between(0.9, 1.1, "0.9 … 1.1"), "prediction", True, "empact ident rga --json",
+        labels=tuple(f"{r} {e}" for r in LOW_MED_OD for e in ("min", "max")), digits=3),
+    Row("ident.rga_true", "Identification (chapter 5)", "§5.4, Figure 5.21",
+        "|λ11| of P_ω below 10 Hz with the model's belt gradients, min and max at LOW / MED / OD", "≈ 1", "-",
+        lambda runs: [runs.rga[r][k] for r in RGA_RATIOS for k in ("abs_lambda11_P_omega_below_10hz_min",
+                                                                   "abs_lambda11_P_omega_below_10hz_max")],
+        between(0.9, 1.1, "0.9 … 1.1"), "prediction", False, "empact ident rga --json",
+        labels=tuple(f"{r} {e}" for r in LOW_MED_OD for e in ("min", "max")), digits=3,
+        note="moving both sheaves equally changes the belt length away from r_g 1, and with it the clamping and "
+             "the slip: the thesis' Δ_x = 0 hides that coupling"),
+    Row("ident.rga_direct", "Identification (chapter 5)", "§5.4, Figure 5.22",
+        "max |λ11 − 1| of the variator actuated by [F_p, F_s] (not dominant) at LOW / MED / OD", "≫ 0", "-",
+        lambda runs: [runs.rga[r]["max_abs_lambda11_minus_1_Fp_Fs"] for r in RGA_RATIOS],
+        at_least(1.0, "≥ 1 (not diagonally dominant)"), "prediction", True, "empact ident rga --json",
+        labels=LOW_MED_OD, digits=0),
+    Row("ident.rga_difference", "Identification (chapter 5)", "§5.4, Figure 5.22",
+        "max |λ11 − 1| of the variator actuated by [F_p − F_s, F_s], Δ_x = 0 (dominant) at LOW / MED / OD", "≈ 0",
+        "-", lambda runs: [runs.rga[r]["max_abs_lambda11_minus_1_Fp-Fs_Fs_B4"] for r in RGA_RATIOS],
+        at_most(0.1), "prediction", True, "empact ident rga --json", labels=LOW_MED_OD, digits=4),
     # ---- §6.4.1 disturbance rejection
     Row("disturbance.pulse50_peak", "Slip control on the rig (§6.3–6.4)", "§6.4.1, Figure 6.9",
         "slip peak, −50 N·m load pulse of 0.1 s", "≈ 2.5", "%",
