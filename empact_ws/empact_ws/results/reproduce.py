@@ -32,6 +32,9 @@ __all__ = ["ROOT", "Measured", "main_reproduce", "measure", "measured_text", "pl
 ROOT = Path(__file__).resolve().parents[3]
 """The repository root (this module is ``<root>/empact_ws/empact_ws/results/reproduce.py``)."""
 
+CODE = ("src", "empact_ws")
+"""The folders of the code a measurement is of, relative to :data:`ROOT`."""
+
 
 @dataclass(frozen=True, slots=True)
 class Measured:
@@ -56,11 +59,13 @@ class Measured:
 
 
 def commit() -> str:
-    """The checkout's short commit, with ``+`` if it has uncommitted changes; ``unknown`` outside git."""
+    """The checkout's short commit, with ``+`` if the measured code (the packages under ``src/`` and
+    ``empact_ws/``) has uncommitted changes, not counting the pages this command writes; ``unknown`` outside
+    git."""
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                               check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", *CODE], cwd=ROOT,
                                capture_output=True, text=True, check=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
