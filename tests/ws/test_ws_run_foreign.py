@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from empact_msgs_py.timing import TIMING_SUFFIX
 from empact_plant.params import load_params
 from empact_ws.bag import bag_info, read_bag
 from empact_ws.run.batch import run_case
@@ -81,7 +82,8 @@ def test_the_input_policy_reaches_every_node(processes: bool, tmp_path: Path, ro
     assert main(["run", "ftp72", "--duration", "1.2", "--bag", str(bag), "--no-progress", "--domain", str(ros_domain),
                  "--input-policy", "stop", *(["--processes"] if processes else [])]) == 0
     diag = read_bag(bag, topics=["/diagnostics"])["/diagnostics"]
-    policy = {name: values.get("input_policy") for name, values in zip(diag["name"], diag["values"], strict=True)}
+    policy = {name: values.get("input_policy") for name, values in zip(diag["name"], diag["values"], strict=True)
+              if not name.endswith(TIMING_SUFFIX)}  # a node's timing status carries its timing only
     assert set(policy) >= {"plant", "ratio_controller", "velocity_controller", "slip_controller", "driver", "strategy"}
     assert set(policy.values()) == {"stop"}, policy
 
