@@ -79,10 +79,10 @@ def test_checks_judge_as_their_text_says() -> None:
 
 def test_the_page_marks_missed_rows_and_rows_of_another_commit() -> None:
     rows = [row("shift.e_theta"), row("shift_rig.P_stationary")]
-    measured = {"shift.e_theta": Measured((0.72,), True, "abc1234", "2026-12-22", 6.0),
-                "shift_rig.P_stationary": Measured((51.3,), False, "def5678", "2026-12-21", 8.0)}
+    measured = {"shift.e_theta": Measured((0.5,), True, "abc1234", "day one", 6.0),  # made-up values
+                "shift_rig.P_stationary": Measured((99.0,), False, "def5678", "day zero", 8.0)}
     page = render(rows, measured, current="abc1234", figures=["figures/shift.png"])
     assert "2 rows: **1 met**, 1 missed; 1 calibration targets, 1 predictions" in page
-    assert "| 0.72 |" in page
-    assert "**51.3** (measured at `def5678`, 2026-12-21)" in page
+    assert "| 0.50 |" in page
+    assert "**99.0** (measured at `def5678`, day zero)" in page
     assert "[figures/shift.png](figures/shift.png)" in page
