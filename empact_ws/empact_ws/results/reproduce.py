@@ -10,6 +10,7 @@ commit they were measured on.
 from __future__ import annotations
 
 import datetime as dt
+import itertools
 import json
 import math
 import subprocess
@@ -133,22 +134,19 @@ def render(rows: Sequence[Row], measured: dict[str, Measured], *, current: str, 
         "`empact reproduce --quick`.",
         "",
     ]
-    group = None
-    for r in rows:
-        if r.group != group:
-            group = r.group
-            lines += [f"## {group}", "",
-                      "| row | thesis | project | tolerance | met | role | basis / note | command |",
-                      "|---|---|---|---|---|---|---|---|"]
-        m = measured.get(r.key)
-        label = f" ({' / '.join(r.labels)})" if r.labels else ""
-        where = "" if m is None or m.commit == current else f" (measured at `{m.commit}`, {m.date})"
-        comment = "; ".join(x for x in (r.basis, r.note) if x)
-        cells = (f"{r.section}: {r.what}{label} [{r.unit}] `{r.key}`", r.thesis, measured_text(r, m) + where,
-                 r.check.text, "yes" if m is not None and m.met else "no", r.role, comment, f"`{r.command}`")
-        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
-        if r is rows[-1] or rows[rows.index(r) + 1].group != group:
-            lines.append("")
+    for group, members in itertools.groupby(rows, key=lambda r: r.group):
+        lines += [f"## {group}", "",
+                  "| row | thesis | project | tolerance | met | role | basis / note | command |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in members:
+            m = measured.get(r.key)
+            label = f" ({' / '.join(r.labels)})" if r.labels else ""
+            where = "" if m is None or m.commit == current else f" (measured at `{m.commit}`, {m.date})"
+            comment = "; ".join(x for x in (r.basis, r.note) if x)
+            cells = (f"{r.section}: {r.what}{label} [{r.unit}] `{r.key}`", r.thesis, measured_text(r, m) + where,
+                     r.check.text, "yes" if m is not None and m.met else "no", r.role, comment, f"`{r.command}`")
+            lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        lines.append("")
     lines += ["## Figures", "",
               "Written with the rows above by `empact reproduce`: one per rig-script case and drive cycle, the "
               "open loops' Bode plot, the §3.5 validation run, and every row against its thesis figure.", ""]
