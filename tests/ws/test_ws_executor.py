@@ -102,6 +102,15 @@ def _matched(pub: Any, n: int = 1, timeout_s: float = 5.0) -> None:
         time.sleep(0.005)
 
 
+def _loopback(node: Any, topic: str) -> tuple[list[int], Any]:
+    """A reliable Int32 subscription of ``node`` on ``topic`` collecting the data, and a matched publisher."""
+    got: list[int] = []
+    node.create_subscription(Int32, topic, lambda m: got.append(cast(Any, m).data), RELIABLE)
+    pub = node.create_publisher(Int32, topic, RELIABLE)
+    _matched(pub)
+    return got, pub
+
+
 def test_make_executor_kinds(context: Any) -> None:
     lean = make_executor("lean", context)
     single = make_executor("single", context)
@@ -208,10 +217,7 @@ def test_sim_time_timer_follows_clock_messages(env: Env) -> None:
 
 def test_subscription_gets_every_message_in_order(env: Env) -> None:
     node = env.node("pubsub")
-    got: list[int] = []
-    node.create_subscription(Int32, "/seq", lambda m: got.append(cast(Any, m).data), RELIABLE)
-    pub = node.create_publisher(Int32, "/seq", RELIABLE)
-    _matched(pub)
+    got, pub = _loopback(node, "/seq")
     for i in range(600):  # a burst larger than one pass may take, smaller than the queue
         pub.publish(Int32(data=i))
     env.spin_until(lambda: len(got) >= 600)
@@ -231,12 +237,9 @@ def events(context: Any) -> Iterator[Env]:
 
 def test_events_serves_timers_and_subscriptions_in_order(events: Env) -> None:
     node = events.node("pubsub")
-    got: list[int] = []
     ticks: list[float] = []
-    node.create_subscription(Int32, "/seq", lambda m: got.append(cast(Any, m).data), RELIABLE)
     node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
-    pub = node.create_publisher(Int32, "/seq", RELIABLE)
-    _matched(pub)
+    got, pub = _loopback(node, "/seq")
     for i in range(600):
         pub.publish(Int32(data=i))
     events.spin_until(lambda: len(got) >= 600 and len(ticks) >= 5)
@@ -246,10 +249,7 @@ def test_events_serves_timers_and_subscriptions_in_order(events: Env) -> None:
 def test_events_spin_once_runs_every_ready_callback_not_one(events: Env) -> None:
     """One ``spin_once`` is a pass over what comes within its timeout, like the lean executor's."""
     node = events.node("burst")
-    got: list[int] = []
-    node.create_subscription(Int32, "/burst", lambda m: got.append(cast(Any, m).data), RELIABLE)
-    pub = node.create_publisher(Int32, "/burst", RELIABLE)
-    _matched(pub)
+    got, pub = _loopback(node, "/burst")
     for i in range(50):
         pub.publish(Int32(data=i))
     events.executor.spin_once(timeout_sec=0.2)
@@ -287,10 +287,7 @@ def test_events_propagates_a_callback_exception(events: Env) -> None:
 
 def test_lean_drains_a_burst_in_one_pass(lean: Env) -> None:
     node = lean.node("burst")
-    got: list[int] = []
-    node.create_subscription(Int32, "/burst", lambda m: got.append(cast(Any, m).data), RELIABLE)
-    pub = node.create_publisher(Int32, "/burst", RELIABLE)
-    _matched(pub)
+    got, pub = _loopback(node, "/burst")
     lean.executor.spin_once(timeout_sec=0.05)  # builds the wait set
     for i in range(50):
         pub.publish(Int32(data=i))
