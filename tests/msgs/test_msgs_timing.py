@@ -269,3 +269,16 @@ def test_the_timing_is_a_status_of_its_own_beside_the_nodes() -> None:
 def test_bad_periods() -> None:
     with pytest.raises(TimingError, match="nominal period 0 ns"):
         CallbackTiming(period_ns=0)
+
+
+def test_an_event_status_goes_alone_and_a_periodic_one_with_its_window() -> None:
+    timing, clock = _timing()
+    node = DiagnosticStatus(name="plant", level=DiagnosticLevel.OK, message="ok")
+    assert timing.statuses(node, periodic=False) == (node,)
+    start = clock.now
+    clock.now += 100 * US
+    timing.record(start)
+    own, window = timing.statuses(node)
+    assert own == node
+    assert window.name == "plant" + TIMING_SUFFIX
+    assert window.values["exec_count"] == "1"

@@ -268,7 +268,7 @@ class RecorderNode(Node):
             f"; kept out another run's {sum(self.foreign.values())}" if kept_out else "")
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values,
                                   hardware_id=self.get_fully_qualified_name())
-        statuses = (status, self.timing.take().status(status))
+        statuses = self.timing.statuses(status)
         self._diag_pub.publish(ros.to_msg(Diagnostics(stamp_ns=max(self._measurement_ns, 0), status=statuses)))
 
     def close(self) -> BagStats:

@@ -123,7 +123,7 @@ class SourceNode(Node):
         values = {"rate_hz": f"{self.outputs.source.rate_hz:g}", "answered": str(self.answered),
                   "input_policy": self.guard.policy.value, **self.guard.diagnostic_values()}
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        statuses = self.timing.statuses(status, periodic=timing)
         self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))
 
 

@@ -316,6 +316,11 @@ class CallbackTiming:
         if missed:
             self._misses += 1
 
+    def statuses(self, node: DiagnosticStatus, *, periodic: bool = True) -> tuple[DiagnosticStatus, ...]:
+        """A ``/diagnostics`` message's statuses: ``node``'s, and for a periodic status the timing window since
+        the last one beside it (:meth:`take`, :meth:`TimingWindow.status`); an event's status goes alone."""
+        return (node, self.take().status(node)) if periodic else (node,)
+
     def take(self) -> TimingWindow:
         """The window since the previous :meth:`take` and its verdict; the next window starts."""
         n, ticks = self._count, self._ticks

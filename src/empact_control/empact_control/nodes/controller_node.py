@@ -378,5 +378,5 @@ class ControllerNode(Node):
         rejected = self.guard.rejected()
         status = self.diagnostic_status(fresh_rejections=rejected != self._reported_rejections)
         self._reported_rejections = rejected
-        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        statuses = self.timing.statuses(status, periodic=timing)
         self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))

@@ -304,7 +304,7 @@ class PlantNode(Node):
         values.update({k: str(v) for k, v in counters.items()})
         values.update(self.guard.diagnostic_values())
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        statuses = self.timing.statuses(status, periodic=timing)
         stamp = self.runner.plant.t_ns if stamp_ns is None else stamp_ns
         self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=stamp, status=statuses)))
 

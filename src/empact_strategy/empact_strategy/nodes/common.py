@@ -191,5 +191,5 @@ class CycleNode(Node, metaclass=ABCMeta):
             level = DiagnosticLevel.WARN
             message = self.guard.summary() if message == "ok" else f"{message}; {self.guard.summary()}"
         status = DiagnosticStatus(name=self.get_name(), level=level, message=message, values=values)
-        statuses = (status, self.timing.take().status(status)) if timing else (status,)
+        statuses = self.timing.statuses(status, periodic=timing)
         self.pub_diag.publish(ros.to_msg(Diagnostics(stamp_ns=max(stamp_ns, 0), status=statuses)))
